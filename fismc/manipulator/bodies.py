@@ -1,0 +1,192 @@
+"""Link bodies of the manipulator: tube segments, inertias and strip points (SPEC §3).
+
+Link ``k`` (0-based, frame ``k+1`` of Table 1) owns the segment ``a_{k+1}``
+along its ``x`` axis starting at its origin, then the segment ``d_{k+2}`` along
+``z_{k+2}`` ending at the next origin (PUMA convention). The last link owns the
+tool tube. Every segment is a sealed hollow circular tube. Everything here is
+expressed in the owning link's frame, so it is computed once per arm.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["Segment", "LinkBodies", "link_segments", "link_bodies", "skew"]
+
+
+def skew(v):
+    """Cross-product matrix ``[v]x`` with ``skew(v) @ w == cross(v, w)``."""
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+@dataclass(frozen=True)
+class Segment:
+    """A straight tube on link ``link``, from ``start`` along unit ``axis``."""
+
+    link: int
+    start: np.ndarray
+    axis: np.ndarray
+    length: float
+
+    @property
+    def centre(self):
+        return self.start + 0.5 * self.length * self.axis
+
+
+def link_segments(params):
+    """The tube segments of every link, in link frames (SPEC §3 ownership).
+
+    Parameters
+    ----------
+    params : ArmParameters
+
+    Returns
+    -------
+    list of Segment
+        Segments of non-zero length, in link order.
+    """
+    m = params.m
+    segments = []
+    for k in range(m - 1):
+        a_next, d_next, alpha_next = params.a[k + 1], params.d[k + 1], params.alpha[k + 1]
+        if a_next != 0.0:
+            axis = np.array([np.sign(a_next), 0.0, 0.0])
+            segments.append(Segment(k, np.zeros(3), axis, abs(a_next)))
+        if d_next != 0.0:
+            z_next = np.array([0.0, -np.sin(alpha_next), np.cos(alpha_next)])
+            start = np.array([a_next, 0.0, 0.0])
+            segments.append(Segment(k, start, np.sign(d_next) * z_next, abs(d_next)))
+    if params.tool_length > 0.0:
+        segments.append(Segment(m - 1, np.zeros(3), params.tool_axis, params.tool_length))
+    return segments
+
+
+@dataclass(frozen=True)
+class LinkBodies:
+    """Per-link mass data and strip-theory points, all in link frames.
+
+    Attributes
+    ----------
+    mass : ndarray, shape (m,)
+        Link masses, kg.
+    com : ndarray, shape (m, 3)
+        Centres of mass relative to the link origin, m.
+    inertia : ndarray, shape (m, 3, 3)
+        Inertia tensors about the centre of mass, kg m².
+    spatial_rb : ndarray, shape (m, 6, 6)
+        Rigid-body spatial inertia about the link origin, ordering (linear,
+        angular): ``[[m I, -m [c]x], [m [c]x, I_c - m [c]x [c]x]]``.
+    spatial_am : ndarray, shape (m, 6, 6)
+        Added-mass spatial inertia about the link origin: the sum over strip
+        points of ``rho_w C_M A w P`` placed at the point (SPEC §3).
+    buoyancy : ndarray, shape (m,)
+        Buoyant force magnitude ``rho_w g pi r_o² l`` of each link, N.
+    cob : ndarray, shape (m, 3)
+        Centres of buoyancy relative to the link origin, m.
+    pt_link, pt_r, pt_axis, pt_w : ndarray
+        Gauss-Legendre strip points: owning link, position (m), tube axis and
+        integration weight (m), shapes (P,), (P, 3), (P, 3), (P,).
+    """
+
+    mass: np.ndarray
+    com: np.ndarray
+    inertia: np.ndarray
+    spatial_rb: np.ndarray
+    spatial_am: np.ndarray
+    buoyancy: np.ndarray
+    cob: np.ndarray
+    pt_link: np.ndarray
+    pt_r: np.ndarray
+    pt_axis: np.ndarray
+    pt_w: np.ndarray
+
+
+def _tube_inertia(mass, r_out, r_in, length, axis):
+    """Inertia of a hollow tube about its centre: axial m(ro²+ri²)/2, transverse
+    m(3(ro²+ri²)+l²)/12."""
+    r2 = r_out**2 + r_in**2
+    axial = 0.5 * mass * r2
+    transverse = mass * (3.0 * r2 + length**2) / 12.0
+    outer = np.outer(axis, axis)
+    return transverse * (np.eye(3) - outer) + axial * outer
+
+
+def _point_spatial_inertia(K, r):
+    """Spatial inertia about the origin of an anisotropic point mass ``K`` at ``r``."""
+    rx = skew(r)
+    return np.block([[K, -K @ rx], [rx @ K, -rx @ K @ rx]])
+
+
+def link_bodies(params):
+    """Mass, inertia, buoyancy and strip points of every link (SPEC §3).
+
+    Parameters
+    ----------
+    params : ArmParameters
+
+    Returns
+    -------
+    LinkBodies
+    """
+    m = params.m
+    r_out, r_in = params.radius, params.radius - params.wall
+    wall_area = np.pi * (r_out**2 - r_in**2)
+    area = np.pi * r_out**2
+    nodes, weights = np.polynomial.legendre.leggauss(params.n_gauss)
+
+    mass = np.zeros(m)
+    first_moment = np.zeros((m, 3))
+    volume = np.zeros(m)
+    volume_moment = np.zeros((m, 3))
+    segments = link_segments(params)
+    for seg in segments:
+        seg_mass = params.density * wall_area * seg.length
+        mass[seg.link] += seg_mass
+        first_moment[seg.link] += seg_mass * seg.centre
+        volume[seg.link] += area * seg.length
+        volume_moment[seg.link] += area * seg.length * seg.centre
+
+    com = np.divide(first_moment, mass[:, None], out=np.zeros((m, 3)), where=mass[:, None] > 0)
+    cob = np.divide(volume_moment, volume[:, None], out=np.zeros((m, 3)), where=volume[:, None] > 0)
+    inertia = np.zeros((m, 3, 3))
+    for seg in segments:
+        seg_mass = params.density * wall_area * seg.length
+        offset = seg.centre - com[seg.link]
+        parallel = seg_mass * (offset @ offset * np.eye(3) - np.outer(offset, offset))
+        inertia[seg.link] += _tube_inertia(seg_mass, r_out, r_in, seg.length, seg.axis)
+        inertia[seg.link] += parallel
+
+    spatial_rb = np.zeros((m, 6, 6))
+    for k in range(m):
+        cx = skew(com[k])
+        spatial_rb[k] = np.block(
+            [[mass[k] * np.eye(3), -mass[k] * cx], [mass[k] * cx, inertia[k] - mass[k] * cx @ cx]]
+        )
+
+    pt_link, pt_r, pt_axis, pt_w = [], [], [], []
+    spatial_am = np.zeros((m, 6, 6))
+    for seg in segments:
+        projector = np.eye(3) - np.outer(seg.axis, seg.axis)
+        for x, w in zip(nodes, weights, strict=True):
+            r = seg.start + 0.5 * (x + 1.0) * seg.length * seg.axis
+            weight = 0.5 * w * seg.length
+            pt_link.append(seg.link)
+            pt_r.append(r)
+            pt_axis.append(seg.axis)
+            pt_w.append(weight)
+            K = params.rho_w * params.C_M * area * weight * projector
+            spatial_am[seg.link] += _point_spatial_inertia(K, r)
+
+    return LinkBodies(
+        mass=mass,
+        com=com,
+        inertia=inertia,
+        spatial_rb=spatial_rb,
+        spatial_am=spatial_am,
+        buoyancy=params.rho_w * params.g * volume,
+        cob=cob,
+        pt_link=np.array(pt_link, dtype=np.int64).reshape(-1),
+        pt_r=np.array(pt_r, dtype=float).reshape(-1, 3),
+        pt_axis=np.array(pt_axis, dtype=float).reshape(-1, 3),
+        pt_w=np.array(pt_w, dtype=float).reshape(-1),
+    )

@@ -1,0 +1,170 @@
+"""The manipulator model: eq. (1) terms, forward dynamics and kinematics of one arm."""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import inverse_kinematics, kinematics
+from .bodies import link_bodies
+from .dynamics import dynamics_kernel, mass_kernel
+from .parameters import ArmParameters
+
+__all__ = ["Manipulator", "DynamicsTerms", "CURRENT_VELOCITY", "CURRENT_ACCELERATION"]
+
+#: Ocean current of the paper, Sec. 4 (m/s and m/s², base frame).
+CURRENT_VELOCITY = np.array([0.1, 0.0, 0.0])
+CURRENT_ACCELERATION = np.array([0.01, 0.0, 0.0])
+
+
+@dataclass(frozen=True)
+class DynamicsTerms:
+    """Every term of eq. (1) at one state (SI units, left-hand-side convention).
+
+    Attributes
+    ----------
+    M_rb, M_am : ndarray, shape (m, m)
+        Rigid-body and added-mass inertia; ``M = M_rb + M_am``.
+    Cdq, G, B, tau_h : ndarray, shape (m,)
+        Coriolis/centrifugal ``C(theta, dtheta) dtheta``, gravity, buoyancy and
+        hydrodynamic torques; ``H = Cdq + G + B + tau_h``.
+    """
+
+    M_rb: np.ndarray
+    M_am: np.ndarray
+    Cdq: np.ndarray
+    G: np.ndarray
+    B: np.ndarray
+    tau_h: np.ndarray
+
+    @property
+    def M(self):
+        return self.M_rb + self.M_am
+
+    @property
+    def H(self):
+        return self.Cdq + self.G + self.B + self.tau_h
+
+
+class Manipulator:
+    """An m-DOF underwater manipulator: kinematics and dynamics of eq. (1).
+
+    Parameters
+    ----------
+    params : ArmParameters
+        Geometry, link bodies and fluid (SPEC §3); see `paper_arm`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from fismc.manipulator import Manipulator, paper_arm
+    >>> arm = Manipulator(paper_arm())
+    >>> q0 = np.deg2rad([0, -17.834459611, 129.197233960, 0, -111.362774350, 0])
+    >>> np.round(arm.terms(q0, np.zeros(6)).G[:3], 2)
+    array([    0.  , 13620.87,  4895.4 ])
+    """
+
+    def __init__(self, params):
+        if not isinstance(params, ArmParameters):
+            raise TypeError(f"params must be ArmParameters, got {type(params).__name__}")
+        self.params = params
+        self.bodies = link_bodies(params)
+        b = self.bodies
+        fluid = np.array([params.rho_w, params.C_D, params.C_M, params.radius, params.g])
+        self._args = (
+            params.alpha, params.a, params.d, b.mass, b.com, b.inertia, b.spatial_rb,
+            b.spatial_am, b.buoyancy, b.cob, b.pt_link, b.pt_r, b.pt_axis, b.pt_w, fluid,
+        )  # fmt: skip
+
+    @property
+    def m(self):
+        """Number of joints."""
+        return self.params.m
+
+    def __repr__(self):
+        return f"Manipulator(m={self.m}, segments points={self.bodies.pt_w.size})"
+
+    def _joints(self, value, name):
+        value = np.asarray(value, dtype=float).reshape(-1)
+        if value.shape != (self.m,):
+            raise ValueError(f"{name} must have {self.m} entries, got shape {value.shape}")
+        return value
+
+    @staticmethod
+    def _flow(value, default, name):
+        value = default if value is None else np.asarray(value, dtype=float).reshape(-1)
+        if value.shape != (3,):
+            raise ValueError(f"{name} must be a 3-vector, got shape {value.shape}")
+        return value
+
+    # -- fast paths for the blocks (no input checks) ---------------------------------
+    def mass_and_bias(self, q, dq, u_f, a_f):
+        """``(M, H)`` of eq. (1) without input checks, for hot loops."""
+        M_rb, M_am, cdq, G, B, tau_h = dynamics_kernel(*self._args, q, dq, u_f, a_f)
+        return M_rb + M_am, cdq + G + B + tau_h
+
+    def mass_only(self, q):
+        """``M`` of eq. (1) without input checks, for hot loops."""
+        R, o = kinematics.frames_kernel(self.params.alpha, self.params.a, self.params.d, q)
+        M_rb, M_am = mass_kernel(R, o, self.bodies.spatial_rb, self.bodies.spatial_am)
+        return M_rb + M_am
+
+    # -- dynamics -------------------------------------------------------------------
+    def terms(self, theta, dtheta, u_f=None, a_f=None):
+        """Every term of eq. (1), each on its own (see `DynamicsTerms`).
+
+        Parameters
+        ----------
+        theta, dtheta : array_like, shape (m,)
+            Joint angles (rad) and velocities (rad/s).
+        u_f, a_f : array_like, shape (3,), optional
+            Current velocity and acceleration in the base frame; the paper's
+            (0.1, 0, 0) m/s and (0.01, 0, 0) m/s² by default.
+        """
+        q = self._joints(theta, "theta")
+        dq = self._joints(dtheta, "dtheta")
+        u_f = self._flow(u_f, CURRENT_VELOCITY, "u_f")
+        a_f = self._flow(a_f, CURRENT_ACCELERATION, "a_f")
+        return DynamicsTerms(*dynamics_kernel(*self._args, q, dq, u_f, a_f))
+
+    def mass_matrix(self, theta):
+        """``M(theta)``: rigid-body plus added-mass inertia, symmetric positive definite."""
+        return self.mass_only(self._joints(theta, "theta"))
+
+    def bias(self, theta, dtheta, u_f=None, a_f=None):
+        """``H(theta, dtheta; u_f, a_f) = C dtheta + G + B + tau_h`` of eq. (2)."""
+        return self.terms(theta, dtheta, u_f, a_f).H
+
+    def forward_dynamics(self, theta, dtheta, tau, u_f=None, a_f=None):
+        """``ddtheta = M^-1 (tau - H)`` (eq. 1 with ``tau_d = 0``)."""
+        t = self.terms(theta, dtheta, u_f, a_f)
+        return np.linalg.solve(t.M, self._joints(tau, "tau") - t.H)
+
+    def energy(self, theta, dtheta):
+        """Kinetic energy ``½ dtheta^T M_rb dtheta`` plus gravity potential, J."""
+        q = self._joints(theta, "theta")
+        dq = self._joints(dtheta, "dtheta")
+        R, o = kinematics.frames(self.params, q)
+        kinetic = 0.5 * dq @ self.terms(q, dq).M_rb @ dq
+        heights = [(o[i] + R[i] @ self.bodies.com[i])[2] for i in range(self.m)]
+        return kinetic + self.params.g * float(self.bodies.mass @ np.array(heights))
+
+    # -- kinematics -----------------------------------------------------------------
+    def fk(self, theta):
+        """End-effector transform (4 x 4), see `kinematics.end_effector_pose`."""
+        return kinematics.end_effector_pose(self.params, theta)
+
+    def frames(self, theta):
+        """Rotation and origin of frames 1..m, see `kinematics.frames`."""
+        return kinematics.frames(self.params, theta)
+
+    def jacobian(self, theta):
+        """End-effector geometric Jacobian (6 x m), linear then angular rows."""
+        return kinematics.jacobian(self.params, theta)
+
+    def jacobian_dot(self, theta, dtheta):
+        """Time derivative of `jacobian` along ``dtheta``."""
+        return kinematics.jacobian_dot(self.params, theta, dtheta)
+
+    def ik(self, T_des, q0, **options):
+        """Inverse kinematics on the branch of ``q0``, see `inverse_kinematics.ik`."""
+        return inverse_kinematics.ik(self.params, T_des, q0, **options)

@@ -1,0 +1,157 @@
+"""Parameters of an m-DOF underwater manipulator and the registry of presets.
+
+The kinematics follow the modified (Craig) Denavit-Hartenberg convention of the
+paper's Table 1 [1]_; the link bodies, fluid and hydrodynamic coefficients are
+those of SPEC §3 (the paper gives only the material density and the fluid data).
+All quantities are SI: metres, radians, kilograms, seconds.
+
+References
+----------
+.. [1] Han, Tang, Xu, Huang, Xie, "Tracking Control of an Underwater
+   Manipulator Using Fractional Integral Sliding Mode and Disturbance
+   Observer", Table 1 and Sec. 4.
+"""
+
+from dataclasses import dataclass, field, fields, replace
+
+import numpy as np
+
+__all__ = ["ArmParameters", "PRESETS", "paper_arm"]
+
+
+def _vector(name, value, length=None):
+    arr = np.array(value, dtype=float).reshape(-1)
+    if length is not None and arr.shape != (length,):
+        raise ValueError(f"{name} must have {length} entries, got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite (no NaN or Inf), got {arr}")
+    return arr
+
+
+def _scalar(name, value, low, low_open=True):
+    value = float(value)
+    if not np.isfinite(value):
+        raise ValueError(f"{name} must be finite, got {value}")
+    if (low_open and value <= low) or (not low_open and value < low):
+        bound = ">" if low_open else ">="
+        raise ValueError(f"{name} must be {bound} {low}, got {value}")
+    return value
+
+
+@dataclass(frozen=True)
+class ArmParameters:
+    """Geometry, link bodies and fluid of an underwater manipulator (SPEC §3).
+
+    Parameters
+    ----------
+    alpha, a, d : array_like, shape (m,)
+        Modified D-H table: link twist ``alpha[i] = alpha_{i}`` (rad), link
+        length ``a[i] = a_{i}`` (m) and link offset ``d[i] = d_{i+1}`` (m), so
+        that row ``i`` is ``T_{i,i+1} = RotX(alpha_i) TransX(a_i) RotZ(theta_{i+1})
+        TransZ(d_{i+1})`` (paper Table 1, one column per joint).
+    radius : float
+        Outer radius of every link tube, m (default 0.10).
+    wall : float
+        Wall thickness of the tubes, m, ``0 < wall <= radius`` (default 0.01).
+    density : float
+        Material density of the tubes, kg/m³ (paper: 2700).
+    tool_length : float
+        Length of the tool tube carried by the last link, m (default 0.3).
+    tool_axis : array_like, shape (3,)
+        Direction of the tool tube in the last link's frame (default ``+z``).
+    rho_w : float
+        Water density, kg/m³ (paper: 1025.9); 0 removes buoyancy and
+        hydrodynamics.
+    C_D : float
+        Drag coefficient of the tube cross-section (paper: 1.05).
+    C_M : float
+        Added-mass coefficient C_a (paper's "C_M = 0.8", SPEC §2).
+    g : float
+        Gravitational acceleration along ``-z`` of the base frame, m/s².
+    n_gauss : int
+        Gauss-Legendre points per tube segment for the strip integrals.
+    """
+
+    alpha: np.ndarray
+    a: np.ndarray
+    d: np.ndarray
+    radius: float = 0.10
+    wall: float = 0.01
+    density: float = 2700.0
+    tool_length: float = 0.3
+    tool_axis: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))
+    rho_w: float = 1025.9
+    C_D: float = 1.05
+    C_M: float = 0.8
+    g: float = 9.81
+    n_gauss: int = 8
+
+    def __post_init__(self):
+        alpha = _vector("alpha", self.alpha)
+        m = alpha.size
+        if m < 1:
+            raise ValueError("alpha must have at least one entry (m >= 1 joints)")
+        set_ = object.__setattr__
+        set_(self, "alpha", alpha)
+        set_(self, "a", _vector("a", self.a, m))
+        set_(self, "d", _vector("d", self.d, m))
+        set_(self, "radius", _scalar("radius", self.radius, 0.0))
+        set_(self, "wall", _scalar("wall", self.wall, 0.0))
+        if self.wall > self.radius:
+            raise ValueError(f"wall must be in (0, radius={self.radius}], got {self.wall}")
+        set_(self, "density", _scalar("density", self.density, 0.0))
+        set_(self, "tool_length", _scalar("tool_length", self.tool_length, 0.0, False))
+        axis = _vector("tool_axis", self.tool_axis, 3)
+        norm = np.linalg.norm(axis)
+        if norm == 0.0:
+            raise ValueError("tool_axis must be a non-zero vector")
+        set_(self, "tool_axis", axis / norm)
+        for name in ("rho_w", "C_D", "C_M", "g"):
+            set_(self, name, _scalar(name, getattr(self, name), 0.0, False))
+        if int(self.n_gauss) != self.n_gauss or self.n_gauss < 1:
+            raise ValueError(f"n_gauss must be an integer >= 1, got {self.n_gauss}")
+        set_(self, "n_gauss", int(self.n_gauss))
+
+    @property
+    def m(self):
+        """Number of joints."""
+        return self.alpha.size
+
+    def replace(self, **changes):
+        """Return a copy with some fields changed (validated again)."""
+        return replace(self, **changes)
+
+    def as_dict(self):
+        """Plain-Python view of every field, for reports and FMU metadata."""
+        out = {}
+        for f in fields(self):
+            value = getattr(self, f.name)
+            out[f.name] = value.tolist() if isinstance(value, np.ndarray) else value
+        return out
+
+
+def paper_arm(**changes):
+    """The paper's 6-DOF arm: Table 1 with the link bodies and fluid of SPEC §3.
+
+    Parameters
+    ----------
+    **changes
+        Any `ArmParameters` field to override.
+
+    Examples
+    --------
+    >>> arm = paper_arm()
+    >>> arm.m, arm.d[3]
+    (6, 6.4)
+    """
+    table = dict(
+        alpha=np.deg2rad([0.0, 90.0, 0.0, 90.0, -90.0, -90.0]),
+        a=[0.0, 0.0, 5.0, 0.0, 0.0, 0.0],
+        d=[1.195, 0.0, 0.7, 6.4, -0.7, -0.995],
+    )
+    table.update(changes)
+    return ArmParameters(**table)
+
+
+#: Named arms, ``PRESETS[name](**changes) -> ArmParameters``.
+PRESETS = {"paper": paper_arm}

@@ -1,0 +1,34 @@
+"""Shared fixtures: the paper's arm, a second arm of another m, random states."""
+
+import numpy as np
+import pytest
+
+from fismc.manipulator import ArmParameters, Manipulator, paper_arm
+
+
+def second_arm_parameters(**changes):
+    """A 4-DOF arm with every D-H column non-trivial, unlike the paper's."""
+    table = dict(
+        alpha=[0.0, np.pi / 2, 0.3, -np.pi / 2],
+        a=[0.0, 0.2, 1.5, 0.4],
+        d=[0.5, 0.1, -0.3, 0.8],
+        tool_axis=[1.0, 0.0, 0.0],
+        tool_length=0.5,
+    )
+    table.update(changes)
+    return ArmParameters(**table)
+
+
+@pytest.fixture(scope="session")
+def paper():
+    return Manipulator(paper_arm())
+
+
+@pytest.fixture(scope="session")
+def second():
+    return Manipulator(second_arm_parameters())
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(20261212)
