@@ -31,7 +31,10 @@ def test_ik_along_the_paper_path_stays_on_the_branch(paper):
     qs = ik_path(paper.params, [desired_pose(t) for t in T_PATH], THETA0_PAPER)
     np.testing.assert_allclose(qs[:, 3], 0.0, atol=1e-9)
     np.testing.assert_allclose(qs[:, 5], -qs[:, 0], atol=1e-9)
-    err = [np.linalg.norm(paper.fk(q)[:3, 3] - desired_pose(t)[:3, 3]) for q, t in zip(qs, T_PATH)]
+    err = [
+        np.linalg.norm(paper.fk(q)[:3, 3] - desired_pose(t)[:3, 3])
+        for q, t in zip(qs, T_PATH, strict=True)
+    ]
     assert max(err) < 1e-9
     assert np.max(np.abs(np.diff(qs, axis=0))) < 0.05  # continuous: no branch jump
 
