@@ -9,7 +9,7 @@ point with the previous solution (`ik_path`).
 import numba
 import numpy as np
 
-from .kinematics import frames_kernel, jacobian_kernel
+from .kinematics import frames_kernel, jacobian_dot_kernel, jacobian_kernel
 
 __all__ = ["rotation_log", "ik", "ik_path", "IKError"]
 
@@ -135,3 +135,32 @@ def ik_path(params, poses, q0, **options):
         q = ik(params, T, q, **options)
         out.append(q)
     return np.array(out)
+
+
+@_jit
+def _solve(J, b):
+    if J.shape[1] == 6:
+        return np.linalg.solve(J, b)
+    return np.linalg.lstsq(J, b)[0]
+
+
+@_jit
+def joint_reference_kernel(alpha, a, d, seed, p_des, R_des, twist, accel, weights, tol):
+    """``theta_d, dtheta_d, ddtheta_d`` of a pose and its derivatives (SPEC §4).
+
+    ``theta_d`` by Newton-DLS from ``seed``; ``dtheta_d = J^-1 twist`` and
+    ``ddtheta_d = J^-1 (accel - dJ dtheta_d)``, rows weighted by ``weights``.
+    Returns the three vectors and the final pose error norm.
+    """
+    m = seed.shape[0]
+    q, err, _ = ik_kernel(alpha, a, d, seed, p_des, R_des, weights, tol, 50, 1e-4)
+    R, o = frames_kernel(alpha, a, d, q)
+    J = jacobian_kernel(R, o, o[-1], m - 1)
+    for r in range(6):
+        J[r] *= weights[r]
+    dq = _solve(J, twist * weights)
+    Jd = jacobian_dot_kernel(R, o, o[-1], dq)
+    for r in range(6):
+        Jd[r] *= weights[r]
+    ddq = _solve(J, accel * weights - Jd @ dq)
+    return q, dq, ddq, err

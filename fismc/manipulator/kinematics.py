@@ -123,7 +123,7 @@ def end_effector_pose(params, q):
     >>> import numpy as np
     >>> from fismc.manipulator import paper_arm, end_effector_pose
     >>> q0 = np.deg2rad([0, -17.834459611, 129.197233960, 0, -111.362774350, 0])
-    >>> np.round(end_effector_pose(paper_arm(), q0)[:3, 3], 6)
+    >>> np.round(end_effector_pose(paper_arm(), q0)[:3, 3], 6) + 0.0
     array([10.72,  0.  ,  1.  ])
     """
     R, o = frames(params, q)

@@ -141,7 +141,7 @@ def paper_arm(**changes):
     Examples
     --------
     >>> arm = paper_arm()
-    >>> arm.m, arm.d[3]
+    >>> arm.m, float(arm.d[3])
     (6, 6.4)
     """
     table = dict(

@@ -1,0 +1,75 @@
+"""What the three controllers share: their inputs and the nominal model of eq. (6).
+
+Every controller reads the reference, the measured state, the observer's
+``d_hat`` and the current, and computes ``F_omega = -M0^-1 H0 - ddtheta_d``
+(eq. 6); it outputs ``tau = M0 U_omega`` and ``Fu = F_omega + U_omega`` for
+the observer (eq. 8).
+"""
+
+from dataclasses import dataclass
+
+import control as ct
+import numpy as np
+
+from ..manipulator.linalg import spd_solve
+from .parameters import check_params, joint_vector
+from .signals import labels
+
+__all__ = ["ControllerInputs", "split_inputs", "nominal", "controller_system", "gains"]
+
+INPUT_SIGNALS = ("theta_d", "dtheta_d", "ddtheta_d", "theta", "dtheta", "d_hat", "u_f", "a_f")
+
+
+@dataclass(frozen=True)
+class ControllerInputs:
+    """The inputs of a controller block, split by signal."""
+
+    theta_d: np.ndarray
+    dtheta_d: np.ndarray
+    ddtheta_d: np.ndarray
+    theta: np.ndarray
+    dtheta: np.ndarray
+    d_hat: np.ndarray
+    u_f: np.ndarray
+    a_f: np.ndarray
+
+    @property
+    def theta_e(self):
+        return self.theta - self.theta_d
+
+    @property
+    def omega_e(self):
+        return self.dtheta - self.dtheta_d
+
+
+def split_inputs(u, m):
+    """`ControllerInputs` from a controller's input vector."""
+    k = 6 * m
+    return ControllerInputs(
+        u[:m], u[m : 2 * m], u[2 * m : 3 * m], u[3 * m : 4 * m], u[4 * m : 5 * m],
+        u[5 * m : k], u[k : k + 3], u[k + 3 : k + 6],
+    )  # fmt: skip
+
+
+def nominal(arm, inp):
+    """``M0(theta)`` and ``F_omega = -M0^-1 H0 - ddtheta_d`` of eq. (6)."""
+    M0, H0 = arm.mass_and_bias(inp.theta, inp.dtheta, inp.u_f, inp.a_f)
+    return M0, -spd_solve(M0, H0) - inp.ddtheta_d
+
+
+def gains(m, **values):
+    """Check the gains (named `ValueError` on bad ones) and broadcast each to m entries."""
+    check_params(values)
+    return {name: joint_vector(name, value, m) for name, value in values.items()}
+
+
+def controller_system(arm, name, dynamics, output, states, outputs, params):
+    """A controller ``NonlinearIOSystem`` with the shared inputs and ``tau, Fu`` first."""
+    m = arm.m
+    inputs = [lbl for sig in INPUT_SIGNALS for lbl in labels(sig, m)]
+    out = labels("tau", m) + labels("Fu", m) + [lbl for sig in outputs for lbl in labels(sig, m)]
+    st = [lbl for sig in states for lbl in labels(sig, m)] if states else None
+    return ct.nlsys(
+        dynamics if states else None, output, name=name, params=params,
+        inputs=inputs, outputs=out, states=st,
+    )  # fmt: skip

@@ -1,0 +1,26 @@
+"""End-effector block of Fig. 2 (right): forward kinematics ``theta -> p``."""
+
+import control as ct
+
+from ..manipulator.kinematics import frames_kernel
+from .signals import labels
+
+__all__ = ["end_effector_block"]
+
+
+def end_effector_block(arm, name="end_effector"):
+    """Static block: input ``theta[i]``, output the end-effector position ``p[0..2]``.
+
+    Examples
+    --------
+    >>> from fismc.manipulator import Manipulator, paper_arm, THETA0_PAPER
+    >>> ee = end_effector_block(Manipulator(paper_arm()))
+    >>> ee.output(0, [], THETA0_PAPER).round(9) + 0.0
+    array([10.72,  0.  ,  1.  ])
+    """
+    p = arm.params
+
+    def output(t, x, u, params):
+        return frames_kernel(p.alpha, p.a, p.d, u)[1][-1]
+
+    return ct.nlsys(None, output, name=name, inputs=labels("theta", arm.m), outputs=labels("p", 3))

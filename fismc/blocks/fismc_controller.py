@@ -1,0 +1,91 @@
+"""FISMC of Theorem 1: fractional integral sliding surface (eq. 4) and law (eqs. 10, 15).
+
+.. math::
+
+    s &= \\omega_e + \\int_0^t C_2([\\omega_e^{\\alpha_2}] + [\\omega_e^{\\varpi_2}])
+        + C_1([\\theta_e^{\\alpha_1}] + [\\theta_e^{\\varpi_1}]) \\, dt \\\\
+    U_\\omega &= -C_2([\\omega_e^{\\alpha_2}] + [\\omega_e^{\\varpi_2}])
+        - C_1([\\theta_e^{\\alpha_1}] + [\\theta_e^{\\varpi_1}]) - \\hat d - F_\\omega
+        - K_p [s^{2/3}] + w, \\qquad \\dot w = -K_w [s^{1/3}]
+
+with ``alpha1 = alpha2 / (2 - alpha2)``, ``varpi1 = varpi2 / (2 - varpi2)``
+(SPEC §2), ``sign`` replaced by ``sat`` of eq. (15) in ``[s^p]``, and the
+torque ``tau = M0 U_omega``.
+"""
+
+import numpy as np
+
+from .controller_io import controller_system, gains, nominal, split_inputs
+from .switching import sat_power, sig
+
+__all__ = ["fismc_block", "TABLE2"]
+
+#: Table 2 of the paper (SPEC §5), by case.
+TABLE2 = {
+    1: dict(C1=4.0, C2=4.0, alpha2=7 / 8, varpi2=9 / 8, Kp=5.0, Kw=0.1, eps=0.3),
+    5: dict(C1=4.0, C2=4.0, alpha2=7 / 8, varpi2=9 / 8, Kp=10.0, Kw=0.05, eps=0.3),
+}
+
+
+def _surface_rate(theta_e, omega_e, p):
+    a2, v2 = p["alpha2"], p["varpi2"]
+    a1, v1 = a2 / (2 - a2), v2 / (2 - v2)
+    return p["C2"] * (sig(omega_e, a2) + sig(omega_e, v2)) + p["C1"] * (
+        sig(theta_e, a1) + sig(theta_e, v1)
+    )
+
+
+def fismc_block(arm, C1=4.0, C2=4.0, alpha2=7 / 8, varpi2=9 / 8, Kp=5.0, Kw=0.1, eps=0.3,
+                continuous_sat=False, name="controller"):  # fmt: skip
+    """FISMC block (eqs. 4, 10, 15); Table 2 "Case 1" gains by default.
+
+    Parameters
+    ----------
+    arm : Manipulator
+        Nominal model ``M0, H0``.
+    C1, C2, Kp, Kw : float or array_like of m
+        Diagonal gains, > 0.
+    alpha2 : float or array_like, in (0, 1)
+    varpi2 : float or array_like, in (1, 2)
+    eps : float or array_like
+        Boundary layer of `sat` (eq. 15), > 0.
+    continuous_sat : bool
+        Use the continuous variant of `sat` (SPEC §1) instead of eq. (15).
+    name : str
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        States ``integral[i]`` (the integral of eq. 4) and ``w[i]`` (eq. 10);
+        outputs ``tau[i], Fu[i], s[i], w[i], integral[i]``.
+
+    Examples
+    --------
+    >>> from fismc.manipulator import Manipulator, paper_arm
+    >>> ctrl = fismc_block(Manipulator(paper_arm()), **TABLE2[5])
+    >>> ctrl.nstates, ctrl.ninputs, ctrl.noutputs
+    (12, 42, 30)
+    """
+    m = arm.m
+    params = gains(m, C1=C1, C2=C2, alpha2=alpha2, varpi2=varpi2, Kp=Kp, Kw=Kw, eps=eps)
+    params["continuous_sat"] = bool(continuous_sat)
+
+    def dynamics(t, x, u, p):
+        inp = split_inputs(u, m)
+        s = inp.omega_e + x[:m]
+        rate = _surface_rate(inp.theta_e, inp.omega_e, p)
+        return np.concatenate((rate, -p["Kw"] * sat_power(s, 1 / 3, p["eps"], p["continuous_sat"])))
+
+    def output(t, x, u, p):
+        inp = split_inputs(u, m)
+        integral, w = x[:m], x[m:]
+        s = inp.omega_e + integral
+        M0, F = nominal(arm, inp)
+        U = (
+            -_surface_rate(inp.theta_e, inp.omega_e, p) - inp.d_hat - F
+            - p["Kp"] * sat_power(s, 2 / 3, p["eps"], p["continuous_sat"]) + w
+        )  # fmt: skip
+        return np.concatenate((M0 @ U, F + U, s, w, integral))
+
+    return controller_system(arm, name, dynamics, output, ("integral", "w"),
+                             ("s", "w", "integral"), params)  # fmt: skip

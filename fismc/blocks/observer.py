@@ -1,0 +1,86 @@
+"""Finite-time disturbance observer of eq. (8) (Shtessel et al. 2007; SPEC §2).
+
+Per joint ``i``, with ``omega_e = dtheta - dtheta_d``:
+
+.. math::
+
+    \\dot z_0 &= v_0 + F_\\omega + U_\\omega, \\quad
+        v_0 = -\\lambda_0 L^{1/3} [(z_0 - \\omega_e)^{2/3}] + z_1 \\\\
+    \\dot z_1 &= v_1, \\quad v_1 = -\\lambda_1 L^{1/2} [(z_1 - v_0)^{1/2}] + z_2 \\\\
+    \\dot z_2 &= -\\lambda_2 L \\, \\mathrm{sign}(z_2 - v_1)
+
+so that ``z0 -> omega_e``, ``d_hat = z1 -> d`` and ``z2 -> dd/dt`` in finite
+time when ``|dd d/dt²| <= L`` (eq. 9).
+"""
+
+import control as ct
+import numpy as np
+
+from .parameters import check_params
+from .signals import labels
+from .switching import sig
+
+__all__ = ["observer_block", "observer_initial_state"]
+
+
+def _rates(z0, z1, z2, omega_e, fu, params):
+    lam0, lam1, lam2, L = params["lambda0"], params["lambda1"], params["lambda2"], params["L"]
+    v0 = -lam0 * L ** (1 / 3) * sig(z0 - omega_e, 2 / 3) + z1
+    v1 = -lam1 * L**0.5 * sig(z1 - v0, 0.5) + z2
+    return v0 + fu, v1, -lam2 * L * np.sign(z2 - v1)
+
+
+def observer_block(m=6, lambda0=3.0, lambda1=1.5, lambda2=1.1, L=0.1, z_init=0.0,
+                   name="observer"):  # fmt: skip
+    """Disturbance observer block of eq. (8).
+
+    Parameters
+    ----------
+    m : int
+        Number of joints.
+    lambda0, lambda1, lambda2 : float
+        Observer coefficients (SPEC §2: 3, 1.5, 1.1), > 0.
+    L : float
+        Bound on ``|dd d/dt²|`` (paper: 0.1), > 0.
+    z_init : float or array_like of 3m
+        Initial state ``z(0) = (z0, z1, z2)``; read by `observer_initial_state`.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        Inputs ``dtheta[i], dtheta_d[i], Fu[i]``; states and outputs
+        ``z0[i], d_hat[i], z2[i]`` (``d_hat = z1``).
+
+    Examples
+    --------
+    A constant disturbance is recovered after a finite time:
+
+    >>> import numpy as np
+    >>> from scipy.integrate import solve_ivp
+    >>> obs = observer_block(m=1)
+    >>> d = 0.2  # the true system: d omega_e/dt = Fu + d with Fu = 0
+    >>> def rhs(t, x):
+    ...     return np.r_[d, obs.dynamics(t, x[1:], [x[0], 0.0, 0.0])]
+    >>> sol = solve_ivp(rhs, (0, 40), np.zeros(4), max_step=0.01)
+    >>> round(float(sol.y[2, -1]), 3)
+    0.2
+    """
+    params = {"lambda0": lambda0, "lambda1": lambda1, "lambda2": lambda2, "L": L}
+    check_params(params)
+    z_init = np.broadcast_to(np.asarray(z_init, dtype=float), (3 * m,)).copy()
+
+    def dynamics(t, x, u, params):
+        omega_e = u[:m] - u[m : 2 * m]
+        return np.concatenate(_rates(x[:m], x[m : 2 * m], x[2 * m :], omega_e, u[2 * m :], params))
+
+    state = labels("z0", m) + labels("d_hat", m) + labels("z2", m)
+    return ct.nlsys(
+        dynamics, None, name=name, params={**params, "z_init": z_init},
+        inputs=labels("dtheta", m) + labels("dtheta_d", m) + labels("Fu", m),
+        states=state, outputs=state,
+    )  # fmt: skip
+
+
+def observer_initial_state(observer):
+    """``z(0)`` of an observer block, from its ``z_init`` parameter."""
+    return np.array(observer.params["z_init"], dtype=float)

@@ -1,0 +1,66 @@
+"""Rules for the block parameters, declared once and checked by every block.
+
+Blocks keep their tunable values in python-control ``params`` (merged into one
+dict by ``ct.interconnect``), so every name is unique across the blocks of a
+loop. `check_params` raises a `ValueError` that names the parameter and its
+allowed range; the factories call it, and so does `fismc.systems.simulate`
+for the values a user passes at run time.
+"""
+
+import numpy as np
+
+__all__ = ["RULES", "check_params", "joint_vector"]
+
+
+def _open(low, high):
+    return lambda v: np.all((v > low) & (v < high))
+
+
+#: name -> (test on the array value, allowed range as text)
+RULES = {
+    "C1": (lambda v: np.all(v > 0), "> 0"),
+    "C2": (lambda v: np.all(v > 0), "> 0"),
+    "Kp": (lambda v: np.all(v > 0), "> 0"),
+    "Kw": (lambda v: np.all(v > 0), "> 0"),
+    "eps": (lambda v: np.all(v > 0), "> 0"),
+    "sigma": (lambda v: np.all(v > 0), "> 0"),
+    "alpha2": (_open(0.0, 1.0), "in (0, 1)"),
+    "varpi2": (_open(1.0, 2.0), "in (1, 2)"),
+    "lambda0": (lambda v: np.all(v > 0), "> 0"),
+    "lambda1": (lambda v: np.all(v > 0), "> 0"),
+    "lambda2": (lambda v: np.all(v > 0), "> 0"),
+    "L": (lambda v: np.all(v > 0), "> 0"),
+    "delta": (lambda v: np.all(v > -1), "> -1"),
+}
+
+
+def check_params(params):
+    """Raise `ValueError` for any known parameter outside its range (or NaN).
+
+    Examples
+    --------
+    >>> check_params({"alpha2": 1.2})
+    Traceback (most recent call last):
+    ...
+    ValueError: alpha2 must be in (0, 1), got [1.2]
+    """
+    for name, value in params.items():
+        if name not in RULES:
+            continue
+        arr = np.atleast_1d(np.asarray(value, dtype=float))
+        test, allowed = RULES[name]
+        if not np.all(np.isfinite(arr)) or not test(arr):
+            raise ValueError(f"{name} must be {allowed}, got {arr}")
+
+
+def joint_vector(name, value, m):
+    """Broadcast a scalar or length-m gain to a float vector of length m."""
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim == 2 and arr.shape == (m, m):  # a diagonal gain matrix
+        if np.any(arr != np.diag(np.diag(arr))):
+            raise ValueError(f"{name} must be diagonal (paper: diag[...]), got {arr}")
+        arr = np.diag(arr)
+    arr = np.broadcast_to(arr, (m,)) if arr.ndim == 0 else arr.reshape(-1)
+    if arr.shape != (m,):
+        raise ValueError(f"{name} must be a scalar or have {m} entries, got shape {arr.shape}")
+    return np.array(arr, dtype=float)

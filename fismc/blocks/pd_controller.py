@@ -1,0 +1,39 @@
+"""DO-PD controller of case 3, eq. (16): ``U = -C2 omega_e - C1 theta_e - d_hat - F_omega``."""
+
+import numpy as np
+
+from .controller_io import controller_system, gains, nominal, split_inputs
+
+__all__ = ["pd_block"]
+
+
+def pd_block(arm, C1=4.0, C2=4.0, name="controller"):
+    """DO-PD block (eq. 16), static; C1 = C2 = 4 as in case 3.
+
+    Parameters
+    ----------
+    arm : Manipulator
+    C1, C2 : float or array_like of m
+        Diagonal gains, > 0.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        Outputs ``tau[i], Fu[i]``.
+
+    Examples
+    --------
+    >>> from fismc.manipulator import Manipulator, paper_arm
+    >>> pd_block(Manipulator(paper_arm())).nstates
+    0
+    """
+    m = arm.m
+    params = gains(m, C1=C1, C2=C2)
+
+    def output(t, x, u, p):
+        inp = split_inputs(u, m)
+        M0, F = nominal(arm, inp)
+        U = -p["C2"] * inp.omega_e - p["C1"] * inp.theta_e - inp.d_hat - F
+        return np.concatenate((M0 @ U, F + U))
+
+    return controller_system(arm, name, None, output, (), (), params)

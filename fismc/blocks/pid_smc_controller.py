@@ -1,0 +1,63 @@
+"""DO-PID-SMC controller of case 4, eqs. (17)-(18).
+
+.. math::
+
+    s = \\omega_e + C_2 \\theta_e + C_1 \\int_0^t \\theta_e \\, dt, \\qquad
+    U = -C_2 \\omega_e - C_1 \\theta_e - \\hat d - F_\\omega - \\sigma \\, \\mathrm{sat}(s)
+
+with ``sat`` of eq. (15) and ``sigma = max_i(k_wi k_pi) = 0.5`` (SPEC §2).
+"""
+
+import numpy as np
+
+from .controller_io import controller_system, gains, nominal, split_inputs
+from .switching import sat
+
+__all__ = ["pid_smc_block"]
+
+
+def pid_smc_block(arm, C1=4.0, C2=4.0, sigma=0.5, eps=0.3, continuous_sat=False,
+                  name="controller"):  # fmt: skip
+    """DO-PID-SMC block (eqs. 17-18).
+
+    Parameters
+    ----------
+    arm : Manipulator
+    C1, C2 : float or array_like of m
+        Diagonal gains, > 0.
+    sigma : float or array_like
+        Switching gain, > 0 (case 4: 0.5).
+    eps : float or array_like
+        Boundary layer of `sat`, > 0.
+    continuous_sat : bool
+        Continuous variant of `sat` (SPEC §1).
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        State ``integral[i] = int theta_e dt``; outputs ``tau[i], Fu[i], s[i], integral[i]``.
+
+    Examples
+    --------
+    >>> from fismc.manipulator import Manipulator, paper_arm
+    >>> pid_smc_block(Manipulator(paper_arm())).state_labels[0]
+    'integral[0]'
+    """
+    m = arm.m
+    params = gains(m, C1=C1, C2=C2, sigma=sigma, eps=eps)
+    params["continuous_sat"] = bool(continuous_sat)
+
+    def dynamics(t, x, u, p):
+        return split_inputs(u, m).theta_e
+
+    def output(t, x, u, p):
+        inp = split_inputs(u, m)
+        s = inp.omega_e + p["C2"] * inp.theta_e + p["C1"] * x
+        M0, F = nominal(arm, inp)
+        U = (
+            -p["C2"] * inp.omega_e - p["C1"] * inp.theta_e - inp.d_hat - F
+            - p["sigma"] * sat(s, p["eps"], p["continuous_sat"])
+        )  # fmt: skip
+        return np.concatenate((M0 @ U, F + U, s, x))
+
+    return controller_system(arm, name, dynamics, output, ("integral",), ("s", "integral"), params)

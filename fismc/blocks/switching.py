@@ -1,0 +1,39 @@
+"""Power and switching functions of the control laws (SPEC §1, eq. 15)."""
+
+import numpy as np
+
+__all__ = ["sig", "sat", "sat_power"]
+
+
+def sig(x, p):
+    """``[x^p] = sign(x) |x|^p``, element-wise (the paper's bracket notation)."""
+    return np.sign(x) * np.abs(x) ** p
+
+
+def sat(s, eps, continuous=False):
+    """Saturation of eq. (15): ``tanh(s)`` where ``|s| < eps``, ``sign(s)`` elsewhere.
+
+    Parameters
+    ----------
+    s, eps : array_like
+        Sliding variable and boundary-layer width (``eps > 0``), broadcast.
+    continuous : bool
+        Use ``tanh(s) / tanh(eps)`` inside the layer instead, which is
+        continuous at ``|s| = eps``. The paper's discontinuous form is the
+        default (SPEC §1).
+
+    Examples
+    --------
+    >>> sat([0.1, 0.3, -2.0], 0.3)
+    array([ 0.09966799,  1.        , -1.        ])
+    """
+    s = np.asarray(s, dtype=float)
+    inner = np.tanh(s)
+    if continuous:
+        inner = inner / np.tanh(eps)
+    return np.where(np.abs(s) < eps, inner, np.sign(s))
+
+
+def sat_power(s, p, eps, continuous=False):
+    """``[s^p]`` with ``sign`` replaced by `sat`: ``|s|^p sat(s)`` (SPEC §1)."""
+    return np.abs(s) ** p * sat(s, eps, continuous)

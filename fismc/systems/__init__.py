@@ -1,0 +1,12 @@
+"""Wiring and simulation: the closed loop of Fig. 2, the paper's cases, solvers."""
+
+from .cases import CASES, Case, case
+from .closed_loop import OUTPUT_SIGNALS, closed_loop, no_observer_block
+from .discretize import discretize
+from .evaluation import Evaluator
+from .simulate import METHODS, SimulationError, SolverOptions, simulate
+
+__all__ = [
+    "closed_loop", "no_observer_block", "OUTPUT_SIGNALS", "case", "Case", "CASES", "simulate",
+    "SolverOptions", "SimulationError", "METHODS", "discretize", "Evaluator",
+]  # fmt: skip

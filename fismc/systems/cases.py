@@ -1,0 +1,121 @@
+"""The paper's five cases (SPEC §5) as ready-to-simulate closed loops."""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import blocks
+from ..manipulator import Manipulator, paper_arm
+from .closed_loop import closed_loop
+
+__all__ = ["Case", "case", "CASES"]
+
+#: case -> (controller, with observer, delta, disturbance set) of SPEC §5.
+CASES = {
+    1: ("fismc", True, 0.0, "A"),
+    2: ("fismc", False, 0.0, "A"),
+    3: ("pd", True, 0.1, "B"),
+    4: ("pid_smc", True, 0.1, "B"),
+    5: ("fismc", True, 0.1, "B"),
+}
+
+CONTROLLER_NAMES = {
+    "fismc": "FISMC",
+    "pd": "DO-PD",
+    "pid_smc": "DO-PID-SMC",
+}
+
+
+@dataclass(frozen=True)
+class Case:
+    """A closed loop with its initial state and horizon.
+
+    Attributes
+    ----------
+    number : int
+    system : control.InterconnectedSystem
+    x0 : ndarray
+        ``theta(0) = theta_d(0)``, ``dtheta(0) = 0`` (SPEC §4), controller and
+        observer states from their blocks.
+    T : float
+        Horizon, s.
+    title : str
+    """
+
+    number: int
+    system: object
+    x0: np.ndarray
+    T: float
+    title: str
+
+
+def _controller(kind, arm, number):
+    if kind == "fismc":
+        return blocks.fismc_block(arm, **blocks.TABLE2[1 if number in (1, 2) else 5])
+    if kind == "pd":
+        return blocks.pd_block(arm, C1=4.0, C2=4.0)
+    # sigma = max_i(k_wi k_pi) of case 5 (SPEC §2)
+    gains = blocks.TABLE2[5]
+    return blocks.pid_smc_block(arm, C1=4.0, C2=4.0, sigma=gains["Kw"] * gains["Kp"], eps=0.3)
+
+
+def case(number, arm=None, T=300.0):
+    """The paper's case ``number`` (1-5) of SPEC §5.
+
+    Parameters
+    ----------
+    number : int
+        1: FISMC + DO, set A; 2: FISMC without DO; 3: DO-PD; 4: DO-PID-SMC;
+        5: FISMC + DO; cases 3-5 with delta = 0.1 and set B.
+    arm : Manipulator, optional
+        The paper's arm by default.
+    T : float
+        Horizon, s (300 s in the paper).
+
+    Returns
+    -------
+    Case
+
+    Examples
+    --------
+    >>> c = case(5)
+    >>> c.system.nstates, c.T, c.title
+    (42, 300.0, 'Case 5: FISMC with DO, delta = 0.1, disturbance set B')
+    """
+    if number not in CASES:
+        raise ValueError(f"case number must be one of {sorted(CASES)}, got {number!r}")
+    kind, with_observer, delta, dist = CASES[number]
+    arm = Manipulator(paper_arm()) if arm is None else arm
+    reference = blocks.reference_block(arm, horizon=T)
+    observer = blocks.observer_block(arm.m) if with_observer else None
+    system = closed_loop(
+        reference=reference,
+        plant=blocks.plant_block(arm, delta=delta),
+        controller=_controller(kind, arm, number),
+        end_effector=blocks.end_effector_block(arm),
+        disturbance=blocks.disturbance_block(dist, arm.m),
+        current=blocks.current_block(),
+        observer=observer,
+        name=f"case{number}",
+    )
+    x0 = initial_state(system, reference)
+    title = (
+        f"Case {number}: {CONTROLLER_NAMES[kind]} {'with' if with_observer else 'without'} DO, "
+        f"delta = {delta:g}, disturbance set {dist}"
+    )
+    return Case(number, system, x0, float(T), title)
+
+
+def initial_state(system, reference):
+    """SPEC §4: ``theta(0) = theta_d(0)``, ``dtheta(0) = 0``; other states from the blocks."""
+    x0 = np.zeros(system.nstates)
+    y_ref = reference.output(0.0, [], [])
+    m = (reference.noutputs - 3) // 3
+    offset = 0
+    for sub in system.syslist:
+        if sub.name == "plant":
+            x0[offset : offset + m] = y_ref[:m]
+        elif sub.name == "observer" and "z_init" in sub.params:
+            x0[offset : offset + sub.nstates] = blocks.observer_initial_state(sub)
+        offset += sub.nstates
+    return x0

@@ -1,0 +1,69 @@
+"""Discrete-time versions of continuous python-control systems (fixed-step maps)."""
+
+import control as ct
+import numpy as np
+
+from .evaluation import Evaluator
+
+__all__ = ["discretize"]
+
+
+def discretize(sys, dt, method="rk4"):
+    """Turn a continuous system into a python-control discrete-time system.
+
+    The state map is one RK4 (or Euler) step of length ``dt`` with the input
+    held over the step (zero-order hold); the output map is the system's own.
+
+    Parameters
+    ----------
+    sys : control.NonlinearIOSystem or InterconnectedSystem
+        Continuous-time system.
+    dt : float
+        Sample period, s, > 0.
+    method : {"rk4", "euler"}
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        Discrete-time (``dt``), with the same signals and parameters.
+
+    Examples
+    --------
+    >>> import control as ct, numpy as np
+    >>> lag = ct.nlsys(lambda t, x, u, p: -x + u, None, inputs=1, states=1, outputs=1)
+    >>> d = discretize(lag, 0.1)
+    >>> resp = ct.input_output_response(d, np.arange(0, 5.05, 0.1), 1.0, [0.0])
+    >>> round(float(resp.outputs[-1]), 4)
+    0.9933
+    """
+    if not dt > 0:
+        raise ValueError(f"dt must be > 0, got {dt}")
+    if method not in ("rk4", "euler"):
+        raise ValueError(f"method must be 'rk4' or 'euler', got {method!r}")
+    if not sys.isctime():
+        raise ValueError(f"{sys.name} is not a continuous-time system")
+    ev = Evaluator(sys)
+
+    def f(t, x, u):
+        return ev.evaluate(t, x, u)[0]
+
+    def update(t, x, u, params):
+        ev.set_params(params)
+        x = np.asarray(x, dtype=float)
+        u = np.asarray(u, dtype=float)
+        k1 = f(t, x, u)
+        if method == "euler":
+            return x + dt * k1
+        k2 = f(t + dt / 2, x + dt / 2 * k1, u)
+        k3 = f(t + dt / 2, x + dt / 2 * k2, u)
+        k4 = f(t + dt, x + dt * k3, u)
+        return x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+    def output(t, x, u, params):
+        ev.set_params(params)
+        return ev.evaluate(t, np.asarray(x, float), np.asarray(u, float), with_outputs=True)[1]
+
+    return ct.nlsys(
+        update, output, dt=dt, name=f"{sys.name}_d", params=dict(sys.params),
+        inputs=sys.input_labels, outputs=sys.output_labels, states=sys.state_labels,
+    )  # fmt: skip
