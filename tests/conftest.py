@@ -32,3 +32,24 @@ def second():
 @pytest.fixture
 def rng():
     return np.random.default_rng(20261212)
+
+
+@pytest.fixture(scope="session")
+def case_response():
+    """``case_response(n)``: the paper's case n simulated once at the default setting."""
+    from fismc.systems import case, simulate
+
+    cache = {}
+
+    def get(number):
+        if number not in cache:
+            cache[number] = simulate(case(number))
+        return cache[number]
+
+    return get
+
+
+def signal(response, name):
+    """Rows of ``response.outputs`` whose labels are ``name[0], name[1], ...``."""
+    rows = [i for i, lbl in enumerate(response.output_labels) if lbl.partition("[")[0] == name]
+    return response.outputs[rows]

@@ -59,8 +59,9 @@ def nominal(arm, inp):
 
 def gains(m, **values):
     """Check the gains (named `ValueError` on bad ones) and broadcast each to m entries."""
-    check_params(values)
-    return {name: joint_vector(name, value, m) for name, value in values.items()}
+    vectors = {name: joint_vector(name, value, m) for name, value in values.items()}
+    check_params(vectors)
+    return vectors
 
 
 def controller_system(arm, name, dynamics, output, states, outputs, params):

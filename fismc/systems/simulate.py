@@ -41,7 +41,7 @@ class SolverOptions:
     """
 
     method: str = "rk4"
-    dt: float = 0.01
+    dt: float = 0.05
     t_out: float = 0.1
     bound: float = 1e6
     ivp_method: str = "RK45"

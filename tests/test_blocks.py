@@ -1,0 +1,248 @@
+"""Each block of Fig. 2 alone, through ``dynamics`` and ``output`` on hand-made inputs."""
+
+import control as ct
+import numpy as np
+import pytest
+
+from fismc import blocks
+from fismc.blocks import PathPoint, sat, sat_power, sig
+from fismc.manipulator import THETA0_PAPER, Manipulator, paper_arm
+from fismc.systems import simulate
+
+CURRENT = np.array([0.1, 0.0, 0.0, 0.01, 0.0, 0.0])
+
+
+# -- switching functions (SPEC §1) -------------------------------------------------------
+def test_sig_on_edge_values():
+    np.testing.assert_allclose(sig(np.array([-8.0, 0.0, 8.0]), 1 / 3), [-2.0, 0.0, 2.0])
+    assert sig(0.0, 0.5) == 0.0
+
+
+def test_sat_inside_at_and_outside_the_boundary_layer():
+    eps = 0.3
+    np.testing.assert_allclose(sat([0.0, 0.1, -0.1], eps), np.tanh([0.0, 0.1, -0.1]))
+    np.testing.assert_array_equal(sat([eps, -eps, 2.0, -5.0], eps), [1.0, -1.0, 1.0, -1.0])
+    just_inside = np.nextafter(eps, 0.0)
+    assert sat(just_inside, eps) == pytest.approx(np.tanh(0.3))  # 0.291: the jump of eq. (15)
+
+
+def test_continuous_sat_is_continuous_at_eps():
+    eps = 0.3
+    inside = sat(np.nextafter(eps, 0.0), eps, continuous=True)
+    assert inside == pytest.approx(1.0, abs=1e-12)
+    assert sat(eps, eps, continuous=True) == 1.0
+
+
+def test_sat_power_uses_sat_for_the_sign():
+    assert sat_power(-0.8, 2 / 3, 0.3) == pytest.approx(-(0.8 ** (2 / 3)))
+    assert sat_power(0.1, 1 / 3, 0.3) == pytest.approx(0.1 ** (1 / 3) * np.tanh(0.1))
+
+
+# -- reference -----------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def reference(paper):
+    return blocks.reference_block(paper, horizon=40.0)
+
+
+@pytest.mark.parametrize("t", [0.0, 3.1234567, 17.77, 39.99])
+def test_reference_is_exact_between_grid_points(reference, paper, t):
+    y = reference.output(t, [], [])
+    T = paper.fk(y[:6])
+    np.testing.assert_allclose(T[:3, 3], y[18:21], atol=1e-8)
+    np.testing.assert_allclose(T[:3, :3], np.eye(3), atol=1e-8)
+    np.testing.assert_allclose(y[18:21], blocks.circle_path()(t).position)
+
+
+def test_reference_derivatives_are_consistent(reference):
+    t, h = 12.345, 1e-4
+    y, yp, ym = (reference.output(s, [], []) for s in (t, t + h, t - h))
+    np.testing.assert_allclose(y[6:12], (yp[:6] - ym[:6]) / (2 * h), atol=1e-9)
+    np.testing.assert_allclose(y[12:18], (yp[6:12] - ym[6:12]) / (2 * h), atol=1e-9)
+
+
+def test_reference_follows_a_user_path_with_orientation(paper):
+    def path(t):  # straight line, rotating slowly about z
+        angle = 0.01 * t
+        c, s = np.cos(angle), np.sin(angle)
+        return PathPoint(
+            position=np.array([10.72 - 0.01 * t, 0.02 * t, 1.0]),
+            velocity=np.array([-0.01, 0.02, 0.0]),
+            acceleration=np.zeros(3),
+            rotation=np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]]),
+            angular_velocity=np.array([0, 0, 0.01]),
+        )
+
+    ref = blocks.reference_block(paper, path=path, horizon=20.0)
+    y = ref.output(13.3, [], [])
+    T = paper.fk(y[:6])
+    np.testing.assert_allclose(T[:3, 3], path(13.3).position, atol=1e-8)
+    np.testing.assert_allclose(T[:3, :3], path(13.3).rotation, atol=1e-8)
+    np.testing.assert_allclose(paper.jacobian(y[:6]) @ y[6:12], [-0.01, 0.02, 0, 0, 0, 0.01],
+                               atol=1e-10)  # fmt: skip
+
+
+# -- plant ---------------------------------------------------------------------------------
+def test_plant_feels_the_lumped_disturbance_it_is_given(paper, rng):
+    delta = 0.1
+    plant = blocks.plant_block(paper, delta=delta)
+    q, dq = THETA0_PAPER + 0.1 * rng.standard_normal(6), 0.1 * rng.standard_normal(6)
+    tau, d_tau = 1000 * rng.standard_normal(6), 0.1 * rng.standard_normal(6)
+    x, u = np.r_[q, dq], np.r_[tau, d_tau, CURRENT]
+    ddq = plant.dynamics(0.0, x, u)[6:]
+    t = paper.terms(q, dq, CURRENT[:3], CURRENT[3:])
+    # eq. (2) with Delta = delta * nominal: (1 + delta)(M0 ddq + H0) = tau + M0 d_tau
+    np.testing.assert_allclose((1 + delta) * (t.M @ ddq + t.H), tau + t.M @ d_tau, rtol=1e-9)
+    d = plant.output(0.0, x, u)[12:]
+    np.testing.assert_allclose(d, ddq - np.linalg.solve(t.M, tau - t.H), atol=1e-9)
+
+
+# -- observer ------------------------------------------------------------------------------
+def _observer_on_integrator(d_of_t):
+    """The observer on omega_e' = Fu + d with Fu = 0, in one python-control loop."""
+    truth = ct.nlsys(lambda t, x, u, p: d_of_t(t), lambda t, x, u, p: np.r_[x, d_of_t(t)],
+                     inputs=0, states=["w"], outputs=["dtheta[0]", "d[0]"], name="truth")  # fmt: skip
+    zero = ct.nlsys(None, lambda t, x, u, p: [0.0, 0.0], inputs=0,
+                    outputs=["dtheta_d[0]", "Fu[0]"], name="zero")  # fmt: skip
+    obs = blocks.observer_block(m=1)
+    return ct.interconnect([truth, zero, obs], inputs=0,
+                           outputs=["d[0]", "d_hat[0]", "z0[0]", "z2[0]"])  # fmt: skip
+
+
+def test_observer_reaches_a_constant_disturbance_in_finite_time():
+    loop = _observer_on_integrator(lambda t: np.array([0.2]))
+    r = simulate(loop, 30.0, dt=0.001)
+    err = np.abs(r.outputs[1] - r.outputs[0])
+    assert err[r.time <= 2.0].max() > 0.05  # it starts far off ...
+    converged = r.time[np.flatnonzero(err > 1e-6)[-1] + 1]
+    assert converged < 25.0  # ... and is exact (to the step) after a finite time
+    assert err[r.time >= 25.0].max() < 1e-6
+
+
+def test_observer_tracks_a_slow_sinusoid():
+    loop = _observer_on_integrator(lambda t: np.array([0.1 * np.sin(0.2 * t)]))
+    r = simulate(loop, 60.0, dt=0.001)
+    late = r.time >= 30.0
+    assert np.abs(r.outputs[1] - r.outputs[0])[late].max() < 1e-4
+    np.testing.assert_allclose(r.outputs[3][late], 0.02 * np.cos(0.2 * r.time[late]), atol=1e-3)
+
+
+# -- controllers ---------------------------------------------------------------------------
+def _controller_inputs(paper, rng):
+    q_d = THETA0_PAPER + 0.05 * rng.standard_normal(6)
+    parts = dict(
+        theta_d=q_d, dtheta_d=0.01 * rng.standard_normal(6), ddtheta_d=0.001 * rng.standard_normal(6),
+        theta=q_d + 0.02 * rng.standard_normal(6), dtheta=0.01 * rng.standard_normal(6),
+        d_hat=0.05 * rng.standard_normal(6),
+    )  # fmt: skip
+    u = np.concatenate([*parts.values(), CURRENT])
+    t = paper.terms(parts["theta"], parts["dtheta"], CURRENT[:3], CURRENT[3:])
+    F = -np.linalg.solve(t.M, t.H) - parts["ddtheta_d"]
+    return parts, u, t.M, F
+
+
+def test_fismc_law_by_hand(paper, rng):
+    gains = blocks.TABLE2[5]
+    ctrl = blocks.fismc_block(paper, **gains)
+    p, u, M0, F = _controller_inputs(paper, rng)
+    x = np.r_[0.01 * rng.standard_normal(6), 0.02 * rng.standard_normal(6)]
+    th, om = p["theta"] - p["theta_d"], p["dtheta"] - p["dtheta_d"]
+    a2, v2 = 7 / 8, 9 / 8
+    a1, v1 = a2 / (2 - a2), v2 / (2 - v2)
+    rate = 4 * (sig(om, a2) + sig(om, v2)) + 4 * (sig(th, a1) + sig(th, v1))
+    s = om + x[:6]
+    U = -rate - p["d_hat"] - F - 10 * np.abs(s) ** (2 / 3) * sat(s, 0.3) + x[6:]
+    y = ctrl.output(0.0, x, u)
+    np.testing.assert_allclose(y[:6], M0 @ U, rtol=1e-10)
+    np.testing.assert_allclose(y[6:12], F + U, rtol=1e-10)
+    np.testing.assert_allclose(y[12:18], s)
+    dx = ctrl.dynamics(0.0, x, u)
+    np.testing.assert_allclose(dx[:6], rate)
+    np.testing.assert_allclose(dx[6:], -0.05 * np.abs(s) ** (1 / 3) * sat(s, 0.3))
+
+
+def test_pd_law_by_hand(paper, rng):
+    p, u, M0, F = _controller_inputs(paper, rng)
+    U = -4 * (p["dtheta"] - p["dtheta_d"]) - 4 * (p["theta"] - p["theta_d"]) - p["d_hat"] - F
+    np.testing.assert_allclose(blocks.pd_block(paper).output(0.0, [], u)[:6], M0 @ U, rtol=1e-10)
+
+
+def test_pid_smc_law_by_hand(paper, rng):
+    p, u, M0, F = _controller_inputs(paper, rng)
+    x = 0.01 * rng.standard_normal(6)
+    th, om = p["theta"] - p["theta_d"], p["dtheta"] - p["dtheta_d"]
+    s = om + 4 * th + 4 * x
+    U = -4 * om - 4 * th - p["d_hat"] - F - 0.5 * sat(s, 0.3)
+    ctrl = blocks.pid_smc_block(paper)
+    y = ctrl.output(0.0, x, u)
+    np.testing.assert_allclose(y[:6], M0 @ U, rtol=1e-10)
+    np.testing.assert_allclose(y[12:18], s)
+    np.testing.assert_allclose(ctrl.dynamics(0.0, x, u), th)
+
+
+def test_computed_torque_when_on_the_reference(paper):
+    """With zero errors and d_hat = 0 every law gives tau = M0 ddtheta_d + H0."""
+    q, ddq_d = THETA0_PAPER, np.full(6, 0.01)
+    u = np.concatenate([q, np.zeros(6), ddq_d, q, np.zeros(6), np.zeros(6), CURRENT])
+    t = paper.terms(q, np.zeros(6), CURRENT[:3], CURRENT[3:])
+    expected = t.M @ ddq_d + t.H
+    for ctrl in (blocks.fismc_block(paper), blocks.pd_block(paper), blocks.pid_smc_block(paper)):
+        x = np.zeros(ctrl.nstates)
+        np.testing.assert_allclose(ctrl.output(0.0, x, u)[:6], expected, rtol=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("factory", "gain", "value"),
+    [
+        ("fismc_block", "C1", 0.0), ("fismc_block", "C2", -1.0), ("fismc_block", "Kp", 0.0),
+        ("fismc_block", "Kw", -0.1), ("fismc_block", "alpha2", 1.0), ("fismc_block", "alpha2", 0.0),
+        ("fismc_block", "varpi2", 2.0), ("fismc_block", "varpi2", 1.0), ("fismc_block", "eps", 0.0),
+        ("pd_block", "C1", 0.0), ("pid_smc_block", "C2", 0.0), ("pid_smc_block", "sigma", -1.0),
+        ("pid_smc_block", "eps", -0.3),
+    ],
+)  # fmt: skip
+def test_bad_gains_name_the_parameter(paper, factory, gain, value):
+    with pytest.raises(ValueError, match=gain):
+        getattr(blocks, factory)(paper, **{gain: value})
+
+
+@pytest.mark.parametrize("name", ["L", "lambda0", "lambda2"])
+def test_bad_observer_parameters(name):
+    with pytest.raises(ValueError, match=name):
+        blocks.observer_block(**{name: 0.0})
+
+
+def test_gains_accept_vectors_and_diagonal_matrices(paper):
+    ctrl = blocks.fismc_block(paper, Kp=np.diag([1.0, 2, 3, 4, 5, 6]), C1=[1, 2, 3, 4, 5, 6])
+    np.testing.assert_array_equal(ctrl.params["Kp"], [1, 2, 3, 4, 5, 6])
+    with pytest.raises(ValueError, match="Kp must have 6 entries|Kp must be a scalar"):
+        blocks.fismc_block(paper, Kp=[1.0, 2.0])
+
+
+# -- disturbance, current, end effector ----------------------------------------------------
+def test_disturbance_windows():
+    a = blocks.disturbance_block("A")
+    assert not a.output(49.9, [], []).any() and not a.output(150.1, [], []).any()
+    np.testing.assert_allclose(a.output(100.0, [], []), blocks.set_a(100.0))
+    b = blocks.disturbance_block("B")
+    np.testing.assert_allclose(b.output(0.0, [], []), [0, 0.1, 0, 0.5, 0, 1.0])
+
+
+def test_disturbance_rejects_bad_input():
+    with pytest.raises(ValueError, match="disturbance must be one of"):
+        blocks.disturbance_block("C")
+    with pytest.raises(ValueError, match="must return 6 values"):
+        blocks.disturbance_block(lambda t: np.zeros(3))
+
+
+def test_end_effector_block_matches_fk(paper, rng):
+    q = rng.uniform(-1, 1, 6)
+    np.testing.assert_allclose(
+        blocks.end_effector_block(paper).output(0, [], q), paper.fk(q)[:3, 3]
+    )
+
+
+def test_blocks_work_for_another_number_of_joints(second):
+    ctrl = blocks.fismc_block(second)
+    plant = blocks.plant_block(second)
+    assert ctrl.ninputs == 6 * 4 + 6 and plant.nstates == 8
+    assert Manipulator(paper_arm()).m == 6
