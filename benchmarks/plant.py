@@ -42,8 +42,10 @@ def main():
 
     ours = best_of(lambda: arm.mass_and_bias(q, dq, u_f, a_f))
     pino = best_of(lambda: (pin.crba(model, data, q), pin.nonLinearEffects(model, data, q, dq)))
-    print(f"fismc M, H (rigid + buoyancy + hydro, {arm.bodies.pt_w.size} strip points): "
-          f"{ours * 1e6:7.2f} us")  # fmt: skip
+    print(
+        f"fismc M, H (rigid + buoyancy + hydro, {arm.bodies.pt_w.size} strip points): "
+        f"{ours * 1e6:7.2f} us"
+    )
     print(f"pinocchio crba + nonLinearEffects (rigid only):        {pino * 1e6:7.2f} us")
     print(f"ratio fismc / pinocchio: {ours / pino:.2f}  (target <= 10)")
 

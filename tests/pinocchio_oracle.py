@@ -39,9 +39,13 @@ def build(params):
             a_next, d_next, al_next = params.a[i + 1], params.d[i + 1], params.alpha[i + 1]
             if a_next:
                 body += _tube(
-                    per_metre * abs(a_next), r_out, r_in, abs(a_next), [1, 0, 0],
+                    per_metre * abs(a_next),
+                    r_out,
+                    r_in,
+                    abs(a_next),
+                    [1, 0, 0],
                     [a_next / 2, 0, 0],
-                )  # fmt: skip
+                )
             if d_next:
                 z_next = np.array([0.0, -np.sin(al_next), np.cos(al_next)])
                 centre = np.array([a_next, 0, 0]) + z_next * d_next / 2

@@ -77,8 +77,9 @@ def test_reference_follows_a_user_path_with_orientation(paper):
     T = paper.fk(y[:6])
     np.testing.assert_allclose(T[:3, 3], path(13.3).position, atol=1e-8)
     np.testing.assert_allclose(T[:3, :3], path(13.3).rotation, atol=1e-8)
-    np.testing.assert_allclose(paper.jacobian(y[:6]) @ y[6:12], [-0.01, 0.02, 0, 0, 0, 0.01],
-                               atol=1e-10)  # fmt: skip
+    np.testing.assert_allclose(
+        paper.jacobian(y[:6]) @ y[6:12], [-0.01, 0.02, 0, 0, 0, 0.01], atol=1e-10
+    )
 
 
 # -- plant ---------------------------------------------------------------------------------
@@ -99,13 +100,21 @@ def test_plant_feels_the_lumped_disturbance_it_is_given(paper, rng):
 # -- observer ------------------------------------------------------------------------------
 def _observer_on_integrator(d_of_t):
     """The observer on omega_e' = Fu + d with Fu = 0, in one python-control loop."""
-    truth = ct.nlsys(lambda t, x, u, p: d_of_t(t), lambda t, x, u, p: np.r_[x, d_of_t(t)],
-                     inputs=0, states=["w"], outputs=["dtheta[0]", "d[0]"], name="truth")  # fmt: skip
-    zero = ct.nlsys(None, lambda t, x, u, p: [0.0, 0.0], inputs=0,
-                    outputs=["dtheta_d[0]", "Fu[0]"], name="zero")  # fmt: skip
+    truth = ct.nlsys(
+        lambda t, x, u, p: d_of_t(t),
+        lambda t, x, u, p: np.r_[x, d_of_t(t)],
+        inputs=0,
+        states=["w"],
+        outputs=["dtheta[0]", "d[0]"],
+        name="truth",
+    )
+    zero = ct.nlsys(
+        None, lambda t, x, u, p: [0.0, 0.0], inputs=0, outputs=["dtheta_d[0]", "Fu[0]"], name="zero"
+    )
     obs = blocks.observer_block(m=1)
-    return ct.interconnect([truth, zero, obs], inputs=0,
-                           outputs=["d[0]", "d_hat[0]", "z0[0]", "z2[0]"])  # fmt: skip
+    return ct.interconnect(
+        [truth, zero, obs], inputs=0, outputs=["d[0]", "d_hat[0]", "z0[0]", "z2[0]"]
+    )
 
 
 def test_observer_reaches_a_constant_disturbance_in_finite_time():
@@ -130,10 +139,13 @@ def test_observer_tracks_a_slow_sinusoid():
 def _controller_inputs(paper, rng):
     q_d = THETA0_PAPER + 0.05 * rng.standard_normal(6)
     parts = dict(
-        theta_d=q_d, dtheta_d=0.01 * rng.standard_normal(6), ddtheta_d=0.001 * rng.standard_normal(6),
-        theta=q_d + 0.02 * rng.standard_normal(6), dtheta=0.01 * rng.standard_normal(6),
+        theta_d=q_d,
+        dtheta_d=0.01 * rng.standard_normal(6),
+        ddtheta_d=0.001 * rng.standard_normal(6),
+        theta=q_d + 0.02 * rng.standard_normal(6),
+        dtheta=0.01 * rng.standard_normal(6),
         d_hat=0.05 * rng.standard_normal(6),
-    )  # fmt: skip
+    )
     u = np.concatenate([*parts.values(), CURRENT])
     t = paper.terms(parts["theta"], parts["dtheta"], CURRENT[:3], CURRENT[3:])
     F = -np.linalg.solve(t.M, t.H) - parts["ddtheta_d"]
@@ -193,13 +205,21 @@ def test_computed_torque_when_on_the_reference(paper):
 @pytest.mark.parametrize(
     ("factory", "gain", "value"),
     [
-        ("fismc_block", "C1", 0.0), ("fismc_block", "C2", -1.0), ("fismc_block", "Kp", 0.0),
-        ("fismc_block", "Kw", -0.1), ("fismc_block", "alpha2", 1.0), ("fismc_block", "alpha2", 0.0),
-        ("fismc_block", "varpi2", 2.0), ("fismc_block", "varpi2", 1.0), ("fismc_block", "eps", 0.0),
-        ("pd_block", "C1", 0.0), ("pid_smc_block", "C2", 0.0), ("pid_smc_block", "sigma", -1.0),
+        ("fismc_block", "C1", 0.0),
+        ("fismc_block", "C2", -1.0),
+        ("fismc_block", "Kp", 0.0),
+        ("fismc_block", "Kw", -0.1),
+        ("fismc_block", "alpha2", 1.0),
+        ("fismc_block", "alpha2", 0.0),
+        ("fismc_block", "varpi2", 2.0),
+        ("fismc_block", "varpi2", 1.0),
+        ("fismc_block", "eps", 0.0),
+        ("pd_block", "C1", 0.0),
+        ("pid_smc_block", "C2", 0.0),
+        ("pid_smc_block", "sigma", -1.0),
         ("pid_smc_block", "eps", -0.3),
     ],
-)  # fmt: skip
+)
 def test_bad_gains_name_the_parameter(paper, factory, gain, value):
     with pytest.raises(ValueError, match=gain):
         getattr(blocks, factory)(paper, **{gain: value})

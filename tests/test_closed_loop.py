@@ -22,8 +22,21 @@ def test_evaluator_matches_python_control_on_every_case(number, rng):
 
 def test_every_spec_signal_is_an_output():
     labels = {lbl.partition("[")[0] for lbl in case(2, T=10).system.output_labels}
-    spec = {"theta_d", "dtheta_d", "ddtheta_d", "theta", "dtheta", "tau", "d_hat", "d_tau",
-            "u_f", "a_f", "p", "d", "s"}  # fmt: skip
+    spec = {
+        "theta_d",
+        "dtheta_d",
+        "ddtheta_d",
+        "theta",
+        "dtheta",
+        "tau",
+        "d_hat",
+        "d_tau",
+        "u_f",
+        "a_f",
+        "p",
+        "d",
+        "s",
+    }
     assert spec <= labels
 
 

@@ -20,7 +20,7 @@ def one_link(alpha0=0.0, length=2.0, **changes):
             tool_length=length,
             tool_axis=[1.0, 0.0, 0.0],
             **changes,
-        )  # fmt: skip
+        )
     )
 
 

@@ -11,16 +11,24 @@ def pendulum():
     def f(t, x, u, p):
         return [x[1], -p["g"] * np.sin(x[0]) - 0.3 * x[1] + 0.2 * np.sin(t) + u[0]]
 
-    return ct.nlsys(f, None, states=["q", "dq"], inputs=["u"], outputs=["q", "dq"],
-                    params={"g": 9.81}, name="pendulum")  # fmt: skip
+    return ct.nlsys(
+        f,
+        None,
+        states=["q", "dq"],
+        inputs=["u"],
+        outputs=["q", "dq"],
+        params={"g": 9.81},
+        name="pendulum",
+    )
 
 
 def test_rk4_agrees_with_input_output_response_on_a_smooth_system():
     sys = pendulum()
     rk4 = simulate(sys, 10.0, x0=[1.0, 0.0], dt=0.001)
     ivp = simulate(sys, 10.0, x0=[1.0, 0.0], method="ivp", dt=0.01)
-    ref = ct.input_output_response(sys, rk4.time, 0.0, [1.0, 0.0],
-                                   solve_ivp_kwargs={"rtol": 1e-11, "atol": 1e-12})  # fmt: skip
+    ref = ct.input_output_response(
+        sys, rk4.time, 0.0, [1.0, 0.0], solve_ivp_kwargs={"rtol": 1e-11, "atol": 1e-12}
+    )
     np.testing.assert_allclose(rk4.outputs, ref.outputs, atol=1e-9)  # RK4: O(dt^4)
     np.testing.assert_allclose(ivp.outputs, ref.outputs, atol=1e-3)  # RK45 at its rtol
     assert isinstance(rk4, ct.TimeResponseData) and rk4.output_labels == ["q", "dq"]
@@ -29,8 +37,10 @@ def test_rk4_agrees_with_input_output_response_on_a_smooth_system():
 def test_euler_converges_at_first_order():
     sys = pendulum()
     exact = simulate(sys, 2.0, x0=[1.0, 0.0], dt=1e-4).outputs[0, -1]
-    errors = [abs(simulate(sys, 2.0, x0=[1.0, 0.0], method="euler", dt=dt).outputs[0, -1] - exact)
-              for dt in (0.01, 0.005)]  # fmt: skip
+    errors = [
+        abs(simulate(sys, 2.0, x0=[1.0, 0.0], method="euler", dt=dt).outputs[0, -1] - exact)
+        for dt in (0.01, 0.005)
+    ]
     assert errors[0] / errors[1] == pytest.approx(2.0, rel=0.1)
 
 
@@ -56,8 +66,9 @@ def test_discretize_rejects_a_bad_step():
 
 
 def test_divergence_stops_with_time_signal_and_partial_response():
-    unstable = ct.nlsys(lambda t, x, u, p: x, None, states=["x"], outputs=["x"], inputs=0,
-                        name="unstable")  # fmt: skip
+    unstable = ct.nlsys(
+        lambda t, x, u, p: x, None, states=["x"], outputs=["x"], inputs=0, name="unstable"
+    )
     with pytest.raises(SimulationError, match=r"diverged at t = 6\.9\d* s: state x") as info:
         simulate(unstable, 20.0, x0=[1.0], dt=0.01, bound=1e3)
     err = info.value

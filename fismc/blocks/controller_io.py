@@ -46,9 +46,15 @@ def split_inputs(u, m):
     """`ControllerInputs` from a controller's input vector."""
     k = 6 * m
     return ControllerInputs(
-        u[:m], u[m : 2 * m], u[2 * m : 3 * m], u[3 * m : 4 * m], u[4 * m : 5 * m],
-        u[5 * m : k], u[k : k + 3], u[k + 3 : k + 6],
-    )  # fmt: skip
+        u[:m],
+        u[m : 2 * m],
+        u[2 * m : 3 * m],
+        u[3 * m : 4 * m],
+        u[4 * m : 5 * m],
+        u[5 * m : k],
+        u[k : k + 3],
+        u[k + 3 : k + 6],
+    )
 
 
 def nominal(arm, inp):
@@ -71,6 +77,11 @@ def controller_system(arm, name, dynamics, output, states, outputs, params):
     out = labels("tau", m) + labels("Fu", m) + [lbl for sig in outputs for lbl in labels(sig, m)]
     st = [lbl for sig in states for lbl in labels(sig, m)] if states else None
     return ct.nlsys(
-        dynamics if states else None, output, name=name, params=params,
-        inputs=inputs, outputs=out, states=st,
-    )  # fmt: skip
+        dynamics if states else None,
+        output,
+        name=name,
+        params=params,
+        inputs=inputs,
+        outputs=out,
+        states=st,
+    )

@@ -15,18 +15,30 @@ __all__ = ["set_a", "set_b", "windowed", "DISTURBANCES", "disturbance_block", "c
 
 def set_a(t):
     """Disturbance set A of cases 1-2 (rad/s²), without its window."""
-    return np.array([
-        0.1 * np.sin(0.15 * t) + 0.03, 0.1 * np.cos(0.2 * t), 0.1 * np.sin(0.2 * t) + 0.01,
-        0.1 * np.cos(0.2 * t), 0.1 * np.sin(0.15 * t) + 0.02, 0.1 * np.cos(0.15 * t),
-    ])  # fmt: skip
+    return np.array(
+        [
+            0.1 * np.sin(0.15 * t) + 0.03,
+            0.1 * np.cos(0.2 * t),
+            0.1 * np.sin(0.2 * t) + 0.01,
+            0.1 * np.cos(0.2 * t),
+            0.1 * np.sin(0.15 * t) + 0.02,
+            0.1 * np.cos(0.15 * t),
+        ]
+    )
 
 
 def set_b(t):
     """Disturbance set B of cases 3-5 (rad/s²), without its window."""
-    return np.array([
-        0.8 * np.sin(0.15 * t), 0.1 * np.cos(0.2 * t), 0.1 * np.sin(0.2 * t),
-        0.5 * np.cos(0.2 * t), 0.1 * np.sin(0.2 * t), np.cos(0.15 * t),
-    ])  # fmt: skip
+    return np.array(
+        [
+            0.8 * np.sin(0.15 * t),
+            0.1 * np.cos(0.2 * t),
+            0.1 * np.sin(0.2 * t),
+            0.5 * np.cos(0.2 * t),
+            0.1 * np.sin(0.2 * t),
+            np.cos(0.15 * t),
+        ]
+    )
 
 
 def windowed(fn, start, stop):

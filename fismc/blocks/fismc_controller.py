@@ -35,8 +35,18 @@ def _surface_rate(theta_e, omega_e, p):
     )
 
 
-def fismc_block(arm, C1=4.0, C2=4.0, alpha2=7 / 8, varpi2=9 / 8, Kp=5.0, Kw=0.1, eps=0.3,
-                continuous_sat=False, name="controller"):  # fmt: skip
+def fismc_block(
+    arm,
+    C1=4.0,
+    C2=4.0,
+    alpha2=7 / 8,
+    varpi2=9 / 8,
+    Kp=5.0,
+    Kw=0.1,
+    eps=0.3,
+    continuous_sat=False,
+    name="controller",
+):
     """FISMC block (eqs. 4, 10, 15); Table 2 "Case 1" gains by default.
 
     Parameters
@@ -82,10 +92,14 @@ def fismc_block(arm, C1=4.0, C2=4.0, alpha2=7 / 8, varpi2=9 / 8, Kp=5.0, Kw=0.1,
         s = inp.omega_e + integral
         M0, F = nominal(arm, inp)
         U = (
-            -_surface_rate(inp.theta_e, inp.omega_e, p) - inp.d_hat - F
-            - p["Kp"] * sat_power(s, 2 / 3, p["eps"], p["continuous_sat"]) + w
-        )  # fmt: skip
+            -_surface_rate(inp.theta_e, inp.omega_e, p)
+            - inp.d_hat
+            - F
+            - p["Kp"] * sat_power(s, 2 / 3, p["eps"], p["continuous_sat"])
+            + w
+        )
         return np.concatenate((M0 @ U, F + U, s, w, integral))
 
-    return controller_system(arm, name, dynamics, output, ("integral", "w"),
-                             ("s", "w", "integral"), params)  # fmt: skip
+    return controller_system(
+        arm, name, dynamics, output, ("integral", "w"), ("s", "w", "integral"), params
+    )

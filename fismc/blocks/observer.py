@@ -30,8 +30,7 @@ def _rates(z0, z1, z2, omega_e, fu, params):
     return v0 + fu, v1, -lam2 * L * np.sign(z2 - v1)
 
 
-def observer_block(m=6, lambda0=3.0, lambda1=1.5, lambda2=1.1, L=0.1, z_init=0.0,
-                   name="observer"):  # fmt: skip
+def observer_block(m=6, lambda0=3.0, lambda1=1.5, lambda2=1.1, L=0.1, z_init=0.0, name="observer"):
     """Disturbance observer block of eq. (8).
 
     Parameters
@@ -75,10 +74,14 @@ def observer_block(m=6, lambda0=3.0, lambda1=1.5, lambda2=1.1, L=0.1, z_init=0.0
 
     state = labels("z0", m) + labels("d_hat", m) + labels("z2", m)
     return ct.nlsys(
-        dynamics, None, name=name, params={**params, "z_init": z_init},
+        dynamics,
+        None,
+        name=name,
+        params={**params, "z_init": z_init},
         inputs=labels("dtheta", m) + labels("dtheta_d", m) + labels("Fu", m),
-        states=state, outputs=state,
-    )  # fmt: skip
+        states=state,
+        outputs=state,
+    )
 
 
 def observer_initial_state(observer):

@@ -16,8 +16,7 @@ from .switching import sat
 __all__ = ["pid_smc_block"]
 
 
-def pid_smc_block(arm, C1=4.0, C2=4.0, sigma=0.5, eps=0.3, continuous_sat=False,
-                  name="controller"):  # fmt: skip
+def pid_smc_block(arm, C1=4.0, C2=4.0, sigma=0.5, eps=0.3, continuous_sat=False, name="controller"):
     """DO-PID-SMC block (eqs. 17-18).
 
     Parameters
@@ -55,9 +54,12 @@ def pid_smc_block(arm, C1=4.0, C2=4.0, sigma=0.5, eps=0.3, continuous_sat=False,
         s = inp.omega_e + p["C2"] * inp.theta_e + p["C1"] * x
         M0, F = nominal(arm, inp)
         U = (
-            -p["C2"] * inp.omega_e - p["C1"] * inp.theta_e - inp.d_hat - F
+            -p["C2"] * inp.omega_e
+            - p["C1"] * inp.theta_e
+            - inp.d_hat
+            - F
             - p["sigma"] * sat(s, p["eps"], p["continuous_sat"])
-        )  # fmt: skip
+        )
         return np.concatenate((M0 @ U, F + U, s, x))
 
     return controller_system(arm, name, dynamics, output, ("integral",), ("s", "integral"), params)

@@ -66,8 +66,11 @@ def plant_block(arm, delta=0.0, name="plant"):
         return np.concatenate((q, dq, d))
 
     return ct.nlsys(
-        dynamics, output, name=name, params={"delta": float(delta)},
+        dynamics,
+        output,
+        name=name,
+        params={"delta": float(delta)},
         states=labels("theta", m) + labels("dtheta", m),
         inputs=labels("tau", m) + labels("d_tau", m) + labels("u_f", m) + labels("a_f", m),
         outputs=labels("theta", m) + labels("dtheta", m) + labels("d", m),
-    )  # fmt: skip
+    )

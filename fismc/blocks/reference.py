@@ -68,14 +68,22 @@ def circle_path(radius=10.0, centre=(0.72, 0.0, 1.0), omega=np.pi / 160):
 
 def _kernel(p, seed, pt, weights, tol):
     return joint_reference_kernel(
-        p.alpha, p.a, p.d, seed, pt.position, pt.rotation,
+        p.alpha,
+        p.a,
+        p.d,
+        seed,
+        pt.position,
+        pt.rotation,
         np.concatenate((pt.velocity, pt.angular_velocity)),
-        np.concatenate((pt.acceleration, pt.angular_acceleration)), weights, tol,
-    )  # fmt: skip
+        np.concatenate((pt.acceleration, pt.angular_acceleration)),
+        weights,
+        tol,
+    )
 
 
-def reference_block(arm, path=None, q_start=None, horizon=300.0, grid=0.25, tol=1e-12,
-                    name="reference"):  # fmt: skip
+def reference_block(
+    arm, path=None, q_start=None, horizon=300.0, grid=0.25, tol=1e-12, name="reference"
+):
     """Reference block: ``theta_d, dtheta_d, ddtheta_d`` and ``p_d`` from a path.
 
     Parameters
@@ -145,7 +153,12 @@ def reference_block(arm, path=None, q_start=None, horizon=300.0, grid=0.25, tol=
         return np.concatenate((q, dq, ddq, pt.position))
 
     return ct.nlsys(
-        None, output, name=name, inputs=0,
-        outputs=labels("theta_d", m) + labels("dtheta_d", m) + labels("ddtheta_d", m)
+        None,
+        output,
+        name=name,
+        inputs=0,
+        outputs=labels("theta_d", m)
+        + labels("dtheta_d", m)
+        + labels("ddtheta_d", m)
         + labels("p_d", m),
-    )  # fmt: skip
+    )

@@ -13,7 +13,22 @@ from .parameters import PRESETS, ArmParameters, paper_arm
 THETA0_PAPER = np.deg2rad([0.0, -17.834459611, 129.197233960, 0.0, -111.362774350, 0.0])
 
 __all__ = [
-    "ArmParameters", "PRESETS", "paper_arm", "Manipulator", "DynamicsTerms", "LinkBodies",
-    "link_bodies", "link_segments", "frames", "jacobian", "jacobian_dot", "end_effector_pose",
-    "ik", "ik_path", "IKError", "CURRENT_VELOCITY", "CURRENT_ACCELERATION", "THETA0_PAPER",
-]  # fmt: skip
+    "ArmParameters",
+    "PRESETS",
+    "paper_arm",
+    "Manipulator",
+    "DynamicsTerms",
+    "LinkBodies",
+    "link_bodies",
+    "link_segments",
+    "frames",
+    "jacobian",
+    "jacobian_dot",
+    "end_effector_pose",
+    "ik",
+    "ik_path",
+    "IKError",
+    "CURRENT_VELOCITY",
+    "CURRENT_ACCELERATION",
+    "THETA0_PAPER",
+]

@@ -88,9 +88,26 @@ def _put(arr, i, v):
 
 @jit
 def dynamics_kernel(
-    alpha, a, d, mass, com, inertia, spatial_rb, spatial_am, buoyancy, cob,
-    pt_link, pt_r, pt_axis, pt_w, fluid, q, dq, u_f, a_f,
-):  # fmt: skip
+    alpha,
+    a,
+    d,
+    mass,
+    com,
+    inertia,
+    spatial_rb,
+    spatial_am,
+    buoyancy,
+    cob,
+    pt_link,
+    pt_r,
+    pt_axis,
+    pt_w,
+    fluid,
+    q,
+    dq,
+    u_f,
+    a_f,
+):
     """All terms of eq. (1) at ``(q, dq)`` in the current ``(u_f, a_f)``.
 
     ``fluid = (rho_w, C_D, C_M, r_out, g)``. Returns

@@ -105,9 +105,17 @@ def ik(params, T_des, q0, tol=1e-12, max_iter=50, damping=1e-4, position_only=Fa
     if q0.shape != (params.m,):
         raise ValueError(f"q0 must have {params.m} entries, got shape {q0.shape}")
     q, err, _ = ik_kernel(
-        params.alpha, params.a, params.d, q0, T_des[:3, 3].copy(), T_des[:3, :3].copy(),
-        _weights(position_only), tol, max_iter, damping,
-    )  # fmt: skip
+        params.alpha,
+        params.a,
+        params.d,
+        q0,
+        T_des[:3, 3].copy(),
+        T_des[:3, :3].copy(),
+        _weights(position_only),
+        tol,
+        max_iter,
+        damping,
+    )
     if not err < tol:
         raise IKError(f"IK did not converge: pose error {err:.3e} > tol {tol:.1e}")
     return q

@@ -71,9 +71,22 @@ class Manipulator:
         b = self.bodies
         fluid = np.array([params.rho_w, params.C_D, params.C_M, params.radius, params.g])
         self._args = (
-            params.alpha, params.a, params.d, b.mass, b.com, b.inertia, b.spatial_rb,
-            b.spatial_am, b.buoyancy, b.cob, b.pt_link, b.pt_r, b.pt_axis, b.pt_w, fluid,
-        )  # fmt: skip
+            params.alpha,
+            params.a,
+            params.d,
+            b.mass,
+            b.com,
+            b.inertia,
+            b.spatial_rb,
+            b.spatial_am,
+            b.buoyancy,
+            b.cob,
+            b.pt_link,
+            b.pt_r,
+            b.pt_axis,
+            b.pt_w,
+            fluid,
+        )
 
     @property
     def m(self):

@@ -7,6 +7,16 @@ from .evaluation import Evaluator
 from .simulate import METHODS, SimulationError, SolverOptions, simulate
 
 __all__ = [
-    "closed_loop", "no_observer_block", "OUTPUT_SIGNALS", "case", "Case", "CASES", "simulate",
-    "SolverOptions", "SimulationError", "METHODS", "discretize", "Evaluator",
-]  # fmt: skip
+    "closed_loop",
+    "no_observer_block",
+    "OUTPUT_SIGNALS",
+    "case",
+    "Case",
+    "CASES",
+    "simulate",
+    "SolverOptions",
+    "SimulationError",
+    "METHODS",
+    "discretize",
+    "Evaluator",
+]

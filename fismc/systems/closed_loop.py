@@ -25,8 +25,16 @@ def no_observer_block(m, name="observer"):
     return ct.nlsys(None, lambda t, x, u, p: zero, name=name, inputs=0, outputs=labels("d_hat", m))
 
 
-def closed_loop(reference, plant, controller, end_effector, disturbance, current, observer=None,
-                name="closed_loop"):  # fmt: skip
+def closed_loop(
+    reference,
+    plant,
+    controller,
+    end_effector,
+    disturbance,
+    current,
+    observer=None,
+    name="closed_loop",
+):
     """Wire the blocks of Fig. 2 into one system, by their signal names.
 
     Parameters
@@ -52,8 +60,15 @@ def closed_loop(reference, plant, controller, end_effector, disturbance, current
     # evaluation needs no particular order; this one reads like Fig. 2, left to right
     blocks = [disturbance, current, reference, observer, controller, plant, end_effector]
     names = [b.name for b in blocks]
-    expected = ["disturbance", "current", "reference", "observer", "controller", "plant",
-                "end_effector"]  # fmt: skip
+    expected = [
+        "disturbance",
+        "current",
+        "reference",
+        "observer",
+        "controller",
+        "plant",
+        "end_effector",
+    ]
     if names != expected:
         raise ValueError(f"blocks must be named {expected}, got {names}")
     outlist, outputs = [], []

@@ -64,6 +64,12 @@ def discretize(sys, dt, method="rk4"):
         return ev.evaluate(t, np.asarray(x, float), np.asarray(u, float), with_outputs=True)[1]
 
     return ct.nlsys(
-        update, output, dt=dt, name=f"{sys.name}_d", params=dict(sys.params),
-        inputs=sys.input_labels, outputs=sys.output_labels, states=sys.state_labels,
-    )  # fmt: skip
+        update,
+        output,
+        dt=dt,
+        name=f"{sys.name}_d",
+        params=dict(sys.params),
+        inputs=sys.input_labels,
+        outputs=sys.output_labels,
+        states=sys.state_labels,
+    )

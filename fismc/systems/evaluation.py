@@ -88,7 +88,7 @@ class Evaluator:
                     slice(ui, ui + sub.ninputs),
                     slice(yi, yi + sub.noutputs),
                     sys.connect_map,
-                )  # fmt: skip
+                )
             )
             xi, ui, yi = xi + sub.nstates, ui + sub.ninputs, yi + sub.noutputs
         self.n_sub_inputs, self.n_sub_outputs = ui, yi
@@ -126,9 +126,11 @@ class Evaluator:
             early = [k for k in todo if not known[k][~direct[k]].all()]
             # prefer a block whose early outputs someone is waiting for
             wanted = {
-                owner[c][0] for k in todo for c in nodes[k].cols
+                owner[c][0]
+                for k in todo
+                for c in nodes[k].cols
                 if not known[owner[c][0]][owner[c][1]] and not direct[owner[c][0]][owner[c][1]]
-            }  # fmt: skip
+            }
             early.sort(key=lambda k: k not in wanted)
             if not early:
                 stuck = [nodes[k].sys.name for k in todo]

@@ -85,12 +85,19 @@ def _stack(rows, n, count):
 def _response(sys, times, outputs, states, inputs, params, message=None):
     n = len(times)
     return ct.TimeResponseData(
-        np.asarray(times), _stack(outputs, sys.noutputs, n), _stack(states, sys.nstates, n),
-        _stack(inputs, sys.ninputs, n), issiso=False,
-        output_labels=sys.output_labels, state_labels=sys.state_labels,
-        input_labels=sys.input_labels, sysname=sys.name, params=params,
-        success=message is None, message=message,
-    )  # fmt: skip
+        np.asarray(times),
+        _stack(outputs, sys.noutputs, n),
+        _stack(states, sys.nstates, n),
+        _stack(inputs, sys.ninputs, n),
+        issiso=False,
+        output_labels=sys.output_labels,
+        state_labels=sys.state_labels,
+        input_labels=sys.input_labels,
+        sysname=sys.name,
+        params=params,
+        success=message is None,
+        message=message,
+    )
 
 
 def _input_fn(sys, inputs):
@@ -105,8 +112,7 @@ def _input_fn(sys, inputs):
     return lambda t: const
 
 
-def simulate(sys, T=None, x0=None, params=None, inputs=None, options=None, progress=None,
-             **solver):  # fmt: skip
+def simulate(sys, T=None, x0=None, params=None, inputs=None, options=None, progress=None, **solver):
     """Simulate a system (or a `Case`) and return its `TimeResponseData`.
 
     Parameters
@@ -172,9 +178,14 @@ def _simulate_ivp(sys, T, x0, params, u_of, options):
     times = np.linspace(0.0, n * options.t_out, n + 1)
     U = np.array([u_of(t) for t in times]).T.reshape(sys.ninputs, -1)
     return ct.input_output_response(
-        sys, times, U, x0, params=params, solve_ivp_method=options.ivp_method,
+        sys,
+        times,
+        U,
+        x0,
+        params=params,
+        solve_ivp_method=options.ivp_method,
         solve_ivp_kwargs={"max_step": options.dt},
-    )  # fmt: skip
+    )
 
 
 def _simulate_fixed(sys, T, x0, params, u_of, options, progress):
