@@ -136,7 +136,8 @@ def simulate(sys, T=None, x0=None, params=None, inputs=None, options=None, progr
     Returns
     -------
     control.TimeResponseData
-        Outputs, states and inputs at ``t = 0, t_out, ..., T``.
+        Outputs, states and inputs at ``t = 0, t_out, ..., T`` (T rounded to a
+        multiple of ``dt``; the final time is always kept).
 
     Raises
     ------
@@ -201,7 +202,7 @@ def _simulate_fixed(sys, T, x0, params, u_of, options, progress):
     try:
         for k in range(n_steps + 1):
             t = k * h
-            sample = k % every == 0
+            sample = k % every == 0 or k == n_steps
             u = u_of(t)
             k1, y = ev.evaluate(t, x, u, with_outputs=sample)
             if sample:
