@@ -1,6 +1,6 @@
 """Wiring and simulation: the closed loop of Fig. 2, the paper's cases, solvers."""
 
-from .cases import CASES, Case, case
+from .cases import CASES, Case, case, case_title
 from .closed_loop import OUTPUT_SIGNALS, closed_loop, no_observer_block
 from .discretize import discretize
 from .evaluation import Evaluator
@@ -13,6 +13,7 @@ __all__ = [
     "case",
     "Case",
     "CASES",
+    "case_title",
     "simulate",
     "SolverOptions",
     "SimulationError",

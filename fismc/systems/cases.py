@@ -8,7 +8,7 @@ from .. import blocks
 from ..manipulator import Manipulator, paper_arm
 from .closed_loop import closed_loop
 
-__all__ = ["Case", "case", "CASES"]
+__all__ = ["Case", "case", "case_title", "CASES"]
 
 #: case -> (controller, with observer, delta, disturbance set) of SPEC §5.
 CASES = {
@@ -98,12 +98,16 @@ def case(number, arm=None, T=300.0):
         observer=observer,
         name=f"case{number}",
     )
-    x0 = initial_state(system, reference)
-    title = (
+    return Case(number, system, initial_state(system, reference), float(T), case_title(number))
+
+
+def case_title(number):
+    """A one-line description of case ``number`` (SPEC §5)."""
+    kind, with_observer, delta, dist = CASES[number]
+    return (
         f"Case {number}: {CONTROLLER_NAMES[kind]} {'with' if with_observer else 'without'} DO, "
         f"delta = {delta:g}, disturbance set {dist}"
     )
-    return Case(number, system, x0, float(T), title)
 
 
 def initial_state(system, reference):

@@ -1,0 +1,203 @@
+"""The paper's Figs. 3-19 and a figure of the Lyapunov traces, from case responses.
+
+Each function draws one figure and returns it; `paper_figures` writes them all
+as PNG (and SVG on request) with file names that say what they show.
+"""
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .metrics import _signal  # noqa: E402
+
+__all__ = [
+    "trajectory_figure",
+    "error_figure",
+    "disturbance_figure",
+    "torque_figure",
+    "lyapunov_figure",
+    "paper_figures",
+    "FIGURES",
+]
+
+AXES = "XYZ"
+STYLE = {1: "-", 2: "--", 3: ":", 4: "-.", 5: "-"}
+COLOURS = {1: "tab:blue", 2: "tab:orange", 3: "tab:green", 4: "tab:purple", 5: "tab:red"}
+LABELS = {
+    1: "case 1 (FISMC + DO)",
+    2: "case 2 (FISMC, no DO)",
+    3: "case 3 (DO-PD)",
+    4: "case 4 (DO-PID-SMC)",
+    5: "case 5 (FISMC + DO)",
+}
+
+
+def trajectory_figure(response, number=1):
+    """Fig. 3: desired and actual end-effector paths in 3-D."""
+    fig = plt.figure(figsize=(6.5, 5.5))
+    ax = fig.add_subplot(projection="3d")
+    p, p_d = _signal(response, "p"), _signal(response, "p_d")
+    ax.plot(*p_d, "k--", lw=1.5, label="desired $p_d$")
+    ax.plot(*p, color=COLOURS[number], lw=1.2, label="end effector $p$")
+    ax.scatter(*p[:, 0], color="k", s=15, label="start")
+    ax.set_xlabel("X (m)")
+    ax.set_ylabel("Y (m)")
+    ax.set_zlabel("Z (m)")
+    ax.set_zlim(p_d[2].min() - 0.5, p_d[2].max() + 0.5)
+    ax.legend(loc="upper left")
+    ax.set_title(f"Fig. 3: trajectories (case {number})")
+    fig.tight_layout()
+    return fig
+
+
+def error_figure(responses, axis, fig_number, settled=20.0):
+    """Figs. 4-6 and 11-13: position error along one axis, whole run and from ``settled`` on."""
+    k = AXES.index(axis)
+    fig, (full, zoom) = plt.subplots(2, 1, figsize=(8, 5.5), height_ratios=(1, 1))
+    for number, r in responses.items():
+        e = 1000 * (_signal(r, "p")[k] - _signal(r, "p_d")[k])
+        late = r.time >= settled
+        for ax, keep in ((full, slice(None)), (zoom, late)):
+            ax.plot(
+                r.time[keep],
+                e[keep],
+                STYLE[number],
+                color=COLOURS[number],
+                lw=1.0,
+                label=LABELS[number],
+            )
+    for ax in (full, zoom):
+        ax.set_ylabel(f"$e_{axis.lower()}$ (mm)")
+        ax.grid(True, alpha=0.3)
+    zoom.set_xlabel("time (s)")
+    zoom.set_title(f"from t = {settled:g} s", fontsize="medium")
+    full.legend(loc="upper right")
+    numbers = list(responses)
+    cases = f"case {numbers[0]}" if len(numbers) == 1 else "cases " + "-".join(map(str, numbers))
+    full.set_title(f"Fig. {fig_number}: {axis} direction position error ({cases})")
+    fig.tight_layout()
+    return fig
+
+
+def disturbance_figure(response, number, joints, fig_number):
+    """Figs. 7-8, 14-19: the lumped disturbance d and its estimate d_hat, per joint."""
+    d, d_hat = _signal(response, "d"), _signal(response, "d_hat")
+    fig, axes = plt.subplots(len(joints), 1, figsize=(8, 2.2 * len(joints)), sharex=True)
+    for ax, j in zip(axes, joints, strict=True):
+        ax.plot(response.time, d[j], "k-", lw=1.4, label=f"$d_{j + 1}$")
+        ax.plot(
+            response.time, d_hat[j], "--", color=COLOURS[number], lw=1.1, label=f"$\\hat d_{j + 1}$"
+        )
+        ax.set_ylabel(f"$d_{j + 1}$ (rad/s²)")
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="upper right", ncol=2)
+    axes[-1].set_xlabel("time (s)")
+    first, last = joints[0] + 1, joints[-1] + 1
+    axes[0].set_title(f"Fig. {fig_number}: d{first}-d{last} and their estimates (case {number})")
+    fig.tight_layout()
+    return fig
+
+
+def torque_figure(response, joints, fig_number, number=1):
+    """Figs. 9-10: joint input torques."""
+    tau = _signal(response, "tau")
+    fig, axes = plt.subplots(len(joints), 1, figsize=(8, 2.2 * len(joints)), sharex=True)
+    for ax, j in zip(axes, joints, strict=True):
+        ax.plot(response.time, tau[j] / 1000, color=COLOURS[number], lw=1.0)
+        ax.set_ylabel(f"$\\tau_{j + 1}$ (kN·m)")
+        ax.grid(True, alpha=0.3)
+    axes[-1].set_xlabel("time (s)")
+    first, last = joints[0] + 1, joints[-1] + 1
+    axes[0].set_title(f"Fig. {fig_number}: joint {first}-{last} input torques (case {number})")
+    fig.tight_layout()
+    return fig
+
+
+def lyapunov_figure(traces, summaries):
+    """V (log scale) and the observer error of each traced case, with ``T_1`` marked."""
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    for number, tr in traces.items():
+        top.semilogy(
+            tr.time,
+            np.maximum(tr.V, 1e-16),
+            color=COLOURS[number],
+            lw=1.1,
+            label=f"{tr.name}, {LABELS[number]}",
+        )
+        bottom.semilogy(
+            tr.time,
+            np.maximum(tr.estimation_error, 1e-16),
+            color=COLOURS[number],
+            lw=1.0,
+            label=LABELS[number],
+        )
+        T1 = summaries[number].T1
+        if np.isfinite(T1):
+            for ax in (top, bottom):
+                ax.axvline(T1, color=COLOURS[number], ls=":", lw=1.0)
+    top.set_ylabel("V")
+    top.legend(loc="upper right")
+    top.set_title("Lyapunov functions (eq. 11, A2); dotted: observer converged ($T_1$)")
+    top.grid(True, which="both", alpha=0.3)
+    bottom.set_ylabel(r"$\|\hat d - d\|$ (rad/s²)")
+    bottom.set_xlabel("time (s)")
+    bottom.legend(loc="upper right")
+    bottom.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
+#: file stem -> (function of the responses dict, the cases it needs)
+FIGURES = {
+    "fig03_trajectory_case1": (lambda r: trajectory_figure(r[1], 1), (1,)),
+    "fig04_x_error_cases1-2": (lambda r: error_figure(_pick(r, 1, 2), "X", 4), (1, 2)),
+    "fig05_y_error_cases1-2": (lambda r: error_figure(_pick(r, 1, 2), "Y", 5), (1, 2)),
+    "fig06_z_error_cases1-2": (lambda r: error_figure(_pick(r, 1, 2), "Z", 6), (1, 2)),
+    "fig07_d1-d3_case1": (lambda r: disturbance_figure(r[1], 1, (0, 1, 2), 7), (1,)),
+    "fig08_d4-d6_case1": (lambda r: disturbance_figure(r[1], 1, (3, 4, 5), 8), (1,)),
+    "fig09_torques1-3_case1": (lambda r: torque_figure(r[1], (0, 1, 2), 9), (1,)),
+    "fig10_torques4-6_case1": (lambda r: torque_figure(r[1], (3, 4, 5), 10), (1,)),
+    "fig11_x_error_cases3-5": (lambda r: error_figure(_pick(r, 3, 4, 5), "X", 11), (3, 4, 5)),
+    "fig12_y_error_cases3-5": (lambda r: error_figure(_pick(r, 3, 4, 5), "Y", 12), (3, 4, 5)),
+    "fig13_z_error_cases3-5": (lambda r: error_figure(_pick(r, 3, 4, 5), "Z", 13), (3, 4, 5)),
+    "fig14_d1-d3_case3": (lambda r: disturbance_figure(r[3], 3, (0, 1, 2), 14), (3,)),
+    "fig15_d4-d6_case3": (lambda r: disturbance_figure(r[3], 3, (3, 4, 5), 15), (3,)),
+    "fig16_d1-d3_case4": (lambda r: disturbance_figure(r[4], 4, (0, 1, 2), 16), (4,)),
+    "fig17_d4-d6_case4": (lambda r: disturbance_figure(r[4], 4, (3, 4, 5), 17), (4,)),
+    "fig18_d1-d3_case5": (lambda r: disturbance_figure(r[5], 5, (0, 1, 2), 18), (5,)),
+    "fig19_d4-d6_case5": (lambda r: disturbance_figure(r[5], 5, (3, 4, 5), 19), (5,)),
+}
+
+
+def _pick(responses, *numbers):
+    return {n: responses[n] for n in numbers if n in responses}
+
+
+def paper_figures(responses, out_dir, svg=False, traces=None, summaries=None):
+    """Write every figure whose cases were run; return the written paths.
+
+    A figure of several cases (e.g. Figs. 11-13) is drawn with those of its
+    cases that are present; one whose cases are all missing is skipped.
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    written = []
+    jobs = [
+        (stem, fn)
+        for stem, (fn, need) in FIGURES.items()
+        if (need[0] in responses if len(need) == 1 else any(n in responses for n in need))
+    ]
+    if traces:
+        jobs.append(("lyapunov_traces", lambda r: lyapunov_figure(traces, summaries)))
+    for stem, fn in jobs:
+        fig = fn(responses)
+        for ext in ("png", "svg") if svg else ("png",):
+            path = out_dir / f"{stem}.{ext}"
+            fig.savefig(path, dpi=130)
+            written.append(path)
+        plt.close(fig)
+    return written

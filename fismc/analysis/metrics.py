@@ -1,0 +1,183 @@
+"""Tracking metrics: the paper's eq. (19) and what a control engineer also asks for.
+
+Eq. (19) with SPEC §2: over the N = 3000 samples t = 0, 0.1, ..., 299.9 s,
+
+.. math::
+
+    E_h = \\sqrt{\\|e_h\\|_2^2 / N}, \\; h = x, y, z, \\qquad
+    E_t = \\sqrt{E_x^2 + E_y^2 + E_z^2}, \\qquad
+    E_d = \\sqrt{\\textstyle\\sum_k \\|\\hat z_1(k) - d(k)\\|^2 / N}
+
+with ``e = p - p_d`` and ``d`` the lumped disturbance the plant feels (rad/s²).
+"""
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+__all__ = ["Table3Row", "ControlMetrics", "table3_metrics", "control_metrics", "sample_indices"]
+
+
+def _signal(response, name):
+    rows = [i for i, lbl in enumerate(response.output_labels) if lbl.partition("[")[0] == name]
+    if not rows:
+        raise ValueError(f"the response has no output {name!r}")
+    return response.outputs[rows]
+
+
+def sample_indices(time, n=3000, period=0.1):
+    """Indices of the samples ``t = 0, period, ..., (n - 1) period`` in ``time``.
+
+    Raises
+    ------
+    ValueError
+        If the response does not reach or does not hold one of those times.
+    """
+    targets = np.arange(n) * period
+    if time[-1] < targets[-1] - 1e-9:
+        raise ValueError(f"the response ends at t = {time[-1]:g} s, before {targets[-1]:g} s")
+    idx = np.clip(np.searchsorted(time, targets - 1e-9), 0, time.size - 1)
+    off = np.abs(time[idx] - targets)
+    if off.max() > 1e-6:
+        k = int(np.argmax(off))
+        raise ValueError(f"the response has no sample at t = {targets[k]:g} s")
+    return idx
+
+
+@dataclass(frozen=True)
+class Table3Row:
+    """One row of the paper's Table 3 (eq. 19): metres, and rad/s² for ``E_d``."""
+
+    E_x: float
+    E_y: float
+    E_z: float
+    E_t: float
+    E_d: float | None
+
+    def as_dict(self):
+        return asdict(self)
+
+
+def table3_metrics(response, n=3000, period=0.1, observer=None):
+    """Eq. (19) from a closed-loop response.
+
+    Parameters
+    ----------
+    response : control.TimeResponseData
+        With outputs ``p``, ``p_d`` and, for ``E_d``, ``d_hat`` and ``d``.
+    n, period : int, float
+        Number of samples and their spacing (paper: 3000 at 0.1 s).
+    observer : bool, optional
+        Whether the loop has a disturbance observer; ``E_d`` is None without
+        one (the paper's case 2). By default: whether ``z0`` is an output.
+
+    Returns
+    -------
+    Table3Row
+
+    Examples
+    --------
+    A constant error of (3, 4, 0) mm and a constant estimation error of 0.02:
+
+    >>> import control as ct, numpy as np
+    >>> t = np.arange(3001) * 0.1
+    >>> y = np.zeros((3 + 3 + 6 + 6 + 6, t.size))
+    >>> y[0], y[1] = 0.003, 0.004
+    >>> y[12] = 0.02  # d_hat[0]
+    >>> labels = ([f"p[{i}]" for i in range(3)] + [f"p_d[{i}]" for i in range(3)]
+    ...           + [f"d_hat[{i}]" for i in range(6)] + [f"d[{i}]" for i in range(6)]
+    ...           + [f"z0[{i}]" for i in range(6)])
+    >>> row = table3_metrics(ct.TimeResponseData(t, y, output_labels=labels, issiso=False))
+    >>> round(row.E_x, 6), round(row.E_t, 6), round(row.E_d, 6)
+    (0.003, 0.005, 0.02)
+    """
+    idx = sample_indices(response.time, n, period)
+    e = (_signal(response, "p") - _signal(response, "p_d"))[:, idx]
+    E = np.sqrt(np.sum(e**2, axis=1) / n)
+    if observer is None:
+        observer = any(lbl.startswith("z0[") for lbl in response.output_labels)
+    E_d = None
+    if observer:
+        err = (_signal(response, "d_hat") - _signal(response, "d"))[:, idx]
+        E_d = float(np.sqrt(np.sum(err**2) / n))
+    return Table3Row(float(E[0]), float(E[1]), float(E[2]), float(np.sqrt(np.sum(E**2))), E_d)
+
+
+@dataclass(frozen=True)
+class ControlMetrics:
+    """Engineering figures of a run (SI units).
+
+    Attributes
+    ----------
+    peak_error : float
+        Largest end-effector position error norm, m.
+    peak_error_time : float
+        When it occurred, s.
+    settling_time : float
+        First time after which the error norm stays below ``band``, s (NaN if never).
+    band : float
+        The settling band, m.
+    torque_rms, torque_peak : ndarray, shape (m,)
+        RMS and largest absolute torque of each joint, N m.
+    chattering : ndarray, shape (m,)
+        Total variation of each torque per second, N m/s: large values mean
+        the torque switches fast (chattering).
+    """
+
+    peak_error: float
+    peak_error_time: float
+    settling_time: float
+    band: float
+    torque_rms: np.ndarray
+    torque_peak: np.ndarray
+    chattering: np.ndarray
+
+    def as_dict(self):
+        return {
+            k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in asdict(self).items()
+        }
+
+
+def control_metrics(response, band=0.01):
+    """Peak and settling of the position error, torque RMS, peak and chattering.
+
+    Parameters
+    ----------
+    response : control.TimeResponseData
+        With outputs ``p``, ``p_d`` and ``tau``.
+    band : float
+        Settling band on the position error norm, m (default 1 cm).
+
+    Examples
+    --------
+    >>> import control as ct, numpy as np
+    >>> t = np.linspace(0, 10, 101)
+    >>> err = 0.05 * np.exp(-t)
+    >>> tau = np.sign(np.sin(np.pi * t))  # 0 -> 1, then 9 jumps of 2 in 10 s
+    >>> y = np.vstack([err, 0 * t, 0 * t, 0 * t, 0 * t, 0 * t, tau])
+    >>> labels = ["p[0]", "p[1]", "p[2]", "p_d[0]", "p_d[1]", "p_d[2]", "tau[0]"]
+    >>> cm = control_metrics(ct.TimeResponseData(t, y, output_labels=labels, issiso=False))
+    >>> round(cm.peak_error, 3), round(cm.settling_time, 1), cm.chattering.round(1)
+    (0.05, 1.7, array([1.9]))
+    """
+    t = response.time
+    err = np.linalg.norm(_signal(response, "p") - _signal(response, "p_d"), axis=0)
+    k = int(np.argmax(err))
+    outside = np.flatnonzero(err >= band)
+    if outside.size == 0:
+        settling = float(t[0])
+    elif outside[-1] == t.size - 1:
+        settling = float("nan")
+    else:
+        settling = float(t[outside[-1] + 1])
+    tau = _signal(response, "tau")
+    duration = t[-1] - t[0]
+    return ControlMetrics(
+        peak_error=float(err[k]),
+        peak_error_time=float(t[k]),
+        settling_time=settling,
+        band=band,
+        torque_rms=np.sqrt(np.mean(tau**2, axis=1)),
+        torque_peak=np.abs(tau).max(axis=1),
+        chattering=np.abs(np.diff(tau, axis=1)).sum(axis=1) / duration,
+    )

@@ -1,0 +1,175 @@
+"""Command line: ``fismc reproduce``, ``fismc simulate``, ``fismc fmu ...``."""
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["main"]
+
+
+def _cases(text):
+    try:
+        numbers = [int(part) for part in text.split(",") if part.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"cases must be like 1,3,5, got {text!r}") from None
+    bad = [n for n in numbers if n not in range(1, 6)]
+    if bad or not numbers:
+        raise argparse.ArgumentTypeError(f"cases must be numbers 1-5, got {text!r}")
+    return numbers
+
+
+def _positive(text):
+    value = float(text)
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
+    return value
+
+
+def _solver_options(args):
+    from .systems import SolverOptions
+
+    dt = 0.1 if args.paper_step else args.dt
+    return SolverOptions(method=args.solver, **({} if dt is None else {"dt": dt}))
+
+
+def _add_solver_arguments(p):
+    p.add_argument(
+        "--solver",
+        choices=("rk4", "euler", "ivp"),
+        default="rk4",
+        help="integrator (default rk4, fixed step)",
+    )
+    p.add_argument(
+        "--dt",
+        type=_positive,
+        default=None,
+        help="integration step in s (default 0.05, converged within 2 %%)",
+    )
+    p.add_argument("--paper-step", action="store_true", help="use the paper's 0.1 s step instead")
+    p.add_argument(
+        "--horizon",
+        type=_positive,
+        default=300.0,
+        help="simulated time in s (default 300, the paper's)",
+    )
+
+
+def _reproduce(args):
+    from .analysis.figures import paper_figures
+    from .analysis.report import markdown_table3, write_report, write_tables
+    from .analysis.reproduction import run_cases
+
+    options = _solver_options(args)
+    out = Path(args.out)
+    print(
+        f"fismc reproduce: cases {args.cases}, {options.method} dt = {options.dt} s, "
+        f"{args.horizon:g} s each -> {out}/",
+        file=sys.stderr,
+    )
+    start = time.perf_counter()
+    runs = run_cases(args.cases, options, T=args.horizon, jobs=args.jobs)
+    written = write_tables(runs, out)
+    traces = {n: r.trace for n, r in runs.items() if r.trace is not None}
+    summaries = {n: r.summary for n, r in runs.items() if r.summary is not None}
+    responses = {n: r.response for n, r in runs.items()}
+    print("  drawing figures", file=sys.stderr)
+    figures = paper_figures(
+        responses, out / "figures", svg=args.svg, traces=traces, summaries=summaries
+    )
+    wall = time.perf_counter() - start
+    written += write_report(runs, out, options, figures, wall_total=wall)
+    print(markdown_table3(runs))
+    print(
+        f"\nwrote {len(written)} files and {len(figures)} figures into {out}/ "
+        f"in {wall:.1f} s; open {out / 'report.html'}"
+    )
+    return 0
+
+
+def _simulate(args):
+    from .systems import case, simulate
+
+    c = case(args.case, T=args.horizon)
+    options = _solver_options(args)
+    print(f"{c.title}: {options.method} dt = {options.dt} s", file=sys.stderr)
+    r = simulate(c, options=options)
+    out = Path(args.out or f"case{args.case}.csv")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    if out.suffix == ".npz":
+        np.savez_compressed(
+            out,
+            time=r.time,
+            outputs=r.outputs,
+            states=r.states,
+            output_labels=np.array(r.output_labels),
+            state_labels=np.array(r.state_labels),
+        )
+    elif out.suffix == ".csv":
+        header = ",".join(["time", *r.output_labels, *r.state_labels])
+        np.savetxt(
+            out,
+            np.vstack([r.time, r.outputs, r.states]).T,
+            delimiter=",",
+            header=header,
+            comments="",
+        )
+    else:
+        raise SystemExit(f"--out must end in .csv or .npz, got {out}")
+    print(f"wrote {out} ({r.time.size} samples, {r.noutputs} outputs, {r.nstates} states)")
+    return 0
+
+
+def build_parser():
+    parser = argparse.ArgumentParser(
+        prog="fismc",
+        description="Fractional integral sliding mode control (FISMC) with a disturbance "
+        "observer for an underwater manipulator: reproduce the paper, simulate a case, "
+        "export or import FMUs.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True)
+    rep = sub.add_parser(
+        "reproduce",
+        help="run the paper's cases and write Table 3, figures and a report",
+        description="Run the paper's cases (in parallel), print Table 3 beside the paper's "
+        "and write it as Markdown, CSV and JSON, Figs. 3-19, the Lyapunov traces and a "
+        "report (Markdown and HTML) into DIR.",
+    )
+    rep.add_argument("--out", default="out", metavar="DIR", help="output folder (default out)")
+    rep.add_argument(
+        "--cases",
+        type=_cases,
+        default=[1, 2, 3, 4, 5],
+        help="comma-separated case numbers (default 1,2,3,4,5)",
+    )
+    rep.add_argument(
+        "--jobs", type=int, default=None, help="parallel processes (default: number of cores)"
+    )
+    rep.add_argument("--svg", action="store_true", help="also write SVG figures")
+    _add_solver_arguments(rep)
+    rep.set_defaults(run=_reproduce)
+
+    sim = sub.add_parser(
+        "simulate",
+        help="run one case and save its full response",
+        description="Run one of the paper's cases and save every output and state "
+        "(CSV with a header row, or NPZ) for your own analysis.",
+    )
+    sim.add_argument("--case", type=int, choices=range(1, 6), required=True)
+    sim.add_argument(
+        "--out", default=None, metavar="FILE", help="FILE.csv or FILE.npz (default caseN.csv)"
+    )
+    _add_solver_arguments(sim)
+    sim.set_defaults(run=_simulate)
+    return parser
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
+    return args.run(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

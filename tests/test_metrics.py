@@ -1,0 +1,74 @@
+"""Metrics of eq. (19) and the engineering figures on synthetic signals."""
+
+import control as ct
+import numpy as np
+import pytest
+
+from fismc.analysis import control_metrics, table3_metrics
+
+T = np.arange(3001) * 0.1
+
+
+def response(p_err, d_err=None, tau=None, observer=True):
+    """A response with p = p_d + p_err and d_hat = d + d_err (shapes (3, N), (6, N))."""
+    n = T.size
+    rows = {"p": np.asarray(p_err) + 1.0, "p_d": np.ones((3, n))}
+    if d_err is not None:
+        rows["d_hat"] = np.asarray(d_err) + 0.5
+        rows["d"] = np.full((6, n), 0.5)
+    if observer:
+        rows["z0"] = np.zeros((6, n))
+    rows["tau"] = np.zeros((6, n)) if tau is None else tau
+    labels = [f"{k}[{i}]" for k, v in rows.items() for i in range(len(v))]
+    return ct.TimeResponseData(
+        T, np.vstack(list(rows.values())), output_labels=labels, issiso=False
+    )
+
+
+def test_constant_errors_by_hand():
+    p_err = np.outer([0.01, -0.02, 0.02], np.ones(T.size))
+    row = table3_metrics(response(p_err, np.full((6, T.size), 0.1)))
+    assert (row.E_x, row.E_y, row.E_z) == pytest.approx((0.01, 0.02, 0.02))
+    assert row.E_t == pytest.approx(0.03)
+    assert row.E_d == pytest.approx(np.sqrt(6 * 0.01))  # over all joints (SPEC §2)
+
+
+def test_only_the_first_3000_samples_count():
+    p_err = np.zeros((3, T.size))
+    p_err[0, -1] = 100.0  # t = 300 s is sample 3001: not in eq. (19)
+    assert table3_metrics(response(p_err, np.zeros((6, T.size)))).E_x == 0.0
+
+
+def test_sinusoidal_error_has_rms_amplitude_over_sqrt2():
+    p_err = np.vstack([0.02 * np.sin(2 * np.pi * T / 10), np.zeros(T.size), np.zeros(T.size)])
+    assert table3_metrics(response(p_err, np.zeros((6, T.size)))).E_x == pytest.approx(
+        0.02 / np.sqrt(2), rel=1e-9
+    )
+
+
+def test_no_observer_means_no_e_d():
+    row = table3_metrics(response(np.zeros((3, T.size)), observer=False))
+    assert row.E_d is None
+
+
+def test_a_response_too_short_is_rejected():
+    short = response(np.zeros((3, T.size)), np.zeros((6, T.size)))
+    with pytest.raises(ValueError, match="ends at t = 300"):
+        table3_metrics(short, n=4000)
+
+
+def test_torque_figures_by_hand():
+    tau = np.zeros((6, T.size))
+    tau[0] = 3.0
+    tau[1] = np.where(np.arange(T.size) % 2 == 0, 1.0, -1.0)  # switches every sample
+    cm = control_metrics(response(np.zeros((3, T.size)), tau=tau))
+    assert cm.torque_rms[0] == pytest.approx(3.0) and cm.torque_peak[1] == 1.0
+    assert cm.chattering[0] == 0.0
+    assert cm.chattering[1] == pytest.approx(2.0 * 3000 / 300.0)
+
+
+def test_settling_and_peak_of_a_decaying_error():
+    p_err = np.vstack([0.1 * np.exp(-T / 5), np.zeros(T.size), np.zeros(T.size)])
+    cm = control_metrics(response(p_err), band=0.01)
+    assert cm.peak_error == pytest.approx(0.1) and cm.peak_error_time == 0.0
+    assert cm.settling_time == pytest.approx(5 * np.log(10), abs=0.1)

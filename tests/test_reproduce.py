@@ -1,0 +1,78 @@
+"""End to end: ``fismc reproduce --cases 1,5`` into a temporary folder, and the claims."""
+
+import csv
+import json
+
+import numpy as np
+import pytest
+
+from fismc.analysis.lyapunov import lyapunov_summary, lyapunov_trace, v1_fismc
+from fismc.analysis.reproduction import case_run, claims
+from fismc.cli import main
+
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+def test_v1_of_hand_set_sliding_variable_and_w():
+    s = np.array([[0.5, -1.0], [2.0, 0.0]])  # two joints, two samples
+    w = np.array([[0.1, 0.0], [-0.2, 1.0]])
+    expected = [
+        0.5 * (0.01 + 0.04) + 0.75 * 0.1 * (0.5 ** (4 / 3) + 2 ** (4 / 3)),
+        0.5 * 1.0 + 0.75 * 0.1 * 1.0,
+    ]
+    np.testing.assert_allclose(v1_fismc(s, w, [0.1, 0.1]), expected)
+
+
+@pytest.mark.slow
+def test_v1_of_case_5_decays_after_the_observer_converges(case_response):
+    trace = lyapunov_trace(case_response(5), "fismc", Kw=np.full(6, 0.05))
+    summary = lyapunov_summary(trace, threshold=1e-3)
+    after = trace.time >= summary.T1
+    assert np.isfinite(summary.T1) and summary.T1 < 60.0
+    assert np.all(trace.V[after] <= summary.V_T1)
+    assert trace.V[-1] <= summary.V_T1 / 10
+
+
+@pytest.mark.slow
+def test_reproduce_cases_1_and_5_end_to_end(tmp_path, capsys):
+    assert main(["reproduce", "--cases", "1,5", "--out", str(tmp_path)]) == 0
+    printed = capsys.readouterr().out
+    assert "| 1 |" in printed and "| 5 |" in printed
+    rows = list(csv.DictReader((tmp_path / "table3.csv").open()))
+    assert [r["case"] for r in rows] == ["1", "5"]
+    assert float(rows[1]["paper_E_t"]) == 0.0270 and float(rows[1]["E_t"]) > 0
+    data = json.loads((tmp_path / "table3.json").read_text())
+    assert data[0]["paper_E_d"] == 0.0079 and data[0]["E_d"] > 0
+    assert "| case |" in (tmp_path / "table3.md").read_text()
+    figures = sorted((tmp_path / "figures").glob("*.png"))
+    assert len(figures) == 14  # 13 of Figs. 3-19 need only cases 1 and 5, plus Lyapunov
+    for fig in figures:
+        data = fig.read_bytes()
+        assert data.startswith(PNG_MAGIC) and len(data) > 10_000
+    report = (tmp_path / "report.md").read_text()
+    for claim in (
+        "lower E_t than cases 3 and 4",
+        "E_d of case 3 is the largest",
+        "E_d of case 1 is small",
+        "Case 2's errors",
+        "Steady-state position errors",
+    ):
+        assert claim in report
+    html = (tmp_path / "report.html").read_text()
+    assert html.count("data:image/png;base64,") == 14
+
+
+@pytest.fixture(scope="module")
+def all_runs(case_response):
+    return {n: case_run(n, case_response(n)) for n in (1, 2, 3, 4, 5)}
+
+
+@pytest.mark.slow
+def test_claims_that_reproduce_hold_on_our_numbers(all_runs):
+    """The paper's claims that our model reproduces (the report shows all of them)."""
+    status = {c.text.split(" (")[0]: c.status for c in claims(all_runs)}
+    t = {n: r.table3 for n, r in all_runs.items()}
+    assert t[5].E_t < t[3].E_t and t[5].E_t < t[4].E_t
+    assert status["Case 5 has a lower E_t than cases 3 and 4"] == "holds"
+    assert t[3].E_d > t[4].E_d and t[3].E_d > t[5].E_d
+    assert status["E_d of case 3 is the largest of cases 3-5"] == "holds"
