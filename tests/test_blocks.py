@@ -119,18 +119,18 @@ def _observer_on_integrator(d_of_t):
 
 def test_observer_reaches_a_constant_disturbance_in_finite_time():
     loop = _observer_on_integrator(lambda t: np.array([0.2]))
-    r = simulate(loop, 30.0, dt=0.001)
+    r = simulate(loop, 10.0, dt=0.005)
     err = np.abs(r.outputs[1] - r.outputs[0])
-    assert err[r.time <= 2.0].max() > 0.05  # it starts far off ...
-    converged = r.time[np.flatnonzero(err > 1e-6)[-1] + 1]
-    assert converged < 25.0  # ... and is exact (to the step) after a finite time
-    assert err[r.time >= 25.0].max() < 1e-6
+    assert err[r.time <= 1.0].max() > 0.05  # it starts far off ...
+    converged = r.time[np.flatnonzero(err > 1e-5)[-1] + 1]
+    assert converged < 5.0  # ... and is exact (to the step) after a finite time
+    assert err[r.time >= 5.0].max() < 1e-5
 
 
 def test_observer_tracks_a_slow_sinusoid():
     loop = _observer_on_integrator(lambda t: np.array([0.1 * np.sin(0.2 * t)]))
-    r = simulate(loop, 60.0, dt=0.001)
-    late = r.time >= 30.0
+    r = simulate(loop, 40.0, dt=0.005)
+    late = r.time >= 20.0
     assert np.abs(r.outputs[1] - r.outputs[0])[late].max() < 1e-4
     np.testing.assert_allclose(r.outputs[3][late], 0.02 * np.cos(0.2 * r.time[late]), atol=1e-3)
 

@@ -52,16 +52,15 @@ def observer_block(m=6, lambda0=3.0, lambda1=1.5, lambda2=1.1, L=0.1, z_init=0.0
 
     Examples
     --------
-    A constant disturbance is recovered after a finite time:
+    A constant disturbance is recovered after a finite time (Euler, 1 ms):
 
     >>> import numpy as np
-    >>> from scipy.integrate import solve_ivp
     >>> obs = observer_block(m=1)
-    >>> d = 0.2  # the true system: d omega_e/dt = Fu + d with Fu = 0
-    >>> def rhs(t, x):
-    ...     return np.r_[d, obs.dynamics(t, x[1:], [x[0], 0.0, 0.0])]
-    >>> sol = solve_ivp(rhs, (0, 40), np.zeros(4), max_step=0.01)
-    >>> round(float(sol.y[2, -1]), 3)
+    >>> d, omega_e, z = 0.2, 0.0, np.zeros(3)  # the truth: d omega_e/dt = Fu + d, Fu = 0
+    >>> for k in range(8000):
+    ...     z = z + 1e-3 * obs.dynamics(k * 1e-3, z, [omega_e, 0.0, 0.0])
+    ...     omega_e += 1e-3 * d
+    >>> round(float(z[1]), 4)  # d_hat after 8 s
     0.2
     """
     params = {"lambda0": lambda0, "lambda1": lambda1, "lambda2": lambda2, "L": L}

@@ -9,7 +9,7 @@ for the values a user passes at run time.
 
 import numpy as np
 
-__all__ = ["RULES", "check_params", "joint_vector"]
+__all__ = ["RULES", "DESCRIPTIONS", "check_params", "joint_vector"]
 
 
 def _open(low, high):
@@ -31,6 +31,24 @@ RULES = {
     "lambda2": (lambda v: np.all(v > 0), "> 0"),
     "L": (lambda v: np.all(v > 0), "> 0"),
     "delta": (lambda v: np.all(v > -1), "> -1"),
+}
+
+#: name -> (SI unit, description), for reports and FMU variables.
+DESCRIPTIONS = {
+    "C1": ("1/s2", "gain on the theta_e terms (eqs. 4, 10, 16-18)"),
+    "C2": ("1/s", "gain on the omega_e terms (eqs. 4, 10, 16-18)"),
+    "Kp": ("1", "gain on [s^(2/3)] of eq. (10)"),
+    "Kw": ("1", "gain on [s^(1/3)] of eq. (10)"),
+    "eps": ("rad/s", "boundary layer of sat, eq. (15)"),
+    "sigma": ("rad/s2", "switching gain of eq. (17)"),
+    "alpha2": ("1", "exponent alpha2 of eq. (4), in (0, 1)"),
+    "varpi2": ("1", "exponent varpi2 of eq. (4), in (1, 2)"),
+    "lambda0": ("1", "observer coefficient lambda0 of eq. (8)"),
+    "lambda1": ("1", "observer coefficient lambda1 of eq. (8)"),
+    "lambda2": ("1", "observer coefficient lambda2 of eq. (8)"),
+    "L": ("rad/s4", "bound on the second derivative of the disturbance, eq. (8)"),
+    "delta": ("1", "relative model uncertainty of the plant (cases 3-5: 0.1)"),
+    "z_init": ("1", "initial observer state z(0) = (z0, z1, z2)"),
 }
 
 

@@ -4,6 +4,7 @@ import control as ct
 import numpy as np
 
 from .evaluation import Evaluator
+from .stepping import advance
 
 __all__ = ["discretize"]
 
@@ -44,20 +45,9 @@ def discretize(sys, dt, method="rk4"):
         raise ValueError(f"{sys.name} is not a continuous-time system")
     ev = Evaluator(sys)
 
-    def f(t, x, u):
-        return ev.evaluate(t, x, u)[0]
-
     def update(t, x, u, params):
         ev.set_params(params)
-        x = np.asarray(x, dtype=float)
-        u = np.asarray(u, dtype=float)
-        k1 = f(t, x, u)
-        if method == "euler":
-            return x + dt * k1
-        k2 = f(t + dt / 2, x + dt / 2 * k1, u)
-        k3 = f(t + dt / 2, x + dt / 2 * k2, u)
-        k4 = f(t + dt, x + dt * k3, u)
-        return x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        return advance(ev, t, np.asarray(x, float), np.asarray(u, float), dt, dt, method)
 
     def output(t, x, u, params):
         ev.set_params(params)

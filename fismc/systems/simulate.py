@@ -14,6 +14,7 @@ import numpy as np
 
 from ..blocks.parameters import check_params
 from .evaluation import Evaluator
+from .stepping import euler_step, rk4_step
 
 __all__ = ["SolverOptions", "SimulationError", "simulate", "METHODS"]
 
@@ -195,7 +196,11 @@ def _simulate_fixed(sys, T, x0, params, u_of, options, progress):
     n_steps = int(round(T / h))
     every = int(round(options.t_out / h))
     report = max(1, n_steps // 100)
-    rk4 = options.method == "rk4"
+    step = rk4_step if options.method == "rk4" else euler_step
+
+    def f(s, y):
+        return ev.evaluate(s, y, u_of(s))[0]
+
     times, ys, xs, us = [], [], [], []
     x = x0.copy()
     k = 0
@@ -212,14 +217,7 @@ def _simulate_fixed(sys, T, x0, params, u_of, options, progress):
                 us.append(u)
             if k == n_steps:
                 break
-            if rk4:
-                u_half, u_next = u_of(t + 0.5 * h), u_of(t + h)
-                k2 = ev.evaluate(t + 0.5 * h, x + 0.5 * h * k1, u_half)[0]
-                k3 = ev.evaluate(t + 0.5 * h, x + 0.5 * h * k2, u_half)[0]
-                k4 = ev.evaluate(t + h, x + h * k3, u_next)[0]
-                x = x + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-            else:
-                x = x + h * k1
+            x = step(f, t, x, h, k1)
             bad = ~np.isfinite(x) | (np.abs(x) > options.bound)
             if bad.any():
                 i = int(np.flatnonzero(bad)[0])

@@ -1,0 +1,19 @@
+"""FMI co-simulation: blocks leave as FMUs, FMUs come in as blocks, and a master runs both."""
+
+from .block import CoSimFmu, FmuError, fmu_block, read_fmu
+from .blocks import EXPORTABLE, build_block
+from .cosim import BlockComponent, cosimulate, group
+from .export import export_fmu
+
+__all__ = [
+    "export_fmu",
+    "fmu_block",
+    "CoSimFmu",
+    "FmuError",
+    "read_fmu",
+    "EXPORTABLE",
+    "build_block",
+    "BlockComponent",
+    "cosimulate",
+    "group",
+]

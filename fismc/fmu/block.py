@@ -1,0 +1,252 @@
+"""FMUs from other tools as blocks: Model Exchange as a python-control system,
+Co-Simulation as a component stepped by the master of `fismc.fmu.cosim`.
+
+The FMU is extracted and instantiated once (FMPy's lifecycle); the instance is
+freed when the block is garbage-collected or the component is closed.
+"""
+
+import shutil
+import weakref
+import zipfile
+from pathlib import Path
+
+import control as ct
+import numpy as np
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Model, FMU2Slave
+
+__all__ = ["FmuError", "fmu_block", "CoSimFmu", "read_fmu"]
+
+
+class FmuError(RuntimeError):
+    """An FMU could not be read, instantiated or stepped; the message names file and call."""
+
+
+def read_fmu(path):
+    """The model description of an FMI 2.0 FMU, with clear errors for bad files."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"no FMU at {path}")
+    if not zipfile.is_zipfile(path):
+        raise FmuError(f"{path} is not an FMU: not a zip archive")
+    try:
+        md = read_model_description(str(path), validate=False)
+    except Exception as exc:
+        raise FmuError(f"{path}: cannot read modelDescription.xml: {exc}") from exc
+    if md.fmiVersion != "2.0":
+        raise FmuError(f"{path}: FMI version {md.fmiVersion} is not supported (FMI 2.0 only)")
+    return md
+
+
+def _variables(md, path, causality, names=None):
+    found = [v for v in md.modelVariables if v.causality == causality and v.type == "Real"]
+    if names is None:
+        return found
+    by_name = {v.name: v for v in md.modelVariables}
+    missing = [n for n in names if n not in by_name]
+    if missing:
+        raise FmuError(f"{path}: no variable named {missing[0]!r}")
+    return [by_name[n] for n in names]
+
+
+def _call(path, what, fn, *args):
+    try:
+        return fn(*args)
+    except Exception as exc:
+        raise FmuError(f"{path}: {what} failed: {exc}") from exc
+
+
+def _apply_start_values(fmu, md, path, start_values):
+    if not start_values:
+        return
+    variables = _variables(md, path, None, list(start_values))
+    fmu.setReal([v.valueReference for v in variables], [float(x) for x in start_values.values()])
+
+
+def fmu_block(path, kind="auto", name=None, start_values=None):
+    """Turn an FMU into a block.
+
+    Parameters
+    ----------
+    path : str or Path
+        An FMI 2.0 FMU.
+    kind : {"auto", "me", "cs"}
+        Model Exchange (a continuous `NonlinearIOSystem`) or Co-Simulation (a
+        `CoSimFmu` for `fismc.fmu.cosim.cosimulate`); "auto" takes Model
+        Exchange when the FMU offers it.
+    name : str, optional
+        Block name (default: the FMU's model name).
+    start_values : dict, optional
+        Variable name -> start value, applied before initialization.
+
+    Returns
+    -------
+    control.NonlinearIOSystem or CoSimFmu
+        A Model-Exchange block has the FMU's continuous states as states (its
+        initial state is ``block.x0``), its real inputs and outputs as signals.
+
+    Raises
+    ------
+    FileNotFoundError, FmuError
+        For a missing or corrupt file, another FMI version, a kind the FMU does
+        not offer, a variable it does not have, or a failing FMI call.
+    """
+    md = read_fmu(path)
+    if kind not in ("auto", "me", "cs"):
+        raise ValueError(f"kind must be 'auto', 'me' or 'cs', got {kind!r}")
+    if kind == "auto":
+        kind = "me" if md.modelExchange is not None else "cs"
+    if kind == "me":
+        if md.modelExchange is None:
+            raise FmuError(f"{path}: the FMU has no Model Exchange interface")
+        return _model_exchange_block(Path(path), md, name, start_values)
+    if md.coSimulation is None:
+        raise FmuError(f"{path}: the FMU has no Co-Simulation interface")
+    return CoSimFmu(path, name=name, start_values=start_values)
+
+
+def _model_exchange_block(path, md, name, start_values):
+    if md.numberOfEventIndicators:
+        raise FmuError(
+            f"{path}: FMUs with event indicators are not supported as continuous "
+            f"blocks ({md.numberOfEventIndicators} indicators)"
+        )
+    nx = md.numberOfContinuousStates
+    inputs = _variables(md, path, "input")
+    outputs = _variables(md, path, "output")
+    states = [d.variable.derivative for d in md.derivatives]
+    unzipdir = extract(str(path))
+    fmu = FMU2Model(
+        guid=md.guid,
+        unzipDirectory=unzipdir,
+        instanceName=name or md.modelName,
+        modelIdentifier=md.modelExchange.modelIdentifier,
+    )
+    _call(path, "fmi2Instantiate", fmu.instantiate)
+    _call(path, "fmi2SetupExperiment", fmu.setupExperiment, None, 0.0)
+    _apply_start_values(fmu, md, path, start_values)
+    _call(path, "fmi2EnterInitializationMode", fmu.enterInitializationMode)
+    _call(path, "fmi2ExitInitializationMode", fmu.exitInitializationMode)
+    while True:
+        status = _call(path, "fmi2NewDiscreteStates", fmu.newDiscreteStates)
+        if not status[0]:  # newDiscreteStatesNeeded
+            break
+    _call(path, "fmi2EnterContinuousTimeMode", fmu.enterContinuousTimeMode)
+    x0 = (
+        np.array(_call(path, "fmi2GetContinuousStates", fmu.getContinuousStates, nx))
+        if nx
+        else np.zeros(0)
+    )
+    u_refs = [v.valueReference for v in inputs]
+    y_refs = [v.valueReference for v in outputs]
+
+    def load(t, x, u):
+        fmu.setTime(t)
+        if nx:
+            fmu.setContinuousStates(np.ascontiguousarray(x, dtype=float), nx)
+        if u_refs:
+            fmu.setReal(u_refs, [float(v) for v in u])
+
+    def dynamics(t, x, u, params):
+        load(t, x, u)
+        return np.array(_call(path, "fmi2GetDerivatives", fmu.getDerivatives, nx))
+
+    def output(t, x, u, params):
+        load(t, x, u)
+        return np.array(_call(path, "fmi2GetReal", fmu.getReal, y_refs))
+
+    sys = ct.nlsys(
+        dynamics if nx else None,
+        output,
+        name=name or md.modelName,
+        inputs=[v.name for v in inputs],
+        outputs=[v.name for v in outputs],
+        states=[s.name for s in states] if nx else None,
+    )
+    sys.x0 = x0
+    weakref.finalize(sys, _release, fmu, unzipdir)
+    return sys
+
+
+def _release(fmu, unzipdir):
+    try:
+        fmu.terminate()
+        fmu.freeInstance()
+    finally:
+        shutil.rmtree(unzipdir, ignore_errors=True)
+
+
+class CoSimFmu:
+    """A Co-Simulation FMU as a component of the master (`fismc.fmu.cosim`).
+
+    Extract and instantiate once, ``reset`` per run, ``close`` (or a ``with``
+    block) at the end, as FMPy's efficient loops do.
+
+    Parameters
+    ----------
+    path : str or Path
+    name : str, optional
+    start_values : dict, optional
+        Variable name -> value, applied at every `reset`.
+    """
+
+    def __init__(self, path, name=None, start_values=None):
+        self.path = Path(path)
+        md = read_fmu(self.path)
+        if md.coSimulation is None:
+            raise FmuError(f"{self.path}: the FMU has no Co-Simulation interface")
+        self.md = md
+        self.name = name or md.modelName
+        self.start_values = dict(start_values or {})
+        _variables(md, self.path, None, list(self.start_values))  # names checked now
+        inputs, outputs = _variables(md, self.path, "input"), _variables(md, self.path, "output")
+        self.input_labels = [v.name for v in inputs]
+        self.output_labels = [v.name for v in outputs]
+        self._u_refs = [v.valueReference for v in inputs]
+        self._y_refs = [v.valueReference for v in outputs]
+        self._unzipdir = extract(str(self.path))
+        self._fmu = FMU2Slave(
+            guid=md.guid,
+            unzipDirectory=self._unzipdir,
+            modelIdentifier=md.coSimulation.modelIdentifier,
+            instanceName=self.name,
+        )
+        _call(self.path, "fmi2Instantiate", self._fmu.instantiate)
+        self._fresh = True
+        self._finalizer = weakref.finalize(self, _release, self._fmu, self._unzipdir)
+
+    def reset(self, t0=0.0):
+        """Back to the start: reset, start values, initialization at ``t0``."""
+        fmu, path = self._fmu, self.path
+        if not self._fresh:
+            _call(path, "fmi2Reset", fmu.reset)
+        self._fresh = False
+        _call(path, "fmi2SetupExperiment", fmu.setupExperiment, None, t0)
+        _apply_start_values(fmu, self.md, path, self.start_values)
+        _call(path, "fmi2EnterInitializationMode", fmu.enterInitializationMode)
+        _call(path, "fmi2ExitInitializationMode", fmu.exitInitializationMode)
+
+    def set_inputs(self, u):
+        if self._u_refs:
+            _call(self.path, "fmi2SetReal", self._fmu.setReal, self._u_refs, [float(v) for v in u])
+
+    def outputs(self):
+        return np.array(_call(self.path, "fmi2GetReal", self._fmu.getReal, self._y_refs))
+
+    def do_step(self, t, h):
+        try:
+            self._fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+        except Exception as exc:
+            raise FmuError(
+                f"{self.path}: fmi2DoStep at t = {t:g} s (step {h:g} s) failed: {exc}"
+            ) from exc
+
+    def close(self):
+        """Terminate and free the instance, remove the extracted files."""
+        self._finalizer()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()

@@ -1,0 +1,165 @@
+"""A fixed-step co-simulation master for python-control blocks and Co-Simulation FMUs.
+
+At every communication point ``t_k = k h`` the master reads the components'
+outputs, hands every input the output of the same name, and repeats this
+until the values agree (the components with direct feedthrough answer at
+once). Then every component advances over ``[t_k, t_k + h]`` on its own: an
+FMU by ``fmi2DoStep``, a python-control block (`BlockComponent`) by RK4
+substeps with its inputs held.
+
+Delay: every signal that crosses from one component to another is sampled at
+``t_k`` and held constant over the step (a zero-order hold), so it reaches the
+other side up to one communication step ``h`` late (``h / 2`` on average). Signals
+inside one component (e.g. a `group` of python-control blocks) are not delayed.
+"""
+
+import control as ct
+import numpy as np
+
+from ..systems.evaluation import Evaluator
+from ..systems.stepping import advance
+
+__all__ = ["BlockComponent", "group", "cosimulate"]
+
+
+class BlockComponent:
+    """A python-control system as a master component, integrated with held inputs.
+
+    Parameters
+    ----------
+    sys : control.NonlinearIOSystem or InterconnectedSystem
+    x0 : array_like, optional
+        Initial state (zeros by default).
+    step : float
+        Largest RK4 substep, s.
+    params : dict, optional
+    """
+
+    def __init__(self, sys, x0=None, step=0.05, params=None):
+        if not step > 0:
+            raise ValueError(f"step must be > 0, got {step}")
+        self.sys, self.name, self.step = sys, sys.name, step
+        self.x0 = np.zeros(sys.nstates) if x0 is None else np.asarray(x0, dtype=float).copy()
+        if self.x0.shape != (sys.nstates,):
+            raise ValueError(f"x0 of {sys.name} must have {sys.nstates} entries")
+        self.input_labels, self.output_labels = list(sys.input_labels), list(sys.output_labels)
+        self.evaluator = Evaluator(sys, params, 0.0, self.x0)
+        self.reset()
+
+    def reset(self, t0=0.0):
+        self.t, self.x, self.u = t0, self.x0.copy(), np.zeros(self.sys.ninputs)
+
+    def set_inputs(self, u):
+        self.u = np.asarray(u, dtype=float)
+
+    def outputs(self):
+        return self.evaluator.evaluate(self.t, self.x, self.u, with_outputs=True)[1]
+
+    def do_step(self, t, h):
+        self.x = advance(self.evaluator, t, self.x, self.u, h, self.step)
+        self.t = t + h
+
+
+def group(blocks, name="group"):
+    """Interconnect python-control blocks by signal name into one component system.
+
+    Inputs that no block produces become the group's inputs; every output of
+    every block is an output of the group.
+    """
+    produced = {lbl for b in blocks for lbl in b.output_labels}
+    inputs = list(
+        dict.fromkeys(lbl for b in blocks for lbl in b.input_labels if lbl not in produced)
+    )
+    outputs = list(dict.fromkeys(lbl for b in blocks for lbl in b.output_labels))
+    outlist = []
+    for lbl in outputs:
+        owner = next(b for b in blocks if lbl in b.output_labels)
+        outlist.append(f"{owner.name}.{lbl}")
+    return ct.interconnect(blocks, inputs=inputs, outlist=outlist, outputs=outputs, name=name)
+
+
+def _wiring(components):
+    source = {}
+    for c, comp in enumerate(components):
+        for i, lbl in enumerate(comp.output_labels):
+            if lbl in source:
+                other = components[source[lbl][0]].name
+                raise ValueError(f"output {lbl!r} is produced by both {other} and {comp.name}")
+            source[lbl] = (c, i)
+    wiring = []
+    for comp in components:
+        missing = [lbl for lbl in comp.input_labels if lbl not in source]
+        if missing:
+            raise ValueError(f"input {missing[0]!r} of {comp.name} is connected to no output")
+        wiring.append([source[lbl] for lbl in comp.input_labels])
+    return wiring
+
+
+def cosimulate(components, T, h, t_out=None, progress=None):
+    """Co-simulate components at the communication step ``h``.
+
+    Parameters
+    ----------
+    components : list
+        `BlockComponent` and `fismc.fmu.block.CoSimFmu` objects; inputs are
+        wired to the outputs of the same name.
+    T, h : float
+        Final time and communication step, s.
+    t_out : float, optional
+        Output sampling, a multiple of ``h`` (default ``h``).
+    progress : callable, optional
+        ``progress(t, T)``, about every 1 % of the run.
+
+    Returns
+    -------
+    control.TimeResponseData
+        Every component's outputs at the sampled communication points.
+    """
+    if not h > 0 or not T > 0:
+        raise ValueError(f"T and h must be > 0, got T = {T}, h = {h}")
+    t_out = h if t_out is None else t_out
+    every = int(round(t_out / h))
+    if every < 1 or abs(every * h - t_out) > 1e-9 * t_out:
+        raise ValueError(f"t_out = {t_out} must be a multiple of h = {h}")
+    wiring = _wiring(components)
+    values = [np.zeros(len(c.output_labels)) for c in components]
+    for comp in components:
+        comp.reset(0.0)
+    n_steps = int(round(T / h))
+    times, rows = [], []
+    report = max(1, n_steps // 100)
+    for k in range(n_steps + 1):
+        t = k * h
+        _exchange(components, wiring, values)
+        if k % every == 0 or k == n_steps:
+            times.append(t)
+            rows.append(np.concatenate(values))
+        if k == n_steps:
+            break
+        for comp in components:
+            comp.do_step(t, h)
+        if progress is not None and k % report == 0:
+            progress(t, T)
+    labels = [lbl for c in components for lbl in c.output_labels]
+    return ct.TimeResponseData(
+        np.array(times),
+        np.array(rows).T,
+        output_labels=labels,
+        issiso=False,
+        sysname="cosimulation",
+    )
+
+
+def _exchange(components, wiring, values):
+    """Resolve the outputs at one communication point (at most n + 1 passes)."""
+    for _ in range(len(components) + 1):
+        changed = False
+        for comp, sources, c in zip(components, wiring, range(len(components)), strict=True):
+            comp.set_inputs([values[s][i] for s, i in sources])
+            y = comp.outputs()
+            if not np.array_equal(y, values[c]):
+                values[c] = y
+                changed = True
+        if not changed:
+            return
+    raise RuntimeError("the outputs at a communication point do not settle: algebraic loop")

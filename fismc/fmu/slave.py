@@ -1,0 +1,135 @@
+"""The Co-Simulation slave that runs a fismc block inside an FMU (pythonfmu).
+
+It reads its spec from the FMU's resources, rebuilds the block, and exposes the
+variables of `fismc.fmu.variables.block_variables`. ``doStep`` integrates the
+block over the communication step with its inputs held, by RK4 substeps of at
+most ``step`` seconds; outputs are computed on demand from the current state
+and inputs, so a block with direct feedthrough answers new inputs at once.
+"""
+
+import json
+from pathlib import Path
+
+import numpy as np
+from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Real
+
+from ..systems.evaluation import Evaluator
+from ..systems.stepping import advance
+from .blocks import build_block
+from .variables import block_variables
+
+__all__ = ["BlockSlave", "SPEC_FILE"]
+
+SPEC_FILE = "fismc_block.json"
+
+_CAUSALITY = {
+    "input": Fmi2Causality.input,
+    "output": Fmi2Causality.output,
+    "parameter": Fmi2Causality.parameter,
+}
+
+
+class BlockSlave(Fmi2Slave):
+    """FMI 2.0 Co-Simulation slave of a fismc block (subclassed by the export script)."""
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        spec = json.loads((Path(self.resources) / SPEC_FILE).read_text())
+        self.block, x0, self.description = build_block(spec["block"], spec.get("kwargs"))
+        self.author = "fismc"
+        self.x0 = x0.copy()
+        self.x = x0.copy()
+        self.u = np.zeros(self.block.ninputs)
+        self.params = {
+            k: np.array(v, dtype=float) if not isinstance(v, bool) else v
+            for k, v in self.block.params.items()
+        }
+        self.step = float(spec["step"])
+        self.time = 0.0
+        self._y = None
+        self.evaluator = Evaluator(self.block, self.params, 0.0, self.x)
+        for var in block_variables(self.block, x0, self.step):
+            self._register(var)
+
+    def _register(self, var):
+        variability = None if var.causality != "parameter" else Fmi2Variability.tunable
+        if var.role == "input":
+            getter, setter = (lambda i=var.index: float(self.u[i])), self._input_setter(var.index)
+        elif var.role == "output":
+            getter, setter = (lambda i=var.index: float(self.outputs()[i])), None
+        elif var.role == "param":
+            getter, setter = self._param_access(var.key, var.index)
+        elif var.role == "start":
+            getter = lambda i=var.index: float(self.x0[i])  # noqa: E731
+            setter = self._start_setter(var.index)
+        else:
+            getter, setter = (lambda: self.step), self._step_setter
+        self.register_variable(
+            Real(
+                var.name,
+                causality=_CAUSALITY[var.causality],
+                variability=variability,
+                description=var.description,
+                start=var.start,
+                getter=getter,
+                setter=setter,
+            ),
+            nested=False,
+        )
+
+    # -- variable access ---------------------------------------------------------------------
+    def _input_setter(self, i):
+        def set_input(value):
+            self.u[i] = value
+            self._y = None
+
+        return set_input
+
+    def _param_access(self, key, j):
+        def get():
+            value = self.params[key]
+            return float(value if j < 0 else value[j])
+
+        def set_param(value):
+            if j < 0:
+                self.params[key] = np.array(float(value))
+            else:
+                self.params[key][j] = value
+            self.evaluator.set_params(self.params)
+            self._y = None
+
+        return get, set_param
+
+    def _start_setter(self, i):
+        def set_start(value):
+            self.x0[i] = value
+            self.x[i] = value
+            self._y = None
+
+        return set_start
+
+    def _step_setter(self, value):
+        if not value > 0:
+            raise ValueError(f"step must be > 0, got {value}")
+        self.step = float(value)
+
+    def outputs(self):
+        if self._y is None:
+            self._y = self.evaluator.evaluate(self.time, self.x, self.u, with_outputs=True)[1]
+        return self._y
+
+    # -- FMI calls -----------------------------------------------------------------------------
+    def setup_experiment(self, start_time, stop_time, tolerance):
+        self.time = float(start_time)
+
+    def exit_initialization_mode(self):
+        self.x = self.x0.copy()
+        self._y = None
+
+    def do_step(self, current_time, step_size):
+        x = advance(self.evaluator, current_time, self.x, self.u, step_size, self.step)
+        if not np.all(np.isfinite(x)):
+            self.log(f"doStep: the state became non-finite at t = {current_time + step_size}")
+            return False
+        self.x, self.time, self._y = x, current_time + step_size, None
+        return True
