@@ -122,6 +122,27 @@ def _simulate(args):
     return 0
 
 
+def _param(text):
+    name, sep, value = text.partition("=")
+    if not sep or not name:
+        raise argparse.ArgumentTypeError(f"--param takes name=value, got {text!r}")
+    try:
+        parsed = [float(v) for v in value.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"--param {name}: numbers expected, got {value!r}"
+        ) from None
+    return name, parsed[0] if len(parsed) == 1 else parsed
+
+
+def _fmu_export(args):
+    from .fmu import export_fmu
+
+    path = export_fmu(args.block, args.output, dict(args.param), step=args.step)
+    print(f"wrote {path}")
+    return 0
+
+
 def build_parser():
     parser = argparse.ArgumentParser(
         prog="fismc",
@@ -163,6 +184,40 @@ def build_parser():
     )
     _add_solver_arguments(sim)
     sim.set_defaults(run=_simulate)
+
+    from .fmu.blocks import EXPORTABLE
+
+    fmu = sub.add_parser(
+        "fmu",
+        help="FMI 2.0 co-simulation: export blocks as FMUs",
+        description="Export fismc blocks as FMI 2.0 Co-Simulation FMUs.",
+    )
+    fmu_sub = fmu.add_subparsers(dest="fmu_command", required=True)
+    exp = fmu_sub.add_parser(
+        "export",
+        help="write a block or a case's closed loop as an FMU",
+        description="Write a block (" + ", ".join(EXPORTABLE) + ") as an FMI 2.0 "
+        "Co-Simulation FMU whose variables carry the block's signal and parameter names.",
+    )
+    exp.add_argument(
+        "block", choices=sorted(EXPORTABLE), metavar="BLOCK", help="one of " + ", ".join(EXPORTABLE)
+    )
+    exp.add_argument("-o", "--output", required=True, metavar="FILE.fmu")
+    exp.add_argument(
+        "--param",
+        type=_param,
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="block argument, e.g. delta=0.1 or Kp=10 (repeatable; a,b,c for a vector)",
+    )
+    exp.add_argument(
+        "--step",
+        type=_positive,
+        default=0.01,
+        help="default internal RK4 step of the FMU in s (default 0.01)",
+    )
+    exp.set_defaults(run=_fmu_export)
     return parser
 
 

@@ -53,3 +53,39 @@ def signal(response, name):
     """Rows of ``response.outputs`` whose labels are ``name[0], name[1], ...``."""
     rows = [i for i, lbl in enumerate(response.output_labels) if lbl.partition("[")[0] == name]
     return response.outputs[rows]
+
+
+@pytest.fixture(scope="session")
+def oscillator_me_fmu(tmp_path_factory):
+    """A Model-Exchange FMU compiled here from tests/fmus/oscillator.c with the machine's gcc."""
+    import shutil
+    import subprocess
+    import zipfile
+    from pathlib import Path
+
+    import fmpy
+
+    if shutil.which("gcc") is None:
+        pytest.fail("gcc is needed to build the Model-Exchange test FMU")
+    here = Path(__file__).parent / "fmus"
+    build = tmp_path_factory.mktemp("me_fmu")
+    lib = build / "oscillator.so"
+    include = Path(fmpy.__file__).parent / "c-code"
+    subprocess.run(
+        [
+            "gcc",
+            "-shared",
+            "-fPIC",
+            "-O2",
+            f"-I{include}",
+            str(here / "oscillator.c"),
+            "-o",
+            str(lib),
+        ],
+        check=True,
+    )
+    fmu = build / "oscillator.fmu"
+    with zipfile.ZipFile(fmu, "w") as z:
+        z.write(here / "oscillator.xml", "modelDescription.xml")
+        z.write(lib, "binaries/linux64/oscillator.so")
+    return fmu

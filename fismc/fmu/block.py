@@ -6,8 +6,11 @@ freed when the block is garbage-collected or the component is closed.
 """
 
 import shutil
+import sys
 import weakref
+import xml.etree.ElementTree as ET
 import zipfile
+from ctypes import POINTER, c_double
 from pathlib import Path
 
 import control as ct
@@ -30,12 +33,17 @@ def read_fmu(path):
     if not zipfile.is_zipfile(path):
         raise FmuError(f"{path} is not an FMU: not a zip archive")
     try:
-        md = read_model_description(str(path), validate=False)
+        with zipfile.ZipFile(path) as fmu:
+            root = ET.fromstring(fmu.read("modelDescription.xml"))
+    except (KeyError, ET.ParseError) as exc:
+        raise FmuError(f"{path}: cannot read modelDescription.xml: {exc}") from exc
+    version = root.get("fmiVersion")
+    if version != "2.0":
+        raise FmuError(f"{path}: FMI version {version} is not supported (FMI 2.0 only)")
+    try:
+        return read_model_description(str(path), validate=False)
     except Exception as exc:
         raise FmuError(f"{path}: cannot read modelDescription.xml: {exc}") from exc
-    if md.fmiVersion != "2.0":
-        raise FmuError(f"{path}: FMI version {md.fmiVersion} is not supported (FMI 2.0 only)")
-    return md
 
 
 def _variables(md, path, causality, names=None):
@@ -132,24 +140,24 @@ def _model_exchange_block(path, md, name, start_values):
         if not status[0]:  # newDiscreteStatesNeeded
             break
     _call(path, "fmi2EnterContinuousTimeMode", fmu.enterContinuousTimeMode)
-    x0 = (
-        np.array(_call(path, "fmi2GetContinuousStates", fmu.getContinuousStates, nx))
-        if nx
-        else np.zeros(0)
-    )
+    x0 = np.zeros(nx)
+    if nx:
+        _call(path, "fmi2GetContinuousStates", fmu.getContinuousStates, _ptr(x0), nx)
     u_refs = [v.valueReference for v in inputs]
     y_refs = [v.valueReference for v in outputs]
 
     def load(t, x, u):
         fmu.setTime(t)
         if nx:
-            fmu.setContinuousStates(np.ascontiguousarray(x, dtype=float), nx)
+            fmu.setContinuousStates(_ptr(np.ascontiguousarray(x, dtype=float)), nx)
         if u_refs:
             fmu.setReal(u_refs, [float(v) for v in u])
 
     def dynamics(t, x, u, params):
         load(t, x, u)
-        return np.array(_call(path, "fmi2GetDerivatives", fmu.getDerivatives, nx))
+        dx = np.zeros(nx)
+        _call(path, "fmi2GetDerivatives", fmu.getDerivatives, _ptr(dx), nx)
+        return dx
 
     def output(t, x, u, params):
         load(t, x, u)
@@ -168,12 +176,30 @@ def _model_exchange_block(path, md, name, start_values):
     return sys
 
 
+def _ptr(array):
+    return array.ctypes.data_as(POINTER(c_double))
+
+
 def _release(fmu, unzipdir):
     try:
         fmu.terminate()
         fmu.freeInstance()
+        fmu.freeLibrary()
     finally:
         shutil.rmtree(unzipdir, ignore_errors=True)
+
+
+def _forget_python_slave(unzipdir):
+    """Let a PythonFMU-built FMU be loaded again in this process.
+
+    Its binary imports the slave module named in ``resources/slavemodule.txt``
+    into the running interpreter and leaves it unusable when freed; a second
+    instantiation then finds the stale module and fails (PythonFMU issue 228).
+    Dropping the module from ``sys.modules`` makes the next load import it anew.
+    """
+    marker = Path(unzipdir) / "resources" / "slavemodule.txt"
+    if marker.is_file():
+        sys.modules.pop(marker.read_text().strip(), None)
 
 
 class CoSimFmu:
@@ -205,6 +231,7 @@ class CoSimFmu:
         self._u_refs = [v.valueReference for v in inputs]
         self._y_refs = [v.valueReference for v in outputs]
         self._unzipdir = extract(str(self.path))
+        _forget_python_slave(self._unzipdir)
         self._fmu = FMU2Slave(
             guid=md.guid,
             unzipDirectory=self._unzipdir,

@@ -11,6 +11,7 @@ unknowns FMI 2.0 asks for, and a default experiment, so that
 import io
 import json
 import tempfile
+import uuid
 import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
@@ -64,7 +65,8 @@ def export_fmu(block, path, kwargs=None, step=0.01, stop_time=300.0):
     identifier = f"fismc_{block}"
     with tempfile.TemporaryDirectory(prefix="fismc_fmu_") as tmp:
         tmp = Path(tmp)
-        script = tmp / f"{identifier}.py"
+        # a module name of its own: FMUs of one block can run side by side in one process
+        script = tmp / f"{identifier}_{uuid.uuid4().hex[:12]}.py"
         script.write_text(
             _SCRIPT.format(block=block, description=description, identifier=identifier)
         )

@@ -1,0 +1,260 @@
+"""FMU export (validated and run with fmpy), import of ME and CS FMUs, the co-simulation master."""
+
+import zipfile
+
+import control as ct
+import fmpy
+import numpy as np
+import pytest
+from fmpy.validation import validate_fmu
+
+from fismc import blocks
+from fismc.analysis import table3_metrics
+from fismc.fmu import (
+    BlockComponent,
+    CoSimFmu,
+    FmuError,
+    build_block,
+    cosimulate,
+    export_fmu,
+    fmu_block,
+    group,
+)
+from fismc.systems import Evaluator, case, simulate
+from fismc.systems.stepping import advance
+
+EXPORTED = ["plant", "observer", "fismc", "pd", "pid_smc", "case5"]
+
+
+@pytest.fixture(scope="module")
+def fmu_dir(tmp_path_factory):
+    return tmp_path_factory.mktemp("fmus")
+
+
+@pytest.fixture(scope="module")
+def plant_fmu(fmu_dir):
+    return export_fmu("plant", fmu_dir / "plant.fmu", {"delta": 0.1}, step=0.05)
+
+
+@pytest.mark.parametrize("name", EXPORTED)
+def test_exported_fmu_validates_and_runs_in_fmpy(name, fmu_dir):
+    path = export_fmu(name, fmu_dir / f"{name}_check.fmu")
+    assert validate_fmu(str(path)) == []
+    md = fmpy.read_model_description(str(path))
+    variables = {v.name: v for v in md.modelVariables}
+    block, x0, _ = build_block(name)
+    for label in block.input_labels + block.output_labels:
+        assert label in variables and variables[label].unit and variables[label].description
+    assert variables["step"].causality == "parameter" and variables["step"].unit == "s"
+    result = fmpy.simulate_fmu(
+        str(path), stop_time=0.5, step_size=0.05, output=block.output_labels[:2]
+    )
+    assert np.all(np.isfinite(result[block.output_labels[0]]))
+
+
+def test_fmu_parameters_carry_block_names(fmu_dir):
+    path = export_fmu("fismc", fmu_dir / "fismc_params.fmu", {"Kp": 10.0, "Kw": 0.05})
+    md = fmpy.read_model_description(str(path))
+    params = {v.name: v for v in md.modelVariables if v.causality == "parameter"}
+    assert float(params["Kp[3]"].start) == 10.0 and params["Kp[3]"].variability == "tunable"
+    assert {"alpha2[0]", "eps[5]", "start.w[2]", "start.integral[0]"} <= set(params)
+
+
+def _plant_inputs(times):
+    """A recorded torque (a wobble about zero), disturbance set B and the paper's current."""
+    return np.array(
+        [
+            np.r_[50.0 * np.sin(0.5 * t + np.arange(6)), blocks.set_b(t), 0.1, 0, 0, 0.01, 0, 0]
+            for t in times
+        ]
+    )
+
+
+def test_plant_fmu_under_a_recorded_torque_matches_the_block(plant_fmu):
+    h = 0.05
+    times = np.arange(0.0, 5.0 + h / 2, h)
+    U = _plant_inputs(times)
+    plant, x0, _ = build_block("plant", {"delta": 0.1})
+    signals = np.array(
+        [(t, *row) for t, row in zip(times, U, strict=True)],
+        dtype=[("time", float)] + [(n, float) for n in plant.input_labels],
+    )
+    fmu = fmpy.simulate_fmu(
+        str(plant_fmu),
+        stop_time=times[-1],
+        step_size=h,
+        output=plant.output_labels,
+        input=signals,
+        output_interval=h,
+    )
+    got = np.array([fmu[n] for n in plant.output_labels])
+    # the block, stepped as co-simulation steps it: input held over each step (RK4, h);
+    # fmpy records the outputs after each doStep, before it sets the next input
+    ev, x = Evaluator(plant), x0.copy()
+    expected = [ev.evaluate(0.0, x, U[0], with_outputs=True)[1]]
+    for k, t in enumerate(times[:-1]):
+        x = advance(ev, t, x, U[k], h, h)
+        expected.append(ev.evaluate(t + h, x, U[k], with_outputs=True)[1])
+    np.testing.assert_allclose(got, np.array(expected).T, rtol=1e-6, atol=1e-9)
+
+
+def test_controller_fmu_answers_new_inputs_at_once(fmu_dir):
+    path = export_fmu("fismc", fmu_dir / "fismc_ft.fmu")
+    block, x0, _ = build_block("fismc")
+    rng = np.random.default_rng(3)
+    u = np.r_[
+        0.1 * rng.standard_normal(5 * 6), 0.01 * rng.standard_normal(6), 0.1, 0, 0, 0.01, 0, 0
+    ]
+    u[:6] += [0, -0.3, 2.25, 0, -1.94, 0]
+    u[18:24] = u[:6] + 0.01
+    with CoSimFmu(path) as fmu:
+        fmu.reset()
+        fmu.set_inputs(u)
+        np.testing.assert_allclose(fmu.outputs(), block.output(0.0, x0, u), rtol=1e-12)
+
+
+def test_case_5_through_the_master_with_the_plant_as_fmu(plant_fmu):
+    """Issue item 4, shortened to 60 s: FMU plant vs python plant in the same master."""
+    T, h = 60.0, 0.05
+    c = case(5, T=T)
+    others = [s for s in c.system.syslist if s.name != "plant"]
+    offsets = np.cumsum([0] + [s.nstates for s in c.system.syslist])
+    starts = {s.name: c.x0[offsets[i] : offsets[i + 1]] for i, s in enumerate(c.system.syslist)}
+    control = BlockComponent(
+        group(others, "control"), np.concatenate([starts[s.name] for s in others]), step=h
+    )
+    plant = next(s for s in c.system.syslist if s.name == "plant")
+    with CoSimFmu(plant_fmu) as fmu:
+        via_fmu = table3_metrics(cosimulate([control, fmu], T, h, t_out=0.1), n=600)
+    via_block = table3_metrics(
+        cosimulate([control, BlockComponent(plant, starts["plant"], step=h)], T, h, t_out=0.1),
+        n=600,
+    )
+    for key in ("E_x", "E_y", "E_z", "E_t", "E_d"):
+        assert getattr(via_fmu, key) == pytest.approx(getattr(via_block, key), rel=0.01)
+    reference = table3_metrics(simulate(c), n=600)
+    assert via_block.E_t == pytest.approx(reference.E_t, rel=0.5)  # the ZOH delay costs accuracy
+
+
+def test_model_exchange_fmu_becomes_a_continuous_block(oscillator_me_fmu):
+    osc = fmu_block(oscillator_me_fmu)
+    assert isinstance(osc, ct.NonlinearIOSystem) and osc.state_labels == ["x", "v"]
+    np.testing.assert_array_equal(osc.x0, [1.0, 0.0])
+    t = np.linspace(0, 5, 51)
+    resp = ct.input_output_response(
+        osc, t, 0.0, osc.x0, solve_ivp_kwargs={"rtol": 1e-10, "atol": 1e-12}
+    )
+    np.testing.assert_allclose(resp.outputs, np.cos(2 * t), atol=1e-7)  # k = 4
+
+
+def test_model_exchange_block_in_an_interconnection(oscillator_me_fmu):
+    osc = fmu_block(oscillator_me_fmu, name="osc")
+    # feedback u = -0.8 x: a stiffer spring, k = 4 + 0.8
+    spring = ct.nlsys(
+        None, lambda t, x, u, p: [-0.8 * u[0]], inputs=["y"], outputs=["u"], name="spring"
+    )
+    loop = ct.interconnect([osc, spring], inputs=0, outputs=["y"])
+    r = simulate(loop, 3.0, x0=osc.x0, dt=1e-3)
+    np.testing.assert_allclose(r.outputs[0], np.cos(np.sqrt(4.8) * r.time), atol=1e-9)
+
+
+PYTHONFMU_OSCILLATOR = '''
+from pythonfmu import Fmi2Causality, Fmi2Slave, Real
+
+
+class cs_oscillator(Fmi2Slave):
+    """der(x) = v, der(v) = -4 x; RK4 with 10 substeps per doStep."""
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.x, self.v = 1.0, 0.0
+        self.register_variable(Real("x", causality=Fmi2Causality.output))
+
+    def do_step(self, t, h):
+        n = 10
+        for _ in range(n):
+            dt = h / n
+            f = lambda x, v: (v, -4.0 * x)
+            k1 = f(self.x, self.v)
+            k2 = f(self.x + dt / 2 * k1[0], self.v + dt / 2 * k1[1])
+            k3 = f(self.x + dt / 2 * k2[0], self.v + dt / 2 * k2[1])
+            k4 = f(self.x + dt * k3[0], self.v + dt * k3[1])
+            self.x += dt / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
+            self.v += dt / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+        return True
+'''
+
+
+def test_co_simulation_fmu_from_pythonfmu_comes_back_as_a_component(tmp_path):
+    from pythonfmu.builder import FmuBuilder
+
+    script = tmp_path / "cs_oscillator.py"
+    script.write_text(PYTHONFMU_OSCILLATOR)
+    path = FmuBuilder.build_FMU(script, dest=tmp_path)
+    with fmu_block(path) as osc:
+        r = cosimulate([osc], 3.0, 0.01)
+    np.testing.assert_allclose(r.outputs[0], np.cos(2 * r.time), atol=1e-8)
+
+
+# -- errors --------------------------------------------------------------------------------
+def test_missing_file(tmp_path):
+    with pytest.raises(FileNotFoundError, match="no FMU at .*absent.fmu"):
+        fmu_block(tmp_path / "absent.fmu")
+
+
+def test_corrupt_file(tmp_path):
+    bad = tmp_path / "bad.fmu"
+    bad.write_bytes(b"not a zip at all")
+    with pytest.raises(FmuError, match="bad.fmu is not an FMU"):
+        fmu_block(bad)
+    empty = tmp_path / "empty.fmu"
+    with zipfile.ZipFile(empty, "w") as z:
+        z.writestr("readme.txt", "no model description")
+    with pytest.raises(FmuError, match="empty.fmu: cannot read modelDescription.xml"):
+        fmu_block(empty)
+
+
+def test_other_fmi_version(tmp_path, oscillator_me_fmu):
+    v3 = tmp_path / "v3.fmu"
+    with zipfile.ZipFile(oscillator_me_fmu) as src, zipfile.ZipFile(v3, "w") as dst:
+        for name in src.namelist():
+            data = src.read(name)
+            if name == "modelDescription.xml":
+                data = data.replace(b'fmiVersion="2.0"', b'fmiVersion="3.0"')
+            dst.writestr(name, data)
+    with pytest.raises(FmuError, match="v3.fmu.*FMI version 3.0"):
+        fmu_block(v3)
+
+
+def test_kind_the_fmu_does_not_offer(plant_fmu, oscillator_me_fmu):
+    with pytest.raises(FmuError, match="plant.fmu: the FMU has no Model Exchange interface"):
+        fmu_block(plant_fmu, kind="me")
+    with pytest.raises(FmuError, match="oscillator.fmu: the FMU has no Co-Simulation"):
+        fmu_block(oscillator_me_fmu, kind="cs")
+
+
+def test_unknown_variable_name(plant_fmu):
+    with pytest.raises(FmuError, match="plant.fmu: no variable named 'torque'"):
+        CoSimFmu(plant_fmu, start_values={"torque": 1.0})
+
+
+def test_failing_do_step_names_the_file_and_the_call(plant_fmu):
+    with CoSimFmu(plant_fmu, start_values={"start.theta[1]": float("nan")}) as fmu:
+        fmu.reset()
+        with pytest.raises(FmuError, match=r"plant.fmu: fmi2DoStep at t = 0 s"):
+            fmu.do_step(0.0, 0.05)
+
+
+def test_export_rejects_bad_blocks_and_parameters(tmp_path):
+    with pytest.raises(ValueError, match="block must be one of"):
+        export_fmu("gearbox", tmp_path / "x.fmu")
+    with pytest.raises(ValueError, match="Kp must be > 0"):
+        export_fmu("fismc", tmp_path / "x.fmu", {"Kp": -1.0})
+    with pytest.raises(ValueError, match="must end in .fmu"):
+        export_fmu("plant", tmp_path / "x.zip")
+
+
+def test_cosimulation_wiring_errors():
+    lonely = ct.nlsys(None, lambda t, x, u, p: u, inputs=["a"], outputs=["b"], name="lonely")
+    with pytest.raises(ValueError, match="input 'a' of lonely is connected to no output"):
+        cosimulate([BlockComponent(lonely)], 1.0, 0.1)
