@@ -58,7 +58,7 @@ class Table3Row:
         return asdict(self)
 
 
-def table3_metrics(response, n=3000, period=0.1, observer=None):
+def table3_metrics(response, n=None, period=0.1, observer=None):
     """Eq. (19) from a closed-loop response.
 
     Parameters
@@ -66,7 +66,9 @@ def table3_metrics(response, n=3000, period=0.1, observer=None):
     response : control.TimeResponseData
         With outputs ``p``, ``p_d`` and, for ``E_d``, ``d_hat`` and ``d``.
     n, period : int, float
-        Number of samples and their spacing (paper: 3000 at 0.1 s).
+        Number of samples and their spacing (paper: 3000 at 0.1 s); by default
+        every sample before the end of the response, ``t = 0, ..., T - period``
+        (3000 for the paper's 300 s).
     observer : bool, optional
         Whether the loop has a disturbance observer; ``E_d`` is None without
         one (the paper's case 2). By default: whether ``z0`` is an output.
@@ -91,6 +93,8 @@ def table3_metrics(response, n=3000, period=0.1, observer=None):
     >>> round(row.E_x, 6), round(row.E_t, 6), round(row.E_d, 6)
     (0.003, 0.005, 0.02)
     """
+    if n is None:
+        n = int(np.floor((response.time[-1] - response.time[0]) / period + 1e-9))
     idx = sample_indices(response.time, n, period)
     e = (_signal(response, "p") - _signal(response, "p_d"))[:, idx]
     E = np.sqrt(np.sum(e**2, axis=1) / n)
