@@ -57,6 +57,11 @@ def main():
                 diff = max(abs(vals[k] / ref[k] - 1) for k in KEYS)
                 cells = " ".join(f"{vals[k]:9.6f}" for k in KEYS)
                 print(f"{m:6} {dt:7.4f} {cells}  {100 * diff:10.2f} %  {wall:6.1f}")
+    _, _, wall = run((5, default.method, default.dt, T))
+    print(
+        f"\ncase 5 at the default setting, alone on one core: {wall:.1f} s wall for {T:g} s "
+        "(target <= 10 s for 300 s)"
+    )
 
 
 if __name__ == "__main__":

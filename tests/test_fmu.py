@@ -245,6 +245,16 @@ def test_failing_do_step_names_the_file_and_the_call(plant_fmu):
             fmu.do_step(0.0, 0.05)
 
 
+def test_a_second_live_instance_is_refused_not_crashed(plant_fmu):
+    with CoSimFmu(plant_fmu) as first:
+        first.reset()
+        with pytest.raises(FmuError, match="already instantiated in this process"):
+            CoSimFmu(plant_fmu)
+    with CoSimFmu(plant_fmu) as again:  # after closing, loading it again works
+        again.reset()
+        again.do_step(0.0, 0.05)
+
+
 def test_export_rejects_bad_blocks_and_parameters(tmp_path):
     with pytest.raises(ValueError, match="block must be one of"):
         export_fmu("gearbox", tmp_path / "x.fmu")

@@ -74,3 +74,6 @@ def test_claims_that_reproduce_hold_on_our_numbers(all_runs):
     t = {n: r.table3 for n, r in all_runs.items()}
     assert t[5].E_t < t[3].E_t and t[5].E_t < t[4].E_t
     assert status["Case 5 has a lower E_t than cases 3 and 4"] == "holds"
+    assert t[2].E_t >= t[1].E_t
+    assert status["Case 2's errors"] == "holds"
+    assert status["E_d of case 1 is small"] == "holds"
