@@ -13,6 +13,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .metrics import _signal  # noqa: E402
+from .reproduction import steady_mask  # noqa: E402
 
 __all__ = [
     "trajectory_figure",
@@ -54,27 +55,28 @@ def trajectory_figure(response, number=1):
     return fig
 
 
-def error_figure(responses, axis, fig_number, settled=20.0):
-    """Figs. 4-6 and 11-13: position error along one axis, whole run and from ``settled`` on."""
+def error_figure(responses, axis, fig_number, steady=None):
+    """Figs. 4-6 and 11-13: position error along one axis; below, the steady state.
+
+    ``steady(number, time)`` marks the samples that count as steady state; the
+    lower panel's vertical range is set by them, so that the small steady
+    errors are visible next to the transients.
+    """
     k = AXES.index(axis)
-    fig, (full, zoom) = plt.subplots(2, 1, figsize=(8, 5.5), height_ratios=(1, 1))
+    fig, (full, zoom) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
+    bound = 0.0
     for number, r in responses.items():
         e = 1000 * (_signal(r, "p")[k] - _signal(r, "p_d")[k])
-        late = r.time >= settled
-        for ax, keep in ((full, slice(None)), (zoom, late)):
-            ax.plot(
-                r.time[keep],
-                e[keep],
-                STYLE[number],
-                color=COLOURS[number],
-                lw=1.0,
-                label=LABELS[number],
-            )
+        for ax in (full, zoom):
+            ax.plot(r.time, e, STYLE[number], color=COLOURS[number], lw=1.0, label=LABELS[number])
+        keep = steady(number, r.time) if steady else r.time >= 0.1 * r.time[-1]
+        bound = max(bound, np.abs(e[keep]).max())
     for ax in (full, zoom):
         ax.set_ylabel(f"$e_{axis.lower()}$ (mm)")
         ax.grid(True, alpha=0.3)
+    zoom.set_ylim(-1.3 * bound - 1e-6, 1.3 * bound + 1e-6)
     zoom.set_xlabel("time (s)")
-    zoom.set_title(f"from t = {settled:g} s", fontsize="medium")
+    zoom.set_title("steady state (transients clipped)", fontsize="medium")
     full.legend(loc="upper right")
     numbers = list(responses)
     cases = f"case {numbers[0]}" if len(numbers) == 1 else "cases " + "-".join(map(str, numbers))
@@ -154,16 +156,25 @@ def lyapunov_figure(traces, summaries):
 #: file stem -> (function of the responses dict, the cases it needs)
 FIGURES = {
     "fig03_trajectory_case1": (lambda r: trajectory_figure(r[1], 1), (1,)),
-    "fig04_x_error_cases1-2": (lambda r: error_figure(_pick(r, 1, 2), "X", 4), (1, 2)),
-    "fig05_y_error_cases1-2": (lambda r: error_figure(_pick(r, 1, 2), "Y", 5), (1, 2)),
-    "fig06_z_error_cases1-2": (lambda r: error_figure(_pick(r, 1, 2), "Z", 6), (1, 2)),
+    "fig04_x_error_cases1-2": (lambda r: error_figure(_pick(r, 1, 2), "X", 4, steady_mask), (1, 2)),
+    "fig05_y_error_cases1-2": (lambda r: error_figure(_pick(r, 1, 2), "Y", 5, steady_mask), (1, 2)),
+    "fig06_z_error_cases1-2": (lambda r: error_figure(_pick(r, 1, 2), "Z", 6, steady_mask), (1, 2)),
     "fig07_d1-d3_case1": (lambda r: disturbance_figure(r[1], 1, (0, 1, 2), 7), (1,)),
     "fig08_d4-d6_case1": (lambda r: disturbance_figure(r[1], 1, (3, 4, 5), 8), (1,)),
     "fig09_torques1-3_case1": (lambda r: torque_figure(r[1], (0, 1, 2), 9), (1,)),
     "fig10_torques4-6_case1": (lambda r: torque_figure(r[1], (3, 4, 5), 10), (1,)),
-    "fig11_x_error_cases3-5": (lambda r: error_figure(_pick(r, 3, 4, 5), "X", 11), (3, 4, 5)),
-    "fig12_y_error_cases3-5": (lambda r: error_figure(_pick(r, 3, 4, 5), "Y", 12), (3, 4, 5)),
-    "fig13_z_error_cases3-5": (lambda r: error_figure(_pick(r, 3, 4, 5), "Z", 13), (3, 4, 5)),
+    "fig11_x_error_cases3-5": (
+        lambda r: error_figure(_pick(r, 3, 4, 5), "X", 11, steady_mask),
+        (3, 4, 5),
+    ),
+    "fig12_y_error_cases3-5": (
+        lambda r: error_figure(_pick(r, 3, 4, 5), "Y", 12, steady_mask),
+        (3, 4, 5),
+    ),
+    "fig13_z_error_cases3-5": (
+        lambda r: error_figure(_pick(r, 3, 4, 5), "Z", 13, steady_mask),
+        (3, 4, 5),
+    ),
     "fig14_d1-d3_case3": (lambda r: disturbance_figure(r[3], 3, (0, 1, 2), 14), (3,)),
     "fig15_d4-d6_case3": (lambda r: disturbance_figure(r[3], 3, (3, 4, 5), 15), (3,)),
     "fig16_d1-d3_case4": (lambda r: disturbance_figure(r[4], 4, (0, 1, 2), 16), (4,)),

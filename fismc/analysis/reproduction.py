@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import blocks
+from ..blocks.disturbance import jump_times
 from ..systems import CASES, SolverOptions, case, case_title, simulate
 from .lyapunov import lyapunov_summary, lyapunov_trace
 from .metrics import Table3Row, _signal, control_metrics, sample_indices, table3_metrics
@@ -42,9 +43,17 @@ PAPER_TABLE3 = {
 #: Which Lyapunov function each controller's proof uses.
 LYAPUNOV = {"fismc": "fismc", "pid_smc": "pid_smc", "pd": None}
 
-#: Position errors count as "steady" from this time on (and 10 s after a jump of d_tau).
+#: Position errors count as "steady" from this time on, and from 10 s after a jump of d_tau.
 SETTLED = 20.0
-JUMPS = {1: (50.0, 150.0), 2: (50.0, 150.0)}
+AFTER_JUMP = 10.0
+
+
+def steady_mask(number, time):
+    """Samples of case ``number`` that count as steady state (see `SETTLED`)."""
+    keep = time >= SETTLED
+    for jump in jump_times(CASES[number][3], time[-1]):
+        keep &= ~((time >= jump) & (time < jump + AFTER_JUMP))
+    return keep
 
 
 @dataclass
@@ -141,11 +150,8 @@ class Claim:
 
 def _steady_error(run):
     r = run.response
-    keep = r.time >= SETTLED
-    for jump in JUMPS.get(run.number, ()):
-        keep &= ~((r.time >= jump) & (r.time < jump + 10.0))
     e = _signal(r, "p") - _signal(r, "p_d")
-    return np.abs(e[:, keep]).max()
+    return np.abs(e[:, steady_mask(run.number, r.time)]).max()
 
 
 def claims(runs):

@@ -10,7 +10,16 @@ import numpy as np
 from ..manipulator import CURRENT_ACCELERATION, CURRENT_VELOCITY
 from .signals import labels
 
-__all__ = ["set_a", "set_b", "windowed", "DISTURBANCES", "disturbance_block", "current_block"]
+__all__ = [
+    "set_a",
+    "set_b",
+    "windowed",
+    "DISTURBANCES",
+    "WINDOWS",
+    "jump_times",
+    "disturbance_block",
+    "current_block",
+]
 
 
 def set_a(t):
@@ -51,8 +60,19 @@ def windowed(fn, start, stop):
     return windowed_fn
 
 
+#: Time windows of the paper's disturbance sets, s (SPEC §5).
+WINDOWS = {"A": (50.0, 150.0), "B": (0.0, 300.0)}
+
 #: The paper's disturbances with their windows (SPEC §5).
-DISTURBANCES = {"A": windowed(set_a, 50.0, 150.0), "B": windowed(set_b, 0.0, 300.0)}
+DISTURBANCES = {
+    "A": windowed(set_a, *WINDOWS["A"]),
+    "B": windowed(set_b, *WINDOWS["B"]),
+}
+
+
+def jump_times(name, T=300.0):
+    """Times in ``(0, T)`` where the paper's set ``name`` switches on or off."""
+    return tuple(t for t in WINDOWS[name] if 0.0 < t < T)
 
 
 def disturbance_block(disturbance="A", m=6, name="disturbance"):
