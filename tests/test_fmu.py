@@ -1,5 +1,6 @@
 """FMU export (validated and run with fmpy), import of ME and CS FMUs, the co-simulation master."""
 
+import gc
 import zipfile
 
 import control as ct
@@ -161,6 +162,10 @@ def test_model_exchange_block_in_an_interconnection(oscillator_me_fmu):
 PYTHONFMU_OSCILLATOR = '''
 from pythonfmu import Fmi2Causality, Fmi2Slave, Real
 
+from fismc.fmu.slave import hold_namespace
+
+hold_namespace(globals())  # PythonFMU 0.7 releases this dict once too often per instantiation
+
 
 class cs_oscillator(Fmi2Slave):
     """der(x) = v, der(v) = -4 x; RK4 with 10 substeps per doStep."""
@@ -245,14 +250,17 @@ def test_failing_do_step_names_the_file_and_the_call(plant_fmu):
             fmu.do_step(0.0, 0.05)
 
 
-def test_a_second_live_instance_is_refused_not_crashed(plant_fmu):
-    with CoSimFmu(plant_fmu) as first:
-        first.reset()
-        with pytest.raises(FmuError, match="already instantiated in this process"):
-            CoSimFmu(plant_fmu)
-    with CoSimFmu(plant_fmu) as again:  # after closing, loading it again works
-        again.reset()
-        again.do_step(0.0, 0.05)
+def test_two_live_instances_and_reloads_of_one_fmu(plant_fmu):
+    """An exported FMU can be instantiated again and twice at once in one process."""
+    for _ in range(2):
+        fmpy.simulate_fmu(str(plant_fmu), stop_time=0.1, step_size=0.05)
+    with CoSimFmu(plant_fmu) as first, CoSimFmu(plant_fmu, start_values={"delta": 0.0}) as second:
+        for fmu in (first, second):
+            fmu.reset()
+            fmu.set_inputs(_plant_inputs([0.0])[0])
+            fmu.do_step(0.0, 0.05)
+        assert not np.allclose(first.outputs()[6:12], second.outputs()[6:12])
+    gc.collect()
 
 
 def test_export_rejects_bad_blocks_and_parameters(tmp_path):

@@ -6,7 +6,6 @@ freed when the block is garbage-collected or the component is closed.
 """
 
 import shutil
-import sys
 import weakref
 import xml.etree.ElementTree as ET
 import zipfile
@@ -189,35 +188,6 @@ def _release(fmu, unzipdir):
         shutil.rmtree(unzipdir, ignore_errors=True)
 
 
-#: slave module -> the live `CoSimFmu` of a PythonFMU-built FMU
-_LIVE_PYTHON_SLAVES = weakref.WeakValueDictionary()
-
-
-def _claim_python_slave(unzipdir, owner, path):
-    """Let a PythonFMU-built FMU be loaded again in this process, but never twice at once.
-
-    Its binary imports the slave module named in ``resources/slavemodule.txt``
-    into the running interpreter and leaves it unusable when freed; a second
-    instantiation then finds the stale module and fails (PythonFMU issue 228),
-    and two live instances crash the interpreter. So a second live instance is
-    refused, and the module is dropped from ``sys.modules`` so that the next
-    load imports it anew.
-    """
-    marker = Path(unzipdir) / "resources" / "slavemodule.txt"
-    if not marker.is_file():
-        return None
-    module = marker.read_text().strip()
-    if module in _LIVE_PYTHON_SLAVES:
-        shutil.rmtree(unzipdir, ignore_errors=True)
-        raise FmuError(
-            f"{path}: this PythonFMU-built FMU is already instantiated in this "
-            "process; close that instance first (two at once would crash Python)"
-        )
-    sys.modules.pop(module, None)
-    _LIVE_PYTHON_SLAVES[module] = owner
-    return module
-
-
 class CoSimFmu:
     """A Co-Simulation FMU as a component of the master (`fismc.fmu.cosim`).
 
@@ -247,7 +217,6 @@ class CoSimFmu:
         self._u_refs = [v.valueReference for v in inputs]
         self._y_refs = [v.valueReference for v in outputs]
         self._unzipdir = extract(str(self.path))
-        self._module = _claim_python_slave(self._unzipdir, self, self.path)
         self._fmu = FMU2Slave(
             guid=md.guid,
             unzipDirectory=self._unzipdir,
@@ -287,8 +256,6 @@ class CoSimFmu:
     def close(self):
         """Terminate and free the instance, remove the extracted files."""
         self._finalizer()
-        if self._module is not None:
-            _LIVE_PYTHON_SLAVES.pop(self._module, None)
 
     def __enter__(self):
         return self

@@ -26,7 +26,9 @@ __all__ = ["export_fmu"]
 
 _SCRIPT = '''"""FMU of the fismc block {block!r}: {description}."""
 
-from fismc.fmu.slave import BlockSlave
+from fismc.fmu.slave import BlockSlave, hold_namespace
+
+hold_namespace(globals())  # balances a release by the PythonFMU binary, see hold_namespace
 
 
 class {identifier}(BlockSlave):

@@ -18,9 +18,26 @@ from ..systems.stepping import advance
 from .blocks import build_block
 from .variables import block_variables
 
-__all__ = ["BlockSlave", "SPEC_FILE"]
+__all__ = ["BlockSlave", "SPEC_FILE", "hold_namespace"]
 
 SPEC_FILE = "fismc_block.json"
+
+#: Extra references to the FMU scripts' namespaces, one per execution (see `hold_namespace`).
+_HELD = []
+
+
+def hold_namespace(namespace):
+    """Give the namespace the FMU script runs in one more reference, for good.
+
+    On every ``fmi2Instantiate`` the PythonFMU 0.7 binary runs the script again
+    with the module's dict as globals and then releases that borrowed dict
+    (``Py_DECREF(pGlobals)`` in its ``findClass``). The dict is freed while the
+    module still uses it: the next instantiation fails, and the next garbage
+    collection may crash the interpreter. The generated script calls this with
+    ``globals()`` each time it runs, which balances that release.
+    """
+    _HELD.append(namespace)
+
 
 _CAUSALITY = {
     "input": Fmi2Causality.input,

@@ -94,7 +94,7 @@ class Manipulator:
         return self.params.m
 
     def __repr__(self):
-        return f"Manipulator(m={self.m}, segments points={self.bodies.pt_w.size})"
+        return f"Manipulator(m={self.m}, strip points={self.bodies.pt_w.size})"
 
     def _joints(self, value, name):
         value = np.asarray(value, dtype=float).reshape(-1)

@@ -1,0 +1,38 @@
+"""Time per right-hand-side evaluation of a case's closed loop: ours vs python-control.
+
+``InterconnectedSystem._rhs`` resolves the static signals by repeated passes;
+`fismc.systems.Evaluator` schedules each block once (twice for the plant). Prints
+both times for case 5, measured in this process, their ratio, and the wall time
+of one 300 s case at the default setting.
+Run: ``python benchmarks/evaluation.py``.
+"""
+
+import time
+import timeit
+
+import numpy as np
+
+from fismc.systems import Evaluator, case, simulate
+
+
+def main():
+    c = case(5)
+    ev = Evaluator(c.system, None, 0.0, c.x0)
+    x, none = c.x0.copy(), np.zeros(0)
+    ev.evaluate(1.0, x, none)
+    c.system._update_params(None)
+    ours = min(timeit.repeat(lambda: ev.evaluate(1.0, x, none), number=500, repeat=5)) / 500
+    theirs = min(timeit.repeat(lambda: c.system._rhs(1.0, x, none), number=100, repeat=5)) / 100
+    print(f"python-control InterconnectedSystem._rhs: {theirs * 1e6:8.1f} us per call")
+    print(f"fismc Evaluator.evaluate:                 {ours * 1e6:8.1f} us per call")
+    print(f"ratio: {theirs / ours:.1f}x faster")
+    start = time.perf_counter()
+    simulate(c)
+    print(
+        f"case 5, 300 s at the default setting (RK4, dt = 0.05 s): "
+        f"{time.perf_counter() - start:.1f} s wall (target <= 10 s)"
+    )
+
+
+if __name__ == "__main__":
+    main()
