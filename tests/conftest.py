@@ -49,12 +49,6 @@ def case_response():
     return get
 
 
-def signal(response, name):
-    """Rows of ``response.outputs`` whose labels are ``name[0], name[1], ...``."""
-    rows = [i for i, lbl in enumerate(response.output_labels) if lbl.partition("[")[0] == name]
-    return response.outputs[rows]
-
-
 @pytest.fixture(scope="session")
 def oscillator_me_fmu(tmp_path_factory):
     """A Model-Exchange FMU compiled here from tests/fmus/oscillator.c with the machine's gcc."""

@@ -3,9 +3,8 @@
 import numpy as np
 import pytest
 
+from fismc.analysis import signal
 from fismc.systems import Evaluator, case, simulate
-
-from .conftest import signal
 
 CASES = [1, 2, 3, 4, 5]
 

@@ -12,7 +12,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .metrics import _signal  # noqa: E402
+from .metrics import signal  # noqa: E402
 from .reproduction import steady_mask  # noqa: E402
 
 __all__ = [
@@ -41,7 +41,7 @@ def trajectory_figure(response, number=1):
     """Fig. 3: desired and actual end-effector paths in 3-D."""
     fig = plt.figure(figsize=(6.5, 5.5))
     ax = fig.add_subplot(projection="3d")
-    p, p_d = _signal(response, "p"), _signal(response, "p_d")
+    p, p_d = signal(response, "p"), signal(response, "p_d")
     ax.plot(*p_d, "k--", lw=1.5, label="desired $p_d$")
     ax.plot(*p, color=COLOURS[number], lw=1.2, label="end effector $p$")
     ax.scatter(*p[:, 0], color="k", s=15, label="start")
@@ -66,7 +66,7 @@ def error_figure(responses, axis, fig_number, steady=None):
     fig, (full, zoom) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
     bound = 0.0
     for number, r in responses.items():
-        e = 1000 * (_signal(r, "p")[k] - _signal(r, "p_d")[k])
+        e = 1000 * (signal(r, "p")[k] - signal(r, "p_d")[k])
         for ax in (full, zoom):
             ax.plot(r.time, e, STYLE[number], color=COLOURS[number], lw=1.0, label=LABELS[number])
         keep = steady(number, r.time) if steady else r.time >= 0.1 * r.time[-1]
@@ -87,7 +87,7 @@ def error_figure(responses, axis, fig_number, steady=None):
 
 def disturbance_figure(response, number, joints, fig_number):
     """Figs. 7-8, 14-19: the lumped disturbance d and its estimate d_hat, per joint."""
-    d, d_hat = _signal(response, "d"), _signal(response, "d_hat")
+    d, d_hat = signal(response, "d"), signal(response, "d_hat")
     fig, axes = plt.subplots(len(joints), 1, figsize=(8, 2.2 * len(joints)), sharex=True)
     for ax, j in zip(axes, joints, strict=True):
         ax.plot(response.time, d[j], "k-", lw=1.4, label=f"$d_{j + 1}$")
@@ -106,7 +106,7 @@ def disturbance_figure(response, number, joints, fig_number):
 
 def torque_figure(response, joints, fig_number, number=1):
     """Figs. 9-10: joint input torques."""
-    tau = _signal(response, "tau")
+    tau = signal(response, "tau")
     fig, axes = plt.subplots(len(joints), 1, figsize=(8, 2.2 * len(joints)), sharex=True)
     for ax, j in zip(axes, joints, strict=True):
         ax.plot(response.time, tau[j] / 1000, color=COLOURS[number], lw=1.0)

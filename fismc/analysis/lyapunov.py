@@ -18,7 +18,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .metrics import _signal
+from .metrics import signal
 
 __all__ = [
     "v1_fismc",
@@ -88,17 +88,17 @@ def lyapunov_trace(response, controller="fismc", Kw=None):
     Kw : array_like, optional
         The FISMC gain ``K_w`` of eq. (10).
     """
-    s = _signal(response, "s")
+    s = signal(response, "s")
     if controller == "fismc":
         if Kw is None:
             raise ValueError("Kw is needed for V1 of the FISMC")
-        V, name = v1_fismc(s, _signal(response, "w"), Kw), "V1"
+        V, name = v1_fismc(s, signal(response, "w"), Kw), "V1"
     elif controller == "pid_smc":
         V, name = v2_pid_smc(s), "V2"
     else:
         raise ValueError(f"controller must be 'fismc' or 'pid_smc', got {controller!r}")
     t = response.time
-    err = np.linalg.norm(_signal(response, "d_hat") - _signal(response, "d"), axis=0)
+    err = np.linalg.norm(signal(response, "d_hat") - signal(response, "d"), axis=0)
     return LyapunovTrace(t, V, np.gradient(V, t), err, name)
 
 

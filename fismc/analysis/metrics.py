@@ -15,10 +15,24 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-__all__ = ["Table3Row", "ControlMetrics", "table3_metrics", "control_metrics", "sample_indices"]
+__all__ = [
+    "signal",
+    "Table3Row",
+    "ControlMetrics",
+    "table3_metrics",
+    "control_metrics",
+    "sample_indices",
+]
 
 
-def _signal(response, name):
+def signal(response, name):
+    """Rows of ``response.outputs`` labelled ``name[0], name[1], ...``, shape (n, N).
+
+    Raises
+    ------
+    ValueError
+        If the response has no such output.
+    """
     rows = [i for i, lbl in enumerate(response.output_labels) if lbl.partition("[")[0] == name]
     if not rows:
         raise ValueError(f"the response has no output {name!r}")
@@ -96,13 +110,13 @@ def table3_metrics(response, n=None, period=0.1, observer=None):
     if n is None:
         n = int(np.floor((response.time[-1] - response.time[0]) / period + 1e-9))
     idx = sample_indices(response.time, n, period)
-    e = (_signal(response, "p") - _signal(response, "p_d"))[:, idx]
+    e = (signal(response, "p") - signal(response, "p_d"))[:, idx]
     E = np.sqrt(np.sum(e**2, axis=1) / n)
     if observer is None:
         observer = any(lbl.startswith("z0[") for lbl in response.output_labels)
     E_d = None
     if observer:
-        err = (_signal(response, "d_hat") - _signal(response, "d"))[:, idx]
+        err = (signal(response, "d_hat") - signal(response, "d"))[:, idx]
         E_d = float(np.sqrt(np.sum(err**2) / n))
     return Table3Row(float(E[0]), float(E[1]), float(E[2]), float(np.sqrt(np.sum(E**2))), E_d)
 
@@ -165,7 +179,7 @@ def control_metrics(response, band=0.01):
     (0.05, 1.7, array([1.9]))
     """
     t = response.time
-    err = np.linalg.norm(_signal(response, "p") - _signal(response, "p_d"), axis=0)
+    err = np.linalg.norm(signal(response, "p") - signal(response, "p_d"), axis=0)
     k = int(np.argmax(err))
     outside = np.flatnonzero(err >= band)
     if outside.size == 0:
@@ -174,7 +188,7 @@ def control_metrics(response, band=0.01):
         settling = float("nan")
     else:
         settling = float(t[outside[-1] + 1])
-    tau = _signal(response, "tau")
+    tau = signal(response, "tau")
     duration = t[-1] - t[0]
     return ControlMetrics(
         peak_error=float(err[k]),

@@ -18,7 +18,7 @@ from .. import blocks
 from ..blocks.disturbance import jump_times
 from ..systems import CASES, SolverOptions, case, case_title, simulate
 from .lyapunov import lyapunov_summary, lyapunov_trace
-from .metrics import Table3Row, _signal, control_metrics, sample_indices, table3_metrics
+from .metrics import Table3Row, control_metrics, sample_indices, signal, table3_metrics
 
 __all__ = [
     "PAPER_TABLE3",
@@ -150,7 +150,7 @@ class Claim:
 
 def _steady_error(run):
     r = run.response
-    e = _signal(r, "p") - _signal(r, "p_d")
+    e = signal(r, "p") - signal(r, "p_d")
     return np.abs(e[:, steady_mask(run.number, r.time)]).max()
 
 
@@ -203,7 +203,7 @@ def claims(runs):
     if have(1):
         r = runs[1].response
         idx = sample_indices(r.time, int(round(r.time[-1] / 0.1)))
-        rms_d = float(np.sqrt(np.sum(_signal(r, "d")[:, idx] ** 2) / idx.size))
+        rms_d = float(np.sqrt(np.sum(signal(r, "d")[:, idx] ** 2) / idx.size))
         ed = runs[1].table3.E_d
         out.append(
             Claim(
@@ -260,7 +260,7 @@ def gap_hypotheses(runs):
     rows = []
     for n, run in runs.items():
         r = run.response
-        p, p_d = _signal(r, "p"), _signal(r, "p_d")
+        p, p_d = signal(r, "p"), signal(r, "p_d")
         idx = sample_indices(r.time, int(round(r.time[-1] / 0.1)))
         full = np.sqrt(np.mean((p - p_d)[:, idx] ** 2, axis=1))
         late = idx[r.time[idx] >= SETTLED]

@@ -111,15 +111,23 @@ def case_title(number):
 
 
 def initial_state(system, reference):
-    """SPEC §4: ``theta(0) = theta_d(0)``, ``dtheta(0) = 0``; other states from the blocks."""
-    x0 = np.zeros(system.nstates)
-    y_ref = reference.output(0.0, [], [])
-    m = (reference.noutputs - 3) // 3
-    offset = 0
+    """SPEC §4: ``theta(0) = theta_d(0)``, ``dtheta(0) = 0``; other states from the blocks.
+
+    Parameters
+    ----------
+    system : control.InterconnectedSystem
+        A loop of `closed_loop`, with blocks named ``"plant"`` and ``"observer"``.
+    reference : control.NonlinearIOSystem
+        Its reference block.
+    """
+    theta_d0 = reference.output(0.0, [], [])
+    parts = []
     for sub in system.syslist:
+        start = np.zeros(sub.nstates)
         if sub.name == "plant":
-            x0[offset : offset + m] = y_ref[:m]
+            m = sub.nstates // 2
+            start[:m] = theta_d0[:m]
         elif sub.name == "observer" and "z_init" in sub.params:
-            x0[offset : offset + sub.nstates] = blocks.observer_initial_state(sub)
-        offset += sub.nstates
-    return x0
+            start = blocks.observer_initial_state(sub)
+        parts.append(start)
+    return np.concatenate(parts)
