@@ -5,6 +5,11 @@ variables of `fismc.fmu.variables.block_variables`. ``doStep`` integrates the
 block over the communication step with its inputs held, by RK4 substeps of at
 most ``step`` seconds; outputs are computed on demand from the current state
 and inputs, so a block with direct feedthrough answers new inputs at once.
+
+No call lets a Python exception reach the PythonFMU binary: its error path
+releases the slave's class and instance, and its ``fmi2FreeInstance`` releases
+them again, which corrupts the host interpreter. Failures are logged with
+status error instead, and ``doStep`` then reports failure to the host.
 """
 
 import json
@@ -12,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Real
+from pythonfmu.enums import Fmi2Status
 
 from ..systems.evaluation import Evaluator
 from ..systems.stepping import advance
@@ -126,13 +132,20 @@ class BlockSlave(Fmi2Slave):
         return set_start
 
     def _step_setter(self, value):
-        if not value > 0:
-            raise ValueError(f"step must be > 0, got {value}")
-        self.step = float(value)
+        if value > 0:
+            self.step = float(value)
+        else:
+            self.log(f"step must be > 0, got {value}; keeping {self.step}", Fmi2Status.error)
 
     def outputs(self):
         if self._y is None:
-            self._y = self.evaluator.evaluate(self.time, self.x, self.u, with_outputs=True)[1]
+            try:
+                self._y = self.evaluator.evaluate(self.time, self.x, self.u, with_outputs=True)[1]
+            except Exception as exc:  # see the module docstring
+                self.log(
+                    f"outputs at t = {self.time}: {type(exc).__name__}: {exc}", Fmi2Status.error
+                )
+                return np.full(self.block.noutputs, np.nan)
         return self._y
 
     # -- FMI calls -----------------------------------------------------------------------------
@@ -144,9 +157,16 @@ class BlockSlave(Fmi2Slave):
         self._y = None
 
     def do_step(self, current_time, step_size):
-        x = advance(self.evaluator, current_time, self.x, self.u, step_size, self.step)
+        try:
+            x = advance(self.evaluator, current_time, self.x, self.u, step_size, self.step)
+        except Exception as exc:  # see the module docstring
+            self.log(f"doStep at t = {current_time}: {type(exc).__name__}: {exc}", Fmi2Status.error)
+            return False
         if not np.all(np.isfinite(x)):
-            self.log(f"doStep: the state became non-finite at t = {current_time + step_size}")
+            self.log(
+                f"doStep: the state became non-finite at t = {current_time + step_size}",
+                Fmi2Status.error,
+            )
             return False
         self.x, self.time, self._y = x, current_time + step_size, None
         return True
