@@ -266,3 +266,19 @@ def test_blocks_work_for_another_number_of_joints(second):
     plant = blocks.plant_block(second)
     assert ctrl.ninputs == 6 * 4 + 6 and plant.nstates == 8
     assert Manipulator(paper_arm()).m == 6
+
+
+def test_compiled_switching_kernels_match_the_numpy_definitions(rng):
+    from fismc.blocks.switching import sat_power_kernel, surface_rate_kernel
+
+    s = np.r_[rng.normal(0, 0.3, 20), 0.3, -0.3, 0.0]
+    eps = np.full(s.size, 0.3)
+    for p in (1 / 3, 2 / 3):
+        for continuous in (False, True):
+            np.testing.assert_allclose(sat_power_kernel(s, p, eps, continuous),
+                                       sat_power(s, p, 0.3, continuous), rtol=1e-14)
+    th, om = rng.normal(0, 0.1, 6), rng.normal(0, 0.1, 6)
+    a2, v2 = np.full(6, 7 / 8), np.full(6, 9 / 8)
+    expected = 4 * (sig(om, 7 / 8) + sig(om, 9 / 8)) + 3 * (sig(th, 7 / 9) + sig(th, 9 / 7))
+    got = surface_rate_kernel(th, om, np.full(6, 3.0), np.full(6, 4.0), a2, v2)
+    np.testing.assert_allclose(got, expected, rtol=1e-14)

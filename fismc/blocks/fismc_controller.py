@@ -16,7 +16,7 @@ torque ``tau = M0 U_omega``.
 import numpy as np
 
 from .controller_io import controller_system, gains, nominal, split_inputs
-from .switching import sat_power, sig
+from .switching import sat_power_kernel, surface_rate_kernel
 
 __all__ = ["fismc_block", "TABLE2"]
 
@@ -27,12 +27,8 @@ TABLE2 = {
 }
 
 
-def _surface_rate(theta_e, omega_e, p):
-    a2, v2 = p["alpha2"], p["varpi2"]
-    a1, v1 = a2 / (2 - a2), v2 / (2 - v2)
-    return p["C2"] * (sig(omega_e, a2) + sig(omega_e, v2)) + p["C1"] * (
-        sig(theta_e, a1) + sig(theta_e, v1)
-    )
+def _rate(inp, p):
+    return surface_rate_kernel(inp.theta_e, inp.omega_e, p["C1"], p["C2"], p["alpha2"], p["varpi2"])
 
 
 def fismc_block(
@@ -83,8 +79,10 @@ def fismc_block(
     def dynamics(t, x, u, p):
         inp = split_inputs(u, m)
         s = inp.omega_e + x[:m]
-        rate = _surface_rate(inp.theta_e, inp.omega_e, p)
-        return np.concatenate((rate, -p["Kw"] * sat_power(s, 1 / 3, p["eps"], p["continuous_sat"])))
+        rate = _rate(inp, p)
+        return np.concatenate(
+            (rate, -p["Kw"] * sat_power_kernel(s, 1 / 3, p["eps"], p["continuous_sat"]))
+        )
 
     def output(t, x, u, p):
         inp = split_inputs(u, m)
@@ -92,10 +90,10 @@ def fismc_block(
         s = inp.omega_e + integral
         M0, F = nominal(arm, inp)
         U = (
-            -_surface_rate(inp.theta_e, inp.omega_e, p)
+            -_rate(inp, p)
             - inp.d_hat
             - F
-            - p["Kp"] * sat_power(s, 2 / 3, p["eps"], p["continuous_sat"])
+            - p["Kp"] * sat_power_kernel(s, 2 / 3, p["eps"], p["continuous_sat"])
             + w
         )
         return np.concatenate((M0 @ U, F + U, s, w, integral))

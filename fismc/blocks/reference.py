@@ -8,6 +8,7 @@ Newton polish from that grid, so the output is exact to the IK tolerance at
 any ``t`` (not only on grid points) and the block stays a pure function of t.
 """
 
+import functools
 from dataclasses import dataclass, field
 
 import control as ct
@@ -133,7 +134,8 @@ def reference_block(
             raise IKError(f"reference: path not reachable at t = {t:.3f} s (error {err:.2e})")
         seeds[k] = q
 
-    def output(t, x, u, params):
+    @functools.lru_cache(maxsize=8)
+    def at(t):
         # cubic Hermite seed from the grid, then Newton to the tolerance
         k = min(max(int(t / grid), 0), times.size - 2)
         s = min(max((t - times[k]) / grid, 0.0), 1.0)
@@ -150,7 +152,12 @@ def reference_block(
         q, dq, ddq, err = _kernel(p, seed, pt, weights, tol)
         if not err < tol:
             raise IKError(f"reference: IK failed at t = {t:.6f} s (error {err:.2e})")
-        return np.concatenate((q, dq, ddq, pt.position))
+        y = np.concatenate((q, dq, ddq, pt.position))
+        y.flags.writeable = False
+        return y
+
+    def output(t, x, u, params):
+        return at(float(t))  # a pure function of t: RK4 asks twice at each midpoint
 
     return ct.nlsys(
         None,

@@ -2,7 +2,9 @@
 
 import numpy as np
 
-__all__ = ["sig", "sat", "sat_power"]
+from ..compiled import jit
+
+__all__ = ["sig", "sat", "sat_power", "sat_power_kernel", "surface_rate_kernel"]
 
 
 def sig(x, p):
@@ -37,3 +39,31 @@ def sat(s, eps, continuous=False):
 def sat_power(s, p, eps, continuous=False):
     """``[s^p]`` with ``sign`` replaced by `sat`: ``|s|^p sat(s)`` (SPEC §1)."""
     return np.abs(s) ** p * sat(s, eps, continuous)
+
+
+@jit
+def sat_power_kernel(s, p, eps, continuous):
+    """Compiled `sat_power` for the hot loop: ``|s|^p sat(s)`` per entry."""
+    out = np.empty_like(s)
+    for i in range(s.size):
+        if abs(s[i]) < eps[i]:
+            inner = np.tanh(s[i]) / (np.tanh(eps[i]) if continuous else 1.0)
+        else:
+            inner = np.sign(s[i])
+        out[i] = abs(s[i]) ** p * inner
+    return out
+
+
+@jit
+def surface_rate_kernel(theta_e, omega_e, C1, C2, alpha2, varpi2):
+    """``C2([w^a2] + [w^v2]) + C1([th^a1] + [th^v1])``, the rate of eq. (4)'s integral,
+    with ``a1 = a2 / (2 - a2)``, ``v1 = v2 / (2 - v2)`` (SPEC §2)."""
+    out = np.empty_like(theta_e)
+    for i in range(theta_e.size):
+        a2, v2 = alpha2[i], varpi2[i]
+        a1, v1 = a2 / (2.0 - a2), v2 / (2.0 - v2)
+        w, th = omega_e[i], theta_e[i]
+        out[i] = C2[i] * np.sign(w) * (abs(w) ** a2 + abs(w) ** v2) + C1[i] * np.sign(th) * (
+            abs(th) ** a1 + abs(th) ** v1
+        )
+    return out

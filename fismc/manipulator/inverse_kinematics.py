@@ -6,14 +6,12 @@ solution on the same branch, so a path is followed continuously by seeding each
 point with the previous solution (`ik_path`).
 """
 
-import numba
 import numpy as np
 
+from ..compiled import jit as _jit
 from .kinematics import frames_kernel, jacobian_dot_kernel, jacobian_kernel
 
 __all__ = ["rotation_log", "ik", "ik_path", "IKError"]
-
-_jit = numba.njit(cache=True)
 
 
 class IKError(RuntimeError):

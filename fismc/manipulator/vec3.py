@@ -1,11 +1,8 @@
 """Allocation-free 3-vector helpers for the numba kernels (vectors are tuples)."""
 
-import numba
+from ..compiled import jit
 
 __all__ = ["jit", "row", "add", "sub", "scale", "dot", "cross", "rot", "rot_t", "axis_z"]
-
-#: Decorator for every kernel of the package: compiled, cached on disk.
-jit = numba.njit(cache=True)
 
 
 @jit
