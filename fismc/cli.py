@@ -222,8 +222,12 @@ def build_parser():
 
 
 def main(argv=None):
-    args = build_parser().parse_args(argv)
-    return args.run(args)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.run(args)
+    except (ValueError, RuntimeError, OSError) as exc:  # bad values, diverged runs, FMU errors
+        parser.exit(2, f"fismc: error: {exc}\n")
 
 
 if __name__ == "__main__":

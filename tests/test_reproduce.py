@@ -77,3 +77,10 @@ def test_claims_that_reproduce_hold_on_our_numbers(all_runs):
     assert t[2].E_t >= t[1].E_t
     assert status["Case 2's errors"] == "holds"
     assert status["E_d of case 1 is small"] == "holds"
+
+
+def test_cli_reports_bad_values_without_a_traceback(capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["simulate", "--case", "1", "--dt", "0.03", "--horizon", "1"])
+    assert info.value.code == 2
+    assert "fismc: error: t_out = 0.1 must be a multiple of dt = 0.03" in capsys.readouterr().err
