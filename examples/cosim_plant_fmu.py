@@ -13,22 +13,11 @@ import argparse
 import tempfile
 from pathlib import Path
 
-import numpy as np
-
 from fismc.analysis import table3_metrics
-from fismc.fmu import BlockComponent, CoSimFmu, cosimulate, export_fmu, group
+from fismc.fmu import BlockComponent, CoSimFmu, cosimulate, export_fmu, split
 from fismc.systems import case, simulate
 
 KEYS = ("E_x", "E_y", "E_z", "E_t", "E_d")
-
-
-def split_case(c):
-    """The plant block, the other blocks, and the initial state of each."""
-    offsets = np.cumsum([0] + [s.nstates for s in c.system.syslist])
-    start = {s.name: c.x0[offsets[i] : offsets[i + 1]] for i, s in enumerate(c.system.syslist)}
-    plant = next(s for s in c.system.syslist if s.name == "plant")
-    others = [s for s in c.system.syslist if s.name != "plant"]
-    return plant, start["plant"], others, np.concatenate([start[s.name] for s in others])
 
 
 def main():
@@ -39,8 +28,8 @@ def main():
     T, h = args.horizon, args.step
     n = int(round(T / 0.1))
     c = case(5, T=T)
-    plant, plant_x0, others, control_x0 = split_case(c)
-    control = BlockComponent(group(others, "control"), control_x0, step=h)
+    plant, plant_x0, rest, rest_x0 = split(c.system, c.x0, "plant")
+    control = BlockComponent(rest, rest_x0, step=h)
     with tempfile.TemporaryDirectory() as tmp:
         path = export_fmu("plant", Path(tmp) / "plant.fmu", {"delta": 0.1}, step=h)
         with CoSimFmu(path) as fmu:

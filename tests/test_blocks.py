@@ -275,8 +275,11 @@ def test_compiled_switching_kernels_match_the_numpy_definitions(rng):
     eps = np.full(s.size, 0.3)
     for p in (1 / 3, 2 / 3):
         for continuous in (False, True):
-            np.testing.assert_allclose(sat_power_kernel(s, p, eps, continuous),
-                                       sat_power(s, p, 0.3, continuous), rtol=1e-14)
+            np.testing.assert_allclose(
+                sat_power_kernel(s, p, eps, continuous),
+                sat_power(s, p, 0.3, continuous),
+                rtol=1e-14,
+            )
     th, om = rng.normal(0, 0.1, 6), rng.normal(0, 0.1, 6)
     a2, v2 = np.full(6, 7 / 8), np.full(6, 9 / 8)
     expected = 4 * (sig(om, 7 / 8) + sig(om, 9 / 8)) + 3 * (sig(th, 7 / 9) + sig(th, 9 / 7))

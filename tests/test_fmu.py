@@ -19,7 +19,7 @@ from fismc.fmu import (
     cosimulate,
     export_fmu,
     fmu_block,
-    group,
+    split,
 )
 from fismc.systems import Evaluator, case, simulate
 from fismc.systems.stepping import advance
@@ -118,17 +118,12 @@ def test_case_5_through_the_master_with_the_plant_as_fmu(plant_fmu):
     """Issue item 4, shortened to 60 s: FMU plant vs python plant in the same master."""
     T, h = 60.0, 0.05
     c = case(5, T=T)
-    others = [s for s in c.system.syslist if s.name != "plant"]
-    offsets = np.cumsum([0] + [s.nstates for s in c.system.syslist])
-    starts = {s.name: c.x0[offsets[i] : offsets[i + 1]] for i, s in enumerate(c.system.syslist)}
-    control = BlockComponent(
-        group(others, "control"), np.concatenate([starts[s.name] for s in others]), step=h
-    )
-    plant = next(s for s in c.system.syslist if s.name == "plant")
+    plant, plant_x0, rest, rest_x0 = split(c.system, c.x0, "plant")
+    control = BlockComponent(rest, rest_x0, step=h)
     with CoSimFmu(plant_fmu) as fmu:
         via_fmu = table3_metrics(cosimulate([control, fmu], T, h, t_out=0.1), n=600)
     via_block = table3_metrics(
-        cosimulate([control, BlockComponent(plant, starts["plant"], step=h)], T, h, t_out=0.1),
+        cosimulate([control, BlockComponent(plant, plant_x0, step=h)], T, h, t_out=0.1),
         n=600,
     )
     for key in ("E_x", "E_y", "E_z", "E_t", "E_d"):

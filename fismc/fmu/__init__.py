@@ -2,7 +2,7 @@
 
 from .block import CoSimFmu, FmuError, fmu_block, read_fmu
 from .blocks import EXPORTABLE, build_block
-from .cosim import BlockComponent, cosimulate, group
+from .cosim import BlockComponent, cosimulate, group, split
 from .export import export_fmu
 
 __all__ = [
@@ -16,4 +16,5 @@ __all__ = [
     "BlockComponent",
     "cosimulate",
     "group",
+    "split",
 ]

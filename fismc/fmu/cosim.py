@@ -19,7 +19,7 @@ import numpy as np
 from ..systems.evaluation import Evaluator
 from ..systems.stepping import advance
 
-__all__ = ["BlockComponent", "group", "cosimulate"]
+__all__ = ["BlockComponent", "group", "split", "cosimulate"]
 
 
 class BlockComponent:
@@ -76,6 +76,36 @@ def group(blocks, name="group"):
         owner = next(b for b in blocks if lbl in b.output_labels)
         outlist.append(f"{owner.name}.{lbl}")
     return ct.interconnect(blocks, inputs=inputs, outlist=outlist, outputs=outputs, name=name)
+
+
+def split(loop, x0, name):
+    """Take one block out of a closed loop, to run it as a separate component.
+
+    Parameters
+    ----------
+    loop : control.InterconnectedSystem
+        E.g. ``case(5).system``.
+    x0 : array_like
+        The loop's initial state.
+    name : str
+        The block to take out, e.g. ``"plant"``.
+
+    Returns
+    -------
+    block, block_x0, rest, rest_x0
+        The block and its initial state; the `group` of the other blocks and theirs.
+    """
+    names = [s.name for s in loop.syslist]
+    if name not in names:
+        raise ValueError(f"the loop has no block {name!r}; it has {names}")
+    offsets = np.cumsum([0] + [s.nstates for s in loop.syslist])
+    starts = [
+        np.asarray(x0, dtype=float)[offsets[i] : offsets[i + 1]] for i in range(len(loop.syslist))
+    ]
+    k = names.index(name)
+    others = [s for i, s in enumerate(loop.syslist) if i != k]
+    rest_x0 = np.concatenate([starts[i] for i in range(len(names)) if i != k])
+    return loop.syslist[k], starts[k], group(others, f"{loop.name}_without_{name}"), rest_x0
 
 
 def _wiring(components):
