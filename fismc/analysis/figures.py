@@ -26,6 +26,7 @@ __all__ = [
 ]
 
 AXES = "XYZ"
+ERROR_FLOOR = 1e-6  # rad/s², the lowest observer error the Lyapunov figure draws
 STYLE = {1: "-", 2: "--", 3: ":", 4: "-.", 5: "-"}
 COLOURS = {1: "tab:blue", 2: "tab:orange", 3: "tab:green", 4: "tab:purple", 5: "tab:red"}
 LABELS = {
@@ -146,6 +147,8 @@ def lyapunov_figure(traces, summaries):
     top.set_title("Lyapunov functions (eq. 11, A2); dotted: observer converged ($T_1$)")
     top.grid(True, which="both", alpha=0.3)
     bottom.set_ylabel(r"$\|\hat d - d\|$ (rad/s²)")
+    bottom.set_ylim(bottom=ERROR_FLOOR / 2)
+    bottom.set_title(f"observer error (drawn at {ERROR_FLOOR:g} where smaller)", fontsize="medium")
     bottom.set_xlabel("time (s)")
     bottom.legend(loc="upper right")
     bottom.grid(True, which="both", alpha=0.3)
