@@ -97,3 +97,12 @@ def test_gravity_is_the_gradient_of_potential_energy(paper, rng):
         for e in np.eye(6)
     ]
     np.testing.assert_allclose(paper.terms(q, np.zeros(6)).G, grad, atol=1e-4)
+
+
+def test_mass_matrix_and_bias_are_the_sums_of_the_terms(paper, rng):
+    q, dq = rng.uniform(-np.pi, np.pi, 6), rng.uniform(-1, 1, 6)
+    t = paper.terms(q, dq)
+    np.testing.assert_array_equal(paper.mass_matrix(q), t.M_rb + t.M_am)
+    np.testing.assert_allclose(paper.bias(q, dq), t.Cdq + t.G + t.B + t.tau_h, rtol=1e-15)
+    ddq = paper.forward_dynamics(q, dq, np.zeros(6))
+    np.testing.assert_allclose(t.M @ ddq + t.H, 0, atol=1e-8 * np.abs(t.H).max())

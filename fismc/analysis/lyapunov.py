@@ -14,7 +14,7 @@ be positive for a while. `lyapunov_summary` reports what does hold: the share
 of time with ``dV/dt <= 0``, the peak of V after ``T_1`` and its decay.
 """
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -127,9 +127,6 @@ class LyapunovSummary:
     V_end: float
     decay: float
     share_nonincreasing: float
-
-    def as_dict(self):
-        return asdict(self)
 
 
 def lyapunov_summary(trace, threshold=1e-3, tol=0.0):

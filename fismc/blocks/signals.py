@@ -6,7 +6,7 @@ and descriptions from `SIGNALS`, so that a name means one thing everywhere.
 
 from dataclasses import dataclass
 
-__all__ = ["Signal", "SIGNALS", "labels", "signal_of"]
+__all__ = ["Signal", "SIGNALS", "labels"]
 
 
 @dataclass(frozen=True)
@@ -51,9 +51,3 @@ SIGNALS = {sig.name: sig for sig in _TABLE}
 def labels(name, m):
     """python-control labels ``name[0] ... name[n-1]`` of signal ``name``."""
     return [f"{name}[{i}]" for i in range(SIGNALS[name].length(m))]
-
-
-def signal_of(label):
-    """`Signal` and index of a label such as ``'tau[3]'``."""
-    base, _, rest = label.partition("[")
-    return SIGNALS[base], int(rest.rstrip("]")) if rest else 0

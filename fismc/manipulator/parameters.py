@@ -12,7 +12,7 @@ References
    Observer", Table 1 and Sec. 4.
 """
 
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -116,18 +116,6 @@ class ArmParameters:
     def m(self):
         """Number of joints."""
         return self.alpha.size
-
-    def replace(self, **changes):
-        """Return a copy with some fields changed (validated again)."""
-        return replace(self, **changes)
-
-    def as_dict(self):
-        """Plain-Python view of every field, for reports and FMU metadata."""
-        out = {}
-        for f in fields(self):
-            value = getattr(self, f.name)
-            out[f.name] = value.tolist() if isinstance(value, np.ndarray) else value
-        return out
 
 
 def paper_arm(**changes):
