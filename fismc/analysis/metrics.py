@@ -150,11 +150,6 @@ class ControlMetrics:
     torque_peak: np.ndarray
     chattering: np.ndarray
 
-    def as_dict(self):
-        return {
-            k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in asdict(self).items()
-        }
-
 
 def control_metrics(response, band=0.01):
     """Peak and settling of the position error, torque RMS, peak and chattering.
