@@ -90,6 +90,16 @@ class Document:
         return _PAGE.format(title=html.escape(self.title), body="\n".join(body))
 
 
+def _cell(text):
+    """A table cell; numbers are right-aligned, text is not."""
+    try:
+        float(text.replace("%", ""))
+        kind = ' class="num"'
+    except ValueError:
+        kind = ""
+    return f"<td{kind}>{_inline(text)}</td>"
+
+
 def _inline(text):
     """Escape, then render Markdown's **bold** and `code` spans."""
     out = html.escape(text)
@@ -109,9 +119,9 @@ _PAGE = """<!DOCTYPE html>
 body {{ font-family: system-ui, sans-serif; max-width: 60rem; margin: 2rem auto;
        padding: 0 1rem; line-height: 1.45; color: #222; }}
 table {{ border-collapse: collapse; margin: 1rem 0; }}
-th, td {{ border: 1px solid #bbb; padding: 0.25rem 0.6rem; text-align: right; }}
+th, td {{ border: 1px solid #bbb; padding: 0.25rem 0.6rem; text-align: left; }}
 th {{ background: #f0f0f0; }}
-td:first-child, th:first-child {{ text-align: left; }}
+td.num {{ text-align: right; font-variant-numeric: tabular-nums; }}
 figure {{ margin: 1.5rem 0; }} img {{ max-width: 100%; }}
 figcaption {{ color: #555; font-size: 0.9rem; }}
 code {{ background: #f4f4f4; padding: 0 0.2rem; }}
