@@ -18,11 +18,19 @@ from fismc.systems import Evaluator, case, simulate
 def main():
     c = case(5)
     ev = Evaluator(c.system, None, 0.0, c.x0)
-    x, none = c.x0.copy(), np.zeros(0)
-    ev.evaluate(1.0, x, none)
+    none = np.zeros(0)
+    # distinct times and states, so that no cache inside the blocks is hit between calls
+    run = simulate(c, T=50.0, t_out=0.05)
+    points = [(float(t), np.array(x)) for t, x in zip(run.time, run.states.T, strict=True)]
     c.system._update_params(None)
-    ours = min(timeit.repeat(lambda: ev.evaluate(1.0, x, none), number=500, repeat=5)) / 500
-    theirs = min(timeit.repeat(lambda: c.system._rhs(1.0, x, none), number=100, repeat=5)) / 100
+
+    def per_call(fn, repeat=5):
+        return min(
+            timeit.repeat(lambda: [fn(t, x, none) for t, x in points], number=1, repeat=repeat)
+        ) / len(points)
+
+    ours = per_call(ev.evaluate)
+    theirs = per_call(c.system._rhs, repeat=2)
     print(f"python-control InterconnectedSystem._rhs: {theirs * 1e6:8.1f} us per call")
     print(f"fismc Evaluator.evaluate:                 {ours * 1e6:8.1f} us per call")
     print(f"ratio: {theirs / ours:.1f}x faster")

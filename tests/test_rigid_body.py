@@ -106,3 +106,19 @@ def test_mass_matrix_and_bias_are_the_sums_of_the_terms(paper, rng):
     np.testing.assert_allclose(paper.bias(q, dq), t.Cdq + t.G + t.B + t.tau_h, rtol=1e-15)
     ddq = paper.forward_dynamics(q, dq, np.zeros(6))
     np.testing.assert_allclose(t.M @ ddq + t.H, 0, atol=1e-8 * np.abs(t.H).max())
+
+
+def test_the_fast_paths_recompute_when_any_argument_changes(paper, rng):
+    """The hot-loop paths keep their last answer; a change of any argument must show."""
+    q, dq = rng.uniform(-1, 1, 6), rng.uniform(-1, 1, 6)
+    u_f, a_f = np.array([0.1, 0, 0]), np.array([0.01, 0, 0])
+    M, H = paper.mass_and_bias(q, dq, u_f, a_f)
+    assert not M.flags.writeable
+    for changed in ((q + 1e-3, dq, u_f, a_f), (q, dq + 1e-3, u_f, a_f),
+                    (q, dq, u_f + 0.1, a_f), (q, dq, u_f, a_f + 0.1)):  # fmt: skip
+        t = paper.terms(*changed)
+        M2, H2 = paper.mass_and_bias(*changed)
+        np.testing.assert_array_equal(M2, t.M)
+        np.testing.assert_array_equal(H2, t.H)
+    np.testing.assert_array_equal(paper.mass_only(q + 2e-3), paper.terms(q + 2e-3, dq).M)
+    np.testing.assert_array_equal(paper.mass_and_bias(q, dq, u_f, a_f)[1], H)

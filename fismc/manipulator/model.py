@@ -7,6 +7,7 @@ import numpy as np
 from . import inverse_kinematics, kinematics
 from .bodies import link_bodies
 from .dynamics import dynamics_kernel, mass_kernel
+from .linalg import spd_solve
 from .parameters import ArmParameters
 
 __all__ = ["Manipulator", "DynamicsTerms", "CURRENT_VELOCITY", "CURRENT_ACCELERATION"]
@@ -43,6 +44,11 @@ class DynamicsTerms:
     @property
     def H(self):
         return self.Cdq + self.G + self.B + self.tau_h
+
+
+def _frozen(array):
+    array.flags.writeable = False
+    return array
 
 
 class Manipulator:
@@ -87,6 +93,8 @@ class Manipulator:
             b.pt_w,
             fluid,
         )
+        self._memo_MH = (None, None)
+        self._memo_M = (None, None)
 
     @property
     def m(self):
@@ -110,16 +118,27 @@ class Manipulator:
         return value
 
     # -- fast paths for the blocks (no input checks) ---------------------------------
+    # In a closed loop the plant and the controller ask for the nominal model at the
+    # same state within one evaluation; the last answer is kept, keyed by the values
+    # of the arguments, so it is computed once. The arrays are read-only.
     def mass_and_bias(self, q, dq, u_f, a_f):
         """``(M, H)`` of eq. (1) without input checks, for hot loops."""
-        M_rb, M_am, cdq, G, B, tau_h = dynamics_kernel(*self._args, q, dq, u_f, a_f)
-        return M_rb + M_am, cdq + G + B + tau_h
+        key = b"".join((q.tobytes(), dq.tobytes(), u_f.tobytes(), a_f.tobytes()))
+        if self._memo_MH[0] != key:
+            M_rb, M_am, cdq, G, B, tau_h = dynamics_kernel(*self._args, q, dq, u_f, a_f)
+            M, H = _frozen(M_rb + M_am), _frozen(cdq + G + B + tau_h)
+            self._memo_MH = (key, (M, H))
+            self._memo_M = (q.tobytes(), M)
+        return self._memo_MH[1]
 
     def mass_only(self, q):
         """``M`` of eq. (1) without input checks, for hot loops."""
-        R, o = kinematics.frames_kernel(self.params.alpha, self.params.a, self.params.d, q)
-        M_rb, M_am = mass_kernel(R, o, self.bodies.spatial_rb, self.bodies.spatial_am)
-        return M_rb + M_am
+        key = q.tobytes()
+        if self._memo_M[0] != key:
+            R, o = kinematics.frames_kernel(self.params.alpha, self.params.a, self.params.d, q)
+            M_rb, M_am = mass_kernel(R, o, self.bodies.spatial_rb, self.bodies.spatial_am)
+            self._memo_M = (key, _frozen(M_rb + M_am))
+        return self._memo_M[1]
 
     # -- dynamics -------------------------------------------------------------------
     def terms(self, theta, dtheta, u_f=None, a_f=None):
@@ -150,14 +169,16 @@ class Manipulator:
     def forward_dynamics(self, theta, dtheta, tau, u_f=None, a_f=None):
         """``ddtheta = M^-1 (tau - H)`` (eq. 1 with ``tau_d = 0``)."""
         t = self.terms(theta, dtheta, u_f, a_f)
-        return np.linalg.solve(t.M, self._joints(tau, "tau") - t.H)
+        return spd_solve(t.M, self._joints(tau, "tau") - t.H)
 
     def energy(self, theta, dtheta):
         """Kinetic energy ``½ dtheta^T M_rb dtheta`` plus gravity potential, J."""
         q = self._joints(theta, "theta")
         dq = self._joints(dtheta, "dtheta")
         R, o = kinematics.frames(self.params, q)
-        kinetic = 0.5 * dq @ self.terms(q, dq).M_rb @ dq
+        kinetic = (
+            0.5 * dq @ mass_kernel(R, o, self.bodies.spatial_rb, self.bodies.spatial_am)[0] @ dq
+        )
         heights = [(o[i] + R[i] @ self.bodies.com[i])[2] for i in range(self.m)]
         return kinetic + self.params.g * float(self.bodies.mass @ np.array(heights))
 
