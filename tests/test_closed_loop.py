@@ -17,6 +17,7 @@ def test_evaluator_matches_python_control_on_every_case(number, rng):
     dx, y = ev.evaluate(7.3, x, np.zeros(0), with_outputs=True)
     np.testing.assert_allclose(dx, c.system.dynamics(7.3, x, []), rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(y, c.system.output(7.3, x, []), rtol=1e-12, atol=1e-12)
+    np.testing.assert_array_equal(ev.outputs(7.3, x, np.zeros(0)), y)
 
 
 def test_every_spec_signal_is_an_output():

@@ -53,7 +53,7 @@ class BlockComponent:
         self.u = np.asarray(u, dtype=float)
 
     def outputs(self):
-        return self.evaluator.evaluate(self.t, self.x, self.u, with_outputs=True)[1]
+        return self.evaluator.outputs(self.t, self.x, self.u)
 
     def do_step(self, t, h):
         self.x = advance(self.evaluator, t, self.x, self.u, h, self.step)

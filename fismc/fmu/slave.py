@@ -140,7 +140,7 @@ class BlockSlave(Fmi2Slave):
     def outputs(self):
         if self._y is None:
             try:
-                self._y = self.evaluator.evaluate(self.time, self.x, self.u, with_outputs=True)[1]
+                self._y = self.evaluator.outputs(self.time, self.x, self.u)
             except Exception as exc:  # see the module docstring
                 self.log(
                     f"outputs at t = {self.time}: {type(exc).__name__}: {exc}", Fmi2Status.error

@@ -51,7 +51,7 @@ def discretize(sys, dt, method="rk4"):
 
     def output(t, x, u, params):
         ev.set_params(params)
-        return ev.evaluate(t, np.asarray(x, float), np.asarray(u, float), with_outputs=True)[1]
+        return ev.outputs(t, np.asarray(x, float), np.asarray(u, float))
 
     return ct.nlsys(
         update,

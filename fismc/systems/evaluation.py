@@ -149,19 +149,31 @@ class Evaluator:
         if not self.interconnected:
             dx = sys._rhs(t, x, u) if sys.nstates else np.zeros(0)
             return (dx, sys._out(t, x, u)) if with_outputs else (dx, None)
+        y_sub, u_sub = self._signals(t, x, u)
+        dx = np.empty(sys.nstates)
+        for n in self.nodes:
+            if n.nstates:
+                dx[n.xs] = n.sys._rhs(t, x[n.xs], u_sub[n.us])
+        if not with_outputs:
+            return dx, None
+        return dx, self.output_map @ np.concatenate((y_sub, u_sub))
+
+    def outputs(self, t, x, u):
+        """The system outputs at ``(t, x, u)``, without the derivatives."""
+        if not self.interconnected:
+            return self.sys._out(t, x, u)
+        y_sub, u_sub = self._signals(t, x, u)
+        return self.output_map @ np.concatenate((y_sub, u_sub))
+
+    def _signals(self, t, x, u):
+        """Every block's outputs and final inputs, each block's output computed once."""
         base = self.input_map @ u if u.size else None
         y_sub = np.zeros(self.n_sub_outputs)
         # outputs in dependency order (a block without feedthrough ignores its inputs) ...
         for n in self.sequence:
             y_sub[n.ys] = n.sys._out(t, x[n.xs], n.inputs(base, y_sub))
-        # ... then every input is final, and so are the derivatives
+        # ... then every input is final
         u_sub = np.empty(self.n_sub_inputs)
-        dx = np.empty(sys.nstates)
         for n in self.nodes:
-            ui = n.inputs(base, y_sub)
-            u_sub[n.us] = ui
-            if n.nstates:
-                dx[n.xs] = n.sys._rhs(t, x[n.xs], ui)
-        if not with_outputs:
-            return dx, None
-        return dx, self.output_map @ np.concatenate((y_sub, u_sub))
+            u_sub[n.us] = n.inputs(base, y_sub)
+        return y_sub, u_sub
