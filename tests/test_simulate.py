@@ -114,3 +114,14 @@ def test_evaluator_reports_an_algebraic_loop():
     b = ct.nlsys(None, lambda t, x, u, p: u + 1, inputs=["z"], outputs=["y"], name="b")
     with pytest.raises(ValueError, match="algebraic loop"):
         Evaluator(ct.interconnect([a, b], inputs=0, outputs=["y"]))
+
+
+def test_scalar_gains_given_at_run_time_reach_every_joint():
+    from fismc.systems import case
+
+    c = case(5, T=2.0)
+    vector = simulate(c, params={"Kp": np.full(6, 8.0), "eps": np.full(6, 0.2), "C1": [3.0] * 6})
+    scalar = simulate(c, params={"Kp": 8.0, "eps": 0.2, "C1": 3.0})
+    default = simulate(c)
+    np.testing.assert_array_equal(scalar.outputs, vector.outputs)
+    assert not np.allclose(scalar.outputs, default.outputs)

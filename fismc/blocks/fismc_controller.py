@@ -27,8 +27,24 @@ TABLE2 = {
 }
 
 
+def _vec(value):
+    """A gain as the kernels take it: 1-D, one entry per joint or one for all.
+
+    The block's own params are vectors already; values passed at run time
+    (``simulate(..., params={"Kp": 8.0})``) may be scalars.
+    """
+    return np.atleast_1d(np.asarray(value, dtype=float))
+
+
 def _rate(inp, p):
-    return surface_rate_kernel(inp.theta_e, inp.omega_e, p["C1"], p["C2"], p["alpha2"], p["varpi2"])
+    return surface_rate_kernel(
+        inp.theta_e,
+        inp.omega_e,
+        _vec(p["C1"]),
+        _vec(p["C2"]),
+        _vec(p["alpha2"]),
+        _vec(p["varpi2"]),
+    )
 
 
 def fismc_block(
@@ -81,7 +97,7 @@ def fismc_block(
         s = inp.omega_e + x[:m]
         rate = _rate(inp, p)
         return np.concatenate(
-            (rate, -p["Kw"] * sat_power_kernel(s, 1 / 3, p["eps"], p["continuous_sat"]))
+            (rate, -p["Kw"] * sat_power_kernel(s, 1 / 3, _vec(p["eps"]), p["continuous_sat"]))
         )
 
     def output(t, x, u, p):
@@ -93,7 +109,7 @@ def fismc_block(
             -_rate(inp, p)
             - inp.d_hat
             - F
-            - p["Kp"] * sat_power_kernel(s, 2 / 3, p["eps"], p["continuous_sat"])
+            - p["Kp"] * sat_power_kernel(s, 2 / 3, _vec(p["eps"]), p["continuous_sat"])
             + w
         )
         return np.concatenate((M0 @ U, F + U, s, w, integral))

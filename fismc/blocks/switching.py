@@ -43,11 +43,15 @@ def sat_power(s, p, eps, continuous=False):
 
 @jit
 def sat_power_kernel(s, p, eps, continuous):
-    """Compiled `sat_power` for the hot loop: ``|s|^p sat(s)`` per entry."""
+    """Compiled `sat_power` for the hot loop: ``|s|^p sat(s)`` per entry.
+
+    ``eps`` is a 1-D array of one entry per joint, or of one entry for all.
+    """
     out = np.empty_like(s)
     for i in range(s.size):
-        if abs(s[i]) < eps[i]:
-            inner = np.tanh(s[i]) / (np.tanh(eps[i]) if continuous else 1.0)
+        e = eps[i % eps.size]
+        if abs(s[i]) < e:
+            inner = np.tanh(s[i]) / (np.tanh(e) if continuous else 1.0)
         else:
             inner = np.sign(s[i])
         out[i] = abs(s[i]) ** p * inner
@@ -57,13 +61,16 @@ def sat_power_kernel(s, p, eps, continuous):
 @jit
 def surface_rate_kernel(theta_e, omega_e, C1, C2, alpha2, varpi2):
     """``C2([w^a2] + [w^v2]) + C1([th^a1] + [th^v1])``, the rate of eq. (4)'s integral,
-    with ``a1 = a2 / (2 - a2)``, ``v1 = v2 / (2 - v2)`` (SPEC §2)."""
+    with ``a1 = a2 / (2 - a2)``, ``v1 = v2 / (2 - v2)`` (SPEC §2).
+
+    The gains are 1-D arrays of one entry per joint, or of one entry for all.
+    """
     out = np.empty_like(theta_e)
     for i in range(theta_e.size):
-        a2, v2 = alpha2[i], varpi2[i]
+        a2, v2 = alpha2[i % alpha2.size], varpi2[i % varpi2.size]
         a1, v1 = a2 / (2.0 - a2), v2 / (2.0 - v2)
         w, th = omega_e[i], theta_e[i]
-        out[i] = C2[i] * np.sign(w) * (abs(w) ** a2 + abs(w) ** v2) + C1[i] * np.sign(th) * (
-            abs(th) ** a1 + abs(th) ** v1
-        )
+        out[i] = C2[i % C2.size] * np.sign(w) * (abs(w) ** a2 + abs(w) ** v2) + C1[
+            i % C1.size
+        ] * np.sign(th) * (abs(th) ** a1 + abs(th) ** v1)
     return out
