@@ -6,7 +6,7 @@ import pytest
 
 from fismc import blocks
 from fismc.blocks import PathPoint, sat, sat_power, sig
-from fismc.manipulator import THETA0_PAPER, Manipulator, paper_arm
+from fismc.manipulator import THETA0_PAPER
 from fismc.systems import simulate
 
 CURRENT = np.array([0.1, 0.0, 0.0, 0.01, 0.0, 0.0])
@@ -265,7 +265,6 @@ def test_blocks_work_for_another_number_of_joints(second):
     ctrl = blocks.fismc_block(second)
     plant = blocks.plant_block(second)
     assert ctrl.ninputs == 6 * 4 + 6 and plant.nstates == 8
-    assert Manipulator(paper_arm()).m == 6
 
 
 def test_compiled_switching_kernels_match_the_numpy_definitions(rng):

@@ -64,7 +64,7 @@ def test_flow_along_the_axis_exerts_nothing():
     np.testing.assert_allclose(tau_h, [0.0], atol=1e-12)
 
 
-def test_no_water_means_no_fluid_terms(rng):
+def test_no_water_means_no_fluid_terms():
     arm = one_link(rho_w=0.0)
     t = arm.terms([0.2], [1.0], np.array([0.1, 0.2, 0.0]), np.array([0.0, 0.1, 0.0]))
     assert t.tau_h[0] == 0.0 and t.B[0] == 0.0 and t.M_am[0, 0] == 0.0

@@ -200,11 +200,7 @@ def paper_figures(responses, out_dir, svg=False, traces=None, summaries=None):
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     written = []
-    jobs = [
-        (stem, fn)
-        for stem, (fn, need) in FIGURES.items()
-        if (need[0] in responses if len(need) == 1 else any(n in responses for n in need))
-    ]
+    jobs = [(stem, fn) for stem, (fn, need) in FIGURES.items() if any(n in responses for n in need)]
     if traces:
         jobs.append(("lyapunov_traces", lambda r: lyapunov_figure(traces, summaries)))
     for stem, fn in jobs:

@@ -14,9 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import blocks
 from ..blocks.disturbance import jump_times
-from ..systems import CASES, SolverOptions, case, case_title, simulate
+from ..systems import CASES, SolverOptions, case, case_title, controller_gains, simulate
 from .lyapunov import lyapunov_summary, lyapunov_trace
 from .metrics import Table3Row, control_metrics, sample_indices, signal, table3_metrics
 
@@ -42,6 +41,9 @@ PAPER_TABLE3 = {
 
 #: Which Lyapunov function each controller's proof uses.
 LYAPUNOV = {"fismc": "fismc", "pid_smc": "pid_smc", "pd": None}
+
+#: "Small" for an estimation error: an order of magnitude below what it estimates.
+SMALL = 0.1
 
 #: Position errors count as "steady" from this time on, and from 10 s after a jump of d_tau.
 SETTLED = 20.0
@@ -87,8 +89,8 @@ def case_run(number, response, wall=float("nan")):
     kind = CASES[number][0]
     trace = summary = None
     if LYAPUNOV[kind] is not None:
-        Kw = blocks.TABLE2[1 if number in (1, 2) else 5]["Kw"]
-        trace = lyapunov_trace(response, LYAPUNOV[kind], Kw=np.full(6, Kw))
+        Kw = controller_gains(number).get("Kw")
+        trace = lyapunov_trace(response, LYAPUNOV[kind], Kw=None if Kw is None else np.full(6, Kw))
         summary = lyapunov_summary(trace)
     n = int(round(response.time[-1] / 0.1))  # eq. (19) samples every 0.1 s
     return CaseRun(
@@ -197,8 +199,8 @@ def claims(runs):
         out.append(Claim(text, "not checked", "needs cases 3, 4 and 5"))
 
     text = (
-        "E_d of case 1 is small (here: below 25 % of the RMS of the disturbance d it "
-        "estimates; the paper's 0.0079 is about 17 % of that RMS)"
+        f"E_d of case 1 is small (here: an order of magnitude below the disturbance it "
+        f"estimates, E_d < {SMALL:.0%} of the RMS of d)"
     )
     if have(1):
         r = runs[1].response
@@ -208,10 +210,10 @@ def claims(runs):
         out.append(
             Claim(
                 text,
-                verdict(ed < 0.25 * rms_d),
-                f"E_d = {ed:.4f} rad/s², RMS of d "
-                f"= {rms_d:.4f} rad/s² (ratio {ed / rms_d:.1%}); paper 0.0079 "
-                f"({0.0079 / rms_d:.1%})",
+                verdict(ed < SMALL * rms_d),
+                f"E_d = {ed:.4f} rad/s², RMS of d = {rms_d:.4f} rad/s² (ratio "
+                f"{ed / rms_d:.1%}); paper {PAPER_TABLE3[1].E_d} ({PAPER_TABLE3[1].E_d / rms_d:.1%}"
+                " of our RMS of d, the same disturbance set A)",
             )
         )
     else:

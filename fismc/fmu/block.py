@@ -45,10 +45,13 @@ def read_fmu(path):
         raise FmuError(f"{path}: cannot read modelDescription.xml: {exc}") from exc
 
 
-def _variables(md, path, causality, names=None):
-    found = [v for v in md.modelVariables if v.causality == causality and v.type == "Real"]
-    if names is None:
-        return found
+def _real_variables(md, causality):
+    """The FMU's real variables of one causality ("input", "output")."""
+    return [v for v in md.modelVariables if v.causality == causality and v.type == "Real"]
+
+
+def _named(md, path, names):
+    """The FMU's variables of these names; an `FmuError` names the first missing one."""
     by_name = {v.name: v for v in md.modelVariables}
     missing = [n for n in names if n not in by_name]
     if missing:
@@ -66,7 +69,7 @@ def _call(path, what, fn, *args):
 def _apply_start_values(fmu, md, path, start_values):
     if not start_values:
         return
-    variables = _variables(md, path, None, list(start_values))
+    variables = _named(md, path, list(start_values))
     fmu.setReal([v.valueReference for v in variables], [float(x) for x in start_values.values()])
 
 
@@ -119,8 +122,8 @@ def _model_exchange_block(path, md, name, start_values):
             f"blocks ({md.numberOfEventIndicators} indicators)"
         )
     nx = md.numberOfContinuousStates
-    inputs = _variables(md, path, "input")
-    outputs = _variables(md, path, "output")
+    inputs = _real_variables(md, "input")
+    outputs = _real_variables(md, "output")
     states = [d.variable.derivative for d in md.derivatives]
     unzipdir = extract(str(path))
     fmu = FMU2Model(
@@ -210,8 +213,8 @@ class CoSimFmu:
         self.md = md
         self.name = name or md.modelName
         self.start_values = dict(start_values or {})
-        _variables(md, self.path, None, list(self.start_values))  # names checked now
-        inputs, outputs = _variables(md, self.path, "input"), _variables(md, self.path, "output")
+        _named(md, self.path, list(self.start_values))  # names checked now
+        inputs, outputs = _real_variables(md, "input"), _real_variables(md, "output")
         self.input_labels = [v.name for v in inputs]
         self.output_labels = [v.name for v in outputs]
         self._u_refs = [v.valueReference for v in inputs]

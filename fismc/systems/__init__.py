@@ -1,6 +1,6 @@
 """Wiring and simulation: the closed loop of Fig. 2, the paper's cases, solvers."""
 
-from .cases import CASES, Case, case, case_title, initial_state
+from .cases import CASES, Case, case, case_title, controller_gains, initial_state
 from .closed_loop import OUTPUT_SIGNALS, closed_loop, no_observer_block
 from .discretize import discretize
 from .evaluation import Evaluator
@@ -14,6 +14,7 @@ __all__ = [
     "Case",
     "CASES",
     "case_title",
+    "controller_gains",
     "initial_state",
     "simulate",
     "SolverOptions",

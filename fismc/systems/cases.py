@@ -8,7 +8,7 @@ from .. import blocks
 from ..manipulator import Manipulator, paper_arm
 from .closed_loop import closed_loop
 
-__all__ = ["Case", "case", "case_title", "CASES"]
+__all__ = ["Case", "case", "case_title", "controller_gains", "initial_state", "CASES"]
 
 #: case -> (controller, with observer, delta, disturbance set) of SPEC §5.
 CASES = {
@@ -49,14 +49,25 @@ class Case:
     title: str
 
 
-def _controller(kind, arm, number):
+def controller_gains(number):
+    """The controller arguments of case ``number``: Table 2 and SPEC §5.
+
+    Cases 1-2 take Table 2's "Case 1" column and case 5 its "Case 5" column;
+    DO-PD and DO-PID-SMC share case 5's C1, C2, and DO-PID-SMC has
+    ``sigma = max_i(k_wi k_pi)`` of case 5 (SPEC §2).
+    """
+    kind = CASES[number][0]
     if kind == "fismc":
-        return blocks.fismc_block(arm, **blocks.TABLE2[1 if number in (1, 2) else 5])
+        return dict(blocks.TABLE2[1 if number in (1, 2) else 5])
+    fismc5 = blocks.TABLE2[5]
+    shared = {"C1": fismc5["C1"], "C2": fismc5["C2"]}
     if kind == "pd":
-        return blocks.pd_block(arm, C1=4.0, C2=4.0)
-    # sigma = max_i(k_wi k_pi) of case 5 (SPEC §2)
-    gains = blocks.TABLE2[5]
-    return blocks.pid_smc_block(arm, C1=4.0, C2=4.0, sigma=gains["Kw"] * gains["Kp"], eps=0.3)
+        return shared
+    return {**shared, "sigma": fismc5["Kw"] * fismc5["Kp"], "eps": fismc5["eps"]}
+
+
+_FACTORIES = {"fismc": blocks.fismc_block, "pd": blocks.pd_block,
+              "pid_smc": blocks.pid_smc_block}  # fmt: skip
 
 
 def case(number, arm=None, T=300.0):
@@ -91,7 +102,7 @@ def case(number, arm=None, T=300.0):
     system = closed_loop(
         reference=reference,
         plant=blocks.plant_block(arm, delta=delta),
-        controller=_controller(kind, arm, number),
+        controller=_FACTORIES[kind](arm, **controller_gains(number)),
         end_effector=blocks.end_effector_block(arm),
         disturbance=blocks.disturbance_block(dist, arm.m),
         current=blocks.current_block(),

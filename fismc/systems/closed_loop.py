@@ -54,7 +54,7 @@ def closed_loop(
         Fu, d_hat, d_tau, u_f, a_f, p``), and the controller's ``s, w,
         integral`` and the observer's ``z0, z2`` where they have them.
     """
-    m = plant.ninputs // 2 - 3
+    m = plant.nstates // 2
     if observer is None:
         observer = no_observer_block(m)
     # evaluation needs no particular order; this one reads like Fig. 2, left to right
