@@ -84,3 +84,13 @@ def test_cli_reports_bad_values_without_a_traceback(capsys):
         main(["simulate", "--case", "1", "--dt", "0.03", "--horizon", "1"])
     assert info.value.code == 2
     assert "fismc: error: t_out = 0.1 must be a multiple of dt = 0.03" in capsys.readouterr().err
+
+
+def test_claims_on_a_run_before_any_disturbance_say_not_checked():
+    from fismc.analysis.reproduction import run_case
+
+    runs = {1: run_case(1, T=30.0)}  # set A starts at 50 s: d = 0 throughout
+    status = {c.text.split(" (")[0]: c for c in claims(runs)}
+    assert status["E_d of case 1 is small"].status == "not checked"
+    assert "d = 0" in status["E_d of case 1 is small"].evidence
+    assert status["Case 5 has a lower E_t than cases 3 and 4"].status == "not checked"

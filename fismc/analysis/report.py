@@ -143,6 +143,48 @@ def _lyapunov_section(doc, runs):
     )
 
 
+def _span(values, digits=4):
+    lo, hi = min(values), max(values)
+    return (
+        f"{lo:.{digits}f}"
+        if round(lo, digits) == round(hi, digits)
+        else (f"{lo:.{digits}f}–{hi:.{digits}f}")
+    )
+
+
+def _gap_section(doc, runs):
+    """The paper's near-constant errors, and two explanations tested on our runs."""
+    paper = [PAPER_TABLE3[n] for n in runs]
+    rows = gap_hypotheses(runs)
+    lagged = [r for r in rows if r[0].startswith("target lagged")]
+    as_run = {r[1]: r for r in rows if r[0] == "as run"}
+    z_unchanged = all(abs(r[4] - as_run[r[1]][4]) < 1e-9 for r in lagged)
+    doc.heading("Why our position errors differ from the paper's")
+    doc.paragraph(
+        f"The paper's E_x ({_span([p.E_x for p in paper])} m) and E_z "
+        f"({_span([p.E_z for p in paper])} m) are nearly the same across these controllers, "
+        "which differ a lot: that points at a controller-independent term in its setup, whose "
+        "link bodies, initial velocity and solver are unpublished. Ours are set by the "
+        "controllers. The rows below test two explanations on our own runs: the start-up "
+        "transient (errors from t = 20 s only), and a one-sample (0.1 s) lag between the end "
+        "effector and the moving target, as a Simulink diagram with a unit delay or a "
+        "zero-order hold in the error path would produce. The lag alone gives "
+        f"E_x = {_span([r[2] for r in lagged])} m and E_y = {_span([r[3] for r in lagged])} m "
+        "for every controller"
+        + (
+            "; it leaves E_z unchanged, so it does not explain the paper's E_z, which stays "
+            "open (a sag of the arm under gravity and buoyancy that the paper's model does not "
+            "compensate would act on z)."
+            if z_unchanged
+            else "."
+        )
+    )
+    doc.table(
+        ["hypothesis", "case", "E_x", "E_y", "E_z", "E_t"],
+        [[h, n, *(f"{v:.5f}" for v in vals)] for h, n, *vals in rows],
+    )
+
+
 def write_report(runs, out_dir, options, figures, wall_total=None):
     """Write ``report.md`` and ``report.html`` into ``out_dir``; return both paths."""
     out_dir = Path(out_dir)
@@ -175,24 +217,7 @@ def write_report(runs, out_dir, options, figures, wall_total=None):
         [[c.text, f"**{c.status}**", c.evidence] for c in claims(runs)],
     )
 
-    doc.heading("Why our position errors differ from the paper's")
-    doc.paragraph(
-        "The paper's E_x ≈ 0.0123 m and E_z ≈ 0.023 m are nearly the same for five controllers "
-        "that differ a lot, which points at a controller-independent term in its setup; its "
-        "link bodies, initial velocity and solver are unpublished. Our errors are set by the "
-        "controllers, so they differ between cases. The rows below test two explanations on "
-        "our own runs: the start-up transient (errors from t = 20 s only), and a one-sample "
-        "(0.1 s) lag between the end effector and the moving target, as a Simulink diagram "
-        "with a unit delay or a zero-order hold in the error path would produce. The lag "
-        "alone gives E_x and E_y of about 0.01 m for every controller, the order and the "
-        "sameness of the paper's values; it leaves E_z unchanged, so the paper's larger E_z "
-        "(0.023 m) is not explained by it and stays open (a sag of the arm under gravity and "
-        "buoyancy that its model does not compensate would act on z)."
-    )
-    doc.table(
-        ["hypothesis", "case", "E_x", "E_y", "E_z", "E_t"],
-        [[h, n, *(f"{v:.5f}" for v in vals)] for h, n, *vals in gap_hypotheses(runs)],
-    )
+    _gap_section(doc, runs)
 
     doc.heading("Engineering metrics")
     doc.table(

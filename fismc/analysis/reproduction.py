@@ -156,6 +156,11 @@ def _steady_error(run):
     return np.abs(e[:, steady_mask(run.number, r.time)]).max()
 
 
+def _paper(keys, numbers, sep=", "):
+    """The paper's Table 3 values, e.g. ``_paper(("E_t",), (5, 3))`` -> "0.027, 0.0295"."""
+    return sep.join(f"{getattr(PAPER_TABLE3[n], k):g}" for n in numbers for k in keys)
+
+
 def claims(runs):
     """The paper's claims of SPEC §6, each checked on ``runs`` (a dict of `CaseRun`)."""
 
@@ -177,7 +182,7 @@ def claims(runs):
                 text,
                 verdict(ok),
                 f"E_t = {et(5):.5f} m (case 5), {et(3):.5f} m "
-                f"(case 3), {et(4):.5f} m (case 4); paper 0.0270, 0.0295, 0.0300",
+                f"(case 3), {et(4):.5f} m (case 4); paper " + _paper(("E_t",), (5, 3, 4)),
             )
         )
     else:
@@ -192,7 +197,7 @@ def claims(runs):
                 text,
                 verdict(ok),
                 f"E_d = {ed[3]:.4f}, {ed[4]:.4f}, {ed[5]:.4f} "
-                "rad/s² (cases 3, 4, 5); paper 0.5815, 0.0974, 0.0949",
+                "rad/s² (cases 3, 4, 5); paper " + _paper(("E_d",), (3, 4, 5)),
             )
         )
     else:
@@ -202,22 +207,25 @@ def claims(runs):
         f"E_d of case 1 is small (here: an order of magnitude below the disturbance it "
         f"estimates, E_d < {SMALL:.0%} of the RMS of d)"
     )
-    if have(1):
+    if not have(1):
+        out.append(Claim(text, "not checked", "needs case 1"))
+    else:
         r = runs[1].response
         idx = sample_indices(r.time, int(round(r.time[-1] / 0.1)))
         rms_d = float(np.sqrt(np.sum(signal(r, "d")[:, idx] ** 2) / idx.size))
-        ed = runs[1].table3.E_d
-        out.append(
-            Claim(
-                text,
-                verdict(ed < SMALL * rms_d),
-                f"E_d = {ed:.4f} rad/s², RMS of d = {rms_d:.4f} rad/s² (ratio "
-                f"{ed / rms_d:.1%}); paper {PAPER_TABLE3[1].E_d} ({PAPER_TABLE3[1].E_d / rms_d:.1%}"
-                " of our RMS of d, the same disturbance set A)",
+        ed, ed_paper = runs[1].table3.E_d, PAPER_TABLE3[1].E_d
+        if rms_d == 0.0:
+            out.append(Claim(text, "not checked", "d = 0 over the whole run"))
+        else:
+            out.append(
+                Claim(
+                    text,
+                    verdict(ed < SMALL * rms_d),
+                    f"E_d = {ed:.4f} rad/s², RMS of d = {rms_d:.4f} rad/s² (ratio "
+                    f"{ed / rms_d:.1%}); paper {ed_paper} ({ed_paper / rms_d:.1%} of our RMS "
+                    "of d, the same disturbance set A)",
+                )
             )
-        )
-    else:
-        out.append(Claim(text, "not checked", "needs case 1"))
 
     text = "Case 2's errors (no DO) are no smaller than case 1's"
     if have(1, 2):
@@ -227,7 +235,8 @@ def claims(runs):
             Claim(
                 text,
                 verdict(ok),
-                f"E_t = {t2.E_t:.5f} m (case 2) vs {t1.E_t:.5f} m (case 1); paper 0.0276 vs 0.0275",
+                f"E_t = {t2.E_t:.5f} m (case 2) vs {t1.E_t:.5f} m (case 1); paper "
+                + _paper(("E_t",), (2, 1), " vs "),
             )
         )
     else:
@@ -267,9 +276,9 @@ def gap_hypotheses(runs):
         full = np.sqrt(np.mean((p - p_d)[:, idx] ** 2, axis=1))
         late = idx[r.time[idx] >= SETTLED]
         settled = np.sqrt(np.mean((p - p_d)[:, late] ** 2, axis=1))
-        lag = idx[idx >= 1]
         step = int(round(0.1 / (r.time[1] - r.time[0])))
-        lagged = np.sqrt(np.mean((p[:, lag] - p_d[:, lag - step]) ** 2, axis=1))
+        lagged_target = p_d[:, np.maximum(idx - step, 0)]  # held at p_d(0) for t < 0.1 s
+        lagged = np.sqrt(np.mean((p[:, idx] - lagged_target) ** 2, axis=1))
         for name, E in (
             ("as run", full),
             (f"t >= {SETTLED:g} s only", settled),
