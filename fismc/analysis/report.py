@@ -12,7 +12,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..manipulator import CURRENT_ACCELERATION, CURRENT_VELOCITY, paper_arm
+from ..blocks import observer_block
+from ..manipulator import CURRENT_ACCELERATION, CURRENT_VELOCITY, THETA0_PAPER, paper_arm
+from ..systems import CASES
 from .document import Document
 from .reproduction import PAPER_TABLE3, claims, gap_hypotheses
 
@@ -77,6 +79,7 @@ def _versions():
 
 def _assumptions(options):
     arm = paper_arm()
+    obs = observer_block(arm.m).params
     return [
         f"Solver: {options.method}, step dt = {options.dt} s, outputs every {options.t_out} s "
         "(eq. 19 uses the 3000 samples t = 0, 0.1, ..., 299.9 s).",
@@ -88,11 +91,15 @@ def _assumptions(options):
         f"coefficient), strip theory with {arm.n_gauss} Gauss points per segment; current "
         f"u_f = {tuple(CURRENT_VELOCITY)} m/s, a_f = {tuple(CURRENT_ACCELERATION)} m/s² "
         "(constant, as printed).",
-        "Uncertainty of cases 3-5: (1 + delta)(M0 ddtheta + H0) = tau + M0 d_tau, delta = 0.1.",
-        "Reference: IK on the elbow branch through theta0 = (0, -17.83, 129.20, 0, -111.36, 0) "
-        "deg; theta(0) = theta_d(0), dtheta(0) = 0 (the paper is silent on the velocity).",
-        "Observer: lambda = (3, 1.5, 1.1), L = 0.1, z(0) = 0. FISMC: Table 2; sat of eq. (15) "
-        "as printed (discontinuous at |s| = eps); alpha1 = 7/9, varpi1 = 9/7.",
+        "Uncertainty of cases 3-5: (1 + delta)(M0 ddtheta + H0) = tau + M0 d_tau, delta = "
+        f"{', '.join(sorted({f'{CASES[n][2]:g}' for n in (3, 4, 5)}))}.",
+        "Reference: IK on the elbow branch through theta0 = "
+        f"({', '.join(f'{v:.2f}' for v in np.rad2deg(THETA0_PAPER))}) deg; theta(0) = "
+        "theta_d(0), dtheta(0) = 0 (the paper is silent on the velocity).",
+        f"Observer: lambda = ({obs['lambda0']:g}, {obs['lambda1']:g}, {obs['lambda2']:g}), "
+        f"L = {obs['L']:g}, z(0) = 0. FISMC: Table 2; sat of eq. (15) as printed "
+        "(discontinuous at |s| = eps); alpha1 = alpha2 / (2 - alpha2) = 7/9, "
+        "varpi1 = varpi2 / (2 - varpi2) = 9/7.",
         "E_d = sqrt(sum_k ||z1(k) - d(k)||² / N) over all joints, d the disturbance the plant "
         "feels (SPEC §2).",
     ]
