@@ -181,11 +181,19 @@ def cosimulate(components, T, h, t_out=None, progress=None):
 
 
 def _exchange(components, wiring, values):
-    """Resolve the outputs at one communication point (at most n + 1 passes)."""
+    """Resolve the outputs at one communication point (at most n + 1 passes).
+
+    A component is read again only if its inputs changed since its last read here.
+    """
+    read_with = [None] * len(components)
     for _ in range(len(components) + 1):
         changed = False
-        for comp, sources, c in zip(components, wiring, range(len(components)), strict=True):
-            comp.set_inputs([values[s][i] for s, i in sources])
+        for c, (comp, sources) in enumerate(zip(components, wiring, strict=True)):
+            u = np.array([values[s][i] for s, i in sources])
+            if read_with[c] is not None and np.array_equal(u, read_with[c]):
+                continue
+            comp.set_inputs(u)
+            read_with[c] = u
             y = comp.outputs()
             if not np.array_equal(y, values[c]):
                 values[c] = y
