@@ -15,14 +15,16 @@ class Document:
     Examples
     --------
     >>> doc = Document("Report")
-    >>> doc.table(["a", "b"], [[1, 2]])
+    >>> doc.table(["a", "b"], [[1, "|e|"]])
     >>> print(doc.markdown())
     # Report
     <BLANKLINE>
     | a | b |
     |---|---|
-    | 1 | 2 |
+    | 1 | \\|e\\| |
     <BLANKLINE>
+    >>> '<td class="num">1</td><td>|e|</td>' in doc.html()
+    True
     """
 
     title: str
@@ -55,9 +57,9 @@ class Document:
                 out += [f"- {item}" for item in part[1]] + [""]
             elif kind == "table":
                 header, rows = part[1], part[2]
-                out.append("| " + " | ".join(header) + " |")
+                out.append(_markdown_row(header))
                 out.append("|" + "|".join("---" for _ in header) + "|")
-                out += ["| " + " | ".join(r) + " |" for r in rows]
+                out += [_markdown_row(r) for r in rows]
                 out.append("")
             elif kind == "image":
                 path = part[1] if relative_to is None else part[1].relative_to(relative_to)
@@ -76,9 +78,7 @@ class Document:
                 body.append("<ul>" + "".join(f"<li>{_inline(i)}</li>" for i in part[1]) + "</ul>")
             elif kind == "table":
                 head = "".join(f"<th>{html.escape(h)}</th>" for h in part[1])
-                rows = "".join(
-                    "<tr>" + "".join(f"<td>{_inline(c)}</td>" for c in r) + "</tr>" for r in part[2]
-                )
+                rows = "".join("<tr>" + "".join(_cell(c) for c in r) + "</tr>" for r in part[2])
                 body.append(f"<table><thead><tr>{head}</tr></thead><tbody>{rows}</tbody></table>")
             elif kind == "image":
                 data = base64.b64encode(part[1].read_bytes()).decode("ascii")
@@ -88,6 +88,11 @@ class Document:
                     f"<figcaption>{html.escape(part[2])}</figcaption></figure>"
                 )
         return _PAGE.format(title=html.escape(self.title), body="\n".join(body))
+
+
+def _markdown_row(cells):
+    """A Markdown table row; a ``|`` inside a cell is escaped so that it stays in the cell."""
+    return "| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |"
 
 
 def _cell(text):
