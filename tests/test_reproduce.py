@@ -6,8 +6,9 @@ import json
 import numpy as np
 import pytest
 
+from fismc.analysis.claims import claims
 from fismc.analysis.lyapunov import lyapunov_summary, lyapunov_trace, v1_fismc
-from fismc.analysis.reproduction import case_run, claims
+from fismc.analysis.reproduction import case_run
 from fismc.cli import main
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -50,14 +51,8 @@ def test_reproduce_cases_1_and_5_end_to_end(tmp_path, capsys):
         data = fig.read_bytes()
         assert data.startswith(PNG_MAGIC) and len(data) > 10_000
     report = (tmp_path / "report.md").read_text()
-    for claim in (
-        "lower E_t than cases 3 and 4",
-        "E_d of case 3 is the largest",
-        "E_d of case 1 is small",
-        "Case 2's errors",
-        "Steady-state position errors",
-    ):
-        assert claim in report
+    for claim in claims({}):  # every claim has a row, checked or not
+        assert claim.quote in report
     html = (tmp_path / "report.html").read_text()
     assert html.count("data:image/png;base64,") == 14
 
@@ -67,16 +62,27 @@ def all_runs(case_response):
     return {n: case_run(n, case_response(n)) for n in (1, 2, 3, 4, 5)}
 
 
+#: Our verdicts (direction, size) on the five 300-s cases at the default solver; the
+#: numbers behind them are in the README's claims table.
+OUR_VERDICTS = {
+    "band_1_2": ("holds", "does not hold"),  # 0.007 / 0.075 mm: far inside, not "about" 1 cm
+    "chatter_2_1": ("holds", "holds"),  # ratio 1.25
+    "no_difference_1_2": ("holds", "does not hold"),  # ratio 4.61
+    "small_ed_1": ("holds", "holds"),  # 7.9 % of the RMS of d; 0.0081 vs 0.0079
+    "faster_5": ("holds", "not stated"),  # (0, 3.4, 3.0) s vs >= 4.7 s
+    "band_3_5": ("holds", "does not hold"),  # <= 0.51 mm
+    "smoother_5": ("holds", "holds"),  # 4.5x and 5.1x smoother
+    "lower_et_5": ("holds", "does not hold"),  # lower by 14 and 10 mm, not 3
+    "ed_3_largest": ("does not hold", "does not hold"),  # 0.0665, 0.0666, 0.0663
+    "ed_3_largest_final": ("does not hold", "not stated"),  # ratio 0.98
+    "ours_band": ("does not hold", "not stated"),  # case 2: 20 mm while set A acts
+}
+
+
 @pytest.mark.slow
-def test_claims_that_reproduce_hold_on_our_numbers(all_runs):
-    """The paper's claims that our model reproduces (the report shows all of them)."""
-    status = {c.text.split(" (")[0]: c.status for c in claims(all_runs)}
-    t = {n: r.table3 for n, r in all_runs.items()}
-    assert t[5].E_t < t[3].E_t and t[5].E_t < t[4].E_t
-    assert status["Case 5 has a lower E_t than cases 3 and 4"] == "holds"
-    assert t[2].E_t >= t[1].E_t
-    assert status["Case 2's errors"] == "holds"
-    assert status["E_d of case 1 is small"] == "holds"
+def test_claims_on_our_five_cases(all_runs):
+    found = {c.key: (c.direction, c.size) for c in claims(all_runs)}
+    assert found == OUR_VERDICTS
 
 
 def test_cli_reports_bad_values_without_a_traceback(capsys):
@@ -90,7 +96,8 @@ def test_claims_on_a_run_before_any_disturbance_say_not_checked():
     from fismc.analysis.reproduction import run_case
 
     runs = {1: run_case(1, T=30.0)}  # set A starts at 50 s: d = 0 throughout
-    status = {c.text.split(" (")[0]: c for c in claims(runs)}
-    assert status["E_d of case 1 is small"].status == "not checked"
-    assert "d = 0" in status["E_d of case 1 is small"].evidence
-    assert status["Case 5 has a lower E_t than cases 3 and 4"].status == "not checked"
+    found = {c.key: c for c in claims(runs)}
+    assert found["small_ed_1"].direction == "not checked"
+    assert "d = 0" in found["small_ed_1"].ours
+    assert found["lower_et_5"].direction == "not checked"
+    assert found["band_1_2"].ours == "needs cases 1, 2"

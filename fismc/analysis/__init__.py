@@ -1,5 +1,6 @@
 """Analysis of closed-loop runs: metrics (eq. 19), Lyapunov traces, figures, reports."""
 
+from .claims import Claim, claims
 from .metrics import (
     ControlMetrics,
     Table3Row,
@@ -10,6 +11,8 @@ from .metrics import (
 )
 
 __all__ = [
+    "claims",
+    "Claim",
     "signal",
     "table3_metrics",
     "control_metrics",

@@ -15,8 +15,10 @@ import numpy as np
 from ..blocks import observer_block
 from ..manipulator import CURRENT_ACCELERATION, CURRENT_VELOCITY, THETA0_PAPER, paper_arm
 from ..systems import CASES
+from .claims import claims
 from .document import Document
-from .reproduction import PAPER_TABLE3, claims, gap_hypotheses
+from .paper import PAPER_TABLE3
+from .reproduction import gap_hypotheses
 
 __all__ = ["table3_rows", "write_tables", "write_report", "markdown_table3"]
 
@@ -103,6 +105,25 @@ def _assumptions(options):
         "E_d = sqrt(sum_k ||z1(k) - d(k)||² / N) over all joints, d the disturbance the plant "
         "feels (SPEC §2).",
     ]
+
+
+def _claims_section(doc, runs):
+    doc.heading("The paper's claims, checked on our runs")
+    doc.paragraph(
+        "Each claim of Sec. 4 is quoted, measured as defined in the code "
+        "(`fismc.analysis.claims`, thresholds fixed there before any run) and judged twice: "
+        "its direction (which case is lower, rougher, inside the band) and its size (the "
+        "amount the paper states in numbers or in words; 'not stated' where it gives none). "
+        "The last row is a stricter band of our own, not the paper's."
+    )
+    doc.table(
+        ["the paper says", "where", "measure", "paper", "ours", "direction", "size"],
+        [
+            [f"“{c.quote}”" if c.key != "ours_band" else c.quote, c.section, c.measure,
+             c.paper, c.ours, f"**{c.direction}**", f"**{c.size}**"]
+            for c in claims(runs)
+        ],
+    )  # fmt: skip
 
 
 def _lyapunov_section(doc, runs):
@@ -218,11 +239,7 @@ def write_report(runs, out_dir, options, figures, wall_total=None):
     doc.table(header, rows)
     doc.paragraph("Units: m; E_d in rad/s² (the paper prints 'N', SPEC §2).")
 
-    doc.heading("The paper's claims, checked on our runs")
-    doc.table(
-        ["claim", "status", "numbers"],
-        [[c.text, f"**{c.status}**", c.evidence] for c in claims(runs)],
-    )
+    _claims_section(doc, runs)
 
     _gap_section(doc, runs)
 

@@ -1,0 +1,256 @@
+"""The paper's claims: each measure on hand-built responses, each verdict flipped by its data.
+
+Every response here is built by hand on t = 0, 0.1, ..., 300 s with ``p_d = 0``, so
+``p`` is the position error; the expected values are worked out in the tests.
+"""
+
+import control as ct
+import numpy as np
+import pytest
+
+from fismc.analysis import claims as cl
+from fismc.analysis.metrics import table3_metrics
+from fismc.analysis.reproduction import CaseRun
+
+T = np.arange(3001) * 0.1
+HOLDS, FAILS, UNSTATED = "holds", "does not hold", "not stated"
+LABELS = (
+    [f"p[{i}]" for i in range(3)]
+    + [f"p_d[{i}]" for i in range(3)]
+    + [f"d_hat[{i}]" for i in range(6)]
+    + [f"d[{i}]" for i in range(6)]
+    + [f"z0[{i}]" for i in range(6)]
+)
+
+
+def response(error=0.0, d_error=0.0, d=0.0, time=T):
+    """Outputs p = error (3 rows), p_d = 0, d_hat = d + d_error, d (6 rows), z0 = 0."""
+    n = time.size
+    e = np.broadcast_to(error, (3, n))
+    dist = np.broadcast_to(d, (6, n))
+    d_hat = dist + np.broadcast_to(d_error, (6, n))
+    y = np.vstack([e, np.zeros((3, n)), d_hat, dist, np.zeros((6, n))])
+    return ct.TimeResponseData(time, y, output_labels=LABELS, issiso=False)
+
+
+def run(number, **signals):
+    r = response(**signals)
+    return CaseRun(number, f"case {number}", r, 0.0, table3_metrics(r), None, None, None)
+
+
+def verdict(runs, key):
+    (claim,) = [c for c in cl.claims(runs) if c.key == key]
+    return claim.direction, claim.size
+
+
+def alternating(amplitude, mask):
+    """``±amplitude`` flipping at every sample inside ``mask``, 0 outside."""
+    return np.where(mask, amplitude * (-1.0) ** np.arange(T.size), 0.0)
+
+
+# --- the measures -------------------------------------------------------------------------
+
+
+def test_final_and_start_phases_are_the_last_100_s_and_the_first_50_s():
+    final, start = cl.final_phase(T), cl.start_phase(T)
+    assert T[final][0] == pytest.approx(200.0) and final.sum() == 1001
+    assert T[start][-1] == pytest.approx(49.9) and start.sum() == 500
+
+
+def test_peak_error_over_axes_and_mask():
+    e = np.zeros((3, T.size))
+    e[1, 2500] = -0.004  # in the final phase, axis y, negative
+    e[2, 100] = 0.05  # before it
+    r = response(error=e)
+    assert cl.peak_error(r, cl.final_phase(T)) == pytest.approx(0.004)
+    assert cl.peak_error(r, T >= 0) == pytest.approx(0.05)
+
+
+def test_convergence_times_per_axis():
+    # 0.05 e^(-t/tau) enters 1 cm at tau ln 5; the first sample after it counts.
+    taus = np.array([1.0, 2.0, 4.0])
+    r = response(error=0.05 * np.exp(-T / taus[:, None]))
+    expected = np.ceil(taus * np.log(5.0) / 0.1 - 1e-9) * 0.1
+    np.testing.assert_allclose(cl.convergence_times(r), expected, atol=1e-12)
+
+
+def test_convergence_time_counts_the_last_exit_in_the_start_phase_only():
+    e = np.zeros((3, T.size))
+    e[0, 300] = 0.02  # t = 30 s: back in the band from 30.1 s
+    e[1, 499] = -0.02  # t = 49.9 s, the start phase's last sample: never settled
+    e[2, 600] = 0.02  # t = 60 s, after the start phase: does not count
+    np.testing.assert_allclose(cl.convergence_times(response(error=e)), [30.1, np.inf, 0.0])
+
+
+def test_roughness_of_a_ramp_and_of_a_flipping_error():
+    # e = (1, 2, 2) mm/s * t: the rate's norm is 3 mm/s everywhere.
+    ramp = np.array([1.0, 2.0, 2.0])[:, None] * 1e-3 * T
+    assert cl.roughness(response(error=ramp), T >= 0) == pytest.approx(3e-3)
+    # ±1 mm flipping every 0.1 s on one axis, inside the mask only: 20 mm/s.
+    mask = cl.window(T, 50.0, 150.0)
+    flip = np.zeros((3, T.size))
+    flip[2] = alternating(1e-3, mask)
+    assert cl.roughness(response(error=flip), mask) == pytest.approx(0.02)
+
+
+def test_estimation_error_in_the_final_phase():
+    d_error = np.zeros((6, T.size))
+    d_error[0] = np.where(T >= 200.0, 0.03, 1.0)
+    d_error[4] = np.where(T >= 200.0, -0.04, 0.0)
+    r = response(d_error=d_error)
+    assert cl.estimation_error(r, cl.final_phase(T)) == pytest.approx(0.05)
+
+
+def test_our_stricter_band_skips_the_start_and_ten_seconds_after_each_jump():
+    keep = cl.steady_mask(1, T)  # set A jumps at 50 and 150 s
+    for t, kept in ((19.9, False), (20.0, True), (50.0, False), (59.9, False), (60.0, True)):
+        assert keep[int(round(t * 10))] == kept, t
+    assert cl.steady_mask(5, T)[T >= 20.0].all()  # set B: no jump inside (0, 300)
+
+
+# --- each verdict flips when its data cross its threshold ---------------------------------
+
+
+@pytest.mark.parametrize(
+    ("key", "numbers"), [("band_1_2", (1, 2)), ("band_3_5", (3, 4, 5))], ids=["1-2", "3-5"]
+)
+@pytest.mark.parametrize(
+    ("final", "expected"),
+    [(0.008, (HOLDS, HOLDS)), (0.012, (FAILS, HOLDS)), (0.004, (HOLDS, FAILS))],
+)
+def test_band_in_the_final_phase(key, numbers, final, expected):
+    # 5 cm before the final phase never counts; one case carries the tested peak.
+    error = np.where(T >= 200.0, 0.007, 0.05)
+    runs = {n: run(n, error=error) for n in numbers}
+    runs[numbers[-1]] = run(numbers[-1], error=np.where(T >= 200.0, final, 0.05))
+    assert verdict(runs, key) == expected
+
+
+@pytest.mark.parametrize(
+    ("ratio", "expected"), [(1.2, (HOLDS, HOLDS)), (2.0, (HOLDS, FAILS)), (0.8, (FAILS, FAILS))]
+)
+def test_case_2_chatters_a_little_more_than_case_1(ratio, expected):
+    mask = cl.window(T, 50.0, 150.0)
+    quiet = np.where(cl.final_phase(T), 0.5, 0.0)  # outside the window: must not count
+    runs = {
+        1: run(1, error=alternating(1e-3, mask)),
+        2: run(2, error=alternating(ratio * 1e-3, mask) + quiet),
+    }
+    assert verdict(runs, "chatter_2_1") == expected
+
+
+@pytest.mark.parametrize(
+    ("ratio", "expected"), [(1.05, (HOLDS, HOLDS)), (1.2, (HOLDS, FAILS)), (0.95, (FAILS, HOLDS))]
+)
+def test_no_significant_difference_between_cases_1_and_2(ratio, expected):
+    runs = {1: run(1, error=0.01), 2: run(2, error=0.01 * ratio)}
+    assert verdict(runs, "no_difference_1_2") == expected
+
+
+@pytest.mark.parametrize(
+    ("e_d", "expected"),
+    # d = 0.2 sin t on 6 joints: RMS 0.2 * sqrt(3) = 0.346; "small" below 0.0346.
+    [(0.0079, (HOLDS, HOLDS)), (0.04, (FAILS, FAILS)), (0.003, (HOLDS, FAILS))],
+)
+def test_small_estimation_error_of_case_1(e_d, expected):
+    d_error = np.zeros((6, T.size))
+    d_error[3] = e_d
+    runs = {1: run(1, d=0.2 * np.sin(T), d_error=d_error)}
+    assert verdict(runs, "small_ed_1") == expected
+
+
+@pytest.mark.parametrize(("tau_5_z", "expected"), [(1.0, HOLDS), (4.0, FAILS)])
+def test_case_5_converges_faster_at_the_beginning(tau_5_z, expected):
+    def decay(taus):
+        return 0.05 * np.exp(-T / np.asarray(taus)[:, None])
+
+    runs = {3: run(3, error=decay([3.0, 3.0, 3.0])), 4: run(4, error=decay([2.0, 2.0, 2.0]))}
+    runs[5] = run(5, error=decay([1.0, 1.0, tau_5_z]))
+    assert verdict(runs, "faster_5") == (expected, UNSTATED)
+
+
+@pytest.mark.parametrize(
+    ("ratio", "expected"), [(3.0, (HOLDS, HOLDS)), (1.5, (HOLDS, FAILS)), (0.8, (FAILS, FAILS))]
+)
+def test_case_5_is_much_smoother_in_the_final_phase(ratio, expected):
+    final = cl.final_phase(T)
+    rough = alternating(ratio * 1e-4, final)
+    runs = {3: run(3, error=rough), 4: run(4, error=1.01 * rough)}
+    runs[5] = run(5, error=alternating(1e-4, final) + np.where(final, 0.0, 0.3))
+    assert verdict(runs, "smoother_5") == expected
+
+
+@pytest.mark.parametrize(
+    ("drop", "expected"),
+    [(0.003, (HOLDS, HOLDS)), (0.01, (HOLDS, FAILS)), (-0.001, (FAILS, FAILS))],
+)
+def test_case_5_lowers_e_t_by_about_3_mm(drop, expected):
+    # A constant error c on each axis gives E_t = c sqrt(3).
+    def with_e_t(n, e_t):
+        return run(n, error=e_t / np.sqrt(3.0))
+
+    runs = {5: with_e_t(5, 0.005), 3: with_e_t(3, 0.005 + drop), 4: with_e_t(4, 0.0055 + drop)}
+    assert verdict(runs, "lower_et_5") == expected
+
+
+@pytest.mark.parametrize(
+    ("ratio", "expected"), [(6.0, (HOLDS, HOLDS)), (1.2, (HOLDS, FAILS)), (0.9, (FAILS, FAILS))]
+)
+def test_case_3_has_the_largest_estimation_error(ratio, expected):
+    runs = {n: run(n, d_error=0.1 / np.sqrt(6.0)) for n in (4, 5)}
+    runs[3] = run(3, d_error=0.1 * ratio / np.sqrt(6.0))
+    assert verdict(runs, "ed_3_largest") == expected
+
+
+@pytest.mark.parametrize(("ratio", "expected"), [(1.1, HOLDS), (0.9, FAILS)])
+def test_case_3_estimation_error_in_the_final_phase(ratio, expected):
+    final = cl.final_phase(T)
+    runs = {n: run(n, d_error=np.where(final, 1e-3, 0.5)) for n in (4, 5)}
+    runs[3] = run(3, d_error=np.where(final, 1e-3 * ratio, 0.1))  # smaller over the run
+    assert verdict(runs, "ed_3_largest_final") == (expected, UNSTATED)
+    assert verdict(runs, "ed_3_largest")[0] == FAILS
+
+
+@pytest.mark.parametrize(("t_bump", "expected"), [(15.0, HOLDS), (25.0, FAILS)])
+def test_our_stricter_band(t_bump, expected):
+    bump = np.where((T >= t_bump) & (T < t_bump + 1.0), 0.02, 0.001)
+    runs = {5: run(5, error=bump), 3: run(3, error=0.001)}
+    assert verdict(runs, "ours_band") == (expected, UNSTATED)
+
+
+# --- what cannot be checked says why ------------------------------------------------------
+
+
+def test_missing_cases_and_short_runs_are_not_checked_with_the_reason():
+    short = T[T <= 150.0]
+    runs = {n: run(n) for n in (1, 2)}
+    runs[3] = run(3, time=short)
+    found = {c.key: c for c in cl.claims(runs)}
+    assert found["lower_et_5"].direction == "not checked"
+    assert found["lower_et_5"].ours == "needs cases 3, 4, 5"
+    assert found["band_1_2"].direction == HOLDS
+    runs = {n: run(n, time=short) for n in (3, 4, 5)}
+    found = {c.key: c for c in cl.claims(runs)}
+    assert found["band_3_5"].ours == "needs a run of at least 200 s"
+    # 150 s cover the first 50 s, so it is checked; equal times are not faster.
+    assert found["faster_5"].direction == FAILS
+
+
+def test_every_claim_has_a_key_and_a_verdict_of_each_kind():
+    found = cl.claims({n: run(n, error=0.001, d=np.sin(T)) for n in (1, 2, 3, 4, 5)})
+    assert len({c.key for c in found}) == len(found) == 11
+    for c in found:
+        assert c.direction in (HOLDS, FAILS)
+        assert c.size in (HOLDS, FAILS, UNSTATED)
+
+
+def test_every_quote_stands_in_the_paper():
+    from pathlib import Path
+
+    paper = Path(__file__).parents[2] / "shared/paper/fismc_do_underwater_manipulator.txt"
+    if not paper.exists():
+        pytest.skip("the paper is not beside the repository")
+    text = " ".join(paper.read_text().split())
+    for c in cl.claims({n: run(n) for n in (1, 2, 3, 4, 5)}):
+        if c.key != "ours_band":
+            assert c.quote in text, c.key
