@@ -17,7 +17,7 @@ from fismc.systems import Evaluator, case, simulate
 
 def main():
     c = case(5)
-    ev = Evaluator(c.system, None, 0.0, c.x0)
+    ev = Evaluator(c.system)
     none = np.zeros(0)
     # distinct times and states, so that no cache inside the blocks is hit between calls
     run = simulate(c, T=50.0, t_out=0.05)

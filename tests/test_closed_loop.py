@@ -13,7 +13,7 @@ CASES = [1, 2, 3, 4, 5]
 def test_evaluator_matches_python_control_on_every_case(number, rng):
     c = case(number, T=20.0)
     x = c.x0 + 1e-3 * rng.standard_normal(c.x0.size)
-    ev = Evaluator(c.system, None, 0.0, c.x0)
+    ev = Evaluator(c.system)
     dx, y = ev.evaluate(7.3, x, np.zeros(0), with_outputs=True)
     np.testing.assert_allclose(dx, c.system.dynamics(7.3, x, []), rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(y, c.system.output(7.3, x, []), rtol=1e-12, atol=1e-12)

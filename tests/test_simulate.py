@@ -4,7 +4,7 @@ import control as ct
 import numpy as np
 import pytest
 
-from fismc.systems import Evaluator, SimulationError, SolverOptions, discretize, simulate
+from fismc.systems import SimulationError, SolverOptions, discretize, simulate
 
 
 def pendulum():
@@ -109,11 +109,12 @@ def test_wrong_initial_state_length():
         simulate(pendulum(), 1.0, x0=[0.0])
 
 
-def test_evaluator_reports_an_algebraic_loop():
+def test_a_true_algebraic_loop_stops_with_a_simulation_error_at_the_start():
     a = ct.nlsys(None, lambda t, x, u, p: u, inputs=["y"], outputs=["z"], name="a")
     b = ct.nlsys(None, lambda t, x, u, p: u + 1, inputs=["z"], outputs=["y"], name="b")
-    with pytest.raises(ValueError, match="algebraic loop"):
-        Evaluator(ct.interconnect([a, b], inputs=0, outputs=["y"]))
+    with pytest.raises(SimulationError, match="t = 0.0000 s.*[Aa]lgebraic loop") as info:
+        simulate(ct.interconnect([a, b], inputs=0, outputs=["y"]), 1.0)
+    assert info.value.time == 0.0 and info.value.response.time.size == 0
 
 
 def test_scalar_gains_given_at_run_time_reach_every_joint():
@@ -125,3 +126,16 @@ def test_scalar_gains_given_at_run_time_reach_every_joint():
     default = simulate(c)
     np.testing.assert_array_equal(scalar.outputs, vector.outputs)
     assert not np.allclose(scalar.outputs, default.outputs)
+
+
+def test_ivp_runs_a_paper_case_and_agrees_with_fine_rk4():
+    # a system without inputs: python-control is handed no input array
+    from fismc.systems import case
+
+    c = case(5, T=1.0)
+    fine = simulate(c, dt=5e-4)
+    ivp = simulate(c, method="ivp")
+    assert ivp.outputs.shape == fine.outputs.shape == (c.system.noutputs, 11)
+    rows = [i for i, lbl in enumerate(ivp.output_labels) if lbl.startswith(("p[", "theta["))]
+    # measured 2.2e-6 (the default RK4 step, 0.05 s, is 2.6e-4 off here)
+    np.testing.assert_allclose(ivp.outputs[rows], fine.outputs[rows], rtol=0, atol=7e-6)

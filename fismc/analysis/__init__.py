@@ -1,6 +1,5 @@
 """Analysis of closed-loop runs: metrics (eq. 19), Lyapunov traces, figures, reports."""
 
-from .claims import Claim, claims
 from .metrics import (
     ControlMetrics,
     Table3Row,
@@ -11,8 +10,6 @@ from .metrics import (
 )
 
 __all__ = [
-    "claims",
-    "Claim",
     "signal",
     "table3_metrics",
     "control_metrics",

@@ -12,10 +12,18 @@ import control as ct
 import numpy as np
 
 from ..manipulator.linalg import spd_solve
+from .declaration import own
 from .parameters import check_params, joint_vector
 from .signals import labels
 
-__all__ = ["ControllerInputs", "split_inputs", "nominal", "controller_system", "gains"]
+__all__ = [
+    "ControllerInputs",
+    "split_inputs",
+    "nominal",
+    "controller_system",
+    "gains",
+    "ERRORS_AND_ESTIMATE",
+]
 
 INPUT_SIGNALS = ("theta_d", "dtheta_d", "ddtheta_d", "theta", "dtheta", "d_hat", "u_f", "a_f")
 
@@ -70,13 +78,22 @@ def gains(m, **values):
     return vectors
 
 
-def controller_system(arm, name, dynamics, output, states, outputs, params):
-    """A controller ``NonlinearIOSystem`` with the shared inputs and ``tau, Fu`` first."""
+#: The errors, d_hat: what ``Fu = F_omega + U_omega`` reads (F_omega cancels in it).
+ERRORS_AND_ESTIMATE = ("theta_d", "dtheta_d", "theta", "dtheta", "d_hat")
+
+
+def controller_system(arm, name, dynamics, output, states, outputs, params, reads):
+    """A controller ``NonlinearIOSystem`` with the shared inputs and ``tau, Fu`` first.
+
+    ``reads`` declares, for each output signal but ``tau`` (which reads every
+    input), the input signals it reads at the same instant (its direct
+    feedthrough); outputs not named are states.
+    """
     m = arm.m
     inputs = [lbl for sig in INPUT_SIGNALS for lbl in labels(sig, m)]
     out = labels("tau", m) + labels("Fu", m) + [lbl for sig in outputs for lbl in labels(sig, m)]
     st = [lbl for sig in states for lbl in labels(sig, m)] if states else None
-    return ct.nlsys(
+    system = ct.nlsys(
         dynamics if states else None,
         output,
         name=name,
@@ -85,3 +102,4 @@ def controller_system(arm, name, dynamics, output, states, outputs, params):
         outputs=out,
         states=st,
     )
+    return own(system, {"tau": INPUT_SIGNALS, **reads})

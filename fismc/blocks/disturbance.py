@@ -8,6 +8,7 @@ import control as ct
 import numpy as np
 
 from ..manipulator import CURRENT_ACCELERATION, CURRENT_VELOCITY
+from .declaration import own
 from .signals import labels
 
 __all__ = [
@@ -109,7 +110,7 @@ def disturbance_block(disturbance="A", m=6, name="disturbance"):
     def output(t, x, u, params):
         return fn(t)
 
-    return ct.nlsys(None, output, name=name, inputs=0, outputs=labels("d_tau", m))
+    return own(ct.nlsys(None, output, name=name, inputs=0, outputs=labels("d_tau", m)), False)
 
 
 def current_block(velocity=CURRENT_VELOCITY, acceleration=CURRENT_ACCELERATION, name="current"):
@@ -132,4 +133,5 @@ def current_block(velocity=CURRENT_VELOCITY, acceleration=CURRENT_ACCELERATION, 
     def output(t, x, u, params):
         return np.concatenate((vel(t), acc(t)))
 
-    return ct.nlsys(None, output, name=name, inputs=0, outputs=labels("u_f", 3) + labels("a_f", 3))
+    outputs = labels("u_f", 3) + labels("a_f", 3)
+    return own(ct.nlsys(None, output, name=name, inputs=0, outputs=outputs), False)

@@ -3,6 +3,7 @@
 import control as ct
 
 from ..manipulator.kinematics import frames_kernel
+from .declaration import own
 from .signals import labels
 
 __all__ = ["end_effector_block"]
@@ -23,4 +24,7 @@ def end_effector_block(arm, name="end_effector"):
     def output(t, x, u, params):
         return frames_kernel(p.alpha, p.a, p.d, u)[1][-1]
 
-    return ct.nlsys(None, output, name=name, inputs=labels("theta", arm.m), outputs=labels("p", 3))
+    system = ct.nlsys(
+        None, output, name=name, inputs=labels("theta", arm.m), outputs=labels("p", 3)
+    )
+    return own(system, True)

@@ -15,7 +15,13 @@ torque ``tau = M0 U_omega``.
 
 import numpy as np
 
-from .controller_io import controller_system, gains, nominal, split_inputs
+from .controller_io import (
+    ERRORS_AND_ESTIMATE,
+    controller_system,
+    gains,
+    nominal,
+    split_inputs,
+)
 from .switching import sat_power_kernel, surface_rate_kernel
 
 __all__ = ["fismc_block", "TABLE2"]
@@ -114,6 +120,6 @@ def fismc_block(
         )
         return np.concatenate((M0 @ U, F + U, s, w, integral))
 
-    return controller_system(
-        arm, name, dynamics, output, ("integral", "w"), ("s", "w", "integral"), params
-    )
+    reads = {"Fu": ERRORS_AND_ESTIMATE, "s": ("dtheta_d", "dtheta")}  # s = omega_e + integral
+    states, outputs = ("integral", "w"), ("s", "w", "integral")
+    return controller_system(arm, name, dynamics, output, states, outputs, params, reads)

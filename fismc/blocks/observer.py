@@ -16,6 +16,7 @@ time when ``|dd d/dt²| <= L`` (eq. 9).
 import control as ct
 import numpy as np
 
+from .declaration import own
 from .parameters import check_params
 from .signals import labels
 from .switching import sig
@@ -72,7 +73,7 @@ def observer_block(m=6, lambda0=3.0, lambda1=1.5, lambda2=1.1, L=0.1, z_init=0.0
         return np.concatenate(_rates(x[:m], x[m : 2 * m], x[2 * m :], omega_e, u[2 * m :], params))
 
     state = labels("z0", m) + labels("d_hat", m) + labels("z2", m)
-    return ct.nlsys(
+    system = ct.nlsys(
         dynamics,
         None,
         name=name,
@@ -81,6 +82,7 @@ def observer_block(m=6, lambda0=3.0, lambda1=1.5, lambda2=1.1, L=0.1, z_init=0.0
         states=state,
         outputs=state,
     )
+    return own(system, False)  # the outputs are the states
 
 
 def observer_initial_state(observer):

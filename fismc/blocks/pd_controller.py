@@ -2,7 +2,13 @@
 
 import numpy as np
 
-from .controller_io import controller_system, gains, nominal, split_inputs
+from .controller_io import (
+    ERRORS_AND_ESTIMATE,
+    controller_system,
+    gains,
+    nominal,
+    split_inputs,
+)
 
 __all__ = ["pd_block"]
 
@@ -36,4 +42,5 @@ def pd_block(arm, C1=4.0, C2=4.0, name="controller"):
         U = -p["C2"] * inp.omega_e - p["C1"] * inp.theta_e - inp.d_hat - F
         return np.concatenate((M0 @ U, F + U))
 
-    return controller_system(arm, name, None, output, (), (), params)
+    reads = {"Fu": ERRORS_AND_ESTIMATE}
+    return controller_system(arm, name, None, output, (), (), params, reads)

@@ -10,7 +10,13 @@ with ``sat`` of eq. (15) and ``sigma = max_i(k_wi k_pi) = 0.5`` (SPEC §2).
 
 import numpy as np
 
-from .controller_io import controller_system, gains, nominal, split_inputs
+from .controller_io import (
+    ERRORS_AND_ESTIMATE,
+    controller_system,
+    gains,
+    nominal,
+    split_inputs,
+)
 from .switching import sat
 
 __all__ = ["pid_smc_block"]
@@ -62,4 +68,7 @@ def pid_smc_block(arm, C1=4.0, C2=4.0, sigma=0.5, eps=0.3, continuous_sat=False,
         )
         return np.concatenate((M0 @ U, F + U, s, x))
 
-    return controller_system(arm, name, dynamics, output, ("integral",), ("s", "integral"), params)
+    reads = {"Fu": ERRORS_AND_ESTIMATE, "s": ("theta_d", "dtheta_d", "theta", "dtheta")}  # eq. 18
+    return controller_system(
+        arm, name, dynamics, output, ("integral",), ("s", "integral"), params, reads
+    )

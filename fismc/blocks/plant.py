@@ -12,6 +12,7 @@ import control as ct
 import numpy as np
 
 from ..manipulator.linalg import spd_solve
+from .declaration import own
 from .parameters import check_params
 from .signals import labels
 
@@ -65,7 +66,7 @@ def plant_block(arm, delta=0.0, name="plant"):
         d = (d_tau - delta * spd_solve(arm.mass_only(q), tau)) / (1.0 + delta)
         return np.concatenate((q, dq, d))
 
-    return ct.nlsys(
+    system = ct.nlsys(
         dynamics,
         output,
         name=name,
@@ -74,3 +75,4 @@ def plant_block(arm, delta=0.0, name="plant"):
         inputs=labels("tau", m) + labels("d_tau", m) + labels("u_f", m) + labels("a_f", m),
         outputs=labels("theta", m) + labels("dtheta", m) + labels("d", m),
     )
+    return own(system, {"d": ("tau", "d_tau")})  # theta, dtheta are states

@@ -16,6 +16,7 @@ import numpy as np
 
 from ..manipulator import THETA0_PAPER
 from ..manipulator.inverse_kinematics import IKError, joint_reference_kernel
+from .declaration import own
 from .signals import labels
 
 __all__ = ["PathPoint", "circle_path", "reference_block"]
@@ -159,7 +160,7 @@ def reference_block(
     def output(t, x, u, params):
         return at(float(t))  # a pure function of t: RK4 asks twice at each midpoint
 
-    return ct.nlsys(
+    system = ct.nlsys(
         None,
         output,
         name=name,
@@ -169,3 +170,4 @@ def reference_block(
         + labels("ddtheta_d", m)
         + labels("p_d", m),
     )
+    return own(system, False)

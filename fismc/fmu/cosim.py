@@ -43,7 +43,7 @@ class BlockComponent:
         if self.x0.shape != (sys.nstates,):
             raise ValueError(f"x0 of {sys.name} must have {sys.nstates} entries")
         self.input_labels, self.output_labels = list(sys.input_labels), list(sys.output_labels)
-        self.evaluator = Evaluator(sys, params, 0.0, self.x0)
+        self.evaluator = Evaluator(sys, params)
         self.reset()
 
     def reset(self, t0=0.0):

@@ -70,7 +70,7 @@ class BlockSlave(Fmi2Slave):
         self.step = float(spec["step"])
         self.time = 0.0
         self._y = None
-        self.evaluator = Evaluator(self.block, self.params, 0.0, self.x)
+        self.evaluator = Evaluator(self.block, self.params)
         for var in block_variables(self.block, x0, self.step):
             self._register(var)
 

@@ -3,7 +3,8 @@
 from .cases import CASES, Case, case, case_title, controller_gains, initial_state
 from .closed_loop import OUTPUT_SIGNALS, closed_loop, no_observer_block
 from .discretize import discretize
-from .evaluation import Evaluator
+from .evaluation import PRIVATE_API, Evaluator
+from .sampled import SampledDataSystem, interconnect
 from .simulate import METHODS, SimulationError, SolverOptions, simulate
 
 __all__ = [
@@ -22,4 +23,7 @@ __all__ = [
     "METHODS",
     "discretize",
     "Evaluator",
+    "PRIVATE_API",
+    "interconnect",
+    "SampledDataSystem",
 ]

@@ -3,6 +3,7 @@
 import control as ct
 import numpy as np
 
+from ..blocks.declaration import own
 from ..blocks.signals import labels
 
 __all__ = ["closed_loop", "no_observer_block", "OUTPUT_SIGNALS"]
@@ -22,7 +23,10 @@ OUTPUT_SIGNALS = {
 def no_observer_block(m, name="observer"):
     """Stand-in for the observer when there is none (case 2): ``d_hat = 0``."""
     zero = np.zeros(m)
-    return ct.nlsys(None, lambda t, x, u, p: zero, name=name, inputs=0, outputs=labels("d_hat", m))
+    system = ct.nlsys(
+        None, lambda t, x, u, p: zero, name=name, inputs=0, outputs=labels("d_hat", m)
+    )
+    return own(system, False)
 
 
 def closed_loop(

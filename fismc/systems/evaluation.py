@@ -2,44 +2,99 @@
 
 ``InterconnectedSystem._rhs`` resolves the static signals by repeating a pass
 over all subsystems until nothing changes (up to n + 1 passes), which costs
-several evaluations of every block per call. `Evaluator` finds once which
-outputs of which subsystems depend on their input (direct feedthrough) and
-schedules the output evaluations so that each is computed from final inputs:
-once per block, twice for a block whose state-only outputs are needed before
-its other inputs are known (the plant: ``theta`` before ``tau``, ``d`` after).
-The numbers are those of ``sys.dynamics`` and ``sys.output`` (tested), only
-cheaper.
+several evaluations of every block per call. `Evaluator` schedules, once, the
+output evaluations from the blocks' declared direct feedthrough
+(`fismc.blocks.declaration.feedthrough`, per output and input pair; nothing is
+probed): an output is computed once all the signals it reads are known, so each
+block runs once, or twice where some of its outputs are needed before the rest
+of its inputs are known (the plant: ``theta`` before ``tau``, ``d`` after).
+Where the declared structure leaves a cycle (a block that declares nothing is
+assumed to feed through), python-control's own evaluation is used, so a loop
+is never refused for an assumption.
+
+Discrete-time blocks inside a continuous loop (a sampled-data loop, see
+`fismc.systems.interconnect`) are evaluated at their sampling instants
+(`Evaluator.sample`) and their outputs held in between (zero-order hold).
+
+It uses python-control's private evaluation API (``_rhs``, ``_out``,
+``_update_params``, ``connect_map``); `PRIVATE_API` lists it and a test checks
+it on the installed version.
 """
 
 import control as ct
 import numpy as np
 
-__all__ = ["Evaluator"]
+from ..blocks.declaration import feedthrough
+
+__all__ = ["Evaluator", "PRIVATE_API", "discrete", "sample_period", "shared_period"]
+
+#: python-control's private names this module relies on, by class.
+PRIVATE_API = {
+    ct.NonlinearIOSystem: ("_rhs", "_out", "_update_params", "_current_params"),
+    ct.InterconnectedSystem: ("connect_map", "input_map", "output_map", "syslist"),
+}
 
 
-def _direct_outputs(sys, t0, x0, rng):
-    """Which outputs of ``sys`` change with its input (probed at ``t0, x0``)."""
-    if sys.ninputs == 0 or getattr(sys, "outfcn", True) is None:
-        return np.zeros(sys.noutputs, dtype=bool)
-    u0 = np.zeros(sys.ninputs)
-    y0 = sys._out(t0, x0, u0)
-    direct = np.zeros(sys.noutputs, dtype=bool)
-    for _ in range(2):
-        du = 1e-3 * rng.standard_normal(sys.ninputs)
-        direct |= sys._out(t0, x0, u0 + du) != y0
-    return direct
+def discrete(sys):
+    """Whether ``sys`` is a discrete-time system (``dt > 0`` or ``dt = True``)."""
+    return sys.dt is not None and sys.dt is not False and sys.dt != 0
+
+
+def sample_period(sys):
+    """The sample period of the discrete blocks of ``sys``, or None if it has none.
+
+    Raises
+    ------
+    ValueError
+        As `shared_period`.
+    """
+    return shared_period(sys.syslist if isinstance(sys, ct.InterconnectedSystem) else [sys])
+
+
+def shared_period(subs):
+    """The one sample period of the discrete systems among ``subs``, or None.
+
+    Raises
+    ------
+    ValueError
+        If discrete systems have different periods, or one among continuous
+        systems has no period (``dt = True``).
+    """
+    periods = {sub.name: sub.dt for sub in subs if discrete(sub)}
+    if not periods:
+        return None
+    distinct = set(periods.values())
+    if len(distinct) > 1:
+        listed = ", ".join(f"{name}: dt = {dt}" for name, dt in periods.items())
+        raise ValueError(f"discrete blocks must share one sample period, got {listed}")
+    (period,) = distinct
+    mixed = any(not discrete(sub) and sub.dt == 0 for sub in subs)
+    if period is True and mixed:
+        names = ", ".join(periods)
+        raise ValueError(f"discrete blocks in a continuous loop need a sample period: {names}")
+    return period
+
+
+def _systems(sys):
+    """``sys`` and every system inside it (nested interconnections included)."""
+    out = [sys]
+    for sub in getattr(sys, "syslist", ()):
+        out += _systems(sub)
+    return out
 
 
 class _Node:
     """One subsystem of the loop: its slices and where its inputs come from."""
 
-    def __init__(self, sys, xs, us, ys, connect_map):
+    def __init__(self, sys, xs, us, ys, connect_map, held):
         self.sys = sys
         self.xs, self.us, self.ys = xs, us, ys
+        self.held = held  # a discrete block in a continuous loop: held between samples
         block = connect_map[us]
         self.cols = np.flatnonzero(np.any(block != 0, axis=0))
         self.gain = np.ascontiguousarray(block[:, self.cols])
         self.nstates = sys.nstates
+        self.reads = block != 0  # own inputs <- loop signals
         # the usual wiring, one unit-gain source per input, is a plain gather
         nnz = (block != 0).sum(axis=1)
         self.gather = None
@@ -53,31 +108,78 @@ class _Node:
         return u if base is None else base[self.us] + u
 
 
+def _schedule(nodes, n_signals, hold):
+    """Output evaluations ``(node, mask)`` in an order where each reads only known signals.
+
+    ``mask`` says which of the node's outputs that evaluation provides. With
+    ``hold``, held (discrete) blocks are sources, filled in beforehand.
+    Returns None if the declared structure leaves a cycle.
+    """
+    needs = []  # per node, per output: the loop signals it reads
+    for n in nodes:
+        through = np.zeros_like(feedthrough(n.sys)) if (hold and n.held) else feedthrough(n.sys)
+        needs.append((through.astype(int) @ n.reads.astype(int)) > 0)
+    known = np.zeros(n_signals, dtype=bool)
+    for n in nodes:
+        if hold and n.held:
+            known[n.ys] = True
+    sequence = []
+    while not known.all():
+        computable = [(~known[n.ys]) & ~(needs[k] & ~known).any(axis=1)
+                      for k, n in enumerate(nodes)]  # fmt: skip
+        done = [k for k, n in enumerate(nodes)
+                if (~known[n.ys]).any() and computable[k][~known[n.ys]].all()]  # fmt: skip
+        if done:
+            for k in done:
+                sequence.append((nodes[k], np.ones(nodes[k].sys.noutputs, dtype=bool)))
+                known[nodes[k].ys] = True
+            continue
+        partial = [k for k in range(len(nodes)) if computable[k].any()]
+        if not partial:
+            return None
+        # prefer the block whose early outputs someone is waiting for
+        waiting = np.zeros(n_signals, dtype=bool)
+        for k, n in enumerate(nodes):
+            waiting |= needs[k][~known[n.ys]].any(axis=0)
+        partial.sort(key=lambda k: not (computable[k] & waiting[nodes[k].ys]).any())
+        k = partial[0]
+        sequence.append((nodes[k], computable[k].copy()))
+        known[nodes[k].ys] |= computable[k]
+    return sequence
+
+
 class Evaluator:
     """Evaluate ``dx/dt`` and the outputs of a system with each block called once.
 
     Parameters
     ----------
     sys : control.InputOutputSystem
-        A `NonlinearIOSystem` or an `InterconnectedSystem`.
+        A `NonlinearIOSystem` or an `InterconnectedSystem`, continuous or
+        discrete, or a sampled-data loop of `fismc.systems.interconnect`.
     params : dict, optional
-        Parameter values, as for ``sys.dynamics``.
-    t0, x0 : float, array_like, optional
-        Where to probe the blocks for direct feedthrough.
+        Parameter values, as for ``sys.dynamics``; `close` (or leaving a
+        ``with`` block) puts the systems' own values back.
 
-    Raises
-    ------
-    ValueError
-        If the static signals form an algebraic loop.
+    Attributes
+    ----------
+    period : float or None
+        Sample period of the discrete blocks of a sampled-data loop.
     """
 
-    def __init__(self, sys, params=None, t0=0.0, x0=None):
+    def __init__(self, sys, params=None):
         self.sys = sys
+        self._saved = [
+            (s, s._current_params) for s in _systems(sys) if hasattr(s, "_update_params")
+        ]
         sys._update_params(params)
-        x0 = np.zeros(sys.nstates) if x0 is None else np.asarray(x0, dtype=float)
         self.interconnected = isinstance(sys, ct.InterconnectedSystem)
-        if not self.interconnected:
+        self.period = None
+        self.generic = not self.interconnected
+        if self.generic:
             return
+        period = sample_period(sys)
+        mixed = period is not None and any(sub.dt == 0 for sub in sys.syslist)
+        self.period = period if mixed else None
         nodes = []
         xi = ui = yi = 0
         for sub in sys.syslist:
@@ -88,71 +190,55 @@ class Evaluator:
                     slice(ui, ui + sub.ninputs),
                     slice(yi, yi + sub.noutputs),
                     sys.connect_map,
+                    held=mixed and discrete(sub),
                 )
             )
             xi, ui, yi = xi + sub.nstates, ui + sub.ninputs, yi + sub.noutputs
-        self.n_sub_inputs, self.n_sub_outputs = ui, yi
-        rng = np.random.default_rng(0)
-        direct = [_direct_outputs(n.sys, t0, x0[n.xs], rng) for n in nodes]
         self.nodes = nodes
-        self.sequence = self._schedule(nodes, direct)
+        self.n_sub_inputs, self.n_sub_outputs = ui, yi
+        self.live = _schedule(nodes, yi, hold=False)
+        self.hold = _schedule(nodes, yi, hold=True) if mixed else self.live
+        if mixed and self.hold is None:
+            raise ValueError(
+                "the continuous blocks of this sampled-data loop form an algebraic loop "
+                "(by their declared feedthrough)"
+            )
+        if self.hold is None:
+            self.generic = True  # a cycle by the declarations: python-control resolves it
+        self.held_nodes = [n for n in nodes if n.held]
+        self.held = np.zeros(yi)
         self.output_map = sys.output_map
         self.input_map = sys.input_map
 
-    @staticmethod
-    def _schedule(nodes, direct):
-        """Order of output evaluations so that every output is computed from final inputs.
+    def __enter__(self):
+        return self
 
-        A block is ready when all the signals it reads are known; then all its
-        outputs become known. When no block is ready, a block whose outputs do
-        not depend on its input (states only) is evaluated early for those
-        outputs, and again later for the rest. No progress means an algebraic loop.
-        """
-        known = [np.zeros(n.sys.noutputs, dtype=bool) for n in nodes]
-        owner = [(k, i) for k, n in enumerate(nodes) for i in range(n.sys.noutputs)]
-        sequence = []
+    def __exit__(self, *exc):
+        self.close()
 
-        def ready(k):
-            return all(known[owner[c][0]][owner[c][1]] for c in nodes[k].cols)
-
-        while not all(kn.all() for kn in known):
-            todo = [k for k in range(len(nodes)) if not known[k].all()]
-            go = [k for k in todo if ready(k) or not direct[k].any()]
-            if go:
-                for k in go:
-                    sequence.append(nodes[k])
-                    known[k][:] = True
-                continue
-            early = [k for k in todo if not known[k][~direct[k]].all()]
-            # prefer a block whose early outputs someone is waiting for
-            wanted = {
-                owner[c][0]
-                for k in todo
-                for c in nodes[k].cols
-                if not known[owner[c][0]][owner[c][1]] and not direct[owner[c][0]][owner[c][1]]
-            }
-            early.sort(key=lambda k: k not in wanted)
-            if not early:
-                stuck = [nodes[k].sys.name for k in todo]
-                raise ValueError(f"algebraic loop among {stuck}")
-            sequence.append(nodes[early[0]])
-            known[early[0]][~direct[early[0]]] = True
-        return sequence
+    def close(self):
+        """Put back the parameter values the systems had before this evaluator."""
+        for s, current in self._saved:
+            s._current_params = current
 
     def set_params(self, params):
         """Change the parameter values (merged as ``sys.dynamics`` does)."""
         self.sys._update_params(params)
 
     def evaluate(self, t, x, u, with_outputs=False):
-        """``dx/dt`` and, if asked, the system outputs at ``(t, x, u)``."""
+        """``dx/dt`` (``x[k+1]`` for a discrete system) and, if asked, the outputs.
+
+        In a sampled-data loop the discrete blocks' states do not move
+        (their rate is 0) and their outputs are the held ones.
+        """
         sys = self.sys
-        if not self.interconnected:
+        if self.generic:
             dx = sys._rhs(t, x, u) if sys.nstates else np.zeros(0)
             return (dx, sys._out(t, x, u)) if with_outputs else (dx, None)
-        y_sub, u_sub = self._signals(t, x, u)
-        dx = np.empty(sys.nstates)
+        y_sub, u_sub = self._signals(t, x, u, self.hold)
+        dx = np.zeros(sys.nstates)
         for n in self.nodes:
-            if n.nstates:
+            if n.nstates and not n.held:
                 dx[n.xs] = n.sys._rhs(t, x[n.xs], u_sub[n.us])
         if not with_outputs:
             return dx, None
@@ -160,18 +246,56 @@ class Evaluator:
 
     def outputs(self, t, x, u):
         """The system outputs at ``(t, x, u)``, without the derivatives."""
-        if not self.interconnected:
+        if self.generic:
             return self.sys._out(t, x, u)
-        y_sub, u_sub = self._signals(t, x, u)
-        return self.output_map @ np.concatenate((y_sub, u_sub))
+        return self.output_map @ np.concatenate(self._signals(t, x, u, self.hold))
 
-    def _signals(self, t, x, u):
+    def sample(self, t, x, u):
+        """At a sampling instant: hold the discrete blocks' outputs, return their next states.
+
+        Returns
+        -------
+        ndarray
+            ``x`` with the discrete blocks' states replaced by ``x[k+1]``.
+        """
+        if self.live is not None:
+            y_sub, u_sub = self._signals(t, x, u, self.live)
+        else:
+            y_sub, u_sub = self._settle(t, x, u)
+        x_next = np.array(x, dtype=float)
+        for n in self.held_nodes:
+            self.held[n.ys] = y_sub[n.ys]
+            if n.nstates:
+                x_next[n.xs] = n.sys._rhs(t, x[n.xs], u_sub[n.us])
+        return x_next
+
+    def _settle(self, t, x, u):
+        """Where the declarations leave a cycle through a discrete block at a sampling
+        instant: pass over the loop until the discrete outputs stop changing, as
+        python-control resolves its static signals."""
+        for _ in range(len(self.nodes) + 1):
+            y_sub, u_sub = self._signals(t, x, u, self.hold)
+            new = self.held.copy()
+            for n in self.held_nodes:
+                new[n.ys] = n.sys._out(t, x[n.xs], u_sub[n.us])
+            if np.array_equal(new, self.held):
+                return y_sub, u_sub
+            self.held = new
+        raise RuntimeError(f"algebraic loop through the discrete blocks at t = {t:g} s")
+
+    def _signals(self, t, x, u, sequence):
         """Every block's outputs and final inputs, each block's output computed once."""
         base = self.input_map @ u if u.size else None
         y_sub = np.zeros(self.n_sub_outputs)
-        # outputs in dependency order (a block without feedthrough ignores its inputs) ...
-        for n in self.sequence:
-            y_sub[n.ys] = n.sys._out(t, x[n.xs], n.inputs(base, y_sub))
+        for n in self.held_nodes if sequence is self.hold else ():
+            y_sub[n.ys] = self.held[n.ys]
+        # outputs in dependency order (an output is computed from known signals only) ...
+        for n, mask in sequence:
+            y = n.sys._out(t, x[n.xs], n.inputs(base, y_sub))
+            if mask.all():
+                y_sub[n.ys] = y
+            else:
+                y_sub[n.ys][mask] = y[mask]
         # ... then every input is final
         u_sub = np.empty(self.n_sub_inputs)
         for n in self.nodes:

@@ -5,6 +5,19 @@ closed loop's right-hand side non-smooth; adaptive RK45 crawls through it.
 `simulate` integrates with classical RK4 or explicit Euler at a fixed step
 ``dt`` and samples the outputs every ``t_out``; ``method="ivp"`` hands the same
 system to python-control's ``input_output_response`` instead.
+
+Which systems it takes, and how:
+
+- continuous systems, any python-control ``NonlinearIOSystem``, ``StateSpace``
+  or interconnection of them, with inputs constant, ``u(t)``, or an array over
+  the time points (interpolated linearly, as python-control does);
+- discrete-time systems step exactly at their own ``dt`` (whatever the method;
+  ``dt = True`` steps every ``t_out``), their outputs held between samples;
+- sampled-data loops (`fismc.systems.interconnect`: continuous blocks and
+  discrete blocks of one sample period): at each sampling instant the discrete
+  blocks read their inputs, their outputs are held until the next one
+  (zero-order hold) and their states move to ``x[k+1]``; the continuous blocks
+  are integrated in between, with the sample period a multiple of ``dt``.
 """
 
 from dataclasses import dataclass
@@ -12,8 +25,8 @@ from dataclasses import dataclass
 import control as ct
 import numpy as np
 
-from ..blocks.parameters import check_params
-from .evaluation import Evaluator
+from .evaluation import Evaluator, discrete, sample_period
+from .run_params import check_run_params
 from .stepping import euler_step, rk4_step
 
 __all__ = ["SolverOptions", "SimulationError", "simulate", "METHODS"]
@@ -39,6 +52,9 @@ class SolverOptions:
         A state whose magnitude exceeds this counts as diverged.
     ivp_method : str
         ``solve_ivp`` method for ``"ivp"``.
+    ivp_rtol, ivp_atol : float
+        ``solve_ivp`` tolerances for ``"ivp"`` (scipy's own defaults, 1e-3 and
+        1e-6, leave errors of order 1e-3).
     """
 
     method: str = "rk4"
@@ -46,6 +62,8 @@ class SolverOptions:
     t_out: float = 0.1
     bound: float = 1e6
     ivp_method: str = "RK45"
+    ivp_rtol: float = 1e-6
+    ivp_atol: float = 1e-9
 
     def __post_init__(self):
         if self.method not in METHODS:
@@ -59,6 +77,9 @@ class SolverOptions:
             raise ValueError(f"t_out = {self.t_out} must be a multiple of dt = {self.dt}")
         if not self.bound > 0:
             raise ValueError(f"bound must be > 0, got {self.bound}")
+        for name in ("ivp_rtol", "ivp_atol"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
 
 
 class SimulationError(RuntimeError):
@@ -101,16 +122,49 @@ def _response(sys, times, outputs, states, inputs, params, message=None):
     )
 
 
-def _input_fn(sys, inputs):
+def _input_fn(sys, inputs, timepts):
+    """``u(t)`` from constant, callable or time-series inputs (python-control's forms)."""
+    n = sys.ninputs
     if inputs is None:
-        zero = np.zeros(sys.ninputs)
+        zero = np.zeros(n)
         return lambda t: zero
     if callable(inputs):
+        first = np.asarray(inputs(float(timepts[0])), dtype=float).reshape(-1)
+        if first.shape != (n,):
+            raise ValueError(f"inputs(t) must return {n} values, got shape {first.shape}")
         return lambda t: np.asarray(inputs(t), dtype=float).reshape(-1)
-    const = np.asarray(inputs, dtype=float).reshape(-1)
-    if const.shape != (sys.ninputs,):
-        raise ValueError(f"inputs must have {sys.ninputs} values, got shape {const.shape}")
-    return lambda t: const
+    arr = np.asarray(inputs, dtype=float)
+    if arr.ndim == 0 or arr.shape == (n,):
+        const = np.broadcast_to(arr, (n,)).copy()
+        return lambda t: const
+    series = arr.reshape(1, -1) if (n == 1 and arr.ndim == 1) else arr
+    if series.shape != (n, timepts.size):
+        raise ValueError(
+            f"inputs must be constant ({n} values), a callable u(t), or an array of shape "
+            f"({n}, {timepts.size}) over the time points; got shape {arr.shape}"
+        )
+
+    def interpolated(t):  # python-control's input interpolation (linear, extrapolated)
+        i = int(np.clip(np.searchsorted(timepts, t, side="left"), 1, timepts.size - 1))
+        w = (t - timepts[i - 1]) / (timepts[i] - timepts[i - 1])
+        return series[:, i - 1] * (1.0 - w) + series[:, i] * w
+
+    return interpolated
+
+
+def _time_grid(T, options):
+    """``(t0, t_end, t_out)`` from a horizon or from python-control's time points."""
+    arr = np.asarray(T, dtype=float)
+    if arr.ndim == 0:
+        if not (np.isfinite(arr) and arr > 0):
+            raise ValueError(f"T must be a finite time > 0, got {T}")
+        return 0.0, float(arr), options.t_out
+    if arr.ndim != 1 or arr.size < 2 or not np.all(np.isfinite(arr)):
+        raise ValueError("timepts must be a 1-D array of at least 2 finite times")
+    step = np.diff(arr)
+    if not np.all(step > 0) or not np.allclose(step, step[0], rtol=1e-9, atol=0.0):
+        raise ValueError("timepts must be increasing and evenly spaced")
+    return float(arr[0]), float(arr[-1]), float(step[0])
 
 
 def simulate(sys, T=None, x0=None, params=None, inputs=None, options=None, progress=None, **solver):
@@ -120,14 +174,21 @@ def simulate(sys, T=None, x0=None, params=None, inputs=None, options=None, progr
     ----------
     sys : control.InputOutputSystem or Case
         A python-control system, or a `case(n)` (which brings ``T`` and ``x0``).
-    T : float
-        Final time, s.
+    T : float or array_like
+        Final time, s, with outputs every ``t_out`` from 0; or evenly spaced
+        time points (python-control's ``timepts``), which set the start, the
+        end and the output period.
     x0 : array_like, optional
         Initial state (zeros by default).
     params : dict, optional
-        Block parameter values to override (checked like the blocks' own).
+        Parameter values to override. fismc blocks' values are checked
+        against their rules; a name no block of an all-fismc system declares
+        is refused; other systems' values go through as python-control's.
     inputs : array_like or callable, optional
-        External inputs, constant or ``u(t)``; zeros by default.
+        External inputs: constant (one value per input), ``u(t)``, or an array
+        of shape (ninputs, number of time points) over the output times (or
+        over ``T`` given as time points), interpolated linearly in between as
+        python-control does; zeros by default.
     options : SolverOptions, optional
     progress : callable, optional
         Called as ``progress(t, T)`` about every 1 % of the run.
@@ -137,8 +198,8 @@ def simulate(sys, T=None, x0=None, params=None, inputs=None, options=None, progr
     Returns
     -------
     control.TimeResponseData
-        Outputs, states and inputs at ``t = 0, t_out, ..., T`` (T rounded to a
-        multiple of ``dt``; the final time is always kept).
+        Outputs (always 2-D), states and inputs at ``t0, t0 + t_out, ..., T``
+        (T rounded to a multiple of ``dt``; the final time is always kept).
 
     Raises
     ------
@@ -153,91 +214,183 @@ def simulate(sys, T=None, x0=None, params=None, inputs=None, options=None, progr
     >>> resp = simulate(osc, 3.14159265, x0=[1, 0], dt=0.001)
     >>> round(float(resp.outputs[0, -1]), 6)
     -1.0
+
+    A discrete system steps at its own ``dt``, whatever the solver's:
+
+    >>> resp = simulate(ct.ss(0.5, 1, 1, 0, dt=0.1), 1.0, x0=[1], dt=1e-3, t_out=0.1)
+    >>> float(resp.outputs[0, -1]) == 0.5**10
+    True
     """
     if hasattr(sys, "system"):  # a Case
         T = sys.T if T is None else T
         x0 = sys.x0 if x0 is None else x0
         sys = sys.system
-    if T is None or not T > 0:
-        raise ValueError(f"T must be > 0, got {T}")
+    if T is None:
+        raise ValueError("T must be given: a final time > 0, or time points")
     if options is None:
         options = SolverOptions(**solver)
     elif solver:
         raise TypeError(f"give either options or solver keywords, not both: {sorted(solver)}")
-    if params:
-        check_params(params)
+    t0, t_end, t_out = _time_grid(T, options)
+    check_run_params(sys, params)
     x0 = np.zeros(sys.nstates) if x0 is None else np.asarray(x0, dtype=float).reshape(-1)
     if x0.shape != (sys.nstates,):
         raise ValueError(f"x0 must have {sys.nstates} entries, got shape {x0.shape}")
-    u_of = _input_fn(sys, inputs)
-    if options.method == "ivp":
-        return _simulate_ivp(sys, T, x0, params, u_of, options)
-    return _simulate_fixed(sys, T, x0, params, u_of, options, progress)
+    grid = t0 + t_out * np.arange(int(np.floor((t_end - t0) / t_out + 1e-9)) + 1)
+    if t_end - grid[-1] > 1e-9 * t_out:
+        grid = np.append(grid, t_end)  # the final time is always kept
+    u_of = _input_fn(sys, inputs, np.asarray(T, dtype=float) if np.ndim(T) else grid)
+    with Evaluator(sys, params) as ev:
+        if discrete(sys):
+            return _simulate_discrete(sys, ev, grid, x0, params, u_of, options)
+        if options.method == "ivp":
+            return _simulate_ivp(sys, ev, grid, x0, params, u_of, options)
+        return _simulate_fixed(sys, ev, t0, t_end, t_out, x0, params, u_of, options, progress)
 
 
-def _simulate_ivp(sys, T, x0, params, u_of, options):
-    n = int(round(T / options.t_out))
-    times = np.linspace(0.0, n * options.t_out, n + 1)
-    U = np.array([u_of(t) for t in times]).T.reshape(sys.ninputs, -1)
-    return ct.input_output_response(
+class _Recorder:
+    """Samples of a run, and the checks that stop a diverging one."""
+
+    def __init__(self, sys, params, bound):
+        self.sys, self.params, self.bound = sys, params, bound
+        self.times, self.ys, self.xs, self.us = [], [], [], []
+
+    def add(self, t, y, x, u):
+        self.times.append(t)
+        self.ys.append(y)
+        self.xs.append(np.array(x, dtype=float))
+        self.us.append(u)
+
+    def response(self, message=None):
+        return _response(self.sys, self.times, self.ys, self.xs, self.us, self.params, message)
+
+    def check(self, t, x):
+        bad = ~np.isfinite(x) | (np.abs(x) > self.bound)
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            label = self.sys.state_labels[i]
+            msg = (
+                f"simulation diverged at t = {t:.4f} s: state {label} = {x[i]:.3g} "
+                f"(bound {self.bound:g})"
+            )
+            raise SimulationError(msg, t, label, self.response(msg))
+
+    def fail(self, t, exc):
+        msg = f"simulation failed at t = {t:.4f} s: {type(exc).__name__}: {exc}"
+        return SimulationError(msg, t, None, self.response(msg))
+
+
+def _simulate_discrete(sys, ev, grid, x0, params, u_of, options):
+    """A discrete-time system: ``x[k+1] = f(t_k, x[k], u(t_k))`` at its own period."""
+    period = sys.dt if discrete(sys) else sample_period(sys)
+    Ts = grid[1] - grid[0] if period is True else float(period)
+    rec = _Recorder(sys, params, options.bound)
+    x, k, t0 = x0.copy(), 0, grid[0]
+    try:
+        for t in grid:
+            while t0 + (k + 1) * Ts <= t + 1e-9 * Ts:
+                tk = t0 + k * Ts
+                x = ev.evaluate(tk, x, u_of(tk))[0]
+                k += 1
+                rec.check(t0 + k * Ts, x)
+            tk = t0 + k * Ts
+            u = u_of(tk)
+            rec.add(t, ev.outputs(tk, x, u), x, u)
+    except SimulationError:
+        raise
+    except Exception as exc:
+        raise rec.fail(t0 + k * Ts, exc) from exc
+    return rec.response()
+
+
+def _simulate_ivp(sys, ev, grid, x0, params, u_of, options):
+    """python-control's ``input_output_response``, the inputs given on a fine grid.
+
+    python-control interpolates an input array linearly; the inputs are handed
+    over every ``dt``, so a callable input is followed to O(dt²).
+    """
+    if ev.period is not None:
+        raise ValueError(
+            "method='ivp' cannot run a sampled-data loop (python-control integrates a "
+            "discrete block as if it were continuous); use 'rk4' or 'euler'"
+        )
+    n_fine = max(1, int(np.ceil((grid[-1] - grid[0]) / options.dt - 1e-9)))
+    fine = np.linspace(grid[0], grid[-1], n_fine + 1)
+    U = np.array([u_of(t) for t in fine]).T if sys.ninputs else 0.0
+    resp = ct.input_output_response(
         sys,
-        times,
+        fine,
         U,
         x0,
+        t_eval=grid,
         params=params,
+        squeeze=False,
         solve_ivp_method=options.ivp_method,
-        solve_ivp_kwargs={"max_step": options.dt},
+        solve_ivp_kwargs={
+            "max_step": options.dt,
+            "rtol": options.ivp_rtol,
+            "atol": options.ivp_atol,
+        },
+    )
+    return ct.TimeResponseData(
+        resp.time,
+        resp.outputs,
+        resp.states,
+        resp.inputs,
+        issiso=False,
+        output_labels=sys.output_labels,
+        state_labels=sys.state_labels,
+        input_labels=sys.input_labels,
+        sysname=sys.name,
+        params=params,
     )
 
 
-def _simulate_fixed(sys, T, x0, params, u_of, options, progress):
-    ev = Evaluator(sys, params, 0.0, x0)
+def _simulate_fixed(sys, ev, t0, t_end, t_out, x0, params, u_of, options, progress):
     h = options.dt
-    n_steps = int(round(T / h))
-    every = int(round(options.t_out / h))
+    ratio = t_out / h
+    if abs(ratio - round(ratio)) > 1e-9 * ratio:
+        raise ValueError(f"the output period {t_out:g} s must be a multiple of dt = {h:g} s")
+    n_steps = int(round((t_end - t0) / h))
+    every = int(round(ratio))
+    per_sample = None
+    if ev.period is not None:
+        per_sample = int(round(ev.period / h))
+        if per_sample < 1 or abs(ev.period / h - per_sample) > 1e-9 * per_sample:
+            raise ValueError(
+                f"the sample period {ev.period:g} s of the discrete blocks must be a "
+                f"multiple of dt = {h:g} s"
+            )
     report = max(1, n_steps // 100)
     step = rk4_step if options.method == "rk4" else euler_step
 
     def f(s, y):
         return ev.evaluate(s, y, u_of(s))[0]
 
-    times, ys, xs, us = [], [], [], []
+    rec = _Recorder(sys, params, options.bound)
     x = x0.copy()
     k = 0
     try:
         for k in range(n_steps + 1):
-            t = k * h
-            sample = k % every == 0 or k == n_steps
+            t = t0 + k * h
             u = u_of(t)
+            after = ev.sample(t, x, u) if per_sample and k % per_sample == 0 else None
+            sample = k % every == 0 or k == n_steps
             k1, y = ev.evaluate(t, x, u, with_outputs=sample)
             if sample:
-                times.append(t)
-                ys.append(y)
-                xs.append(x.copy())
-                us.append(u)
+                rec.add(t, y, x, u)
             if k == n_steps:
                 break
+            if after is not None:
+                x = after  # the discrete states move to x[k+1] at the sampling instant
             x = step(f, t, x, h, k1)
-            bad = ~np.isfinite(x) | (np.abs(x) > options.bound)
-            if bad.any():
-                i = int(np.flatnonzero(bad)[0])
-                label = sys.state_labels[i]
-                msg = (
-                    f"simulation diverged at t = {t + h:.4f} s: state {label} = {x[i]:.3g} "
-                    f"(bound {options.bound:g})"
-                )
-                raise SimulationError(
-                    msg, t + h, label, _response(sys, times, ys, xs, us, params, msg)
-                )
+            rec.check(t + h, x)
             if progress is not None and k % report == 0:
-                progress(t, T)
+                progress(t, t_end)
     except SimulationError:
         raise
     except Exception as exc:
-        msg = f"simulation failed at t = {k * h:.4f} s: {type(exc).__name__}: {exc}"
-        raise SimulationError(
-            msg, k * h, None, _response(sys, times, ys, xs, us, params, msg)
-        ) from exc
+        raise rec.fail(t0 + k * h, exc) from exc
     if progress is not None:
-        progress(T, T)
-    return _response(sys, times, ys, xs, us, params)
+        progress(t_end, t_end)
+    return rec.response()

@@ -1,0 +1,129 @@
+"""What a block declares beyond its python-control system: direct feedthrough and ownership.
+
+A fixed-step simulator must know which outputs of a block depend on which of
+its inputs at the same instant (direct feedthrough), to evaluate the blocks of
+a loop in an order where every input is final. It is declared, never guessed:
+
+- a block made by `declare_feedthrough` (every fismc block) says which output
+  signals read which input signals;
+- a ``StateSpace`` system feeds input ``j`` through to output ``i`` where
+  ``D[i, j] != 0``;
+- a system with no inputs, or whose outputs are its states, has none;
+- any other system is assumed to feed every input through to every output.
+
+`feedthrough` gives the matrix for any system, an interconnected one included
+(the paths through its blocks). fismc's own blocks are also marked as
+`owned`: their params follow the rules of `fismc.blocks.parameters`.
+"""
+
+import control as ct
+import numpy as np
+
+__all__ = ["declare_feedthrough", "feedthrough", "owned", "own"]
+
+_FEEDTHROUGH = "fismc_feedthrough"
+_OWNED = "fismc_owned"
+
+
+def _base(label):
+    return label.partition("[")[0]
+
+
+def declare_feedthrough(sys, depends):
+    """Declare which outputs of ``sys`` depend on which of its inputs; returns ``sys``.
+
+    Parameters
+    ----------
+    sys : control.InputOutputSystem
+    depends : bool, array_like or dict
+        ``True`` (every output reads every input), ``False`` (none does), a
+        boolean matrix of shape (noutputs, ninputs), or a dict from output
+        names to the input names they read; a name may be a signal's base
+        name (``"tau"`` for ``tau[0]``, ``tau[1]``, ...). Outputs not in the
+        dict read no input.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> blk = ct.nlsys(lambda t, x, u, p: u[:1], lambda t, x, u, p: [x[0], x[0] + u[1]],
+    ...                states=1, inputs=["a", "b"], outputs=["x", "y"])
+    >>> feedthrough(declare_feedthrough(blk, {"y": ["b"]})).astype(int)
+    array([[0, 0],
+           [0, 1]])
+    """
+    shape = (sys.noutputs, sys.ninputs)
+    if isinstance(depends, dict):
+        matrix = np.zeros(shape, dtype=bool)
+        for out, ins in depends.items():
+            rows = [i for i, lbl in enumerate(sys.output_labels) if out in (lbl, _base(lbl))]
+            if not rows:
+                raise ValueError(f"{sys.name} has no output {out!r}")
+            cols = []
+            for name in ins:
+                found = [j for j, lbl in enumerate(sys.input_labels) if name in (lbl, _base(lbl))]
+                if not found:
+                    raise ValueError(f"{sys.name} has no input {name!r}")
+                cols += found
+            matrix[np.ix_(rows, cols)] = True
+    else:
+        matrix = np.broadcast_to(np.asarray(depends, dtype=bool), shape).copy()
+    setattr(sys, _FEEDTHROUGH, matrix)
+    return sys
+
+
+def own(sys, depends):
+    """Mark ``sys`` as a fismc block (its params follow our rules) and declare its feedthrough."""
+    setattr(sys, _OWNED, True)
+    return declare_feedthrough(sys, depends)
+
+
+def owned(sys):
+    """Whether ``sys`` is one of fismc's blocks."""
+    return bool(getattr(sys, _OWNED, False))
+
+
+def feedthrough(sys):
+    """Boolean matrix (noutputs, ninputs): output ``i`` reads input ``j`` at the same instant.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> feedthrough(ct.ss([[-1]], [[1, 0]], [[1], [2]], [[0, 3], [0, 0]])).astype(int)
+    array([[0, 1],
+           [0, 0]])
+    """
+    declared = getattr(sys, _FEEDTHROUGH, None)
+    shape = (sys.noutputs, sys.ninputs)
+    if declared is not None and declared.shape == shape:
+        return declared
+    if sys.ninputs == 0:
+        return np.zeros(shape, dtype=bool)
+    if isinstance(sys, ct.StateSpace):
+        return np.asarray(sys.D) != 0
+    if isinstance(sys, ct.InterconnectedSystem):
+        return _paths(sys)
+    if getattr(sys, "outfcn", True) is None:  # outputs are the states
+        return np.zeros(shape, dtype=bool)
+    return np.ones(shape, dtype=bool)
+
+
+def _paths(sys):
+    """Feedthrough of an interconnection: the paths from its inputs through its blocks."""
+    blocks = [feedthrough(sub) for sub in sys.syslist]
+    n_y = sum(b.shape[0] for b in blocks)
+    n_u = sum(b.shape[1] for b in blocks)
+    through = np.zeros((n_y, n_u), dtype=bool)  # block outputs <- block inputs
+    r = c = 0
+    for b in blocks:
+        through[r : r + b.shape[0], c : c + b.shape[1]] = b
+        r, c = r + b.shape[0], c + b.shape[1]
+    wired = np.asarray(sys.connect_map) != 0  # block inputs <- block outputs
+    reached = np.asarray(sys.input_map) != 0  # block inputs <- system inputs
+    while True:
+        more = reached | ((wired.astype(int) @ through.astype(int) @ reached.astype(int)) > 0)
+        if np.array_equal(more, reached):
+            break
+        reached = more
+    out = np.asarray(sys.output_map) != 0  # system outputs <- (block outputs, block inputs)
+    via = np.vstack([(through.astype(int) @ reached.astype(int)) > 0, reached])
+    return (out.astype(int) @ via.astype(int)) > 0
