@@ -130,8 +130,9 @@ def test_nonlinear_chain_other_methods(method, chain_reference):
 # --- feedthrough that depends on the state, and per pair --------------------------------
 
 
+@pytest.mark.parametrize("method", METHODS)
 @pytest.mark.parametrize("first", ["controller", "plant"])
-def test_state_dependent_gain_that_starts_at_zero(first):
+def test_state_dependent_gain_that_starts_at_zero(first, method):
     # u = k y with dk/dt = y^2, k(0) = 0: at t = 0 the controller's output ignores y
     plant = ct.nlsys(lambda t, x, u, p: [-x[0] + u[0] + 1.0], None, inputs="u", outputs="y",
                      states=1, name="plant")  # fmt: skip
@@ -146,7 +147,8 @@ def test_state_dependent_gain_that_starts_at_zero(first):
     blocks = [controller, plant] if first == "controller" else [plant, controller]
     loop = ct.interconnect(blocks, inputs=0, outputs=["y", "u"])
     t = np.linspace(0.0, 4.0, 41)
-    assert_close(simulate(loop, 4.0, dt=1e-3), reference(loop, t), 5e-10)
+    options, atol = METHODS[method]
+    assert_close(simulate(loop, 4.0, **options), reference(loop, t), atol)
 
 
 def noisy_loop(kind):
@@ -236,16 +238,16 @@ def zoh_by_hand(Ts, T, x0):
     return np.array(ys)
 
 
-@pytest.mark.parametrize("method", ["rk4", "euler"])
+@pytest.mark.parametrize("method", ["rk4", "euler", "ivp"])
 def test_continuous_plant_under_a_discrete_controller_is_a_zero_order_hold_loop(method):
     Ts, T = 0.1, 5.0
     plant, ctrl = sampled_blocks(Ts)
     loop = interconnect([ctrl, plant], inputs=0, outputs=["y", "u"])
     x0 = [0.2, 1.0, 0.0]  # controller's integrator, then the plant's position and velocity
-    dt = 1e-3 if method == "rk4" else 1e-5
+    dt = {"rk4": 1e-3, "euler": 1e-5, "ivp": 1e-2}[method]
     resp = simulate(loop, T, x0=x0, dt=dt, t_out=Ts, method=method)
     expected = zoh_by_hand(Ts, T, x0)
-    tol = 1e-12 if method == "rk4" else 1.2e-4  # measured 2e-13 and 4e-5
+    tol = {"rk4": 1e-12, "euler": 1.2e-4, "ivp": 3e-12}[method]  # measured 2e-13, 4e-5, 8e-13
     np.testing.assert_allclose(resp.outputs[0], expected, rtol=0, atol=tol)
     # the controller's output is held: constant between samples on a finer output grid
     fine = simulate(loop, 0.3, x0=x0, dt=1e-3, t_out=0.01, method=method)
@@ -261,8 +263,6 @@ def test_sampled_data_loop_errors_name_the_blocks_and_periods():
     loop = interconnect([ctrl, plant], inputs=0, outputs=["y"])
     with pytest.raises(ValueError, match="sample period 0.1 s .* multiple of dt = 0.03 s"):
         simulate(loop, 1.0, dt=0.03, t_out=0.03)
-    with pytest.raises(ValueError, match="ivp"):
-        simulate(loop, 1.0, method="ivp")
     with pytest.raises(TypeError, match="sampled-data loop"):
         ct.input_output_response(loop, np.linspace(0, 1, 11), 0, [1.0, 0.0, 0.0])
 

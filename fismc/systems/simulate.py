@@ -307,13 +307,12 @@ def _simulate_ivp(sys, ev, grid, x0, params, u_of, options):
     """python-control's ``input_output_response``, the inputs given on a fine grid.
 
     python-control interpolates an input array linearly; the inputs are handed
-    over every ``dt``, so a callable input is followed to O(dt²).
+    over every ``dt``, so a callable input is followed to O(dt²). A
+    sampled-data loop, which python-control cannot evaluate, is integrated
+    with ``solve_ivp`` from one sampling instant to the next instead.
     """
     if ev.period is not None:
-        raise ValueError(
-            "method='ivp' cannot run a sampled-data loop (python-control integrates a "
-            "discrete block as if it were continuous); use 'rk4' or 'euler'"
-        )
+        return _simulate_sampled_ivp(sys, ev, grid, x0, params, u_of, options)
     n_fine = max(1, int(np.ceil((grid[-1] - grid[0]) / options.dt - 1e-9)))
     fine = np.linspace(grid[0], grid[-1], n_fine + 1)
     U = np.array([u_of(t) for t in fine]).T if sys.ninputs else 0.0
@@ -344,6 +343,47 @@ def _simulate_ivp(sys, ev, grid, x0, params, u_of, options):
         sysname=sys.name,
         params=params,
     )
+
+
+def _simulate_sampled_ivp(sys, ev, grid, x0, params, u_of, options):
+    """A sampled-data loop with ``solve_ivp`` from one sampling instant to the next."""
+    from scipy.integrate import solve_ivp
+
+    Ts, t0, t_end = ev.period, grid[0], grid[-1]
+    eps = 1e-9 * Ts
+    rec = _Recorder(sys, params, options.bound)
+    x, k = x0.copy(), 0
+
+    def f(s, y):
+        return ev.evaluate(s, y, u_of(s))[0]
+
+    try:
+        while True:
+            t = t0 + k * Ts
+            u = u_of(t)
+            after = ev.sample(t, x, u)  # holds the discrete outputs; x[k+1] of their states
+            if np.any(np.abs(grid - t) <= eps):
+                rec.add(t, ev.outputs(t, x, u), x, u)
+            stop = min(t + Ts, t_end)
+            if stop <= t + eps:
+                break
+            between = [s for s in grid if t + eps < s <= stop + eps and s < t + Ts - eps]
+            sol = solve_ivp(f, (t, stop), after, t_eval=sorted({*between, stop}),
+                            max_step=options.dt, rtol=options.ivp_rtol, atol=options.ivp_atol,
+                            method=options.ivp_method)  # fmt: skip
+            if not sol.success:
+                raise RuntimeError(f"solve_ivp failed: {sol.message}")
+            for i, s in enumerate(sol.t):
+                if s in between:
+                    rec.add(s, ev.outputs(s, sol.y[:, i], u_of(s)), sol.y[:, i], u_of(s))
+            x = sol.y[:, -1]
+            rec.check(stop, x)
+            k += 1
+    except SimulationError:
+        raise
+    except Exception as exc:
+        raise rec.fail(t0 + k * Ts, exc) from exc
+    return rec.response()
 
 
 def _simulate_fixed(sys, ev, t0, t_end, t_out, x0, params, u_of, options, progress):
