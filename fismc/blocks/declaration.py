@@ -19,10 +19,11 @@ a loop in an order where every input is final. It is declared, never guessed:
 import control as ct
 import numpy as np
 
-__all__ = ["declare_feedthrough", "feedthrough", "owned", "own"]
+__all__ = ["declare_feedthrough", "feedthrough", "owned", "own", "declare_horizon", "horizon"]
 
 _FEEDTHROUGH = "fismc_feedthrough"
 _OWNED = "fismc_owned"
+_HORIZON = "fismc_horizon"
 
 
 def _base(label):
@@ -80,6 +81,18 @@ def own(sys, depends):
 def owned(sys):
     """Whether ``sys`` is one of fismc's blocks."""
     return bool(getattr(sys, _OWNED, False))
+
+
+def declare_horizon(sys, T):
+    """Declare that ``sys`` is valid for ``0 <= t <= T`` only (a tabulated reference)."""
+    setattr(sys, _HORIZON, float(T))
+    return sys
+
+
+def horizon(sys):
+    """The last time ``sys`` and every block inside it are valid for, s (inf if unbounded)."""
+    own_horizon = getattr(sys, _HORIZON, np.inf)
+    return min([own_horizon] + [horizon(sub) for sub in getattr(sys, "syslist", ())])
 
 
 def feedthrough(sys):

@@ -31,6 +31,19 @@ def _rates(z0, z1, z2, omega_e, fu, params):
     return v0 + fu, v1, -lam2 * L * np.sign(z2 - v1)
 
 
+def _coefficient(name, value, n):
+    """A number, or one per joint (``n`` of them), as a float or a float array."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number or {n} numbers, got {value!r}") from None
+    if arr.ndim == 0:
+        return float(arr)
+    if arr.shape != (n,):
+        raise ValueError(f"{name} must be a number or have {n} entries, got shape {arr.shape}")
+    return arr
+
+
 def observer_block(m=6, lambda0=3.0, lambda1=1.5, lambda2=1.1, L=0.1, z_init=0.0, name="observer"):
     """Disturbance observer block of eq. (8).
 
@@ -38,9 +51,10 @@ def observer_block(m=6, lambda0=3.0, lambda1=1.5, lambda2=1.1, L=0.1, z_init=0.0
     ----------
     m : int
         Number of joints.
-    lambda0, lambda1, lambda2 : float
-        Observer coefficients (SPEC §2: 3, 1.5, 1.1), > 0.
-    L : float
+    lambda0, lambda1, lambda2 : float or array_like of m
+        Observer coefficients (SPEC §2: 3, 1.5, 1.1), > 0; one for all joints
+        or one per joint.
+    L : float or array_like of m
         Bound on ``|dd d/dt²|`` (paper: 0.1), > 0.
     z_init : float or array_like of 3m
         Initial state ``z(0) = (z0, z1, z2)``; read by `observer_initial_state`.
@@ -64,9 +78,16 @@ def observer_block(m=6, lambda0=3.0, lambda1=1.5, lambda2=1.1, L=0.1, z_init=0.0
     >>> round(float(z[1]), 4)  # d_hat after 8 s
     0.2
     """
-    params = {"lambda0": lambda0, "lambda1": lambda1, "lambda2": lambda2, "L": L}
+    params = {
+        name: _coefficient(name, value, m)
+        for name, value in (("lambda0", lambda0), ("lambda1", lambda1), ("lambda2", lambda2),
+                            ("L", L))
+    }  # fmt: skip
     check_params(params)
-    z_init = np.broadcast_to(np.asarray(z_init, dtype=float), (3 * m,)).copy()
+    z_init = _coefficient("z_init", z_init, 3 * m)
+    if not np.all(np.isfinite(z_init)):
+        raise ValueError(f"z_init must be finite, got {z_init}")
+    z_init = np.broadcast_to(z_init, (3 * m,)).copy()
 
     def dynamics(t, x, u, params):
         omega_e = u[:m] - u[m : 2 * m]

@@ -16,7 +16,7 @@ import numpy as np
 
 from ..manipulator import THETA0_PAPER
 from ..manipulator.inverse_kinematics import IKError, joint_reference_kernel
-from .declaration import own
+from .declaration import declare_horizon, own
 from .signals import labels
 
 __all__ = ["PathPoint", "circle_path", "reference_block"]
@@ -42,6 +42,75 @@ class PathPoint:
     rotation: np.ndarray = field(default_factory=lambda: np.eye(3))
     angular_velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))
     angular_acceleration: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+
+#: The most seed-grid points a reference tabulates (horizon / grid).
+MAX_GRID_POINTS = 10**6
+#: Step of the central differences that check a path's derivatives, s.
+FD_STEP = 1e-4
+#: Allowed mismatch between a path's derivatives and its central differences, relative.
+FD_TOLERANCE = 1e-4
+
+
+_FIELDS = {
+    "position": (3,),
+    "velocity": (3,),
+    "acceleration": (3,),
+    "rotation": (3, 3),
+    "angular_velocity": (3,),
+    "angular_acceleration": (3,),
+}
+
+
+def _check_point(pt, t):
+    """`ValueError` naming the field of ``path(t)`` that is not a finite array of its shape."""
+    if not isinstance(pt, PathPoint):
+        raise ValueError(f"path(t) must return a PathPoint, got {type(pt).__name__} at t = {t:g} s")
+    for name, shape in _FIELDS.items():
+        got = getattr(pt, name)
+        try:
+            value = np.asarray(got, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"path({t:g}).{name} must be numbers, got {got!r}") from None
+        if value.shape != shape:
+            raise ValueError(f"path({t:g}).{name} must have shape {shape}, got {value.shape}")
+        if not np.all(np.isfinite(value)):
+            raise ValueError(f"path({t:g}).{name} must be finite, got {value}")
+    R = np.asarray(pt.rotation, dtype=float)
+    if np.abs(R.T @ R - np.eye(3)).max() > 1e-9:
+        raise ValueError(f"path({t:g}).rotation must be a rotation matrix (orthonormal)")
+
+
+def _check_derivatives(path, t):
+    """Compare ``path(t)``'s derivatives with central differences; `ValueError` if off."""
+    before, here, after = path(t - FD_STEP), path(t), path(t + FD_STEP)
+    for s, pt in ((t - FD_STEP, before), (t, here), (t + FD_STEP, after)):
+        _check_point(pt, s)
+
+    def rate(a, b):
+        return (np.asarray(b, dtype=float) - np.asarray(a, dtype=float)) / (2 * FD_STEP)
+
+    def angular(before, after, rotation):
+        w = rate(before, after) @ np.asarray(rotation, dtype=float).T  # skew(omega)
+        return 0.5 * np.array([w[2, 1] - w[1, 2], w[0, 2] - w[2, 0], w[1, 0] - w[0, 1]])
+
+    checks = (
+        ("velocity", here.velocity, rate(before.position, after.position)),
+        ("acceleration", here.acceleration, rate(before.velocity, after.velocity)),
+        ("angular_velocity", here.angular_velocity,
+         angular(before.rotation, after.rotation, here.rotation)),
+        ("angular_acceleration", here.angular_acceleration,
+         rate(before.angular_velocity, after.angular_velocity)),
+    )  # fmt: skip
+    for name, given, fd in checks:
+        given = np.asarray(given, dtype=float)
+        scale = max(np.abs(fd).max(), np.abs(given).max(), 1e-3)
+        off = np.abs(given - fd).max()
+        if off > FD_TOLERANCE * scale:
+            raise ValueError(
+                f"the path's {name} at t = {t:g} s is {given}, but its central difference is "
+                f"{fd} (mismatch {off:.3g}): give the derivatives of the path's position"
+            )
 
 
 def circle_path(radius=10.0, centre=(0.72, 0.0, 1.0), omega=np.pi / 160):
@@ -74,10 +143,10 @@ def _kernel(p, seed, pt, weights, tol):
         p.a,
         p.d,
         seed,
-        pt.position,
-        pt.rotation,
-        np.concatenate((pt.velocity, pt.angular_velocity)),
-        np.concatenate((pt.acceleration, pt.angular_acceleration)),
+        np.asarray(pt.position, dtype=float),
+        np.asarray(pt.rotation, dtype=float),
+        np.concatenate((pt.velocity, pt.angular_velocity)).astype(float),
+        np.concatenate((pt.acceleration, pt.angular_acceleration)).astype(float),
         weights,
         tol,
     )
@@ -123,20 +192,35 @@ def reference_block(
     q = np.asarray(THETA0_PAPER if q_start is None else q_start, dtype=float)
     if q.shape != (m,):
         raise ValueError(f"q_start must have {m} entries, got shape {q.shape}")
-    if not horizon > 0 or not grid > 0:
-        raise ValueError(f"horizon and grid must be > 0, got {horizon}, {grid}")
+    for what, value in (("horizon", horizon), ("grid", grid), ("tol", tol)):
+        if not (np.isfinite(value) and value > 0):
+            raise ValueError(f"{what} must be a finite number > 0, got {value!r}")
+    if horizon / grid > MAX_GRID_POINTS:
+        raise ValueError(
+            f"horizon = {horizon:g} s at grid = {grid:g} s needs {horizon / grid:.3g} IK "
+            f"points; the limit is {MAX_GRID_POINTS:g}: shorten the horizon or widen the grid"
+        )
     weights = np.ones(6) if m >= 6 else np.array([1.0, 1, 1, 0, 0, 0])
     times = np.arange(0.0, horizon + grid, grid)
     seeds = np.empty((times.size, m))
     rates = np.empty((times.size, m))
     for k, t in enumerate(times):
-        q, rates[k], _, err = _kernel(p, q, path(t), weights, tol)
+        point = path(t)
+        _check_point(point, t)
+        if k % 40 == 0:  # every 10 s of the default grid, and at t = 0
+            _check_derivatives(path, t)
+        q, rates[k], _, err = _kernel(p, q, point, weights, tol)
         if not err < tol:
             raise IKError(f"reference: path not reachable at t = {t:.3f} s (error {err:.2e})")
         seeds[k] = q
 
     @functools.lru_cache(maxsize=8)
     def at(t):
+        if not times[0] <= t <= horizon + 1e-9:
+            raise IKError(
+                f"reference: t = {t:g} s is outside its horizon [0, {horizon:g}] s "
+                "(reference_block(horizon=...), case(n, T=...))"
+            )
         # cubic Hermite seed from the grid, then Newton to the tolerance
         k = min(max(int(t / grid), 0), times.size - 2)
         s = min(max((t - times[k]) / grid, 0.0), 1.0)
@@ -170,4 +254,4 @@ def reference_block(
         + labels("ddtheta_d", m)
         + labels("p_d", m),
     )
-    return own(system, False)
+    return declare_horizon(own(system, False), horizon)

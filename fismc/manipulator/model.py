@@ -46,6 +46,18 @@ class DynamicsTerms:
         return self.Cdq + self.G + self.B + self.tau_h
 
 
+def _finite(value, name):
+    """``value`` as a flat float array; a `ValueError` naming it if it is not finite."""
+    try:
+        arr = np.asarray(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be an array of numbers, got {value!r}") from None
+    if not np.all(np.isfinite(arr)):
+        bad = int(np.flatnonzero(~np.isfinite(arr))[0])
+        raise ValueError(f"{name} must be finite, got {name}[{bad}] = {arr[bad]}")
+    return arr
+
+
 def _frozen(array):
     array.flags.writeable = False
     return array
@@ -105,14 +117,14 @@ class Manipulator:
         return f"Manipulator(m={self.m}, strip points={self.bodies.pt_w.size})"
 
     def _joints(self, value, name):
-        value = np.asarray(value, dtype=float).reshape(-1)
+        value = _finite(value, name)
         if value.shape != (self.m,):
             raise ValueError(f"{name} must have {self.m} entries, got shape {value.shape}")
         return value
 
     @staticmethod
     def _flow(value, default, name):
-        value = default if value is None else np.asarray(value, dtype=float).reshape(-1)
+        value = default if value is None else _finite(value, name)
         if value.shape != (3,):
             raise ValueError(f"{name} must be a 3-vector, got shape {value.shape}")
         return value

@@ -93,10 +93,14 @@ def case(number, arm=None, T=300.0):
     >>> c.system.nstates, c.T, c.title
     (42, 300.0, 'Case 5: FISMC with DO, delta = 0.1, disturbance set B')
     """
-    if number not in CASES:
+    if isinstance(number, bool) or number not in CASES:
         raise ValueError(f"case number must be one of {sorted(CASES)}, got {number!r}")
+    if not (isinstance(T, (int, float, np.number)) and np.isfinite(T) and T > 0):
+        raise ValueError(f"T must be a finite time > 0 in s, got {T!r}")
     kind, with_observer, delta, dist = CASES[number]
     arm = Manipulator(paper_arm()) if arm is None else arm
+    if not isinstance(arm, Manipulator):
+        raise TypeError(f"arm must be a Manipulator, got {type(arm).__name__}")
     reference = blocks.reference_block(arm, horizon=T)
     observer = blocks.observer_block(arm.m) if with_observer else None
     system = closed_loop(

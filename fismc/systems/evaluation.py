@@ -83,6 +83,30 @@ def _systems(sys):
     return out
 
 
+class _Linear:
+    """``matrix @ v`` over each row's nonzero entries only, so that a NaN in ``v``
+    reaches only the rows that read it (``0 * nan`` is nan); a plain gather where
+    every row takes one entry with gain 1, as wiring by name does."""
+
+    def __init__(self, matrix):
+        matrix = np.asarray(matrix, dtype=float)
+        self.n = matrix.shape[0]
+        nonzero = matrix != 0
+        self.gather = None
+        if np.all(nonzero.sum(axis=1) == 1) and np.all(matrix[nonzero] == 1.0):
+            self.gather = np.argmax(nonzero, axis=1)
+        self.rows = [(np.flatnonzero(row), matrix[i, row]) for i, row in enumerate(nonzero)]
+
+    def __call__(self, v):
+        if self.gather is not None:
+            return v[self.gather]
+        out = np.zeros(self.n)
+        for i, (cols, gains) in enumerate(self.rows):
+            if cols.size:
+                out[i] = gains @ v[cols]
+        return out
+
+
 class _Node:
     """One subsystem of the loop: its slices and where its inputs come from."""
 
@@ -91,20 +115,12 @@ class _Node:
         self.xs, self.us, self.ys = xs, us, ys
         self.held = held  # a discrete block in a continuous loop: held between samples
         block = connect_map[us]
-        self.cols = np.flatnonzero(np.any(block != 0, axis=0))
-        self.gain = np.ascontiguousarray(block[:, self.cols])
         self.nstates = sys.nstates
         self.reads = block != 0  # own inputs <- loop signals
-        # the usual wiring, one unit-gain source per input, is a plain gather
-        nnz = (block != 0).sum(axis=1)
-        self.gather = None
-        if np.all(nnz == 1) and np.all(block[block != 0] == 1.0):
-            self.gather = np.argmax(block != 0, axis=1)
+        self.wiring = _Linear(block)
 
     def inputs(self, base, y_sub):
-        if self.gather is not None:
-            return base[self.us] + y_sub[self.gather] if base is not None else y_sub[self.gather]
-        u = self.gain @ y_sub[self.cols]
+        u = self.wiring(y_sub)
         return u if base is None else base[self.us] + u
 
 
@@ -207,8 +223,8 @@ class Evaluator:
             self.generic = True  # a cycle by the declarations: python-control resolves it
         self.held_nodes = [n for n in nodes if n.held]
         self.held = np.zeros(yi)
-        self.output_map = sys.output_map
-        self.input_map = sys.input_map
+        self.output_map = _Linear(sys.output_map)
+        self.input_map = _Linear(sys.input_map)
 
     def __enter__(self):
         return self
@@ -242,13 +258,13 @@ class Evaluator:
                 dx[n.xs] = n.sys._rhs(t, x[n.xs], u_sub[n.us])
         if not with_outputs:
             return dx, None
-        return dx, self.output_map @ np.concatenate((y_sub, u_sub))
+        return dx, self.output_map(np.concatenate((y_sub, u_sub)))
 
     def outputs(self, t, x, u):
         """The system outputs at ``(t, x, u)``, without the derivatives."""
         if self.generic:
             return self.sys._out(t, x, u)
-        return self.output_map @ np.concatenate(self._signals(t, x, u, self.hold))
+        return self.output_map(np.concatenate(self._signals(t, x, u, self.hold)))
 
     def sample(self, t, x, u):
         """At a sampling instant: hold the discrete blocks' outputs, return their next states.
@@ -285,7 +301,7 @@ class Evaluator:
 
     def _signals(self, t, x, u, sequence):
         """Every block's outputs and final inputs, each block's output computed once."""
-        base = self.input_map @ u if u.size else None
+        base = self.input_map(u) if u.size else None
         y_sub = np.zeros(self.n_sub_outputs)
         for n in self.held_nodes if sequence is self.hold else ():
             y_sub[n.ys] = self.held[n.ys]

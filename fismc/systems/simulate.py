@@ -25,13 +25,25 @@ from dataclasses import dataclass
 import control as ct
 import numpy as np
 
+from ..blocks.declaration import horizon
 from .evaluation import Evaluator, discrete, sample_period
 from .run_params import check_run_params
 from .stepping import euler_step, rk4_step
 
-__all__ = ["SolverOptions", "SimulationError", "simulate", "METHODS"]
+__all__ = [
+    "SolverOptions",
+    "SimulationError",
+    "simulate",
+    "METHODS",
+    "MAX_STEPS",
+    "MAX_RESPONSE_BYTES",
+]
 
 METHODS = ("rk4", "euler", "ivp")
+#: The most integration (or sampling) steps one run may take: refused up front above it.
+MAX_STEPS = 10**8
+#: The most memory the recorded response may take (outputs, states, inputs), bytes.
+MAX_RESPONSE_BYTES = 4 * 2**30
 
 
 @dataclass(frozen=True)
@@ -167,6 +179,31 @@ def _time_grid(T, options):
     return float(arr[0]), float(arr[-1]), float(step[0])
 
 
+def _check_work(sys, t0, t_end, t_out, options):
+    """Refuse, before any work, a run past a block's horizon or too large to finish."""
+    valid = horizon(sys)
+    if t_end > valid + 1e-9:
+        raise ValueError(
+            f"T = {t_end:g} s is past the horizon of the system's reference, {valid:g} s: "
+            f"build it for the whole run, e.g. case(n, T={t_end:g})"
+        )
+    period = sys.dt if discrete(sys) and sys.dt is not True else None
+    step, what = (period, "sample period") if period else (options.dt, "dt")
+    steps = (t_end - t0) / min(step, t_out)
+    if steps > MAX_STEPS:
+        raise ValueError(
+            f"T = {t_end - t0:g} s at {what} = {step:g} s is {steps:.3g} steps; the limit is "
+            f"{MAX_STEPS:.3g} (fismc.systems.simulate.MAX_STEPS)"
+        )
+    size = ((t_end - t0) / t_out + 2) * (sys.noutputs + sys.nstates + sys.ninputs) * 8
+    if size > MAX_RESPONSE_BYTES:
+        raise ValueError(
+            f"the response at t_out = {t_out:g} s over {t_end - t0:g} s would take "
+            f"{size / 2**30:.3g} GiB; the limit is {MAX_RESPONSE_BYTES / 2**30:g} GiB "
+            "(a larger t_out records fewer samples)"
+        )
+
+
 def simulate(sys, T=None, x0=None, params=None, inputs=None, options=None, progress=None, **solver):
     """Simulate a system (or a `Case`) and return its `TimeResponseData`.
 
@@ -232,6 +269,7 @@ def simulate(sys, T=None, x0=None, params=None, inputs=None, options=None, progr
     elif solver:
         raise TypeError(f"give either options or solver keywords, not both: {sorted(solver)}")
     t0, t_end, t_out = _time_grid(T, options)
+    _check_work(sys, t0, t_end, t_out, options)
     check_run_params(sys, params)
     x0 = np.zeros(sys.nstates) if x0 is None else np.asarray(x0, dtype=float).reshape(-1)
     if x0.shape != (sys.nstates,):
