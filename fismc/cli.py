@@ -22,9 +22,22 @@ def _cases(text):
 
 
 def _positive(text):
-    value = float(text)
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+    if not (np.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text}")
+    return value
+
+
+def _jobs(text):
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
     return value
 
 
@@ -59,11 +72,14 @@ def _add_solver_arguments(p):
 
 def _reproduce(args):
     from .analysis.figures import paper_figures
+    from .analysis.folder import OutputFolder
     from .analysis.report import markdown_table3, write_report, write_tables
     from .analysis.reproduction import run_cases
 
     options = _solver_options(args)
     out = Path(args.out)
+    settings = {"cases": args.cases, "horizon": args.horizon, "solver": vars(options)}
+    folder = OutputFolder(out, "reproduce", settings, force=args.force)  # checked before work
     print(
         f"fismc reproduce: cases {args.cases}, {options.method} dt = {options.dt} s, "
         f"{args.horizon:g} s each -> {out}/",
@@ -71,16 +87,17 @@ def _reproduce(args):
     )
     start = time.perf_counter()
     runs = run_cases(args.cases, options, T=args.horizon, jobs=args.jobs)
-    written = write_tables(runs, out)
     traces = {n: r.trace for n, r in runs.items() if r.trace is not None}
     summaries = {n: r.summary for n, r in runs.items() if r.summary is not None}
     responses = {n: r.response for n, r in runs.items()}
-    print("  drawing figures", file=sys.stderr)
-    figures = paper_figures(
-        responses, out / "figures", svg=args.svg, traces=traces, summaries=summaries
-    )
-    wall = time.perf_counter() - start
-    written += write_report(runs, out, options, figures, wall_total=wall)
+    with folder as partial:  # renamed to out/ only once everything is written
+        written = write_tables(runs, partial)
+        print("  drawing figures", file=sys.stderr)
+        figures = paper_figures(
+            responses, partial / "figures", svg=args.svg, traces=traces, summaries=summaries
+        )
+        wall = time.perf_counter() - start
+        written += write_report(runs, partial, options, figures, wall_total=wall)
     print(markdown_table3(runs))
     print(
         f"\nwrote {len(written)} files and {len(figures)} figures into {out}/ "
@@ -90,34 +107,31 @@ def _reproduce(args):
 
 
 def _simulate(args):
+    from .analysis.folder import check_output_file, write_file
     from .systems import case, simulate
 
-    c = case(args.case, T=args.horizon)
+    out = check_output_file(args.out or f"case{args.case}.csv", (".csv", ".npz"), args.force)
     options = _solver_options(args)
+    c = case(args.case, T=args.horizon)
     print(f"{c.title}: {options.method} dt = {options.dt} s", file=sys.stderr)
     r = simulate(c, options=options)
-    out = Path(args.out or f"case{args.case}.csv")
-    out.parent.mkdir(parents=True, exist_ok=True)
-    if out.suffix == ".npz":
-        np.savez_compressed(
-            out,
-            time=r.time,
-            outputs=r.outputs,
-            states=r.states,
-            output_labels=np.array(r.output_labels),
-            state_labels=np.array(r.state_labels),
-        )
-    elif out.suffix == ".csv":
-        header = ",".join(["time", *r.output_labels, *r.state_labels])
-        np.savetxt(
-            out,
-            np.vstack([r.time, r.outputs, r.states]).T,
-            delimiter=",",
-            header=header,
-            comments="",
-        )
-    else:
-        raise SystemExit(f"--out must end in .csv or .npz, got {out}")
+
+    def write(path):
+        if out.suffix == ".npz":
+            np.savez_compressed(
+                path,
+                time=r.time,
+                outputs=r.outputs,
+                states=r.states,
+                output_labels=np.array(r.output_labels),
+                state_labels=np.array(r.state_labels),
+            )
+        else:
+            header = ",".join(["time", *r.output_labels, *r.state_labels])
+            data = np.vstack([r.time, r.outputs, r.states]).T
+            np.savetxt(path, data, delimiter=",", header=header, comments="")
+
+    write_file(out, write)
     print(f"wrote {out} ({r.time.size} samples, {r.noutputs} outputs, {r.nstates} states)")
     return 0
 
@@ -158,7 +172,13 @@ def build_parser():
         "and write it as Markdown, CSV and JSON, Figs. 3-19, the Lyapunov traces and a "
         "report (Markdown and HTML) into DIR.",
     )
-    rep.add_argument("--out", default="out", metavar="DIR", help="output folder (default out)")
+    rep.add_argument(
+        "--out",
+        default="out",
+        metavar="DIR",
+        help="output folder (default out), written whole: a temporary sibling folder is "
+        "renamed into place at the end, with a manifest.json",
+    )
     rep.add_argument(
         "--cases",
         type=_cases,
@@ -166,7 +186,12 @@ def build_parser():
         help="comma-separated case numbers (default 1,2,3,4,5)",
     )
     rep.add_argument(
-        "--jobs", type=int, default=None, help="parallel processes (default: number of cores)"
+        "--jobs", type=_jobs, default=None, help="parallel processes (default: number of cores)"
+    )
+    rep.add_argument(
+        "--force",
+        action="store_true",
+        help="replace DIR even if it is a non-empty folder that fismc did not write",
     )
     rep.add_argument("--svg", action="store_true", help="also write SVG figures")
     _add_solver_arguments(rep)
@@ -182,6 +207,7 @@ def build_parser():
     sim.add_argument(
         "--out", default=None, metavar="FILE", help="FILE.csv or FILE.npz (default caseN.csv)"
     )
+    sim.add_argument("--force", action="store_true", help="replace FILE if it exists")
     _add_solver_arguments(sim)
     sim.set_defaults(run=_simulate)
 

@@ -71,6 +71,8 @@ def error_figure(responses, axis, fig_number, steady=None):
         for ax in (full, zoom):
             ax.plot(r.time, e, STYLE[number], color=COLOURS[number], lw=1.0, label=LABELS[number])
         keep = steady(number, r.time) if steady else r.time >= 0.1 * r.time[-1]
+        if not keep.any():  # a run that ends before its steady state: zoom on its last tenth
+            keep = r.time >= 0.9 * r.time[-1]
         bound = max(bound, np.abs(e[keep]).max())
     for ax in (full, zoom):
         ax.set_ylabel(f"$e_{axis.lower()}$ (mm)")

@@ -107,9 +107,20 @@ def table3_metrics(response, n=None, period=0.1, observer=None):
     >>> round(row.E_x, 6), round(row.E_t, 6), round(row.E_d, 6)
     (0.003, 0.005, 0.02)
     """
+    time = np.asarray(response.time)
     if n is None:
-        n = int(np.floor((response.time[-1] - response.time[0]) / period + 1e-9))
-    idx = sample_indices(response.time, n, period)
+        n = int(np.floor((time[-1] - time[0]) / period + 1e-9)) if time.size else 0
+    if n < 1:
+        span = f"{time[-1] - time[0]:g} s" if time.size else "no samples"
+        raise ValueError(
+            f"the response is too short for eq. (19): it spans {span}; at least one sample "
+            f"period ({period:g} s) is needed"
+        )
+    idx = sample_indices(time, n, period)
+    for name in ("p", "p_d", "d_hat", "d"):
+        if name in ("d_hat", "d") and observer is False:
+            continue
+        _finite_samples(response, name, idx)
     e = (signal(response, "p") - signal(response, "p_d"))[:, idx]
     E = np.sqrt(np.sum(e**2, axis=1) / n)
     if observer is None:
@@ -119,6 +130,21 @@ def table3_metrics(response, n=None, period=0.1, observer=None):
         err = (signal(response, "d_hat") - signal(response, "d"))[:, idx]
         E_d = float(np.sqrt(np.sum(err**2) / n))
     return Table3Row(float(E[0]), float(E[1]), float(E[2]), float(np.sqrt(np.sum(E**2))), E_d)
+
+
+def _finite_samples(response, name, idx):
+    """`ValueError` naming the first non-finite sample of signal ``name``, if it has one."""
+    rows = [i for i, lbl in enumerate(response.output_labels) if lbl.partition("[")[0] == name]
+    if not rows:
+        return  # missing signals are reported where they are read
+    values = response.outputs[rows][:, idx]
+    bad = ~np.isfinite(values)
+    if bad.any():
+        r, k = np.argwhere(bad)[0]
+        raise ValueError(
+            f"{response.output_labels[rows[r]]} is {values[r, k]} at t = "
+            f"{response.time[idx[k]]:g} s: eq. (19) needs finite signals"
+        )
 
 
 @dataclass(frozen=True)

@@ -5,6 +5,8 @@ inside the FMU the same factory rebuilds the block, so the FMU runs exactly
 the code of the python-control block.
 """
 
+import inspect
+
 import numpy as np
 
 from .. import blocks
@@ -36,30 +38,59 @@ def _controller(factory):
 
 
 def _case(number):
-    def build(**kw):
-        if kw:
-            raise ValueError(f"case{number} takes no block arguments; use its parameters")
+    def build():
         c = case(number)
         return c.system, c.x0
 
     return build
 
 
-#: name -> (factory returning (block, x0), description)
+def _arguments(factory):
+    """The keyword arguments of a block factory that an export may set."""
+    names = inspect.signature(factory).parameters
+    return tuple(p for p in names if p not in ("arm", "m", "name"))
+
+
+#: name -> (factory returning (block, x0), description, the arguments it takes)
 EXPORTABLE = {
-    "plant": (_plant, "underwater manipulator plant of eq. (2) (paper's arm, SPEC §3)"),
-    "observer": (_observer, "finite-time disturbance observer of eq. (8)"),
-    "fismc": (_controller(blocks.fismc_block), "FISMC of eqs. (4), (10), (15)"),
-    "pd": (_controller(blocks.pd_block), "DO-PD controller of eq. (16)"),
-    "pid_smc": (_controller(blocks.pid_smc_block), "DO-PID-SMC controller of eqs. (17)-(18)"),
-    **{f"case{n}": (_case(n), f"closed loop of the paper's case {n}") for n in range(1, 6)},
+    "plant": (
+        _plant,
+        "underwater manipulator plant of eq. (2) (paper's arm, SPEC §3)",
+        _arguments(blocks.plant_block),
+    ),
+    "observer": (
+        _observer,
+        "finite-time disturbance observer of eq. (8)",
+        _arguments(blocks.observer_block),
+    ),
+    **{
+        name: (_controller(factory), description, _arguments(factory))
+        for name, factory, description in (
+            ("fismc", blocks.fismc_block, "FISMC of eqs. (4), (10), (15)"),
+            ("pd", blocks.pd_block, "DO-PD controller of eq. (16)"),
+            ("pid_smc", blocks.pid_smc_block, "DO-PID-SMC controller of eqs. (17)-(18)"),
+        )
+    },
+    **{f"case{n}": (_case(n), f"closed loop of the paper's case {n}", ()) for n in range(1, 6)},
 }
 
 
 def build_block(name, kwargs=None):
-    """``(block, x0, description)`` of an exportable block."""
+    """``(block, x0, description)`` of an exportable block.
+
+    Raises
+    ------
+    ValueError
+        For an unknown block, or an argument the block does not take (the
+        message lists the ones it does).
+    """
     if name not in EXPORTABLE:
         raise ValueError(f"block must be one of {sorted(EXPORTABLE)}, got {name!r}")
-    factory, description = EXPORTABLE[name]
-    block, x0 = factory(**(kwargs or {}))
+    factory, description, accepted = EXPORTABLE[name]
+    kwargs = dict(kwargs or {})
+    unknown = sorted(set(kwargs) - set(accepted))
+    if unknown:
+        takes = ", ".join(accepted) if accepted else "none (set its parameters instead)"
+        raise ValueError(f"{name} has no argument {unknown[0]!r}; it takes {takes}")
+    block, x0 = factory(**kwargs)
     return block, np.asarray(x0, dtype=float), description

@@ -1,0 +1,176 @@
+"""Output folders and files written whole or not at all, never over a user's own.
+
+`OutputFolder` writes a run's files into a temporary sibling folder and
+renames it into place only when everything, a ``manifest.json`` last, is
+written: a run that fails or is killed at any point leaves the folder as it
+was. The manifest records the fismc version, the settings, the start and end
+times and every file with its size; `is_complete` checks a folder against it.
+An existing folder is replaced only if its manifest says fismc wrote it; a
+non-empty folder of anyone else's is refused unless ``force``.
+`check_output_file` and `write_file` do the same for a single file.
+"""
+
+import json
+import os
+import shutil
+import tempfile
+import time
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+
+__all__ = ["OutputFolder", "is_complete", "check_output_file", "write_file", "MANIFEST"]
+
+MANIFEST = "manifest.json"
+
+
+def _fismc_version():
+    try:
+        return version("fismc")
+    except PackageNotFoundError:
+        return "unknown"
+
+
+def _writable_parent(path):
+    """`ValueError` unless the folder that would hold ``path`` can be written."""
+    parent = path.parent
+    while not parent.exists():
+        parent = parent.parent
+    try:  # a real file, since permission bits say nothing to root
+        with tempfile.TemporaryFile(dir=parent):
+            pass
+    except OSError as exc:
+        raise ValueError(f"cannot write into {parent}/: {exc.strerror or exc}") from None
+
+
+def _manifest(folder):
+    try:
+        data = json.loads((folder / MANIFEST).read_text())
+    except (OSError, ValueError):
+        return None
+    return data if isinstance(data, dict) and data.get("writer") == "fismc" else None
+
+
+def is_complete(folder):
+    """Whether ``folder`` holds a fismc manifest and every file it lists, at its size."""
+    folder = Path(folder)
+    data = _manifest(folder)
+    if data is None or not isinstance(data.get("files"), dict):
+        return False
+    for name, size in data["files"].items():
+        path = folder / name
+        if not path.is_file() or path.stat().st_size != size:
+            return False
+    return True
+
+
+class OutputFolder:
+    """Write into a temporary sibling of ``target``, then rename it into place.
+
+    Parameters
+    ----------
+    target : str or Path
+        The folder the run's files go to.
+    command : str
+        What wrote it, for the manifest (e.g. ``"reproduce"``).
+    settings : dict
+        The run's settings (JSON-able), for the manifest.
+    force : bool
+        Replace a non-empty folder that fismc did not write.
+
+    Raises
+    ------
+    ValueError
+        At construction, before any work: ``target`` is a file, a non-empty
+        folder without a fismc manifest (and not ``force``), or in a folder
+        that cannot be written.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> target = pathlib.Path(tempfile.mkdtemp()) / "out"
+    >>> with OutputFolder(target, "example", {"T": 1.0}) as folder:
+    ...     _ = (folder / "table.csv").write_text("a,b\\n1,2\\n")
+    >>> sorted(p.name for p in target.iterdir()), is_complete(target)
+    (['manifest.json', 'table.csv'], True)
+    """
+
+    def __init__(self, target, command, settings, force=False):
+        self.target = Path(target)
+        self.command, self.settings = command, dict(settings)
+        if self.target.exists() and not self.target.is_dir():
+            raise ValueError(f"{self.target} exists and is not a folder")
+        if self.target.is_dir() and any(self.target.iterdir()):
+            if _manifest(self.target) is None and not force:
+                raise ValueError(
+                    f"{self.target}/ is not empty and was not written by fismc (no "
+                    f"{MANIFEST}); choose another folder or pass --force to replace it"
+                )
+        _writable_parent(self.target)
+        self.temporary = None
+
+    def __enter__(self):
+        self.target.parent.mkdir(parents=True, exist_ok=True)
+        self.started = time.strftime("%Y-%m-%dT%H:%M:%S%z")
+        self.temporary = Path(
+            tempfile.mkdtemp(prefix=f".{self.target.name}.partial-", dir=self.target.parent)
+        )
+        return self.temporary
+
+    def __exit__(self, kind, exc, tb):
+        if kind is not None:
+            shutil.rmtree(self.temporary, ignore_errors=True)
+            return False
+        files = {
+            p.relative_to(self.temporary).as_posix(): p.stat().st_size
+            for p in sorted(self.temporary.rglob("*"))
+            if p.is_file()
+        }
+        manifest = {
+            "writer": "fismc",
+            "version": _fismc_version(),
+            "command": self.command,
+            "settings": self.settings,
+            "started": self.started,
+            "finished": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+            "files": files,
+        }
+        (self.temporary / MANIFEST).write_text(json.dumps(manifest, indent=2) + "\n")
+        old = None
+        if self.target.exists():
+            old = self.target.with_name(f".{self.target.name}.replaced-{os.getpid()}")
+            os.replace(self.target, old)
+        os.replace(self.temporary, self.target)
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+        return False
+
+
+def check_output_file(path, suffixes, force=False):
+    """`ValueError`, before any work, unless ``path`` may be written.
+
+    It must end in one of ``suffixes``, not be a folder, not exist unless
+    ``force``, and lie in a folder that can be written.
+    """
+    path = Path(path)
+    if path.is_dir():
+        raise ValueError(f"{path} is a folder; give a file name")
+    if path.suffix not in suffixes:
+        raise ValueError(f"the output must end in {' or '.join(suffixes)}, got {path}")
+    if path.exists() and not force:
+        raise ValueError(f"{path} exists; pass --force to replace it")
+    _writable_parent(path)
+    return path
+
+
+def write_file(path, write):
+    """Call ``write(temporary_path)``, then rename the result to ``path`` (atomic)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    handle, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix, dir=path.parent)
+    os.close(handle)
+    try:
+        write(Path(name))
+        os.replace(name, path)
+    except BaseException:
+        Path(name).unlink(missing_ok=True)
+        raise
