@@ -1,6 +1,7 @@
 """FMU export (validated and run with fmpy), import of ME and CS FMUs, the co-simulation master."""
 
 import gc
+import tempfile
 import zipfile
 
 import control as ct
@@ -21,7 +22,7 @@ from fismc.fmu import (
     fmu_block,
     split,
 )
-from fismc.systems import Evaluator, case, simulate
+from fismc.systems import Evaluator, SimulationError, case, simulate
 from fismc.systems.stepping import advance
 
 EXPORTED = ["plant", "observer", "fismc", "pd", "pid_smc", "case5"]
@@ -271,3 +272,85 @@ def test_cosimulation_wiring_errors():
     lonely = ct.nlsys(None, lambda t, x, u, p: u, inputs=["a"], outputs=["b"], name="lonely")
     with pytest.raises(ValueError, match="input 'a' of lonely is connected to no output"):
         cosimulate([BlockComponent(lonely)], 1.0, 0.1)
+
+
+def test_a_closed_fmu_refuses_every_call(plant_fmu):
+    fmu = CoSimFmu(plant_fmu)
+    fmu.reset()
+    fmu.close()
+    for call, args in (("outputs", ()), ("do_step", (0.0, 0.05)), ("reset", ()),
+                       ("set_inputs", (np.zeros(18),))):  # fmt: skip
+        with pytest.raises(FmuError, match="is closed"):
+            getattr(fmu, call)(*args)
+    fmu.close()  # twice is fine
+
+
+def test_wrong_input_length_and_bad_steps_are_refused(plant_fmu):
+    with CoSimFmu(plant_fmu) as fmu:
+        fmu.reset()
+        with pytest.raises(ValueError, match="takes 18 inputs, got 5"):
+            fmu.set_inputs(np.zeros(5))
+        for h in (-0.05, 0.0, float("nan")):
+            with pytest.raises(ValueError, match="step of .* must be finite and > 0"):
+                fmu.do_step(0.0, h)
+    block = BlockComponent(ct.ss(-1, 1, 1, 0, inputs="u", outputs="y", name="lag"))
+    with pytest.raises(ValueError, match="lag takes 1 inputs, got 2"):
+        block.set_inputs([1.0, 2.0])
+
+
+def _rezip(source, target, drop=(), replace=None):
+    with zipfile.ZipFile(source) as src, zipfile.ZipFile(target, "w") as dst:
+        for item in src.infolist():
+            if any(item.filename.startswith(d) for d in drop):
+                continue
+            data = src.read(item.filename)
+            if replace and item.filename in replace:
+                data = replace[item.filename](data)
+            dst.writestr(item, data)
+    return target
+
+
+def test_a_missing_binary_is_named_and_leaves_no_extracted_files(
+    oscillator_me_fmu, tmp_path, monkeypatch
+):
+    broken = _rezip(oscillator_me_fmu, tmp_path / "nobinary.fmu", drop=("binaries/",))
+    scratch = tmp_path / "scratch"
+    scratch.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(scratch))  # where fmpy extracts
+    with pytest.raises(FmuError, match=r"no binary for this platform \(binaries/linux64/"):
+        fmu_block(broken)
+    assert list(scratch.iterdir()) == []
+
+
+def test_a_variable_the_binary_does_not_know_is_named(oscillator_me_fmu, tmp_path):
+    def extra_output(xml):
+        row = (
+            b'<ScalarVariable name="ghost" valueReference="99" causality="output" '
+            b'variability="continuous" initial="calculated"><Real/></ScalarVariable>'
+        )
+        xml = xml.replace(b"</ModelVariables>", row + b"</ModelVariables>")
+        return xml.replace(b'<Unknown index="8"/></Outputs>',
+                           b'<Unknown index="8"/><Unknown index="9"/></Outputs>')  # fmt: skip
+
+    ghost = _rezip(oscillator_me_fmu, tmp_path / "ghost.fmu",
+                   replace={"modelDescription.xml": extra_output})  # fmt: skip
+    sys = fmu_block(ghost)
+    with pytest.raises(FmuError, match=r"fmi2GetReal failed for 'ghost' \(valueReference 99\)"):
+        sys.output(0.0, sys.x0, [0.0])
+
+
+def test_a_component_failing_mid_run_stops_the_master_with_what_it_computed():
+    def update(t, x, u, p):
+        if t > 1.0:
+            raise RuntimeError("sensor lost")
+        return -x + u
+
+    flaky = ct.nlsys(update, None, inputs="u", outputs="y", states=1, name="flaky")
+    gain = ct.nlsys(None, lambda t, x, u, p: 1.0 - u, inputs="y", outputs="u", name="gain")
+    # the step from t = 1 s asks for t > 1 s (RK4 midpoints): it stops at its start
+    with pytest.raises(SimulationError, match=r"t = 1 s in flaky: .*sensor lost") as info:
+        cosimulate([BlockComponent(flaky, step=0.05), BlockComponent(gain)], 3.0, 0.1)
+    err = info.value
+    assert err.signal == "flaky" and err.time == pytest.approx(1.0)
+    assert err.response.time[-1] == pytest.approx(1.0) and err.response.outputs.shape == (2, 11)
+    assert np.all(np.isfinite(err.response.outputs))

@@ -134,14 +134,14 @@ def gap_hypotheses(runs):
         idx = sample_indices(r.time, int(round(r.time[-1] / 0.1)))
         full = np.sqrt(np.mean((p - p_d)[:, idx] ** 2, axis=1))
         late = idx[r.time[idx] >= SETTLED]
-        settled = np.sqrt(np.mean((p - p_d)[:, late] ** 2, axis=1))
         step = int(round(0.1 / (r.time[1] - r.time[0])))
         lagged_target = p_d[:, np.maximum(idx - step, 0)]  # held at p_d(0) for t < 0.1 s
         lagged = np.sqrt(np.mean((p[:, idx] - lagged_target) ** 2, axis=1))
-        for name, E in (
-            ("as run", full),
-            (f"t >= {SETTLED:g} s only", settled),
-            ("target lagged by 0.1 s", lagged),
-        ):
+        hypotheses = [("as run", full)]
+        if late.size:  # a run shorter than SETTLED has no such samples
+            settled = np.sqrt(np.mean((p - p_d)[:, late] ** 2, axis=1))
+            hypotheses.append((f"t >= {SETTLED:g} s only", settled))
+        hypotheses.append(("target lagged by 0.1 s", lagged))
+        for name, E in hypotheses:
             rows.append((name, n, *E, float(np.linalg.norm(E))))
     return rows

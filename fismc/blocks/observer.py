@@ -17,7 +17,7 @@ import control as ct
 import numpy as np
 
 from .declaration import own
-from .parameters import check_params
+from .parameters import as_numbers, check_params
 from .signals import labels
 from .switching import sig
 
@@ -33,10 +33,7 @@ def _rates(z0, z1, z2, omega_e, fu, params):
 
 def _coefficient(name, value, n):
     """A number, or one per joint (``n`` of them), as a float or a float array."""
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number or {n} numbers, got {value!r}") from None
+    arr = as_numbers(name, value)
     if arr.ndim == 0:
         return float(arr)
     if arr.shape != (n,):

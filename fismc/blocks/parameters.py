@@ -9,7 +9,7 @@ for the values a user passes at run time.
 
 import numpy as np
 
-__all__ = ["RULES", "DESCRIPTIONS", "check_params", "joint_vector"]
+__all__ = ["RULES", "DESCRIPTIONS", "check_params", "joint_vector", "as_numbers"]
 
 
 def _open(low, high):
@@ -65,15 +65,23 @@ def check_params(params):
     for name, value in params.items():
         if name not in RULES:
             continue
-        arr = np.atleast_1d(np.asarray(value, dtype=float))
+        arr = np.atleast_1d(as_numbers(name, value))
         test, allowed = RULES[name]
         if not np.all(np.isfinite(arr)) or not test(arr):
             raise ValueError(f"{name} must be {allowed}, got {arr}")
 
 
+def as_numbers(name, value):
+    """``value`` as a float array, or a `ValueError` that names it."""
+    try:
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number or an array of numbers, got {value!r}") from None
+
+
 def joint_vector(name, value, m):
     """Broadcast a scalar or length-m gain to a float vector of length m."""
-    arr = np.asarray(value, dtype=float)
+    arr = as_numbers(name, value)
     if arr.ndim == 2 and arr.shape == (m, m):  # a diagonal gain matrix
         if np.any(arr != np.diag(np.diag(arr))):
             raise ValueError(f"{name} must be diagonal (paper: diag[...]), got {arr}")

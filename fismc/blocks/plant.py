@@ -50,6 +50,8 @@ def plant_block(arm, delta=0.0, name="plant"):
     """
     m = arm.m
     check_params({"delta": delta})
+    if np.ndim(delta) != 0:
+        raise ValueError(f"delta must be a number, got {delta!r}")
 
     def split(x, u):
         return x[:m], x[m:], u[:m], u[m : 2 * m], u[2 * m : 2 * m + 3], u[2 * m + 3 :]

@@ -17,6 +17,8 @@ import numpy as np
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Model, FMU2Slave
 
+from .cosim import checked_inputs, checked_step
+
 __all__ = ["FmuError", "fmu_block", "CoSimFmu", "read_fmu"]
 
 
@@ -57,6 +59,62 @@ def _named(md, path, names):
     if missing:
         raise FmuError(f"{path}: no variable named {missing[0]!r}")
     return [by_name[n] for n in names]
+
+
+def _load(path, md, kind, name):
+    """Extract the FMU and load its binary as an ``FMU2Model`` or ``FMU2Slave``.
+
+    A missing binary or one that does not load is an `FmuError` that names it;
+    the extracted files are removed then.
+    """
+    interface = md.modelExchange if kind == "me" else md.coSimulation
+    unzipdir = extract(str(path))
+    binary = Path(unzipdir, "binaries", "linux64", interface.modelIdentifier + ".so")
+    try:
+        if not binary.is_file():
+            raise FmuError(
+                f"{path}: no binary for this platform (binaries/linux64/{binary.name} is "
+                "missing); build it from its sources/, e.g. with fmpy.build.build_platform_binary"
+            )
+        cls = FMU2Model if kind == "me" else FMU2Slave
+        try:
+            fmu = cls(guid=md.guid, unzipDirectory=unzipdir,
+                      modelIdentifier=interface.modelIdentifier, instanceName=name)  # fmt: skip
+        except Exception as exc:
+            raise FmuError(f"{path}: cannot load binaries/linux64/{binary.name}: {exc}") from exc
+    except BaseException:
+        shutil.rmtree(unzipdir, ignore_errors=True)
+        raise
+    return fmu, unzipdir
+
+
+def _instantiate(path, fmu, unzipdir):
+    """``fmi2Instantiate``; on failure the library is unloaded and the files removed."""
+    try:
+        _call(path, "fmi2Instantiate", fmu.instantiate)
+    except FmuError:
+        try:
+            fmu.freeLibrary()
+        finally:
+            shutil.rmtree(unzipdir, ignore_errors=True)
+        raise
+
+
+def _get_real(path, fmu, variables):
+    """``fmi2GetReal`` of ``variables``; a failure names the variable that caused it."""
+    refs = [v.valueReference for v in variables]
+    try:
+        return np.array(fmu.getReal(refs))
+    except Exception as exc:
+        for v in variables:
+            try:
+                fmu.getReal([v.valueReference])
+            except Exception:
+                raise FmuError(
+                    f"{path}: fmi2GetReal failed for {v.name!r} (valueReference "
+                    f"{v.valueReference}): {exc}"
+                ) from exc
+        raise FmuError(f"{path}: fmi2GetReal failed: {exc}") from exc
 
 
 def _call(path, what, fn, *args):
@@ -125,14 +183,8 @@ def _model_exchange_block(path, md, name, start_values):
     inputs = _real_variables(md, "input")
     outputs = _real_variables(md, "output")
     states = [d.variable.derivative for d in md.derivatives]
-    unzipdir = extract(str(path))
-    fmu = FMU2Model(
-        guid=md.guid,
-        unzipDirectory=unzipdir,
-        instanceName=name or md.modelName,
-        modelIdentifier=md.modelExchange.modelIdentifier,
-    )
-    _call(path, "fmi2Instantiate", fmu.instantiate)
+    fmu, unzipdir = _load(path, md, "me", name or md.modelName)
+    _instantiate(path, fmu, unzipdir)
     _call(path, "fmi2SetupExperiment", fmu.setupExperiment, None, 0.0)
     _apply_start_values(fmu, md, path, start_values)
     _call(path, "fmi2EnterInitializationMode", fmu.enterInitializationMode)
@@ -146,7 +198,6 @@ def _model_exchange_block(path, md, name, start_values):
     if nx:
         _call(path, "fmi2GetContinuousStates", fmu.getContinuousStates, _ptr(x0), nx)
     u_refs = [v.valueReference for v in inputs]
-    y_refs = [v.valueReference for v in outputs]
 
     def load(t, x, u):
         fmu.setTime(t)
@@ -163,7 +214,7 @@ def _model_exchange_block(path, md, name, start_values):
 
     def output(t, x, u, params):
         load(t, x, u)
-        return np.array(_call(path, "fmi2GetReal", fmu.getReal, y_refs))
+        return _get_real(path, fmu, outputs)
 
     sys = ct.nlsys(
         dynamics if nx else None,
@@ -218,21 +269,20 @@ class CoSimFmu:
         self.input_labels = [v.name for v in inputs]
         self.output_labels = [v.name for v in outputs]
         self._u_refs = [v.valueReference for v in inputs]
-        self._y_refs = [v.valueReference for v in outputs]
-        self._unzipdir = extract(str(self.path))
-        self._fmu = FMU2Slave(
-            guid=md.guid,
-            unzipDirectory=self._unzipdir,
-            modelIdentifier=md.coSimulation.modelIdentifier,
-            instanceName=self.name,
-        )
-        _call(self.path, "fmi2Instantiate", self._fmu.instantiate)
-        self._fresh = True
+        self._outputs = outputs
+        self._fmu, self._unzipdir = _load(self.path, md, "cs", self.name)
+        _instantiate(self.path, self._fmu, self._unzipdir)
         self._finalizer = weakref.finalize(self, _release, self._fmu, self._unzipdir)
+        self._fresh = True
+
+    def _open(self):
+        if not self._finalizer.alive:
+            raise FmuError(f"{self.path}: the FMU {self.name} is closed")
+        return self._fmu
 
     def reset(self, t0=0.0):
         """Back to the start: reset, start values, initialization at ``t0``."""
-        fmu, path = self._fmu, self.path
+        fmu, path = self._open(), self.path
         if not self._fresh:
             _call(path, "fmi2Reset", fmu.reset)
         self._fresh = False
@@ -242,15 +292,19 @@ class CoSimFmu:
         _call(path, "fmi2ExitInitializationMode", fmu.exitInitializationMode)
 
     def set_inputs(self, u):
+        fmu = self._open()
+        u = checked_inputs(self.name, u, len(self._u_refs))
         if self._u_refs:
-            _call(self.path, "fmi2SetReal", self._fmu.setReal, self._u_refs, [float(v) for v in u])
+            _call(self.path, "fmi2SetReal", fmu.setReal, self._u_refs, [float(v) for v in u])
 
     def outputs(self):
-        return np.array(_call(self.path, "fmi2GetReal", self._fmu.getReal, self._y_refs))
+        return _get_real(self.path, self._open(), self._outputs)
 
     def do_step(self, t, h):
+        fmu = self._open()
+        checked_step(self.name, h)
         try:
-            self._fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+            fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
         except Exception as exc:
             raise FmuError(
                 f"{self.path}: fmi2DoStep at t = {t:g} s (step {h:g} s) failed: {exc}"

@@ -17,6 +17,7 @@ import control as ct
 import numpy as np
 
 from ..systems.evaluation import Evaluator
+from ..systems.simulate import MAX_STEPS, SimulationError
 from ..systems.stepping import advance
 
 __all__ = ["BlockComponent", "group", "split", "cosimulate"]
@@ -50,14 +51,29 @@ class BlockComponent:
         self.t, self.x, self.u = t0, self.x0.copy(), np.zeros(self.sys.ninputs)
 
     def set_inputs(self, u):
-        self.u = np.asarray(u, dtype=float)
+        self.u = checked_inputs(self.name, u, self.sys.ninputs)
 
     def outputs(self):
         return self.evaluator.outputs(self.t, self.x, self.u)
 
     def do_step(self, t, h):
+        checked_step(self.name, h)
         self.x = advance(self.evaluator, t, self.x, self.u, h, self.step)
         self.t = t + h
+
+
+def checked_inputs(name, u, n):
+    """``u`` as a float vector of ``n`` entries, or a `ValueError` naming the component."""
+    u = np.asarray(u, dtype=float).reshape(-1)
+    if u.shape != (n,):
+        raise ValueError(f"{name} takes {n} inputs, got {u.size}")
+    return u
+
+
+def checked_step(name, h):
+    """A `ValueError` naming the component unless the step ``h`` is finite and > 0."""
+    if not (np.isfinite(h) and h > 0):
+        raise ValueError(f"the communication step of {name} must be finite and > 0, got {h}")
 
 
 def group(blocks, name="group"):
@@ -144,9 +160,18 @@ def cosimulate(components, T, h, t_out=None, progress=None):
     -------
     control.TimeResponseData
         Every component's outputs at the sampled communication points.
+
+    Raises
+    ------
+    SimulationError
+        If a component fails: the time, the component (``signal``) and the
+        response up to the last communication point are on the exception.
     """
-    if not h > 0 or not T > 0:
-        raise ValueError(f"T and h must be > 0, got T = {T}, h = {h}")
+    for what, value in (("T", T), ("h", h)):
+        if not (np.isfinite(value) and value > 0):
+            raise ValueError(f"{what} must be a finite time > 0 in s, got {value}")
+    if T / h > MAX_STEPS:
+        raise ValueError(f"T / h = {T / h:.3g} communication steps; the limit is {MAX_STEPS:.3g}")
     t_out = h if t_out is None else t_out
     every = int(round(t_out / h))
     if every < 1 or abs(every * h - t_out) > 1e-9 * t_out:
@@ -158,26 +183,39 @@ def cosimulate(components, T, h, t_out=None, progress=None):
     n_steps = int(round(T / h))
     times, rows = [], []
     report = max(1, n_steps // 100)
-    for k in range(n_steps + 1):
-        t = k * h
-        _exchange(components, wiring, values)
-        if k % every == 0 or k == n_steps:
-            times.append(t)
-            rows.append(np.concatenate(values))
-        if k == n_steps:
-            break
-        for comp in components:
-            comp.do_step(t, h)
-        if progress is not None and k % report == 0:
-            progress(t, T)
     labels = [lbl for c in components for lbl in c.output_labels]
-    return ct.TimeResponseData(
-        np.array(times),
-        np.array(rows).T,
-        output_labels=labels,
-        issiso=False,
-        sysname="cosimulation",
-    )
+
+    def response(message=None):
+        return ct.TimeResponseData(
+            np.array(times),
+            np.array(rows).T.reshape(len(labels), len(times)),
+            output_labels=labels,
+            issiso=False,
+            sysname="cosimulation",
+            success=message is None,
+            message=message,
+        )
+
+    t, current = 0.0, "the master"
+    try:
+        for k in range(n_steps + 1):
+            t = k * h
+            current = "the output exchange"
+            _exchange(components, wiring, values)
+            if k % every == 0 or k == n_steps:
+                times.append(t)
+                rows.append(np.concatenate(values))
+            if k == n_steps:
+                break
+            for comp in components:
+                current = comp.name
+                comp.do_step(t, h)
+            if progress is not None and k % report == 0:
+                progress(t, T)
+    except Exception as exc:
+        msg = f"co-simulation stopped at t = {t:g} s in {current}: {type(exc).__name__}: {exc}"
+        raise SimulationError(msg, t, current, response(msg)) from exc
+    return response()
 
 
 def _exchange(components, wiring, values):
@@ -194,7 +232,10 @@ def _exchange(components, wiring, values):
                 continue
             comp.set_inputs(u)
             read_with[c] = u
-            y = comp.outputs()
+            try:
+                y = comp.outputs()
+            except Exception as exc:
+                raise RuntimeError(f"{comp.name} failed to give its outputs: {exc}") from exc
             if not np.array_equal(y, values[c]):
                 values[c] = y
                 changed = True

@@ -93,7 +93,9 @@ class _Linear:
         self.n = matrix.shape[0]
         nonzero = matrix != 0
         self.gather = None
-        if np.all(nonzero.sum(axis=1) == 1) and np.all(matrix[nonzero] == 1.0):
+        if self.n == 0:
+            self.gather = np.zeros(0, dtype=int)
+        elif np.all(nonzero.sum(axis=1) == 1) and np.all(matrix[nonzero] == 1.0):
             self.gather = np.argmax(nonzero, axis=1)
         self.rows = [(np.flatnonzero(row), matrix[i, row]) for i, row in enumerate(nonzero)]
 

@@ -13,7 +13,7 @@ import control as ct
 import numpy as np
 
 from ..blocks.declaration import owned
-from ..blocks.parameters import check_params
+from ..blocks.parameters import as_numbers, check_params
 
 __all__ = ["check_run_params"]
 
@@ -73,10 +73,7 @@ continuous_sat, delta, eps, lambda0, lambda1, lambda2, varpi2, z_init
 
 
 def _check_value(name, value, like):
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number or an array of numbers, got {value!r}") from None
+    arr = as_numbers(name, value)
     shape = np.shape(like)
     if arr.shape not in ((), shape):
         raise ValueError(f"{name} must be a scalar or have shape {shape}, got shape {arr.shape}")
