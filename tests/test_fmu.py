@@ -337,6 +337,8 @@ def test_a_variable_the_binary_does_not_know_is_named(oscillator_me_fmu, tmp_pat
     sys = fmu_block(ghost)
     with pytest.raises(FmuError, match=r"fmi2GetReal failed for 'ghost' \(valueReference 99\)"):
         sys.output(0.0, sys.x0, [0.0])
+    with pytest.raises(FmuError, match=r"fmi2SetReal failed for 'ghost' \(valueReference 99\)"):
+        fmu_block(ghost, start_values={"k": 2.0, "ghost": 1.0})
 
 
 def test_a_component_failing_mid_run_stops_the_master_with_what_it_computed():

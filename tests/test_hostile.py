@@ -126,7 +126,11 @@ FACTORIES = {
     "pd": (blocks.pd_block, ("C1", "C2")),
     "pid_smc": (blocks.pid_smc_block, ("C1", "C2", "sigma", "eps")),
     "plant": (blocks.plant_block, ("delta",)),
-}
+    "observer": (lambda arm, **kw: blocks.observer_block(arm.m, **kw),
+                 ("lambda0", "lambda1", "lambda2", "L", "z_init")),
+    "current": (lambda arm, **kw: blocks.current_block(**kw), ("velocity", "acceleration")),
+    "reference": (lambda arm, **kw: reference_block(arm, horizon=1.0, **kw), ("q_start",)),
+}  # fmt: skip
 
 
 @settings(

@@ -9,6 +9,7 @@ import numpy as np
 
 from ..manipulator import CURRENT_ACCELERATION, CURRENT_VELOCITY
 from .declaration import own
+from .parameters import as_numbers
 from .signals import labels
 
 __all__ = [
@@ -123,9 +124,11 @@ def current_block(velocity=CURRENT_VELOCITY, acceleration=CURRENT_ACCELERATION, 
     def as_fn(value, what):
         if callable(value):
             return value
-        arr = np.asarray(value, dtype=float).reshape(-1)
+        arr = as_numbers(what, value).reshape(-1)
         if arr.shape != (3,):
             raise ValueError(f"{what} must be a 3-vector or a callable, got shape {arr.shape}")
+        if not np.all(np.isfinite(arr)):
+            raise ValueError(f"{what} must be finite, got {arr}")
         return lambda t: arr
 
     vel, acc = as_fn(velocity, "velocity"), as_fn(acceleration, "acceleration")

@@ -17,6 +17,7 @@ import numpy as np
 from ..manipulator import THETA0_PAPER
 from ..manipulator.inverse_kinematics import IKError, joint_reference_kernel
 from .declaration import declare_horizon, own
+from .parameters import as_numbers
 from .signals import labels
 
 __all__ = ["PathPoint", "circle_path", "reference_block"]
@@ -189,9 +190,13 @@ def reference_block(
     path = circle_path() if path is None else path
     m = arm.m
     p = arm.params
-    q = np.asarray(THETA0_PAPER if q_start is None else q_start, dtype=float)
+    q = as_numbers("q_start", THETA0_PAPER if q_start is None else q_start)
     if q.shape != (m,):
         raise ValueError(f"q_start must have {m} entries, got shape {q.shape}")
+    if not np.all(np.isfinite(q)):
+        raise ValueError(f"q_start must be finite, got {q}")
+    # the same pose without large-angle round-off; angles in [-pi, pi] stay bit for bit
+    q = np.where(np.abs(q) > np.pi, np.mod(q + np.pi, 2 * np.pi) - np.pi, q)
     for what, value in (("horizon", horizon), ("grid", grid), ("tol", tol)):
         if not (np.isfinite(value) and value > 0):
             raise ValueError(f"{what} must be a finite number > 0, got {value!r}")
@@ -210,6 +215,11 @@ def reference_block(
         if k % 40 == 0:  # every 10 s of the default grid, and at t = 0
             _check_derivatives(path, t)
         q, rates[k], _, err = _kernel(p, q, point, weights, tol)
+        if not err < tol and k == 0:
+            raise ValueError(
+                f"the path's start p_d(0) = {point.position} is not reached from q_start "
+                f"(IK error {err:.2e} > tol = {tol:g}): give a q_start near it"
+            )
         if not err < tol:
             raise IKError(f"reference: path not reachable at t = {t:.3f} s (error {err:.2e})")
         seeds[k] = q

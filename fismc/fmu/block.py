@@ -102,19 +102,29 @@ def _instantiate(path, fmu, unzipdir):
 
 def _get_real(path, fmu, variables):
     """``fmi2GetReal`` of ``variables``; a failure names the variable that caused it."""
+    return np.array(_by_variable(path, "fmi2GetReal", variables, fmu.getReal))
+
+
+def _set_real(path, fmu, variables, values):
+    """``fmi2SetReal``; a failure names the variable that caused it."""
+    _by_variable(path, "fmi2SetReal", variables, fmu.setReal, [float(v) for v in values])
+
+
+def _by_variable(path, what, variables, call, values=None):
+    """``call(refs[, values])`` at once; if it fails, again one variable at a time to
+    name the first one the FMU refuses."""
     refs = [v.valueReference for v in variables]
     try:
-        return np.array(fmu.getReal(refs))
+        return call(refs) if values is None else call(refs, values)
     except Exception as exc:
-        for v in variables:
+        for k, v in enumerate(variables):
             try:
-                fmu.getReal([v.valueReference])
+                call([refs[k]]) if values is None else call([refs[k]], [values[k]])
             except Exception:
                 raise FmuError(
-                    f"{path}: fmi2GetReal failed for {v.name!r} (valueReference "
-                    f"{v.valueReference}): {exc}"
+                    f"{path}: {what} failed for {v.name!r} (valueReference {refs[k]}): {exc}"
                 ) from exc
-        raise FmuError(f"{path}: fmi2GetReal failed: {exc}") from exc
+        raise FmuError(f"{path}: {what} failed: {exc}") from exc
 
 
 def _call(path, what, fn, *args):
@@ -128,7 +138,7 @@ def _apply_start_values(fmu, md, path, start_values):
     if not start_values:
         return
     variables = _named(md, path, list(start_values))
-    fmu.setReal([v.valueReference for v in variables], [float(x) for x in start_values.values()])
+    _set_real(path, fmu, variables, start_values.values())
 
 
 def fmu_block(path, kind="auto", name=None, start_values=None):
@@ -197,14 +207,13 @@ def _model_exchange_block(path, md, name, start_values):
     x0 = np.zeros(nx)
     if nx:
         _call(path, "fmi2GetContinuousStates", fmu.getContinuousStates, _ptr(x0), nx)
-    u_refs = [v.valueReference for v in inputs]
 
     def load(t, x, u):
         fmu.setTime(t)
         if nx:
             fmu.setContinuousStates(_ptr(np.ascontiguousarray(x, dtype=float)), nx)
-        if u_refs:
-            fmu.setReal(u_refs, [float(v) for v in u])
+        if inputs:
+            _set_real(path, fmu, inputs, u)
 
     def dynamics(t, x, u, params):
         load(t, x, u)
@@ -268,7 +277,7 @@ class CoSimFmu:
         inputs, outputs = _real_variables(md, "input"), _real_variables(md, "output")
         self.input_labels = [v.name for v in inputs]
         self.output_labels = [v.name for v in outputs]
-        self._u_refs = [v.valueReference for v in inputs]
+        self._inputs = inputs
         self._outputs = outputs
         self._fmu, self._unzipdir = _load(self.path, md, "cs", self.name)
         _instantiate(self.path, self._fmu, self._unzipdir)
@@ -293,9 +302,9 @@ class CoSimFmu:
 
     def set_inputs(self, u):
         fmu = self._open()
-        u = checked_inputs(self.name, u, len(self._u_refs))
-        if self._u_refs:
-            _call(self.path, "fmi2SetReal", fmu.setReal, self._u_refs, [float(v) for v in u])
+        u = checked_inputs(self.name, u, len(self._inputs))
+        if self._inputs:
+            _set_real(self.path, fmu, self._inputs, u)
 
     def outputs(self):
         return _get_real(self.path, self._open(), self._outputs)
