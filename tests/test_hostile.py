@@ -134,7 +134,10 @@ FACTORIES = {
 
 
 @settings(
-    max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+    max_examples=60,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.function_scoped_fixture],
 )
 @given(factory=st.sampled_from(sorted(FACTORIES)), data=st.data())
 def test_block_factories_take_a_valid_value_or_name_the_bad_one(paper, factory, data):
@@ -149,7 +152,7 @@ def test_block_factories_take_a_valid_value_or_name_the_bad_one(paper, factory, 
     assert isinstance(block, ct.NonlinearIOSystem)
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=40, deadline=None, derandomize=True)
 @given(name=st.sampled_from(["Kp", "C1", "delta", "L", "lambda0", "z_init", "kp"]), value=values)
 def test_simulate_takes_a_valid_parameter_or_names_the_bad_one(name, value):
     c = case_for_properties()
