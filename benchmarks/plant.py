@@ -1,9 +1,11 @@
 """Time per evaluation of ``M, H`` of eq. (1) for the paper's arm, next to Pinocchio.
 
 Prints our time (rigid body + buoyancy + strip-theory hydrodynamics with 8 Gauss
-points per segment) and Pinocchio's ``crba`` + ``nonLinearEffects`` on the same
-rigid body, both through their Python entry points, in this process, and the
-ratio (target: <= 10). Run: ``python benchmarks/plant.py``.
+points per segment) from the public Python API, the compiled call alone, and
+Pinocchio's ``crba`` + ``nonLinearEffects`` on the same rigid body, each at the
+same 2000 distinct random states (a repeated state would time a cache, not the
+work), in this process, and the ratios (issue 8 targets: <= 2x Pinocchio, the
+compiled call <= 1.5 us). Run: ``python benchmarks/plant.py``.
 """
 
 import sys
@@ -20,14 +22,21 @@ from pinocchio_oracle import build  # noqa: E402
 from fismc.manipulator import (  # noqa: E402
     CURRENT_ACCELERATION,
     CURRENT_VELOCITY,
-    THETA0_PAPER,
     Manipulator,
     paper_arm,
 )
 
+STATES = 2000
 
-def best_of(fn, number=20000, repeat=7):
-    return min(timeit.repeat(fn, number=number, repeat=repeat)) / number
+
+def best_of(fn, states, repeat=7):
+    """Best time per state over ``repeat`` passes through all ``states``."""
+
+    def one_pass():
+        for q, dq in states:
+            fn(q, dq)
+
+    return min(timeit.repeat(one_pass, number=1, repeat=repeat)) / len(states)
 
 
 def main():
@@ -35,19 +44,26 @@ def main():
     arm = Manipulator(params)
     model = build(params)
     data = model.createData()
-    q = THETA0_PAPER + 0.1
-    dq = np.full(6, 0.2)
+    rng = np.random.default_rng(8)
+    states = [(rng.uniform(-np.pi, np.pi, 6), rng.uniform(-1.0, 1.0, 6)) for _ in range(STATES)]
     u_f, a_f = CURRENT_VELOCITY, CURRENT_ACCELERATION
-    arm.mass_and_bias(q, dq, u_f, a_f)  # compile / load the cache
+    compiled = arm._native["mass_bias"]
+    arm.mass_and_bias(*states[0], u_f, a_f)  # build or load the compiled model
 
-    ours = best_of(lambda: arm.mass_and_bias(q, dq, u_f, a_f))
-    pino = best_of(lambda: (pin.crba(model, data, q), pin.nonLinearEffects(model, data, q, dq)))
+    ours = best_of(lambda q, dq: arm.mass_and_bias(q, dq, u_f, a_f), states)
+    call = best_of(lambda q, dq: compiled(q, dq, u_f, a_f), states)
+    pino = best_of(
+        lambda q, dq: (pin.crba(model, data, q), pin.nonLinearEffects(model, data, q, dq)), states
+    )
+    where = "compiled C" if compiled.compiled else "CasADi virtual machine (no compiler)"
+    print(f"{STATES} distinct random states; the model runs in {where}")
     print(
         f"fismc M, H (rigid + buoyancy + hydro, {arm.bodies.pt_w.size} strip points): "
-        f"{ours * 1e6:7.2f} us"
+        f"{ours * 1e6:7.2f} us  (Manipulator.mass_and_bias)"
     )
+    print(f"  of which the compiled function through ctypes:        {call * 1e6:7.2f} us")
     print(f"pinocchio crba + nonLinearEffects (rigid only):        {pino * 1e6:7.2f} us")
-    print(f"ratio fismc / pinocchio: {ours / pino:.2f}  (target <= 10)")
+    print(f"ratio fismc / pinocchio: {ours / pino:.2f}  (target <= 2)")
 
 
 if __name__ == "__main__":

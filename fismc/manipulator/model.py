@@ -1,12 +1,20 @@
-"""The manipulator model: eq. (1) terms, forward dynamics and kinematics of one arm."""
+"""The manipulator model: eq. (1) terms, forward dynamics and kinematics of one arm.
 
+The terms of eq. (1) come from the CasADi model (`fismc.model.dynamics`),
+compiled once per arm structure (`fismc.native`) and called on flat buffers.
+"""
+
+import functools
 from dataclasses import dataclass
 
 import numpy as np
 
+from ..model.dynamics import build_dynamics
+from ..model.layout import arm_layout
+from ..native.binding import NativeFunction
+from ..native.build import library
 from . import inverse_kinematics, kinematics
 from .bodies import link_bodies
-from .dynamics import dynamics_kernel, mass_kernel
 from .linalg import spd_solve
 from .parameters import ArmParameters
 
@@ -58,6 +66,13 @@ def _finite(value, name):
     return arr
 
 
+@functools.cache
+def _compiled(layout):
+    """The CasADi functions of eq. (1) for a structure, and their library (or None)."""
+    functions = build_dynamics(layout)
+    return functions, library(f"fismc_dynamics_{layout.key}", list(functions.values()))
+
+
 def _frozen(array):
     array.flags.writeable = False
     return array
@@ -86,25 +101,11 @@ class Manipulator:
             raise TypeError(f"params must be ArmParameters, got {type(params).__name__}")
         self.params = params
         self.bodies = link_bodies(params)
-        b = self.bodies
-        fluid = np.array([params.rho_w, params.C_D, params.C_M, params.radius, params.g])
-        self._args = (
-            params.alpha,
-            params.a,
-            params.d,
-            b.mass,
-            b.com,
-            b.inertia,
-            b.spatial_rb,
-            b.spatial_am,
-            b.buoyancy,
-            b.cob,
-            b.pt_link,
-            b.pt_r,
-            b.pt_axis,
-            b.pt_w,
-            fluid,
-        )
+        layout, vector = arm_layout(self)
+        functions, lib = _compiled(layout)
+        self._native = {
+            name: NativeFunction(fn, lib, {"arm": vector}) for name, fn in functions.items()
+        }
         self._memo_MH = (None, None)
         self._memo_M = (None, None)
 
@@ -137,8 +138,8 @@ class Manipulator:
         """``(M, H)`` of eq. (1) without input checks, for hot loops."""
         key = b"".join((q.tobytes(), dq.tobytes(), u_f.tobytes(), a_f.tobytes()))
         if self._memo_MH[0] != key:
-            M_rb, M_am, cdq, G, B, tau_h = dynamics_kernel(*self._args, q, dq, u_f, a_f)
-            M, H = _frozen(M_rb + M_am), _frozen(cdq + G + B + tau_h)
+            M, H = self._native["mass_bias"](q, dq, u_f, a_f)
+            M, H = _frozen(M), _frozen(H.reshape(-1))
             self._memo_MH = (key, (M, H))
             self._memo_M = (q.tobytes(), M)
         return self._memo_MH[1]
@@ -147,9 +148,7 @@ class Manipulator:
         """``M`` of eq. (1) without input checks, for hot loops."""
         key = q.tobytes()
         if self._memo_M[0] != key:
-            R, o = kinematics.frames_kernel(self.params.alpha, self.params.a, self.params.d, q)
-            M_rb, M_am = mass_kernel(R, o, self.bodies.spatial_rb, self.bodies.spatial_am)
-            self._memo_M = (key, _frozen(M_rb + M_am))
+            self._memo_M = (key, _frozen(self._native["mass"](q)[0]))
         return self._memo_M[1]
 
     # -- dynamics -------------------------------------------------------------------
@@ -168,7 +167,8 @@ class Manipulator:
         dq = self._joints(dtheta, "dtheta")
         u_f = self._flow(u_f, CURRENT_VELOCITY, "u_f")
         a_f = self._flow(a_f, CURRENT_ACCELERATION, "a_f")
-        return DynamicsTerms(*dynamics_kernel(*self._args, q, dq, u_f, a_f))
+        M_rb, M_am, *vectors = self._native["terms"](q, dq, u_f, a_f)
+        return DynamicsTerms(M_rb, M_am, *(v.reshape(-1) for v in vectors))
 
     def mass_matrix(self, theta):
         """``M(theta)``: rigid-body plus added-mass inertia, symmetric positive definite."""
@@ -188,9 +188,8 @@ class Manipulator:
         q = self._joints(theta, "theta")
         dq = self._joints(dtheta, "dtheta")
         R, o = kinematics.frames(self.params, q)
-        kinetic = (
-            0.5 * dq @ mass_kernel(R, o, self.bodies.spatial_rb, self.bodies.spatial_am)[0] @ dq
-        )
+        M_rb = self._native["terms"](q, dq, np.zeros(3), np.zeros(3))[0]
+        kinetic = 0.5 * dq @ M_rb @ dq
         heights = [(o[i] + R[i] @ self.bodies.com[i])[2] for i in range(self.m)]
         return kinetic + self.params.g * float(self.bodies.mass @ np.array(heights))
 

@@ -1,0 +1,184 @@
+"""Eq. (1) as CasADi expressions: rigid body, gravity, buoyancy and strip-theory fluid.
+
+``M(theta) ddtheta + C(theta, dtheta) dtheta + G(theta) + B(theta) + tau_h = tau``
+(eq. 1 without ``tau_d``), every term on the left-hand side (the torques the
+joints must supply), with SPEC §3's model: modified D-H kinematics of Table 1;
+``M`` the rigid-body plus added-mass inertia; ``tau_h`` the drag, the
+Froude-Krylov plus added-mass force of the current's acceleration and the
+velocity-product part of the added-mass reaction, ``tau_h = -sum_s J_v(s)^T f(s) w_s``.
+
+The arm's numbers (D-H table, link bodies, strip points, fluid) are one
+parameter vector (`fismc.model.layout`), so a compiled function serves every
+arm of the same structure: the number of joints and which link each strip
+point belongs to.
+"""
+
+import casadi as cs
+
+from .layout import ArmLayout
+
+__all__ = ["build_dynamics", "frames"]
+
+
+def frames(alpha, a, d, q):
+    """World rotations ``R[i]`` and origins ``o[i]`` of frames 1..m (modified D-H, Table 1).
+
+    ``T_{i-1,i} = RotX(alpha_{i-1}) TransX(a_{i-1}) RotZ(theta_i) TransZ(d_i)``.
+    """
+    R, o = cs.SX.eye(3), cs.SX.zeros(3, 1)
+    Rs, os = [], []
+    for i in range(q.shape[0]):
+        ca, sa, ct, st = cs.cos(alpha[i]), cs.sin(alpha[i]), cs.cos(q[i]), cs.sin(q[i])
+        local = cs.vertcat(
+            cs.horzcat(ct, -st, 0),
+            cs.horzcat(ca * st, ca * ct, -sa),
+            cs.horzcat(sa * st, sa * ct, ca),
+        )
+        o = o + R @ cs.vertcat(a[i], -sa * d[i], ca * d[i])
+        R = R @ local
+        Rs.append(R)
+        os.append(o)
+    return Rs, os
+
+
+def _normal(e, u):
+    """``(I - e e^T) u``: the part of ``u`` normal to the tube axis ``e``."""
+    return u - cs.dot(e, u) * e
+
+
+def _mass(Rs, os, spatial):
+    """``sum_i J_i^T S_i J_i``, ``J_i`` the link-origin Jacobian in frame ``i``."""
+    m = len(Rs)
+    M = cs.SX.zeros(m, m)
+    for i in range(m):
+        cols = []
+        for j in range(m):
+            if j > i:
+                cols.append(cs.SX.zeros(6, 1))
+                continue
+            z = Rs[j][:, 2]
+            lin = Rs[i].T @ cs.cross(z, os[i] - os[j])
+            cols.append(cs.vertcat(lin, Rs[i].T @ z))
+        J = cs.horzcat(*cols)
+        M = M + J.T @ spatial[i] @ J
+    return M
+
+
+def _project(forces, moments, Rs, os):
+    """Joint torques of per-link wrenches (force, moment about the base origin)."""
+    m = len(Rs)
+    tau = [None] * m
+    f_sum, n_sum = cs.SX.zeros(3, 1), cs.SX.zeros(3, 1)
+    for j in range(m - 1, -1, -1):
+        f_sum, n_sum = f_sum + forces[j], n_sum + moments[j]
+        tau[j] = cs.dot(Rs[j][:, 2], n_sum - cs.cross(os[j], f_sum))
+    return cs.vertcat(*tau)
+
+
+def _terms(layout, arm, q, dq, u_f, a_f):
+    """``M_rb, M_am, C dq, G, B, tau_h`` at ``(q, dq)`` in the current ``(u_f, a_f)``."""
+    p = layout.unpack(arm)
+    m = layout.m
+    rho_w, c_d, c_m, r_out, g = (p["fluid"][k] for k in range(5))
+    area = cs.pi * r_out**2
+    Rs, os = frames(p["alpha"], p["a"], p["d"], q)
+    M_rb, M_am = _mass(Rs, os, p["spatial_rb"]), _mass(Rs, os, p["spatial_am"])
+
+    # forward recursion: velocities, and accelerations with ddq = 0
+    w, v, al, ac, prev = (cs.SX.zeros(3, 1) for _ in range(5))
+    omega, vel, acc_ang, acc = [], [], [], []
+    for i in range(m):
+        step = os[i] - prev
+        v = v + cs.cross(w, step)
+        ac = ac + cs.cross(al, step) + cs.cross(w, cs.cross(w, step))
+        spin = dq[i] * Rs[i][:, 2]
+        al = al + cs.cross(w, spin)
+        w = w + spin
+        prev = os[i]
+        omega.append(w)
+        vel.append(v)
+        acc_ang.append(al)
+        acc.append(ac)
+
+    # wrenches the joints must supply, per link: Coriolis, gravity, buoyancy, fluid
+    wrenches = {name: ([], []) for name in ("coriolis", "gravity", "buoyancy")}
+    for i in range(m):
+        R, wi, ali = Rs[i], omega[i], acc_ang[i]
+        c = R @ p["com"][i]
+        f_in = p["mass"][i] * (acc[i] + cs.cross(ali, c) + cs.cross(wi, cs.cross(wi, c)))
+        inertia = R @ p["inertia"][i] @ R.T
+        n_in = inertia @ ali + cs.cross(wi, inertia @ wi)
+        f_grav = cs.vertcat(0, 0, p["mass"][i] * g)
+        f_buoy = cs.vertcat(0, 0, -p["buoyancy"][i])
+        for name, f, n in (
+            ("coriolis", f_in, n_in + cs.cross(os[i] + c, f_in)),
+            ("gravity", f_grav, cs.cross(os[i] + c, f_grav)),
+            ("buoyancy", f_buoy, cs.cross(os[i] + R @ p["cob"][i], f_buoy)),
+        ):
+            wrenches[name][0].append(f)
+            wrenches[name][1].append(n)
+
+    f_fluid = [cs.SX.zeros(3, 1) for _ in range(m)]
+    n_fluid = [cs.SX.zeros(3, 1) for _ in range(m)]
+    for k, i in enumerate(layout.pt_link):
+        wi = omega[i]
+        r = Rs[i] @ p["pt_r"][k]
+        e = Rs[i] @ p["pt_axis"][k]
+        v_p = vel[i] + cs.cross(wi, r)
+        a_p = acc[i] + cs.cross(acc_ang[i], r) + cs.cross(wi, cs.cross(wi, r))
+        u_n = _normal(e, u_f - v_p)
+        s2 = cs.dot(u_n, u_n)
+        speed = cs.if_else(s2 > 0, cs.sqrt(s2), 0)  # finite Jacobians at zero relative flow
+        f_ext = p["pt_w"][k] * (
+            0.5 * rho_w * c_d * 2 * r_out * speed * u_n
+            + rho_w * area * (1 + c_m) * _normal(e, a_f)
+            - rho_w * c_m * area * _normal(e, a_p)
+        )
+        f_fluid[i] = f_fluid[i] - f_ext
+        n_fluid[i] = n_fluid[i] - cs.cross(os[i] + r, f_ext)
+
+    C_dq, G, B = (_project(*wrenches[name], Rs, os) for name in ("coriolis", "gravity", "buoyancy"))
+    tau_h = _project(f_fluid, n_fluid, Rs, os)
+    return M_rb, M_am, C_dq, G, B, tau_h
+
+
+def build_dynamics(layout):
+    """The CasADi functions of eq. (1) for arms of ``layout``'s structure.
+
+    Parameters
+    ----------
+    layout : ArmLayout
+
+    Returns
+    -------
+    dict of casadi.Function
+        ``"terms"``: ``(q, dq, u_f, a_f, arm) -> (M_rb, M_am, C_dq, G, B, tau_h)``;
+        ``"mass_bias"``: ``-> (M, H)`` with ``M = M_rb + M_am`` and
+        ``H = C_dq + G + B + tau_h``; ``"mass"``: ``(q, arm) -> M``.
+    """
+    if not isinstance(layout, ArmLayout):
+        raise TypeError(f"layout must be an ArmLayout, got {type(layout).__name__}")
+    m = layout.m
+    q, dq = cs.SX.sym("q", m), cs.SX.sym("dq", m)
+    u_f, a_f = cs.SX.sym("u_f", 3), cs.SX.sym("a_f", 3)
+    arm = cs.SX.sym("arm", layout.size)
+    M_rb, M_am, C_dq, G, B, tau_h = _terms(layout, arm, q, dq, u_f, a_f)
+    args, names = [q, dq, u_f, a_f, arm], ["q", "dq", "u_f", "a_f", "arm"]
+    dense = cs.densify
+    return {
+        "terms": cs.Function(
+            "fismc_terms",
+            args,
+            [dense(M_rb), dense(M_am), dense(C_dq), dense(G), dense(B), dense(tau_h)],
+            names,
+            ["M_rb", "M_am", "C_dq", "G", "B", "tau_h"],
+        ),
+        "mass_bias": cs.Function(
+            "fismc_mass_bias",
+            args,
+            [dense(M_rb + M_am), dense(C_dq + G + B + tau_h)],
+            names,
+            ["M", "H"],
+        ),
+        "mass": cs.Function("fismc_mass", [q, arm], [dense(M_rb + M_am)], ["q", "arm"], ["M"]),
+    }

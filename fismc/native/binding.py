@@ -1,0 +1,114 @@
+"""Call a compiled CasADi function from Python through ctypes, on flat float64 buffers.
+
+CasADi's own Python call costs 40-50 µs of overhead (DESIGN.md); a generated C
+function takes ``const double** arg, double** res, long long* iw, double* w``.
+`NativeFunction` allocates every buffer once and keeps the pointer arrays, so
+a call copies the inputs in, calls the C function and returns the outputs.
+Where no library could be built, the same object calls the CasADi function.
+"""
+
+import ctypes
+
+import casadi as cs
+import numpy as np
+
+from .build import library
+
+__all__ = ["NativeFunction", "native_functions"]
+
+_DOUBLE_P = ctypes.POINTER(ctypes.c_double)
+
+
+class NativeFunction:
+    """A CasADi function, called in compiled code where a library exists.
+
+    Parameters
+    ----------
+    fn : casadi.Function
+        With dense outputs.
+    lib : ctypes.CDLL or None
+        The library that holds ``fn`` compiled; None: CasADi's virtual machine.
+    fixed : dict, optional
+        Input name -> value set once (e.g. the arm's parameter vector); calls
+        then take the other inputs, in order.
+
+    Calling it returns the outputs as 2-D float arrays of their CasADi shapes
+    (a vector is a column), new each call.
+    """
+
+    def __init__(self, fn, lib=None, fixed=None):
+        self.fn = fn
+        self.name = fn.name()
+        self.in_shapes = [(fn.size1_in(i), fn.size2_in(i)) for i in range(fn.n_in())]
+        self.out_shapes = [(fn.size1_out(i), fn.size2_out(i)) for i in range(fn.n_out())]
+        for i in range(fn.n_out()):
+            if fn.nnz_out(i) != fn.numel_out(i):
+                raise ValueError(f"{self.name}: output {i} must be dense")
+        fixed = dict(fixed or {})
+        names = fn.name_in()
+        self._fixed = {names.index(k): np.ravel(np.asarray(v, dtype=float), order="F")
+                       for k, v in fixed.items()}  # fmt: skip
+        self._free = [i for i in range(fn.n_in()) if i not in self._fixed]
+        self._c = None if lib is None else self._bind(lib)
+
+    def _bind(self, lib):
+        c = getattr(lib, self.name)
+        c.restype = ctypes.c_int
+        c.argtypes = [ctypes.c_void_p] * 4 + [ctypes.c_int]
+        work = getattr(lib, f"{self.name}_work")
+        sizes = [ctypes.c_longlong() for _ in range(4)]
+        work(*(ctypes.byref(s) for s in sizes))
+        n_arg, n_res, n_iw, n_w = (s.value for s in sizes)
+        self._inputs = [np.zeros(r * k) for r, k in self.in_shapes]
+        for i, value in self._fixed.items():
+            self._inputs[i][:] = value
+        self._outputs = [np.zeros(int(np.prod(shape))) for shape in self.out_shapes]
+        self._iw = np.zeros(max(n_iw, 1), dtype=np.int64)
+        self._w = np.zeros(max(n_w, 1))
+        self._arg = (_DOUBLE_P * max(n_arg, 1))(
+            *(a.ctypes.data_as(_DOUBLE_P) for a in self._inputs)
+        )
+        self._res = (_DOUBLE_P * max(n_res, 1))(
+            *(o.ctypes.data_as(_DOUBLE_P) for o in self._outputs)
+        )
+        self._pointers = (
+            ctypes.cast(self._arg, ctypes.c_void_p),
+            ctypes.cast(self._res, ctypes.c_void_p),
+            self._iw.ctypes.data_as(ctypes.c_void_p),
+            self._w.ctypes.data_as(ctypes.c_void_p),
+        )
+        return c
+
+    @property
+    def compiled(self):
+        """Whether calls run in the compiled library (else in CasADi's virtual machine)."""
+        return self._c is not None
+
+    def __call__(self, *args):
+        if self._c is None:
+            full = list(self._fixed.get(i) for i in range(self.fn.n_in()))
+            for i, value in zip(self._free, args, strict=True):
+                full[i] = value
+            out = self.fn(*full)
+            out = out if isinstance(out, tuple) else (out,)
+            return tuple(np.array(cs.DM(o)).reshape(shape, order="F")
+                         for o, shape in zip(out, self.out_shapes, strict=True))  # fmt: skip
+        for i, value in zip(self._free, args, strict=True):
+            self._inputs[i][:] = value  # vectors, as the model's inputs are
+        if self._c(*self._pointers, 0) != 0:
+            raise RuntimeError(f"{self.name} failed")
+        return tuple(o.reshape(shape, order="F").copy()
+                     for o, shape in zip(self._outputs, self.out_shapes, strict=True))  # fmt: skip
+
+
+def native_functions(name, functions, fixed=None):
+    """``{key: NativeFunction}`` of a dict of CasADi functions, compiled as one library.
+
+    ``fixed`` (input name -> value) is set once in every function that has that input.
+    """
+    lib = library(name, list(functions.values()))
+    fixed = dict(fixed or {})
+    return {
+        k: NativeFunction(fn, lib, {n: v for n, v in fixed.items() if n in fn.name_in()})
+        for k, fn in functions.items()
+    }

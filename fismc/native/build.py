@@ -1,0 +1,150 @@
+"""Generated C, compiled once per structure and cached on disk (DESIGN.md §2).
+
+`library(name, functions)` generates C for CasADi functions, compiles it into
+a shared library and keeps it in the cache folder (``$FISMC_CACHE``, else
+``$XDG_CACHE_HOME/fismc``, else ``~/.cache/fismc``) under a name that hashes
+the generated code, the fismc and CasADi versions. The library is written to
+a temporary file and renamed into place, so two processes building at once
+never leave a half-written file; a library that does not load or does not
+carry the expected key (corrupt or foreign) is rebuilt, not trusted. Without
+a C compiler the CasADi virtual machine runs the same functions, with one
+warning; a compiler that fails raises `BuildError` naming the command and the
+end of its error output.
+"""
+
+import ctypes
+import hashlib
+import itertools
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import warnings
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+
+import casadi as cs
+
+__all__ = ["BuildError", "library", "cache_folder", "compiler"]
+
+
+class BuildError(RuntimeError):
+    """The C compiler failed on generated code; the message names the command."""
+
+
+def cache_folder():
+    """Where compiled libraries are kept."""
+    if os.environ.get("FISMC_CACHE"):
+        return Path(os.environ["FISMC_CACHE"])
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "fismc"
+
+
+def compiler():
+    """The C compiler to use (``$CC``, else cc or gcc on the PATH), or None."""
+    for name in (os.environ.get("CC"), "cc", "gcc"):
+        if name and shutil.which(name):
+            return shutil.which(name)
+    return None
+
+
+def _versions():
+    try:
+        ours = version("fismc")
+    except PackageNotFoundError:
+        ours = "unknown"
+    return f"fismc {ours}, casadi {cs.__version__}"
+
+
+def _source(name, functions, key):
+    """The generated C of ``functions``, with a ``<name>_key`` function that returns ``key``."""
+    gen = cs.CodeGenerator(f"{name}.c", {"with_header": False, "casadi_int": "long long int"})
+    for fn in functions:
+        gen.add(fn)
+    with tempfile.TemporaryDirectory() as tmp:
+        gen.generate(tmp + os.sep)
+        code = Path(tmp, f"{name}.c").read_text()
+    return code + f'\nconst char* {name}_key(void) {{ return "{key}"; }}\n'
+
+
+def _compile(code, target):
+    """Compile ``code`` into ``target`` through a temporary file renamed into place."""
+    cc = compiler()
+    target.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=target.parent, prefix=".build-") as tmp:
+        source = Path(tmp, target.stem + ".c")
+        source.write_text(code)
+        out = Path(tmp, target.name)
+        command = [cc, "-O2", "-shared", "-fPIC", "-o", str(out), str(source), "-lm"]
+        done = subprocess.run(command, capture_output=True, text=True)
+        if done.returncode != 0:
+            tail = "\n".join(done.stderr.strip().splitlines()[-12:])
+            raise BuildError(f"{' '.join(command)} failed ({done.returncode}):\n{tail}")
+        os.replace(out, target)
+
+
+def _load(path, name, key):
+    """The loaded library at ``path`` if it carries ``key``, else None.
+
+    It is opened through a hard link of a name of its own, removed once open:
+    ``dlopen`` hands back a library it has already opened by the same name, so
+    a library rebuilt in place after a bad one would otherwise never be seen.
+    """
+    link = path.with_name(f".{path.stem}.{os.getpid()}.{next(_COUNTER)}.so")
+    try:
+        os.link(path, link)
+    except OSError:
+        shutil.copyfile(path, link)
+    try:
+        lib = ctypes.CDLL(str(link))
+        get = getattr(lib, f"{name}_key")
+    except (OSError, AttributeError):
+        return None
+    finally:
+        link.unlink(missing_ok=True)
+    get.restype = ctypes.c_char_p
+    return lib if get() == key.encode() else None
+
+
+_WARNED = []
+_COUNTER = itertools.count()
+
+
+def library(name, functions):
+    """A loaded shared library of ``functions`` (CasADi), built once and cached.
+
+    Parameters
+    ----------
+    name : str
+        The library's base name, e.g. ``"fismc_dynamics_m6_..."``.
+    functions : list of casadi.Function
+
+    Returns
+    -------
+    ctypes.CDLL or None
+        None where no C compiler exists: call the CasADi functions instead
+        (a warning says so, once).
+    """
+    key = hashlib.sha256((_versions() + "\n".join(f.serialize() for f in functions)).encode())
+    key = key.hexdigest()[:20]
+    path = cache_folder() / f"{name}-{key}.so"
+    lib = _load(path, name, key) if path.exists() else None
+    if lib is not None:
+        return lib
+    if compiler() is None:
+        if not _WARNED:
+            warnings.warn(
+                "no C compiler found (cc, gcc or $CC): the model runs in CasADi's virtual "
+                "machine, with the same results, more slowly",
+                RuntimeWarning,
+                stacklevel=3,
+            )
+            _WARNED.append(True)
+        return None
+    print(f"fismc: compiling the model for this arm structure ({name})", file=sys.stderr)
+    _compile(_source(name, functions, key), path)
+    lib = _load(path, name, key)
+    if lib is None:
+        raise BuildError(f"{path} was built but does not load or carries another key")
+    return lib
