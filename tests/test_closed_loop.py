@@ -60,13 +60,17 @@ def _position_error(r):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("number", "jumps"), [(1, (50.0, 150.0)), (5, ())])
-def test_position_error_stays_under_a_centimetre(number, jumps, case_response):
+@pytest.mark.parametrize(
+    ("number", "jumps", "bound"),
+    # measured 0.30 mm (case 1) and 0.040 mm (case 5)
+    [(1, (50.0, 150.0), 0.9e-3), (5, (), 0.12e-3)],
+)
+def test_position_error_stays_small_after_the_start(number, jumps, bound, case_response):
     r = case_response(number)
     keep = r.time >= 20.0
     for jump in jumps:
         keep &= ~((r.time >= jump) & (r.time < jump + 10.0))
-    assert _position_error(r)[keep].max() < 0.01
+    assert _position_error(r)[keep].max() < bound
 
 
 @pytest.mark.slow
@@ -74,4 +78,4 @@ def test_observer_of_case_1_follows_the_disturbance(case_response):
     r = case_response(1)
     keep = ((r.time >= 60) & (r.time < 150)) | (r.time >= 160)
     err = np.abs(signal(r, "d_hat") - signal(r, "d_tau"))[:, keep]
-    assert err.max() < 0.01
+    assert err.max() < 7e-4  # measured 2.3e-4

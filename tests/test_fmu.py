@@ -128,9 +128,11 @@ def test_case_5_through_the_master_with_the_plant_as_fmu(plant_fmu):
         n=600,
     )
     for key in ("E_x", "E_y", "E_z", "E_t", "E_d"):
-        assert getattr(via_fmu, key) == pytest.approx(getattr(via_block, key), rel=0.01)
+        # measured 8.4e-9 relative: the same RK4 inside the FMU and in the block
+        assert getattr(via_fmu, key) == pytest.approx(getattr(via_block, key), rel=3e-8)
     reference = table3_metrics(simulate(c), n=600)
-    assert via_block.E_t == pytest.approx(reference.E_t, rel=0.5)  # the ZOH delay costs accuracy
+    # the 0.05 s hold between controller and plant costs accuracy: measured +29 % in E_t
+    assert 1.15 < via_block.E_t / reference.E_t < 1.45
 
 
 def test_model_exchange_fmu_becomes_a_continuous_block(oscillator_me_fmu):

@@ -76,3 +76,98 @@ def test_total_inertia_with_added_mass_stays_positive_definite(paper, rng):
         np.testing.assert_allclose(t.M_am, t.M_am.T, atol=1e-9)
         assert np.linalg.eigvalsh(t.M_am).min() > -1e-9
         assert np.linalg.eigvalsh(t.M).min() > 0
+
+
+def _dh_points(params, bodies, q):
+    """Strip-point positions (n, 3) and axes (n, 3) from the D-H table, written here.
+
+    ``T_{i-1,i} = RotX(alpha_{i-1}) TransX(a_{i-1}) RotZ(theta_i) TransZ(d_i)`` (SPEC §3).
+    """
+
+    def rot_x(t):
+        c, s = np.cos(t), np.sin(t)
+        return np.array([[1, 0, 0, 0], [0, c, -s, 0], [0, s, c, 0], [0, 0, 0, 1.0]])
+
+    def rot_z(t):
+        c, s = np.cos(t), np.sin(t)
+        return np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]])
+
+    def trans(x, z):
+        T = np.eye(4)
+        T[0, 3], T[2, 3] = x, z
+        return T
+
+    T, frames = np.eye(4), []
+    for i in range(len(q)):
+        T = T @ rot_x(params.alpha[i]) @ trans(params.a[i], 0) @ rot_z(q[i]) @ trans(0, params.d[i])
+        frames.append(T)
+    pos = np.array([frames[i][:3, :3] @ r + frames[i][:3, 3]
+                    for i, r in zip(bodies.pt_link, bodies.pt_r, strict=True)])  # fmt: skip
+    axes = np.array([frames[i][:3, :3] @ e for i, e in zip(bodies.pt_link, bodies.pt_axis,
+                                                           strict=True)])  # fmt: skip
+    return pos, axes
+
+
+def _fluid_torque(arm, q, dq, ddq, u_f, a_f):
+    """Joint torques the fluid exerts, by strip theory on finite differences of the kinematics.
+
+    Each strip point's velocity and acceleration along ``q(t) = q + dq t + ddq t²/2``
+    and its Jacobian come from central differences of `_dh_points`; the forces of
+    SPEC §3 are summed with ``J^T`` here, independently of the model's recursion.
+    """
+    p, b = arm.params, arm.bodies
+    rho, area, diam = p.rho_w, np.pi * p.radius**2, 2 * p.radius
+
+    def path(t):
+        return _dh_points(p, b, q + dq * t + 0.5 * ddq * t**2)[0]
+
+    h = 1e-4
+    here, axes = _dh_points(p, b, q)
+    vel = (path(h) - path(-h)) / (2 * h)
+    acc = (path(h) - 2 * here + path(-h)) / h**2
+    jac = np.empty((len(b.pt_w), 3, len(q)))
+    for j in range(len(q)):
+        step = np.zeros(len(q))
+        step[j] = 1e-6
+        jac[:, :, j] = (_dh_points(p, b, q + step)[0] - _dh_points(p, b, q - step)[0]) / 2e-6
+    torque = np.zeros(len(q))
+    for k, w in enumerate(b.pt_w):
+        P = np.eye(3) - np.outer(axes[k], axes[k])
+        u_n = P @ (u_f - vel[k])
+        force = (
+            0.5 * rho * p.C_D * diam * np.linalg.norm(u_n) * u_n
+            + rho * area * (1 + p.C_M) * P @ a_f
+            - rho * p.C_M * area * P @ acc[k]
+        )
+        torque += w * jac[k].T @ force
+    return torque
+
+
+THREE_LINKS = dict(alpha=[0.0, np.pi / 2, 0.3], a=[0.0, 0.4, 1.1], d=[0.3, 0.2, -0.1],
+                   tool_axis=[0.0, 0.0, 1.0], tool_length=0.5)  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("fluid", "current"),
+    [
+        ({}, True),  # every term at once
+        ({"C_D": 0.0}, False),  # the added-mass reaction alone, velocity part included
+        ({"C_M": 0.0}, True),  # drag and Froude-Krylov alone
+    ],
+    ids=["all", "added-mass", "drag"],
+)
+def test_three_link_hydrodynamics_against_strip_theory_by_hand(fluid, current):
+    arm = Manipulator(ArmParameters(**THREE_LINKS, **fluid))
+    rng = np.random.default_rng(31)
+    q, dq, ddq = rng.uniform(-2, 2, 3), rng.uniform(-1, 1, 3), rng.uniform(-1, 1, 3)
+    u_f = np.array([0.3, -0.2, 0.1]) if current else STILL
+    a_f = np.array([0.02, 0.05, -0.03]) if current else STILL
+    terms = arm.terms(q, dq, u_f, a_f)
+    # eq. (1) keeps the fluid on the left: tau_h + M_am ddq is minus what the fluid exerts
+    ours = terms.tau_h + terms.M_am @ ddq
+    expected = -_fluid_torque(arm, q, dq, ddq, u_f, a_f)
+    scale = np.abs(expected).max()
+    assert scale > 1.0  # a live check: N m, not round-off
+    # finite differences of h = 1e-4 s: measured <= 4.4e-8 of the largest torque (5.6-32 N m);
+    # a flipped sign of the added-mass velocity part alone moves a torque by 0.34 N m
+    np.testing.assert_allclose(ours, expected, rtol=0, atol=1e-7 * scale)

@@ -1,0 +1,37 @@
+"""Table 3 pinned: a regression guard on the whole loop (``tests/data/golden_table3.json``).
+
+The numbers are fismc's own runs at the default solver (rk4, dt = 0.05 s), not the
+paper's; they move only with a change of the model or the solver, and an update
+must give its reason in the commit. Measured spread between runs and processes:
+bit-identical (tests/test_hostile.py); across the numba -> CasADi change of M, H:
+<= 5.5e-9 relative.
+"""
+
+import json
+from pathlib import Path
+
+import pytest
+
+from fismc.analysis import table3_metrics
+from fismc.systems import case, simulate
+
+GOLDEN = json.loads((Path(__file__).parent / "data" / "golden_table3.json").read_text())
+
+
+def assert_row(row, expected):
+    for key, value in expected.items():
+        if value is None:
+            assert getattr(row, key) is None, key
+        else:
+            assert getattr(row, key) == pytest.approx(value, rel=1e-6), key
+
+
+@pytest.mark.parametrize("number", [1, 2, 3, 4, 5])
+def test_a_20_s_run_of_every_case_is_pinned(number):
+    assert_row(table3_metrics(simulate(case(number, T=20.0))), GOLDEN["20"][str(number)])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("number", [1, 2, 3, 4, 5])
+def test_table_3_of_every_case_is_pinned(number, case_response):
+    assert_row(table3_metrics(case_response(number)), GOLDEN["300"][str(number)])
