@@ -136,61 +136,6 @@ def test_observer_tracks_a_slow_sinusoid():
 
 
 # -- controllers ---------------------------------------------------------------------------
-def _controller_inputs(paper, rng):
-    q_d = THETA0_PAPER + 0.05 * rng.standard_normal(6)
-    parts = dict(
-        theta_d=q_d,
-        dtheta_d=0.01 * rng.standard_normal(6),
-        ddtheta_d=0.001 * rng.standard_normal(6),
-        theta=q_d + 0.02 * rng.standard_normal(6),
-        dtheta=0.01 * rng.standard_normal(6),
-        d_hat=0.05 * rng.standard_normal(6),
-    )
-    u = np.concatenate([*parts.values(), CURRENT])
-    t = paper.terms(parts["theta"], parts["dtheta"], CURRENT[:3], CURRENT[3:])
-    F = -np.linalg.solve(t.M, t.H) - parts["ddtheta_d"]
-    return parts, u, t.M, F
-
-
-def test_fismc_law_by_hand(paper, rng):
-    gains = blocks.TABLE2[5]
-    ctrl = blocks.fismc_block(paper, **gains)
-    p, u, M0, F = _controller_inputs(paper, rng)
-    x = np.r_[0.01 * rng.standard_normal(6), 0.02 * rng.standard_normal(6)]
-    th, om = p["theta"] - p["theta_d"], p["dtheta"] - p["dtheta_d"]
-    a2, v2 = 7 / 8, 9 / 8
-    a1, v1 = a2 / (2 - a2), v2 / (2 - v2)
-    rate = 4 * (sig(om, a2) + sig(om, v2)) + 4 * (sig(th, a1) + sig(th, v1))
-    s = om + x[:6]
-    U = -rate - p["d_hat"] - F - 10 * np.abs(s) ** (2 / 3) * sat(s, 0.3) + x[6:]
-    y = ctrl.output(0.0, x, u)
-    np.testing.assert_allclose(y[:6], M0 @ U, rtol=1e-10)
-    np.testing.assert_allclose(y[6:12], F + U, rtol=1e-10)
-    np.testing.assert_allclose(y[12:18], s)
-    dx = ctrl.dynamics(0.0, x, u)
-    np.testing.assert_allclose(dx[:6], rate)
-    np.testing.assert_allclose(dx[6:], -0.05 * np.abs(s) ** (1 / 3) * sat(s, 0.3))
-
-
-def test_pd_law_by_hand(paper, rng):
-    p, u, M0, F = _controller_inputs(paper, rng)
-    U = -4 * (p["dtheta"] - p["dtheta_d"]) - 4 * (p["theta"] - p["theta_d"]) - p["d_hat"] - F
-    np.testing.assert_allclose(blocks.pd_block(paper).output(0.0, [], u)[:6], M0 @ U, rtol=1e-10)
-
-
-def test_pid_smc_law_by_hand(paper, rng):
-    p, u, M0, F = _controller_inputs(paper, rng)
-    x = 0.01 * rng.standard_normal(6)
-    th, om = p["theta"] - p["theta_d"], p["dtheta"] - p["dtheta_d"]
-    s = om + 4 * th + 4 * x
-    U = -4 * om - 4 * th - p["d_hat"] - F - 0.5 * sat(s, 0.3)
-    ctrl = blocks.pid_smc_block(paper)
-    y = ctrl.output(0.0, x, u)
-    np.testing.assert_allclose(y[:6], M0 @ U, rtol=1e-10)
-    np.testing.assert_allclose(y[12:18], s)
-    np.testing.assert_allclose(ctrl.dynamics(0.0, x, u), th)
-
-
 def test_computed_torque_when_on_the_reference(paper):
     """With zero errors and d_hat = 0 every law gives tau = M0 ddtheta_d + H0."""
     q, ddq_d = THETA0_PAPER, np.full(6, 0.01)

@@ -117,12 +117,20 @@ def _stack(rows, n, count):
 
 
 def _response(sys, times, outputs, states, inputs, params, message=None):
+    """`TimeResponseData` of rows sampled at ``times`` (one row per time)."""
     n = len(times)
+    stacked = (_stack(rows, size, n) for rows, size in
+               ((outputs, sys.noutputs), (states, sys.nstates), (inputs, sys.ninputs)))  # fmt: skip
+    return _labelled(sys, np.asarray(times), *stacked, params, message)
+
+
+def _labelled(sys, time, outputs, states, inputs, params, message=None):
+    """`TimeResponseData` with the system's labels, always 2-D."""
     return ct.TimeResponseData(
-        np.asarray(times),
-        _stack(outputs, sys.noutputs, n),
-        _stack(states, sys.nstates, n),
-        _stack(inputs, sys.ninputs, n),
+        time,
+        outputs,
+        states,
+        inputs,
         issiso=False,
         output_labels=sys.output_labels,
         state_labels=sys.state_labels,
@@ -369,18 +377,7 @@ def _simulate_ivp(sys, ev, grid, x0, params, u_of, options):
             "atol": options.ivp_atol,
         },
     )
-    return ct.TimeResponseData(
-        resp.time,
-        resp.outputs,
-        resp.states,
-        resp.inputs,
-        issiso=False,
-        output_labels=sys.output_labels,
-        state_labels=sys.state_labels,
-        input_labels=sys.input_labels,
-        sysname=sys.name,
-        params=params,
-    )
+    return _labelled(sys, resp.time, resp.outputs, resp.states, resp.inputs, params)
 
 
 def _simulate_sampled_ivp(sys, ev, grid, x0, params, u_of, options):
