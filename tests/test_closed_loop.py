@@ -1,10 +1,12 @@
 """The closed loop of Fig. 2 for the paper's cases (SPEC §5), at the default solver."""
 
+import control as ct
 import numpy as np
 import pytest
 
+from fismc import blocks
 from fismc.analysis import signal
-from fismc.systems import Evaluator, case, simulate
+from fismc.systems import Evaluator, case, closed_loop, initial_state, rename, simulate
 
 CASES = [1, 2, 3, 4, 5]
 
@@ -79,3 +81,82 @@ def test_observer_of_case_1_follows_the_disturbance(case_response):
     keep = ((r.time >= 60) & (r.time < 150)) | (r.time >= 160)
     err = np.abs(signal(r, "d_hat") - signal(r, "d_tau"))[:, keep]
     assert err.max() < 7e-4  # measured 2.3e-4
+
+
+def paper_blocks(arm, **changes):
+    parts = dict(
+        reference=blocks.reference_block(arm, horizon=2.0),
+        plant=blocks.plant_block(arm),
+        controller=blocks.fismc_block(arm),
+        end_effector=blocks.end_effector_block(arm),
+        disturbance=blocks.disturbance_block("A"),
+        current=blocks.current_block(),
+        observer=blocks.observer_block(6),
+    )
+    parts.update(changes)
+    return parts
+
+
+def test_an_actuator_saturation_between_controller_and_plant(paper):
+    limit = 500.0  # N m: below the torques the start asks for
+    saturation = ct.nlsys(None, lambda t, x, u, p: np.clip(u, -limit, limit), name="saturation",
+                          inputs=[f"tau_cmd[{i}]" for i in range(6)],
+                          outputs=[f"tau[{i}]" for i in range(6)])  # fmt: skip
+    controller = rename(blocks.fismc_block(paper), outputs={"tau": "tau_cmd"})
+    loop = closed_loop(**paper_blocks(paper, controller=controller), extra=[saturation])
+    r = simulate(loop, 1.0, x0=initial_state(loop))
+    tau, cmd = signal(r, "tau"), signal(r, "tau_cmd")
+    assert np.abs(tau).max() == pytest.approx(limit) and np.abs(cmd).max() > 2 * limit
+    np.testing.assert_array_equal(tau, np.clip(cmd, -limit, limit))
+
+
+def test_sensor_noise_on_theta_reaches_the_controller_not_the_end_effector(paper):
+    def noisy(t, x, u, p):
+        return u + 1e-3 * np.sin(40.0 * t + np.arange(6))
+
+    sensor = ct.nlsys(None, noisy, name="sensor", inputs=[f"theta_true[{i}]" for i in range(6)],
+                      outputs=[f"theta[{i}]" for i in range(6)])  # fmt: skip
+    parts = paper_blocks(
+        paper,
+        plant=rename(blocks.plant_block(paper), outputs={"theta": "theta_true"}),
+        end_effector=rename(blocks.end_effector_block(paper), inputs={"theta": "theta_true"}),
+    )
+    loop = closed_loop(**parts, extra=[sensor])
+    r = simulate(loop, 0.5, x0=initial_state(loop))
+    measured, true = signal(r, "theta"), signal(r, "theta_true")
+    noise = 1e-3 * np.sin(40.0 * r.time + np.arange(6)[:, None])
+    np.testing.assert_allclose(measured - true, noise, atol=1e-15)
+    p_true = np.array([paper.fk(q)[:3, 3] for q in true.T]).T
+    np.testing.assert_allclose(signal(r, "p"), p_true, atol=1e-12)
+
+
+def test_missing_and_doubly_driven_signals_are_listed(paper):
+    renamed = rename(blocks.fismc_block(paper), outputs={"tau": "tau_cmd"})
+    with pytest.raises(ValueError, match=r"no block drives: plant reads tau\[0\], tau\[1\]"):
+        closed_loop(**paper_blocks(paper, controller=renamed))
+    echo = ct.nlsys(None, lambda t, x, u, p: u, name="echo", inputs=["p_d[0]"], outputs=["p[0]"])
+    with pytest.raises(
+        ValueError, match=r"driven by more than one block: p\[0\] by end_effector, echo"
+    ):
+        closed_loop(**paper_blocks(paper), extra=[echo])
+    with pytest.raises(ValueError, match="echo has no input 'nosuch'"):
+        rename(echo, inputs={"nosuch": "x"})
+
+
+def test_initial_state_finds_the_reference_in_the_loop(paper):
+    loop = closed_loop(**paper_blocks(paper))
+    x0 = initial_state(loop)
+    reference = [s for s in loop.syslist if s.name == "reference"][0]
+    np.testing.assert_array_equal(x0, initial_state(loop, reference))
+    # states: observer (18), controller (12), then the plant's theta and dtheta
+    np.testing.assert_array_equal(x0[30:36], reference.output(0.0, [], [])[:6])
+    assert not x0[36:].any() and not x0[:30].any()
+
+
+def test_simulate_takes_python_control_names():
+    c = case(5, T=1.0)
+    ours = simulate(c.system, 1.0, x0=c.x0)
+    theirs = simulate(c.system, timepts=np.linspace(0, 1, 11), initial_state=c.x0)
+    np.testing.assert_array_equal(ours.outputs, theirs.outputs)
+    with pytest.raises(TypeError, match="give T or timepts, not both"):
+        simulate(c.system, 1.0, timepts=[0, 1])

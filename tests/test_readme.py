@@ -6,20 +6,16 @@ from pathlib import Path
 README = Path(__file__).resolve().parents[1] / "README.md"
 
 
-def test_readme_example_runs(capsys):
-    code = re.search(r"```python\n(.*?)```", README.read_text(), re.S).group(1)
-    assert "simulate(loop, 300.0" in code
-    exec(
-        compile(
-            code.replace("reference_block(arm)", "reference_block(arm, horizon=5.0)").replace(
-                "300.0", "5.0"
-            ),
-            "README.md",
-            "exec",
-        ),
-        {},
-    )
+def test_readme_examples_run(capsys):
+    """The loop from blocks, then the one with an extra block, in one namespace."""
+    first, second = re.findall(r"```python\n(.*?)```", README.read_text(), re.S)[:2]
+    namespace = {}
+    for code in (first, second):
+        assert "simulate(loop, 300.0" in code
+        short = code.replace("reference_block(arm)", "reference_block(arm, horizon=5.0)")
+        exec(compile(short.replace("300.0", "5.0"), "README.md", "exec"), namespace)
     assert "Table3Row(E_x=" in capsys.readouterr().out
+    assert "tau_cmd[0]" in namespace["response"].output_labels
 
 
 def test_readme_starts_with_the_setup_and_the_main_job():

@@ -1,7 +1,7 @@
 """Wiring and simulation: the closed loop of Fig. 2, the paper's cases, solvers."""
 
 from .cases import CASES, Case, case, case_title, controller_gains, initial_state
-from .closed_loop import OUTPUT_SIGNALS, closed_loop, no_observer_block
+from .closed_loop import PAPER_BLOCKS, closed_loop, no_observer_block, rename
 from .discretize import discretize
 from .evaluation import PRIVATE_API, Evaluator
 from .sampled import SampledDataSystem, interconnect
@@ -10,7 +10,8 @@ from .simulate import METHODS, SimulationError, SolverOptions, simulate
 __all__ = [
     "closed_loop",
     "no_observer_block",
-    "OUTPUT_SIGNALS",
+    "PAPER_BLOCKS",
+    "rename",
     "case",
     "Case",
     "CASES",

@@ -113,7 +113,7 @@ def case(number, arm=None, T=300.0):
         observer=observer,
         name=f"case{number}",
     )
-    return Case(number, system, initial_state(system, reference), float(T), case_title(number))
+    return Case(number, system, initial_state(system), float(T), case_title(number))
 
 
 def case_title(number):
@@ -125,16 +125,29 @@ def case_title(number):
     )
 
 
-def initial_state(system, reference):
+def initial_state(system, reference=None):
     """SPEC §4: ``theta(0) = theta_d(0)``, ``dtheta(0) = 0``; other states from the blocks.
 
     Parameters
     ----------
     system : control.InterconnectedSystem
-        A loop of `closed_loop`, with blocks named ``"plant"`` and ``"observer"``.
-    reference : control.NonlinearIOSystem
-        Its reference block.
+        A loop of `closed_loop`, with blocks named ``"plant"``, ``"observer"``
+        and ``"reference"``.
+    reference : control.NonlinearIOSystem, optional
+        Its reference block; by default the block named ``"reference"`` inside it.
+
+    Examples
+    --------
+    >>> c = case(1, T=1.0)
+    >>> bool((initial_state(c.system) == c.x0).all())
+    True
     """
+    if reference is None:
+        found = [sub for sub in system.syslist if sub.name == "reference"]
+        if not found:
+            names = [sub.name for sub in system.syslist]
+            raise ValueError(f"the system has no block named 'reference'; it has {names}")
+        reference = found[0]
     theta_d0 = reference.output(0.0, [], [])
     parts = []
     for sub in system.syslist:

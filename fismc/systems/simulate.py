@@ -212,7 +212,19 @@ def _check_work(sys, t0, t_end, t_out, options):
         )
 
 
-def simulate(sys, T=None, x0=None, params=None, inputs=None, options=None, progress=None, **solver):
+def simulate(
+    sys,
+    T=None,
+    x0=None,
+    params=None,
+    inputs=None,
+    options=None,
+    progress=None,
+    *,
+    timepts=None,
+    initial_state=None,
+    **solver,
+):
     """Simulate a system (or a `Case`) and return its `TimeResponseData`.
 
     Parameters
@@ -237,6 +249,10 @@ def simulate(sys, T=None, x0=None, params=None, inputs=None, options=None, progr
     options : SolverOptions, optional
     progress : callable, optional
         Called as ``progress(t, T)`` about every 1 % of the run.
+    timepts, initial_state : optional
+        python-control's names (``ct.input_output_response(sys, timepts,
+        inputs, initial_state, params=...)``) for ``T`` and ``x0``, with the
+        same meaning; give one name or the other.
     **solver
         `SolverOptions` fields, e.g. ``method="euler", dt=0.001``.
 
@@ -266,6 +282,11 @@ def simulate(sys, T=None, x0=None, params=None, inputs=None, options=None, progr
     >>> float(resp.outputs[0, -1]) == 0.5**10
     True
     """
+    for ours, theirs, value in (("T", "timepts", timepts), ("x0", "initial_state", initial_state)):
+        if value is not None:
+            if {"T": T, "x0": x0}[ours] is not None:
+                raise TypeError(f"give {ours} or {theirs}, not both")
+            T, x0 = (value, x0) if ours == "T" else (T, value)
     if hasattr(sys, "system"):  # a Case
         T = sys.T if T is None else T
         x0 = sys.x0 if x0 is None else x0
