@@ -136,6 +136,23 @@ def _simulate(args):
     return 0
 
 
+def _animate(args):
+    from .analysis.animation import WRITERS, animate, check_writer, save_animation
+    from .analysis.folder import check_output_file, write_file
+    from .manipulator import Manipulator, paper_arm
+    from .systems import case, simulate
+
+    out = check_output_file(args.out, tuple(WRITERS), args.force)
+    check_writer(out)
+    arm = Manipulator(paper_arm())
+    c = case(args.case, arm=arm, T=args.horizon)
+    print(f"{c.title}: {args.horizon:g} s, {args.frames} frames", file=sys.stderr)
+    anim = animate(simulate(c), arm, frames=args.frames, title=c.title)
+    write_file(out, lambda path: save_animation(anim, path))
+    print(f"wrote {out}")
+    return 0
+
+
 def _param(text):
     name, sep, value = text.partition("=")
     if not sep or not name:
@@ -210,6 +227,26 @@ def build_parser():
     sim.add_argument("--force", action="store_true", help="replace FILE if it exists")
     _add_solver_arguments(sim)
     sim.set_defaults(run=_simulate)
+
+    ani = sub.add_parser(
+        "animate",
+        help="animate one case in 3-D (GIF, MP4 or HTML)",
+        description="Run one of the paper's cases and animate the arm: links as tubes, the "
+        "target path, the end-effector trace, the time and the current's direction.",
+    )
+    ani.add_argument("--case", type=int, choices=range(1, 6), required=True)
+    ani.add_argument(
+        "--horizon", type=_positive, default=60.0, help="simulated time in s (default 60)"
+    )
+    ani.add_argument(
+        "--out",
+        required=True,
+        metavar="FILE",
+        help="FILE.gif, FILE.mp4 (needs ffmpeg) or FILE.html",
+    )
+    ani.add_argument("--frames", type=_jobs, default=120, help="number of frames (default 120)")
+    ani.add_argument("--force", action="store_true", help="replace FILE if it exists")
+    ani.set_defaults(run=_animate)
 
     from .fmu.blocks import EXPORTABLE
 

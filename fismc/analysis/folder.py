@@ -170,6 +170,9 @@ def write_file(path, write):
     os.close(handle)
     try:
         write(Path(name))
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(name, 0o666 & ~umask)  # as open() would make it, not mkstemp's 0600
         os.replace(name, path)
     except BaseException:
         Path(name).unlink(missing_ok=True)

@@ -1,0 +1,151 @@
+"""A 3-D animation of the arm following its target: for classrooms and for checking a run.
+
+`animate` draws the links as tubes (the segments the model owns, SPEC §3, placed
+by the forward kinematics of each frame's ``theta``), the target path, the
+end-effector trace, the time and the current's direction; `save_animation`
+writes it with matplotlib's standard writer for the file's format: Pillow for
+``.gif``, FFmpeg for ``.mp4`` (it needs the ``ffmpeg`` program), HTML with the
+frames embedded for ``.html``.
+"""
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib import animation  # noqa: E402
+
+from ..manipulator.bodies import link_segments  # noqa: E402
+from .metrics import signal  # noqa: E402
+
+__all__ = ["animate", "arm_segments", "save_animation", "check_writer", "WRITERS"]
+
+#: file suffix -> matplotlib writer name
+WRITERS = {".gif": "pillow", ".mp4": "ffmpeg", ".html": "html"}
+
+
+def arm_segments(arm, theta):
+    """World end points of the arm's tubes at ``theta``: the base column, then every link's.
+
+    Returns
+    -------
+    ndarray, shape (n, 2, 3)
+        ``[k, 0]`` is where tube ``k`` starts, ``[k, 1]`` where it ends, m.
+    """
+    R, o = arm.frames(theta)
+    tubes = [(np.zeros(3), o[0])]  # the fixed base column, up to frame 1
+    for seg in link_segments(arm.params):
+        start = o[seg.link] + R[seg.link] @ seg.start
+        tubes.append((start, start + seg.length * (R[seg.link] @ seg.axis)))
+    return np.array(tubes)
+
+
+def animate(response, arm, frames=120, title=None):
+    """Animate a closed-loop response of ``arm``.
+
+    Parameters
+    ----------
+    response : control.TimeResponseData
+        With outputs ``theta``, ``p``, ``p_d`` and, for the arrow, ``u_f``.
+    arm : Manipulator
+    frames : int
+        Number of frames, spread evenly over the response (at most one per sample).
+    title : str, optional
+
+    Returns
+    -------
+    matplotlib.animation.FuncAnimation
+        Its ``fig`` is the figure, ``frame_indices`` the response samples drawn
+        and ``tubes`` the tube artists (for inspection).
+
+    Examples
+    --------
+    >>> from fismc.systems import case, simulate
+    >>> from fismc.manipulator import Manipulator, paper_arm
+    >>> anim = animate(simulate(case(5, T=2.0)), Manipulator(paper_arm()), frames=5)
+    >>> anim.frame_indices.tolist()
+    [0, 5, 10, 15, 20]
+    """
+    if not (isinstance(frames, int | np.integer) and frames >= 1):
+        raise ValueError(f"frames must be a whole number >= 1, got {frames!r}")
+    theta, p, p_d = (signal(response, name) for name in ("theta", "p", "p_d"))
+    time = response.time
+    indices = np.unique(np.linspace(0, time.size - 1, min(frames, time.size)).round().astype(int))
+    fig = plt.figure(figsize=(7.5, 6.5))
+    ax = fig.add_subplot(projection="3d")
+    ax.plot(*p_d, "k--", lw=1.0, label="target path $p_d$")
+    (trace,) = ax.plot([], [], [], color="tab:red", lw=1.5, label="end effector $p$")
+    first = arm_segments(arm, theta[:, 0])
+    tubes = [ax.plot(*seg.T, color="tab:blue" if k else "0.4", lw=7, solid_capstyle="round")[0]
+             for k, seg in enumerate(first)]  # fmt: skip
+    everything = np.concatenate([p_d.T, *(arm_segments(arm, theta[:, k]).reshape(-1, 3)
+                                          for k in indices)])  # fmt: skip
+    low, high = everything.min(axis=0), everything.max(axis=0)
+    centre, half = (low + high) / 2, (high - low).max() / 2 + 0.5
+    for setter, c in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), centre, strict=True):
+        setter(c - half, c + half)
+    ax.set_box_aspect((1, 1, 1))
+    ax.set_xlabel("X (m)")
+    ax.set_ylabel("Y (m)")
+    ax.set_zlabel("Z (m)")
+    try:
+        u_f = signal(response, "u_f")[:, 0]
+    except ValueError:
+        u_f = None
+    if u_f is not None and np.linalg.norm(u_f) > 0:
+        corner = centre + half * np.array([-0.9, 0.9, -0.9])
+        direction = 0.35 * half * u_f / np.linalg.norm(u_f)
+        ax.quiver(*corner, *direction, color="tab:cyan", lw=2.5)
+        ax.text2D(0.02, 0.02, f"arrow: current, {np.linalg.norm(u_f):g} m/s",
+                  transform=ax.transAxes, color="tab:cyan")  # fmt: skip
+    clock = ax.text2D(0.02, 0.95, "", transform=ax.transAxes)
+    ax.legend(loc="upper right")
+    ax.set_title(title or "underwater manipulator tracking its target")
+
+    def draw(k):
+        for tube, seg in zip(tubes, arm_segments(arm, theta[:, k]), strict=True):
+            tube.set_data_3d(*seg.T)
+        trace.set_data_3d(*p[:, : k + 1])
+        clock.set_text(f"t = {time[k]:6.1f} s")
+        return [*tubes, trace, clock]
+
+    anim = animation.FuncAnimation(fig, draw, frames=indices, interval=80, blit=False)
+    anim.fig, anim.frame_indices, anim.tubes = fig, indices, tubes
+    draw(indices[0])
+    return anim
+
+
+def check_writer(path):
+    """The matplotlib writer for ``path``'s format, or a `ValueError` that says why not."""
+    path = Path(path)
+    if path.suffix not in WRITERS:
+        raise ValueError(f"the animation must end in {', '.join(WRITERS)}, got {path}")
+    writer = WRITERS[path.suffix]
+    if writer != "html" and not animation.writers.is_available(writer):
+        raise ValueError(
+            f"{path.suffix} needs the {writer} program, which is not installed "
+            "(e.g. apt-get install ffmpeg); .gif and .html need nothing more"
+        )
+    return writer
+
+
+def save_animation(anim, path, fps=12):
+    """Write ``anim`` to ``path`` (.gif, .mp4 or .html) with matplotlib's writer for it.
+
+    `check_writer` tells before the work whether the path's format can be written.
+
+    Raises
+    ------
+    ValueError
+        For another suffix, or ``.mp4`` without the ``ffmpeg`` program.
+    """
+    path = Path(path)
+    writer = check_writer(path)
+    if writer == "html":
+        anim.save(str(path), writer=animation.HTMLWriter(fps=fps, embed_frames=True))
+    else:
+        anim.save(str(path), writer=writer, fps=fps)
+    plt.close(anim.fig)
+    return path
