@@ -229,3 +229,19 @@ def test_compiled_switching_kernels_match_the_numpy_definitions(rng):
     expected = 4 * (sig(om, 7 / 8) + sig(om, 9 / 8)) + 3 * (sig(th, 7 / 9) + sig(th, 9 / 7))
     got = surface_rate_kernel(th, om, np.full(6, 3.0), np.full(6, 4.0), a2, v2)
     np.testing.assert_allclose(got, expected, rtol=1e-14)
+
+
+def test_integrals_of_different_meaning_have_different_names_and_units(paper):
+    from fismc.blocks import SIGNALS
+
+    fismc = blocks.fismc_block(paper)
+    pid = blocks.pid_smc_block(paper)
+    assert "integral[0]" in fismc.state_labels and "theta_e_integral[0]" in pid.state_labels
+    assert SIGNALS["integral"].unit == "rad/s"  # the integral of eq. (4): rad/s
+    assert SIGNALS["theta_e_integral"].unit == "rad.s"  # int theta_e dt of eq. (18)
+    from fismc.blocks.parameters import DESCRIPTIONS
+
+    assert (
+        DESCRIPTIONS["Kp"][0] == "rad^(1/3)/s^(4/3)"
+        and DESCRIPTIONS["Kw"][0] == "rad^(2/3)/s^(8/3)"
+    )

@@ -113,7 +113,7 @@ def animate(response, arm, frames=120, title=None):
 
     anim = animation.FuncAnimation(fig, draw, frames=indices, interval=80, blit=False)
     anim.fig, anim.frame_indices, anim.tubes = fig, indices, tubes
-    draw(indices[0])
+    fig.canvas.draw()  # the first frame, drawn now: an animation that is only looked at is fine
     return anim
 
 

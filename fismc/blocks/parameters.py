@@ -37,8 +37,8 @@ RULES = {
 DESCRIPTIONS = {
     "C1": ("1/s2", "gain on the theta_e terms (eqs. 4, 10, 16-18)"),
     "C2": ("1/s", "gain on the omega_e terms (eqs. 4, 10, 16-18)"),
-    "Kp": ("1", "gain on [s^(2/3)] of eq. (10)"),
-    "Kw": ("1", "gain on [s^(1/3)] of eq. (10)"),
+    "Kp": ("rad^(1/3)/s^(4/3)", "gain on [s^(2/3)] of eq. (10) (U in rad/s2, s in rad/s)"),
+    "Kw": ("rad^(2/3)/s^(8/3)", "gain on [s^(1/3)] of eq. (10) (dw/dt in rad/s3)"),
     "eps": ("rad/s", "boundary layer of sat, eq. (15)"),
     "sigma": ("rad/s2", "switching gain of eq. (17)"),
     "alpha2": ("1", "exponent alpha2 of eq. (4), in (0, 1)"),

@@ -40,13 +40,14 @@ def pid_smc_block(arm, C1=4.0, C2=4.0, sigma=0.5, eps=0.3, continuous_sat=False,
     Returns
     -------
     control.NonlinearIOSystem
-        State ``integral[i] = int theta_e dt``; outputs ``tau[i], Fu[i], s[i], integral[i]``.
+        State ``theta_e_integral[i] = int theta_e dt`` (rad s); outputs ``tau[i], Fu[i],
+        s[i], theta_e_integral[i]``.
 
     Examples
     --------
     >>> from fismc.manipulator import Manipulator, paper_arm
     >>> pid_smc_block(Manipulator(paper_arm())).state_labels[0]
-    'integral[0]'
+    'theta_e_integral[0]'
     """
     m = arm.m
     params = gains(m, C1=C1, C2=C2, sigma=sigma, eps=eps)
@@ -70,5 +71,5 @@ def pid_smc_block(arm, C1=4.0, C2=4.0, sigma=0.5, eps=0.3, continuous_sat=False,
 
     reads = {"Fu": ERRORS_AND_ESTIMATE, "s": ("theta_d", "dtheta_d", "theta", "dtheta")}  # eq. 18
     return controller_system(
-        arm, name, dynamics, output, ("integral",), ("s", "integral"), params, reads
+        arm, name, dynamics, output, ("theta_e_integral",), ("s", "theta_e_integral"), params, reads
     )

@@ -41,7 +41,8 @@ _TABLE = [
     Signal("p", "m", "end-effector position", "3"),
     Signal("s", "rad/s", "sliding variable (eq. 4 or eq. 18)"),
     Signal("w", "rad/s", "auxiliary state w of eq. (10)"),
-    Signal("integral", "rad/s", "integral terms of the sliding surface (eq. 4 or eq. 18)"),
+    Signal("integral", "rad/s", "integral term of the fractional sliding surface (eq. 4)"),
+    Signal("theta_e_integral", "rad.s", "integral of the angle error, int theta_e dt (eq. 18)"),
 ]
 
 #: name -> Signal, in the order of Fig. 2.
