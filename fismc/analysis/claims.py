@@ -203,7 +203,8 @@ def estimation_error(response, mask):
 def steady_mask(number, time):
     """Our stricter steady state of case ``number``: from `SETTLED` s, outside `AFTER_JUMP`."""
     keep = time >= SETTLED
-    for jump in jump_times(CASES[number][3], time[-1]):
+    disturbance = CASES[number].disturbance if number in CASES else None
+    for jump in jump_times(disturbance, time[-1]) if isinstance(disturbance, str) else ():
         keep &= ~((time >= jump) & (time < jump + AFTER_JUMP))
     return keep
 

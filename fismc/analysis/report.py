@@ -34,7 +34,8 @@ def table3_rows(runs):
     """Rows ``case, ours..., paper...`` of Table 3 (eq. 19) for every run."""
     rows = []
     for n, run in runs.items():
-        ours, paper = run.table3.as_dict(), PAPER_TABLE3[n].as_dict()
+        ours = run.table3.as_dict()
+        paper = PAPER_TABLE3[n].as_dict() if n in PAPER_TABLE3 else dict.fromkeys(KEYS)
         rows.append(
             {"case": n, **{k: ours[k] for k in KEYS}, **{f"paper_{k}": paper[k] for k in KEYS}}
         )
@@ -94,7 +95,7 @@ def _assumptions(options):
         f"u_f = {tuple(CURRENT_VELOCITY)} m/s, a_f = {tuple(CURRENT_ACCELERATION)} m/s² "
         "(constant, as printed).",
         "Uncertainty of cases 3-5: (1 + delta)(M0 ddtheta + H0) = tau + M0 d_tau, delta = "
-        f"{', '.join(sorted({f'{CASES[n][2]:g}' for n in (3, 4, 5)}))}.",
+        f"{', '.join(sorted({f'{CASES[n].delta:g}' for n in (3, 4, 5)}))}.",
         "Reference: IK on the elbow branch through theta0 = "
         f"({', '.join(f'{v:.2f}' for v in np.rad2deg(THETA0_PAPER))}) deg; theta(0) = "
         "theta_d(0), dtheta(0) = 0 (the paper is silent on the velocity).",
@@ -229,12 +230,12 @@ def write_report(runs, out_dir, options, figures, wall_total=None):
     )
     rows = []
     for row in table3_rows(runs):
-        ratio = row["E_t"] / row["paper_E_t"]
+        ratio = None if row["paper_E_t"] is None else row["E_t"] / row["paper_E_t"]
         rows.append(
             [row["case"]]
             + [_fmt(row[k]) for k in KEYS]
             + [_fmt(row[f"paper_{k}"]) for k in KEYS]
-            + [f"{ratio:.2f}"]
+            + [_fmt(ratio, 2)]
         )
     doc.table(header, rows)
     doc.paragraph("Units: m; E_d in rad/s² (the paper prints 'N', SPEC §2).")

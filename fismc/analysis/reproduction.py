@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..systems import CASES, SolverOptions, case, case_title, controller_gains, simulate
+from ..systems import CASES, CaseSpec, SolverOptions, case, simulate
 from .claims import SETTLED
 from .lyapunov import lyapunov_summary, lyapunov_trace
 from .metrics import Table3Row, control_metrics, sample_indices, signal, table3_metrics
@@ -27,9 +27,6 @@ __all__ = [
     "run_cases",
     "gap_hypotheses",
 ]
-
-#: Which Lyapunov function each controller's proof uses.
-LYAPUNOV = {"fismc": "fismc", "pid_smc": "pid_smc", "pd": None}
 
 
 @dataclass
@@ -59,17 +56,22 @@ def _progress_printer(number):
 
 
 def case_run(number, response, wall=float("nan")):
-    """A `CaseRun` of case ``number`` from its response: metrics and Lyapunov trace."""
-    kind = CASES[number][0]
+    """A `CaseRun` of case ``number`` (or a `CaseSpec`) from its response.
+
+    Its metrics, and the Lyapunov trace of the controller's proof where it has one.
+    """
+    spec = number if isinstance(number, CaseSpec) else CASES[number]
     trace = summary = None
-    if LYAPUNOV[kind] is not None:
-        Kw = controller_gains(number).get("Kw")
-        trace = lyapunov_trace(response, LYAPUNOV[kind], Kw=None if Kw is None else np.full(6, Kw))
+    if spec.controller.lyapunov is not None:
+        Kw = spec.gains.get("Kw")
+        m = signal(response, "theta").shape[0]
+        Kw = None if Kw is None else np.broadcast_to(np.asarray(Kw, dtype=float), (m,))
+        trace = lyapunov_trace(response, spec.controller.lyapunov, Kw=Kw)
         summary = lyapunov_summary(trace)
     n = int(round(response.time[-1] / 0.1))  # eq. (19) samples every 0.1 s
     return CaseRun(
-        number,
-        case_title(number),
+        spec.number,
+        spec.title,
         response,
         wall,
         table3_metrics(response, n=n),

@@ -1,6 +1,16 @@
 """Wiring and simulation: the closed loop of Fig. 2, the paper's cases, solvers."""
 
-from .cases import CASES, Case, case, case_title, controller_gains, initial_state
+from .cases import (
+    CASES,
+    CONTROLLERS,
+    Case,
+    CaseSpec,
+    ControllerSpec,
+    case,
+    case_title,
+    controller_gains,
+    initial_state,
+)
 from .closed_loop import PAPER_BLOCKS, closed_loop, no_observer_block, rename
 from .discretize import discretize
 from .evaluation import PRIVATE_API, Evaluator
@@ -17,6 +27,9 @@ __all__ = [
     "CASES",
     "case_title",
     "controller_gains",
+    "CaseSpec",
+    "ControllerSpec",
+    "CONTROLLERS",
     "initial_state",
     "simulate",
     "SolverOptions",

@@ -1,6 +1,6 @@
 """The paper's five cases (SPEC §5) as ready-to-simulate closed loops."""
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -8,21 +8,111 @@ from .. import blocks
 from ..manipulator import Manipulator, paper_arm
 from .closed_loop import closed_loop
 
-__all__ = ["Case", "case", "case_title", "controller_gains", "initial_state", "CASES"]
+__all__ = [
+    "Case",
+    "CaseSpec",
+    "ControllerSpec",
+    "CONTROLLERS",
+    "CASES",
+    "case",
+    "case_title",
+    "controller_gains",
+    "initial_state",
+]
 
-#: case -> (controller, with observer, delta, disturbance set) of SPEC §5.
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """A controller the cases can use.
+
+    Attributes
+    ----------
+    name : str
+        Short name, e.g. ``"fismc"``.
+    title : str
+        As reports show it, e.g. ``"FISMC"``.
+    factory : callable
+        ``factory(arm, **gains) -> control.NonlinearIOSystem`` with the
+        controller's signals (`fismc.blocks.controller_io`).
+    gains : dict
+        Case number -> the factory's keyword arguments for that case.
+    lyapunov : str, optional
+        The Lyapunov function of its proof, a name `fismc.analysis.lyapunov`
+        knows (``"fismc"``, ``"pid_smc"``), or None.
+    """
+
+    name: str
+    title: str
+    factory: object
+    gains: dict = field(default_factory=dict)
+    lyapunov: str | None = None
+
+
+@dataclass(frozen=True)
+class CaseSpec:
+    """One closed-loop scenario: a controller, a plant, a disturbance (SPEC §5).
+
+    Attributes
+    ----------
+    number : int
+    controller : ControllerSpec
+        Its gains for this case are ``controller.gains[number]``.
+    disturbance : str or callable
+        ``"A"``, ``"B"`` (with their windows) or ``f(t) -> d_tau``.
+    delta : float
+        Relative model uncertainty of the plant.
+    observer : bool
+        With the disturbance observer (else ``d_hat = 0``).
+    horizon : float
+        Default length of a run, s.
+    """
+
+    number: int
+    controller: ControllerSpec
+    disturbance: object
+    delta: float
+    observer: bool = True
+    horizon: float = 300.0
+
+    @property
+    def gains(self):
+        return dict(self.controller.gains.get(self.number, {}))
+
+    @property
+    def title(self):
+        return (
+            f"Case {self.number}: {self.controller.title} "
+            f"{'with' if self.observer else 'without'} DO, delta = {self.delta:g}, "
+            f"disturbance set {self.disturbance if isinstance(self.disturbance, str) else 'f(t)'}"
+        )
+
+
+def _comparator_gains():
+    """DO-PD and DO-PID-SMC share case 5's C1, C2; sigma = max_i(k_wi k_pi) of case 5 (SPEC §2)."""
+    fismc5 = blocks.TABLE2[5]
+    shared = {"C1": fismc5["C1"], "C2": fismc5["C2"]}
+    return shared, {**shared, "sigma": fismc5["Kw"] * fismc5["Kp"], "eps": fismc5["eps"]}
+
+
+_PD_GAINS, _PID_SMC_GAINS = _comparator_gains()
+
+#: The paper's controllers, with their Table 2 gains per case.
+CONTROLLERS = {
+    "fismc": ControllerSpec("fismc", "FISMC", blocks.fismc_block,
+                            {n: dict(blocks.TABLE2[1 if n in (1, 2) else 5]) for n in (1, 2, 5)},
+                            lyapunov="fismc"),
+    "pd": ControllerSpec("pd", "DO-PD", blocks.pd_block, {3: _PD_GAINS}),
+    "pid_smc": ControllerSpec("pid_smc", "DO-PID-SMC", blocks.pid_smc_block, {4: _PID_SMC_GAINS},
+                              lyapunov="pid_smc"),
+}  # fmt: skip
+
+#: The paper's five cases (SPEC §5).
 CASES = {
-    1: ("fismc", True, 0.0, "A"),
-    2: ("fismc", False, 0.0, "A"),
-    3: ("pd", True, 0.1, "B"),
-    4: ("pid_smc", True, 0.1, "B"),
-    5: ("fismc", True, 0.1, "B"),
-}
-
-CONTROLLER_NAMES = {
-    "fismc": "FISMC",
-    "pd": "DO-PD",
-    "pid_smc": "DO-PID-SMC",
+    1: CaseSpec(1, CONTROLLERS["fismc"], "A", 0.0),
+    2: CaseSpec(2, CONTROLLERS["fismc"], "A", 0.0, observer=False),
+    3: CaseSpec(3, CONTROLLERS["pd"], "B", 0.1),
+    4: CaseSpec(4, CONTROLLERS["pid_smc"], "B", 0.1),
+    5: CaseSpec(5, CONTROLLERS["fismc"], "B", 0.1),
 }
 
 
@@ -40,6 +130,7 @@ class Case:
     T : float
         Horizon, s.
     title : str
+    spec : CaseSpec
     """
 
     number: int
@@ -47,41 +138,36 @@ class Case:
     x0: np.ndarray
     T: float
     title: str
+    spec: CaseSpec = None
+
+
+def _spec(number):
+    """The `CaseSpec` of a case number, or the spec itself."""
+    if isinstance(number, CaseSpec):
+        return number
+    if isinstance(number, bool) or number not in CASES:
+        raise ValueError(f"case number must be one of {sorted(CASES)}, got {number!r}")
+    return CASES[number]
 
 
 def controller_gains(number):
-    """The controller arguments of case ``number``: Table 2 and SPEC §5.
-
-    Cases 1-2 take Table 2's "Case 1" column and case 5 its "Case 5" column;
-    DO-PD and DO-PID-SMC share case 5's C1, C2, and DO-PID-SMC has
-    ``sigma = max_i(k_wi k_pi)`` of case 5 (SPEC §2).
-    """
-    kind = CASES[number][0]
-    if kind == "fismc":
-        return dict(blocks.TABLE2[1 if number in (1, 2) else 5])
-    fismc5 = blocks.TABLE2[5]
-    shared = {"C1": fismc5["C1"], "C2": fismc5["C2"]}
-    if kind == "pd":
-        return shared
-    return {**shared, "sigma": fismc5["Kw"] * fismc5["Kp"], "eps": fismc5["eps"]}
+    """The controller arguments of case ``number`` (or a `CaseSpec`): Table 2 and SPEC §5."""
+    return _spec(number).gains
 
 
-_FACTORIES = {"fismc": blocks.fismc_block, "pd": blocks.pd_block,
-              "pid_smc": blocks.pid_smc_block}  # fmt: skip
-
-
-def case(number, arm=None, T=300.0):
-    """The paper's case ``number`` (1-5) of SPEC §5.
+def case(number, arm=None, T=None):
+    """The paper's case ``number`` (1-5) of SPEC §5, or any `CaseSpec`.
 
     Parameters
     ----------
-    number : int
+    number : int or CaseSpec
         1: FISMC + DO, set A; 2: FISMC without DO; 3: DO-PD; 4: DO-PID-SMC;
-        5: FISMC + DO; cases 3-5 with delta = 0.1 and set B.
+        5: FISMC + DO; cases 3-5 with delta = 0.1 and set B. A `CaseSpec`
+        builds a scenario of your own, e.g. with a controller of your own.
     arm : Manipulator, optional
         The paper's arm by default.
-    T : float
-        Horizon, s (300 s in the paper).
+    T : float, optional
+        Horizon, s (the spec's, 300 s for the paper's cases).
 
     Returns
     -------
@@ -93,36 +179,30 @@ def case(number, arm=None, T=300.0):
     >>> c.system.nstates, c.T, c.title
     (42, 300.0, 'Case 5: FISMC with DO, delta = 0.1, disturbance set B')
     """
-    if isinstance(number, bool) or number not in CASES:
-        raise ValueError(f"case number must be one of {sorted(CASES)}, got {number!r}")
+    spec = _spec(number)
+    T = spec.horizon if T is None else T
     if not (isinstance(T, (int, float, np.number)) and np.isfinite(T) and T > 0):
         raise ValueError(f"T must be a finite time > 0 in s, got {T!r}")
-    kind, with_observer, delta, dist = CASES[number]
     arm = Manipulator(paper_arm()) if arm is None else arm
     if not isinstance(arm, Manipulator):
         raise TypeError(f"arm must be a Manipulator, got {type(arm).__name__}")
     reference = blocks.reference_block(arm, horizon=T)
-    observer = blocks.observer_block(arm.m) if with_observer else None
     system = closed_loop(
         reference=reference,
-        plant=blocks.plant_block(arm, delta=delta),
-        controller=_FACTORIES[kind](arm, **controller_gains(number)),
+        plant=blocks.plant_block(arm, delta=spec.delta),
+        controller=spec.controller.factory(arm, **spec.gains),
         end_effector=blocks.end_effector_block(arm),
-        disturbance=blocks.disturbance_block(dist, arm.m),
+        disturbance=blocks.disturbance_block(spec.disturbance, arm.m),
         current=blocks.current_block(),
-        observer=observer,
-        name=f"case{number}",
+        observer=blocks.observer_block(arm.m) if spec.observer else None,
+        name=f"case{spec.number}",
     )
-    return Case(number, system, initial_state(system), float(T), case_title(number))
+    return Case(spec.number, system, initial_state(system), float(T), spec.title, spec)
 
 
 def case_title(number):
     """A one-line description of case ``number`` (SPEC §5)."""
-    kind, with_observer, delta, dist = CASES[number]
-    return (
-        f"Case {number}: {CONTROLLER_NAMES[kind]} {'with' if with_observer else 'without'} DO, "
-        f"delta = {delta:g}, disturbance set {dist}"
-    )
+    return _spec(number).title
 
 
 def initial_state(system, reference=None):
