@@ -9,13 +9,14 @@ from .parameters import RULES, check_params
 from .pd_controller import pd_block
 from .pid_smc_controller import pid_smc_block
 from .plant import plant_block
-from .reference import PathPoint, circle_path, reference_block
+from .reference import PathPoint, circle_path, reference_block, start_path
 from .signals import SIGNALS, labels
 from .switching import sat, sat_power, sig
 
 __all__ = [
     "reference_block",
     "circle_path",
+    "start_path",
     "PathPoint",
     "plant_block",
     "end_effector_block",

@@ -20,7 +20,7 @@ from .declaration import declare_horizon, own
 from .parameters import as_numbers
 from .signals import labels
 
-__all__ = ["PathPoint", "circle_path", "reference_block"]
+__all__ = ["PathPoint", "circle_path", "start_path", "reference_block"]
 
 
 @dataclass(frozen=True)
@@ -114,11 +114,17 @@ def _check_derivatives(path, t):
             )
 
 
-def circle_path(radius=10.0, centre=(0.72, 0.0, 1.0), omega=np.pi / 160):
-    """The paper's target path (Sec. 4, SPEC §4), base orientation.
+def circle_path(radius=10.0, centre=(0.72, 0.0, 1.0), omega=np.pi / 160, rotation=None):
+    """A horizontal circle at constant speed; by default the paper's (Sec. 4, SPEC §4).
 
     ``p_d(t) = (r cos(omega t) + c_x, r sin(omega t) + c_y, c_z)``; the paper has
-    r = 10 m, c = (0.72, 0, 1) m, omega = pi/160 rad/s.
+    r = 10 m, c = (0.72, 0, 1) m, omega = pi/160 rad/s, and the base orientation.
+
+    Parameters
+    ----------
+    radius, centre, omega : float, array_like of 3, float
+    rotation : array_like (3, 3), optional
+        The orientation held along the path (the base frame by default).
 
     Returns
     -------
@@ -126,6 +132,7 @@ def circle_path(radius=10.0, centre=(0.72, 0.0, 1.0), omega=np.pi / 160):
         ``path(t) -> PathPoint``.
     """
     c = np.asarray(centre, dtype=float)
+    R = np.eye(3) if rotation is None else np.array(rotation, dtype=float)  # contiguous copy
 
     def path(t):
         cs, sn = np.cos(omega * t), np.sin(omega * t)
@@ -133,9 +140,28 @@ def circle_path(radius=10.0, centre=(0.72, 0.0, 1.0), omega=np.pi / 160):
             position=c + radius * np.array([cs, sn, 0.0]),
             velocity=radius * omega * np.array([-sn, cs, 0.0]),
             acceleration=-radius * omega**2 * np.array([cs, sn, 0.0]),
+            rotation=R,
         )
 
     return path
+
+
+def start_path(arm, radius=0.05, period=32.0):
+    """The default path of an arm: the paper's circle if it starts at the arm's start pose,
+    else a horizontal circle of ``radius`` that starts at the end effector at
+    ``arm.params.q_start``, holding its orientation, one turn per ``period`` s.
+    """
+    q = arm.params.q_start
+    if q is None:
+        raise ValueError("the arm has no q_start: give ArmParameters(q_start=...) or a path")
+    pose = arm.fk(q)
+    paper = circle_path()
+    if np.allclose(paper(0.0).position, pose[:3, 3], atol=1e-6) and np.allclose(
+        pose[:3, :3], np.eye(3), atol=1e-6
+    ):
+        return paper
+    centre = pose[:3, 3] - np.array([radius, 0.0, 0.0])
+    return circle_path(radius, centre, 2 * np.pi / period, rotation=pose[:3, :3])
 
 
 def _kernel(p, seed, pt, weights, tol):
@@ -162,10 +188,11 @@ def reference_block(
     ----------
     arm : Manipulator
     path : callable, optional
-        ``path(t) -> PathPoint``; the paper's `circle_path` by default.
+        ``path(t) -> PathPoint``; by default `start_path` (the paper's circle for
+        the paper's arm).
     q_start : array_like, optional
-        Configuration on the wanted IK branch near ``path(0)``; the paper's
-        initial configuration by default.
+        Configuration on the wanted IK branch near ``path(0)``; the arm's
+        ``q_start`` by default.
     horizon : float
         Time span of the seed grid, s. Outside it the seed is the nearest end.
     grid : float
@@ -187,10 +214,12 @@ def reference_block(
     >>> ref.output(0.0, [], [])[:6].round(5) + 0.0
     array([ 0.     , -0.31127,  2.25492,  0.     , -1.94365,  0.     ])
     """
-    path = circle_path() if path is None else path
+    path = start_path(arm) if path is None else path
     m = arm.m
     p = arm.params
-    q = as_numbers("q_start", THETA0_PAPER if q_start is None else q_start)
+    if q_start is None:
+        q_start = THETA0_PAPER if p.q_start is None else p.q_start
+    q = as_numbers("q_start", q_start)
     if q.shape != (m,):
         raise ValueError(f"q_start must have {m} entries, got shape {q.shape}")
     if not np.all(np.isfinite(q)):

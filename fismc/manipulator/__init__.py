@@ -1,21 +1,20 @@
 """Physics of an m-DOF underwater manipulator: kinematics, rigid body, fluid (eq. 1)."""
 
-import numpy as np
-
 from .bodies import LinkBodies, link_bodies, link_segments
 from .inverse_kinematics import IKError, ik, ik_path
 from .kinematics import end_effector_pose, frames, jacobian, jacobian_dot
 from .model import CURRENT_ACCELERATION, CURRENT_VELOCITY, DynamicsTerms, Manipulator
-from .parameters import PRESETS, ArmParameters, paper_arm
+from .parameters import PRESETS, ArmParameters, paper_arm, puma560_arm
 
 #: Initial configuration of the paper's arm (SPEC §3): end effector at
 #: (10.72, 0, 1) m with the base orientation, on the elbow branch.
-THETA0_PAPER = np.deg2rad([0.0, -17.834459611, 129.197233960, 0.0, -111.362774350, 0.0])
+THETA0_PAPER = paper_arm().configurations["theta0"]
 
 __all__ = [
     "ArmParameters",
     "PRESETS",
     "paper_arm",
+    "puma560_arm",
     "Manipulator",
     "DynamicsTerms",
     "LinkBodies",

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["ArmParameters", "PRESETS", "paper_arm"]
+__all__ = ["ArmParameters", "PRESETS", "paper_arm", "puma560_arm"]
 
 
 def _vector(name, value, length=None):
@@ -70,6 +70,12 @@ class ArmParameters:
         Gravitational acceleration along ``-z`` of the base frame, m/s².
     n_gauss : int
         Gauss-Legendre points per tube segment for the strip integrals.
+    configurations : dict, optional
+        Named joint configurations, ``name -> m angles`` (rad), as
+        robotics-toolbox keeps ``qz``, ``qr``.
+    q_start : array_like or str, optional
+        The configuration a reference starts its inverse kinematics from (on
+        the wanted branch): m angles, or a name in ``configurations``.
     """
 
     alpha: np.ndarray
@@ -85,6 +91,8 @@ class ArmParameters:
     C_M: float = 0.8
     g: float = 9.81
     n_gauss: int = 8
+    configurations: dict = field(default_factory=dict)
+    q_start: object = None
 
     def __post_init__(self):
         alpha = _vector("alpha", self.alpha)
@@ -111,6 +119,17 @@ class ArmParameters:
         if int(self.n_gauss) != self.n_gauss or self.n_gauss < 1:
             raise ValueError(f"n_gauss must be an integer >= 1, got {self.n_gauss}")
         set_(self, "n_gauss", int(self.n_gauss))
+        named = {str(k): _vector(f"configurations[{k!r}]", v, m)
+                 for k, v in dict(self.configurations).items()}  # fmt: skip
+        set_(self, "configurations", named)
+        if isinstance(self.q_start, str):
+            if self.q_start not in named:
+                raise ValueError(
+                    f"q_start {self.q_start!r} is not one of the configurations {sorted(named)}"
+                )
+            set_(self, "q_start", named[self.q_start])
+        elif self.q_start is not None:
+            set_(self, "q_start", _vector("q_start", self.q_start, m))
 
     @property
     def m(self):
@@ -136,10 +155,53 @@ def paper_arm(**changes):
         alpha=np.deg2rad([0.0, 90.0, 0.0, 90.0, -90.0, -90.0]),
         a=[0.0, 0.0, 5.0, 0.0, 0.0, 0.0],
         d=[1.195, 0.0, 0.7, 6.4, -0.7, -0.995],
+        # SPEC §3: end effector at (10.72, 0, 1) m, base orientation, elbow branch
+        configurations={
+            "theta0": np.deg2rad([0.0, -17.834459611, 129.197233960, 0.0, -111.362774350, 0.0])
+        },  # fmt: skip
+        q_start="theta0",
+    )
+    table.update(changes)
+    return ArmParameters(**table)
+
+
+def puma560_arm(**changes):
+    """A PUMA 560 under water: Craig's modified D-H table, with tubes of our own.
+
+    The kinematics are Craig's (Introduction to Robotics, 3rd ed., Table 3.4 and
+    Fig. 3.21): ``a2 = d4 = 17.0 in = 0.4318 m``, ``a3 = 0.8 in = 0.02032 m``,
+    ``d3 = 4.9 in = 0.12446 m``, twists ``(0, -90, 0, -90, 90, -90)`` degrees.
+    The bodies are aluminium tubes as SPEC §3's but thinner (outer radius
+    0.05 m, wall 0.005 m) with a 0.1 m tool along ``+z6``; the fluid is the
+    paper's. Configurations: ``qz`` (all zero), ``qn`` (nominal, away from
+    singularities, the start by default).
+
+    Parameters
+    ----------
+    **changes
+        Any `ArmParameters` field to override.
+
+    Examples
+    --------
+    >>> arm = puma560_arm()
+    >>> arm.m, float(arm.a[2]), float(arm.d[3])
+    (6, 0.4318, 0.4318)
+    """
+    table = dict(
+        alpha=np.deg2rad([0.0, -90.0, 0.0, -90.0, 90.0, -90.0]),
+        a=[0.0, 0.0, 0.4318, 0.02032, 0.0, 0.0],
+        d=[0.0, 0.0, 0.12446, 0.4318, 0.0, 0.0],
+        radius=0.05,
+        wall=0.005,
+        tool_length=0.1,
+        # qn: the best-conditioned pose of a 15-degree grid (cond J = 6.6), the hand
+        # at (0.449, 0.124, 0.010) m
+        configurations={"qz": np.zeros(6), "qn": np.deg2rad([0.0, -60.0, 30.0, 0.0, 45.0, 0.0])},
+        q_start="qn",
     )
     table.update(changes)
     return ArmParameters(**table)
 
 
 #: Named arms, ``PRESETS[name](**changes) -> ArmParameters``.
-PRESETS = {"paper": paper_arm}
+PRESETS = {"paper": paper_arm, "puma560": puma560_arm}

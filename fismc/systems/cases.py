@@ -155,7 +155,7 @@ def controller_gains(number):
     return _spec(number).gains
 
 
-def case(number, arm=None, T=None):
+def case(number, arm=None, T=None, path=None):
     """The paper's case ``number`` (1-5) of SPEC §5, or any `CaseSpec`.
 
     Parameters
@@ -168,6 +168,9 @@ def case(number, arm=None, T=None):
         The paper's arm by default.
     T : float, optional
         Horizon, s (the spec's, 300 s for the paper's cases).
+    path : callable, optional
+        ``path(t) -> PathPoint`` of the target; the arm's `start_path` by default
+        (the paper's circle for the paper's arm).
 
     Returns
     -------
@@ -186,7 +189,7 @@ def case(number, arm=None, T=None):
     arm = Manipulator(paper_arm()) if arm is None else arm
     if not isinstance(arm, Manipulator):
         raise TypeError(f"arm must be a Manipulator, got {type(arm).__name__}")
-    reference = blocks.reference_block(arm, horizon=T)
+    reference = blocks.reference_block(arm, path=path, horizon=T)
     system = closed_loop(
         reference=reference,
         plant=blocks.plant_block(arm, delta=spec.delta),
