@@ -29,6 +29,12 @@ WRITERS = {".gif": "pillow", ".mp4": "ffmpeg", ".html": "html"}
 def arm_segments(arm, theta):
     """World end points of the arm's tubes at ``theta``: the base column, then every link's.
 
+    Parameters
+    ----------
+    arm : Manipulator
+    theta : array_like, shape (m,)
+        Joint angles, rad.
+
     Returns
     -------
     ndarray, shape (n, 2, 3)
@@ -118,7 +124,18 @@ def animate(response, arm, frames=120, title=None):
 
 
 def check_writer(path):
-    """The matplotlib writer for ``path``'s format, or a `ValueError` that says why not."""
+    """The matplotlib writer for ``path``'s format, or a `ValueError` that says why not.
+
+    Parameters
+    ----------
+    path : str or Path
+        Ends in ``.gif``, ``.mp4`` or ``.html``.
+
+    Returns
+    -------
+    str
+        The writer's name (`WRITERS`).
+    """
     path = Path(path)
     if path.suffix not in WRITERS:
         raise ValueError(f"the animation must end in {', '.join(WRITERS)}, got {path}")
@@ -135,6 +152,18 @@ def save_animation(anim, path, fps=12):
     """Write ``anim`` to ``path`` (.gif, .mp4 or .html) with matplotlib's writer for it.
 
     `check_writer` tells before the work whether the path's format can be written.
+
+    Parameters
+    ----------
+    anim : matplotlib.animation.FuncAnimation
+        From `animate`.
+    path : str or Path
+    fps : int
+        Frames per second.
+
+    Returns
+    -------
+    Path
 
     Raises
     ------

@@ -117,17 +117,49 @@ def _about(ours, paper):
 
 
 def final_phase(time):
-    """Samples in the final phase: the last `FINAL_PHASE` seconds of the run."""
+    """Samples in the final phase: the last `FINAL_PHASE` seconds of the run.
+
+    Parameters
+    ----------
+    time : ndarray
+        Sample times, s.
+
+    Returns
+    -------
+    ndarray of bool
+    """
     return time >= time[-1] - FINAL_PHASE - 1e-9
 
 
 def start_phase(time):
-    """Samples at the beginning: the first `START_PHASE` seconds of the run."""
+    """Samples at the beginning: the first `START_PHASE` seconds of the run.
+
+    Parameters
+    ----------
+    time : ndarray
+        Sample times, s.
+
+    Returns
+    -------
+    ndarray of bool
+    """
     return time < time[0] + START_PHASE - 1e-9
 
 
 def window(time, start, stop):
-    """Samples with ``start <= t <= stop``."""
+    """Samples with ``start <= t <= stop``.
+
+    Parameters
+    ----------
+    time : ndarray
+        Sample times, s.
+    start, stop : float
+        The window, s.
+
+    Returns
+    -------
+    ndarray of bool
+    """
     return (time >= start - 1e-9) & (time <= stop + 1e-9)
 
 
@@ -136,7 +168,19 @@ def _error(response):
 
 
 def peak_error(response, mask):
-    """Largest ``|p_h - p_d,h|`` over the three axes and the samples in ``mask``, m."""
+    """Largest ``|p_h - p_d,h|`` over the three axes and the samples in ``mask``, m.
+
+    Parameters
+    ----------
+    response : control.TimeResponseData
+        With outputs ``p`` and ``p_d``.
+    mask : ndarray of bool
+        The samples that count.
+
+    Returns
+    -------
+    float
+    """
     return float(np.abs(_error(response)[:, mask]).max())
 
 
@@ -144,6 +188,17 @@ def convergence_times(response, band=BAND):
     """Per axis, the time from which ``|e_h| < band`` holds to the end of `start_phase`, s.
 
     ``inf`` for an axis that is not inside the band at the end of the start phase.
+
+    Parameters
+    ----------
+    response : control.TimeResponseData
+        With outputs ``p`` and ``p_d``.
+    band : float
+        Half-width of the band, m.
+
+    Returns
+    -------
+    ndarray, shape (3,)
 
     Examples
     --------
@@ -175,6 +230,17 @@ def roughness(response, mask):
     output samples, its norm over the three axes; a smooth error has a small
     value, a chattering one a large value.
 
+    Parameters
+    ----------
+    response : control.TimeResponseData
+        With outputs ``p`` and ``p_d``.
+    mask : ndarray of bool
+        The samples that count (a rate needs both of its samples in it).
+
+    Returns
+    -------
+    float
+
     Examples
     --------
     An error of 1 mm that flips sign at every 0.1 s sample changes at 20 mm/s:
@@ -195,13 +261,37 @@ def roughness(response, mask):
 
 
 def estimation_error(response, mask):
-    """E_d of eq. (19) restricted to ``mask``: RMS of ``||d_hat - d||``, rad/s²."""
+    """E_d of eq. (19) restricted to ``mask``: RMS of ``||d_hat - d||``, rad/s².
+
+    Parameters
+    ----------
+    response : control.TimeResponseData
+        With outputs ``d_hat`` and ``d``.
+    mask : ndarray of bool
+        The samples that count.
+
+    Returns
+    -------
+    float
+    """
     err = signal(response, "d_hat")[:, mask] - signal(response, "d")[:, mask]
     return float(np.sqrt(np.mean(np.sum(err**2, axis=0))))
 
 
 def steady_mask(number, time):
-    """Our stricter steady state of case ``number``: from `SETTLED` s, outside `AFTER_JUMP`."""
+    """Our stricter steady state of case ``number``: from `SETTLED` s, outside `AFTER_JUMP`.
+
+    Parameters
+    ----------
+    number : int
+        The case, whose disturbance set gives the jumps.
+    time : ndarray
+        Sample times, s.
+
+    Returns
+    -------
+    ndarray of bool
+    """
     keep = time >= SETTLED
     disturbance = CASES[number].disturbance if number in CASES else None
     for jump in jump_times(disturbance, time[-1]) if isinstance(disturbance, str) else ():

@@ -51,7 +51,16 @@ def _manifest(folder):
 
 
 def is_complete(folder):
-    """Whether ``folder`` holds a fismc manifest and every file it lists, at its size."""
+    """Whether ``folder`` holds a fismc manifest and every file it lists, at its size.
+
+    Parameters
+    ----------
+    folder : str or Path
+
+    Returns
+    -------
+    bool
+    """
     folder = Path(folder)
     data = _manifest(folder)
     if data is None or not isinstance(data.get("files"), dict):
@@ -150,6 +159,18 @@ def check_output_file(path, suffixes, force=False):
 
     It must end in one of ``suffixes``, not be a folder, not exist unless
     ``force``, and lie in a folder that can be written.
+
+    Parameters
+    ----------
+    path : str or Path
+    suffixes : tuple of str
+        E.g. ``(".csv", ".npz")``.
+    force : bool
+        Allow replacing an existing file.
+
+    Returns
+    -------
+    Path
     """
     path = Path(path)
     if path.is_dir():
@@ -163,7 +184,15 @@ def check_output_file(path, suffixes, force=False):
 
 
 def write_file(path, write):
-    """Call ``write(temporary_path)``, then rename the result to ``path`` (atomic)."""
+    """Call ``write(temporary_path)``, then rename the result to ``path`` (atomic).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file to write; its folder is made if needed.
+    write : callable
+        ``write(temporary_path)`` writes the content.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     handle, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix, dir=path.parent)

@@ -28,6 +28,16 @@ __all__ = [
 def signal(response, name):
     """Rows of ``response.outputs`` labelled ``name[0], name[1], ...``, shape (n, N).
 
+    Parameters
+    ----------
+    response : control.TimeResponseData
+    name : str
+        A signal's base name, e.g. ``"p"``.
+
+    Returns
+    -------
+    ndarray
+
     Raises
     ------
     ValueError
@@ -41,6 +51,19 @@ def signal(response, name):
 
 def sample_indices(time, n=3000, period=0.1):
     """Indices of the samples ``t = 0, period, ..., (n - 1) period`` in ``time``.
+
+    Parameters
+    ----------
+    time : ndarray
+        A response's sample times, s.
+    n : int
+        Number of samples wanted.
+    period : float
+        Their spacing, s.
+
+    Returns
+    -------
+    ndarray of int
 
     Raises
     ------
@@ -60,7 +83,15 @@ def sample_indices(time, n=3000, period=0.1):
 
 @dataclass(frozen=True)
 class Table3Row:
-    """One row of the paper's Table 3 (eq. 19): metres, and rad/s² for ``E_d``."""
+    """One row of the paper's Table 3 (eq. 19): metres, and rad/s² for ``E_d``.
+
+    Parameters
+    ----------
+    E_x, E_y, E_z, E_t : float
+        Averaged position errors along x, y, z and in total, m.
+    E_d : float or None
+        Averaged disturbance-estimation error, rad/s² (None without an observer).
+    """
 
     E_x: float
     E_y: float

@@ -31,7 +31,19 @@ def _fmt(value, digits=4):
 
 
 def table3_rows(runs):
-    """Rows ``case, ours..., paper...`` of Table 3 (eq. 19) for every run."""
+    """Rows ``case, ours..., paper...`` of Table 3 (eq. 19) for every run.
+
+    Parameters
+    ----------
+    runs : dict
+        case number -> `fismc.analysis.reproduction.CaseRun`.
+
+    Returns
+    -------
+    list of dict
+        ``case``, our ``E_x ... E_d`` and the paper's ``paper_E_x ...`` (None
+        where the paper has no such case or value).
+    """
     rows = []
     for n, run in runs.items():
         ours = run.table3.as_dict()
@@ -43,7 +55,17 @@ def table3_rows(runs):
 
 
 def markdown_table3(runs):
-    """Our Table 3 next to the paper's, as a Markdown table."""
+    """Our Table 3 next to the paper's, as a Markdown table.
+
+    Parameters
+    ----------
+    runs : dict
+        case number -> `fismc.analysis.reproduction.CaseRun`.
+
+    Returns
+    -------
+    str
+    """
     header = ["case"] + [f"{k} ours" for k in KEYS] + [f"{k} paper" for k in KEYS]
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for row in table3_rows(runs):
@@ -54,7 +76,18 @@ def markdown_table3(runs):
 
 
 def write_tables(runs, out_dir):
-    """Write ``table3.md``, ``table3.csv`` and ``table3.json``; return their paths."""
+    """Write ``table3.md``, ``table3.csv`` and ``table3.json``; return their paths.
+
+    Parameters
+    ----------
+    runs : dict
+        case number -> `fismc.analysis.reproduction.CaseRun`.
+    out_dir : str or Path
+
+    Returns
+    -------
+    list of Path
+    """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     rows = table3_rows(runs)
@@ -215,7 +248,24 @@ def _gap_section(doc, runs):
 
 
 def write_report(runs, out_dir, options, figures, wall_total=None):
-    """Write ``report.md`` and ``report.html`` into ``out_dir``; return both paths."""
+    """Write ``report.md`` and ``report.html`` into ``out_dir``; return both paths.
+
+    Parameters
+    ----------
+    runs : dict
+        case number -> `fismc.analysis.reproduction.CaseRun`.
+    out_dir : str or Path
+    options : SolverOptions
+        The settings the runs used (the report lists them).
+    figures : list of Path
+        The figures to embed (PNG ones are shown).
+    wall_total : float, optional
+        Wall time of the whole reproduction, s.
+
+    Returns
+    -------
+    list of Path
+    """
     out_dir = Path(out_dir)
     doc = Document("fismc: reproduction of Han et al., FISMC with a disturbance observer")
     doc.paragraph(

@@ -31,7 +31,21 @@ __all__ = [
 
 @dataclass
 class CaseRun:
-    """One simulated case and its numbers."""
+    """One simulated case and its numbers.
+
+    Parameters
+    ----------
+    number : int
+    title : str
+    response : control.TimeResponseData
+    wall : float
+        Wall time of the simulation, s.
+    table3 : Table3Row
+        Eq. (19).
+    control : ControlMetrics
+    trace, summary : LyapunovTrace, LyapunovSummary or None
+        The controller's Lyapunov function along the run, where its proof has one.
+    """
 
     number: int
     title: str
@@ -59,6 +73,17 @@ def case_run(number, response, wall=float("nan")):
     """A `CaseRun` of case ``number`` (or a `CaseSpec`) from its response.
 
     Its metrics, and the Lyapunov trace of the controller's proof where it has one.
+
+    Parameters
+    ----------
+    number : int or CaseSpec
+    response : control.TimeResponseData
+    wall : float
+        Wall time of the simulation, s.
+
+    Returns
+    -------
+    CaseRun
     """
     spec = number if isinstance(number, CaseSpec) else CASES[number]
     trace = summary = None
@@ -82,7 +107,21 @@ def case_run(number, response, wall=float("nan")):
 
 
 def run_case(number, options=None, T=300.0, show_progress=False):
-    """Simulate case ``number`` and compute its metrics and Lyapunov trace."""
+    """Simulate case ``number`` and compute its metrics and Lyapunov trace.
+
+    Parameters
+    ----------
+    number : int
+    options : SolverOptions, optional
+    T : float
+        Horizon, s.
+    show_progress : bool
+        Print the progress on stderr.
+
+    Returns
+    -------
+    CaseRun
+    """
     c = case(number, T=T)
     start = time.perf_counter()
     progress = _progress_printer(number) if show_progress else None
@@ -98,6 +137,17 @@ def _run(args):
 
 def run_cases(numbers, options=None, T=300.0, jobs=None, show_progress=True):
     """Run several cases, in up to ``jobs`` processes (default: the number of cores).
+
+    Parameters
+    ----------
+    numbers : list of int
+    options : SolverOptions, optional
+    T : float
+        Horizon of each, s.
+    jobs : int, optional
+        Processes (default: the number of cores, at most one per case).
+    show_progress : bool
+        Print the progress on stderr.
 
     Returns
     -------
@@ -128,6 +178,15 @@ def gap_hypotheses(runs):
     - the error taken against the target one sample (0.1 s) late, as a
       Simulink model comparing ``p(t)`` with a delayed ``p_d`` would: a lag of
       the moving target alone gives E_x, E_y of order 0.01 m, for any controller.
+
+    Parameters
+    ----------
+    runs : dict
+        case number -> `CaseRun`.
+
+    Returns
+    -------
+    list of tuple
     """
     rows = []
     for n, run in runs.items():

@@ -51,7 +51,19 @@ class ControllerInputs:
 
 
 def split_inputs(u, m):
-    """`ControllerInputs` from a controller's input vector."""
+    """`ControllerInputs` from a controller's input vector.
+
+    Parameters
+    ----------
+    u : ndarray
+        The inputs in the order of `INPUT_SIGNALS` (``6 m + 6`` entries).
+    m : int
+        Number of joints.
+
+    Returns
+    -------
+    ControllerInputs
+    """
     k = 6 * m
     return ControllerInputs(
         u[:m],
@@ -66,7 +78,19 @@ def split_inputs(u, m):
 
 
 def nominal(arm, inp):
-    """``M0(theta)`` and ``F_omega = -M0^-1 H0 - ddtheta_d`` of eq. (6)."""
+    """``M0(theta)`` and ``F_omega = -M0^-1 H0 - ddtheta_d`` of eq. (6).
+
+    Parameters
+    ----------
+    arm : Manipulator
+        The nominal model.
+    inp : ControllerInputs
+
+    Returns
+    -------
+    M0 : ndarray, shape (m, m)
+    F : ndarray, shape (m,)
+    """
     M0, H0 = arm.mass_and_bias(inp.theta, inp.dtheta, inp.u_f, inp.a_f)
     return M0, -spd_solve(M0, H0) - inp.ddtheta_d
 

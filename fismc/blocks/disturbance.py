@@ -25,7 +25,17 @@ __all__ = [
 
 
 def set_a(t):
-    """Disturbance set A of cases 1-2 (rad/s²), without its window."""
+    """Disturbance set A of cases 1-2 (rad/s²), without its window (SPEC §5).
+
+    Parameters
+    ----------
+    t : float
+        Time, s.
+
+    Returns
+    -------
+    ndarray, shape (6,)
+    """
     return np.array(
         [
             0.1 * np.sin(0.15 * t) + 0.03,
@@ -39,7 +49,17 @@ def set_a(t):
 
 
 def set_b(t):
-    """Disturbance set B of cases 3-5 (rad/s²), without its window."""
+    """Disturbance set B of cases 3-5 (rad/s²), without its window (SPEC §5).
+
+    Parameters
+    ----------
+    t : float
+        Time, s.
+
+    Returns
+    -------
+    ndarray, shape (6,)
+    """
     return np.array(
         [
             0.8 * np.sin(0.15 * t),
@@ -53,7 +73,19 @@ def set_b(t):
 
 
 def windowed(fn, start, stop):
-    """``fn(t)`` for ``start <= t <= stop``, zeros elsewhere."""
+    """``fn(t)`` for ``start <= t <= stop``, zeros elsewhere.
+
+    Parameters
+    ----------
+    fn : callable
+        ``fn(t) -> array``.
+    start, stop : float
+        The window, s.
+
+    Returns
+    -------
+    callable
+    """
 
     def windowed_fn(t):
         value = np.asarray(fn(t), dtype=float)
@@ -85,7 +117,14 @@ def disturbance_block(disturbance="A", m=6, name="disturbance"):
     disturbance : {"A", "B"} or callable
         A paper set with its window, or ``f(t) -> array of m``.
     m : int
-        Number of joints.
+        Number of joints (the paper's sets need 6).
+    name : str
+        The block's name in a loop.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        No inputs; outputs ``d_tau[i]``.
 
     Examples
     --------
@@ -116,6 +155,18 @@ def disturbance_block(disturbance="A", m=6, name="disturbance"):
 
 def current_block(velocity=CURRENT_VELOCITY, acceleration=CURRENT_ACCELERATION, name="current"):
     """Block with outputs ``u_f[0..2], a_f[0..2]``: constant vectors or functions of t.
+
+    Parameters
+    ----------
+    velocity, acceleration : array_like of 3 or callable
+        The current's velocity (m/s) and acceleration (m/s²) in the base frame,
+        constant or ``f(t)``.
+    name : str
+        The block's name in a loop.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
 
     The paper's current is constant, (0.1, 0, 0) m/s and (0.01, 0, 0) m/s²,
     as printed (SPEC §3), although the two are not each other's derivative.

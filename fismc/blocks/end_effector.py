@@ -12,6 +12,16 @@ __all__ = ["end_effector_block"]
 def end_effector_block(arm, name="end_effector"):
     """Static block: input ``theta[i]``, output the end-effector position ``p[0..2]``.
 
+    Parameters
+    ----------
+    arm : Manipulator
+    name : str
+        The block's name in a loop.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+
     Examples
     --------
     >>> from fismc.manipulator import Manipulator, paper_arm, THETA0_PAPER

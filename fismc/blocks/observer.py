@@ -55,6 +55,8 @@ def observer_block(m=6, lambda0=3.0, lambda1=1.5, lambda2=1.1, L=0.1, z_init=0.0
         Bound on ``|dd d/dt²|`` (paper: 0.1), > 0.
     z_init : float or array_like of 3m
         Initial state ``z(0) = (z0, z1, z2)``; read by `observer_initial_state`.
+    name : str
+        The block's name in a loop.
 
     Returns
     -------
@@ -104,5 +106,15 @@ def observer_block(m=6, lambda0=3.0, lambda1=1.5, lambda2=1.1, L=0.1, z_init=0.0
 
 
 def observer_initial_state(observer):
-    """``z(0)`` of an observer block, from its ``z_init`` parameter."""
+    """``z(0)`` of an observer block, from its ``z_init`` parameter.
+
+    Parameters
+    ----------
+    observer : control.NonlinearIOSystem
+        An `observer_block`.
+
+    Returns
+    -------
+    ndarray, shape (3 m,)
+    """
     return np.array(observer.params["z_init"], dtype=float)

@@ -55,6 +55,11 @@ DESCRIPTIONS = {
 def check_params(params):
     """Raise `ValueError` for any known parameter outside its range (or NaN).
 
+    Parameters
+    ----------
+    params : dict
+        Name -> value; names without a rule in `RULES` are not checked.
+
     Examples
     --------
     >>> check_params({"alpha2": 1.2})

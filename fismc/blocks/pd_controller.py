@@ -21,6 +21,8 @@ def pd_block(arm, C1=4.0, C2=4.0, name="controller"):
     arm : Manipulator
     C1, C2 : float or array_like of m
         Diagonal gains, > 0.
+    name : str
+        The block's name in a loop.
 
     Returns
     -------

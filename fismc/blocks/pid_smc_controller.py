@@ -36,6 +36,8 @@ def pid_smc_block(arm, C1=4.0, C2=4.0, sigma=0.5, eps=0.3, continuous_sat=False,
         Boundary layer of `sat`, > 0.
     continuous_sat : bool
         Continuous variant of `sat` (SPEC §1).
+    name : str
+        The block's name in a loop.
 
     Returns
     -------

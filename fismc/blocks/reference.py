@@ -150,6 +150,20 @@ def start_path(arm, radius=0.05, period=32.0):
     """The default path of an arm: the paper's circle if it starts at the arm's start pose,
     else a horizontal circle of ``radius`` that starts at the end effector at
     ``arm.params.q_start``, holding its orientation, one turn per ``period`` s.
+
+    Parameters
+    ----------
+    arm : Manipulator
+        With ``params.q_start``.
+    radius : float
+        Of the circle, m.
+    period : float
+        Of one turn, s.
+
+    Returns
+    -------
+    callable
+        ``path(t) -> PathPoint``.
     """
     q = arm.params.q_start
     if q is None:

@@ -50,5 +50,17 @@ SIGNALS = {sig.name: sig for sig in _TABLE}
 
 
 def labels(name, m):
-    """python-control labels ``name[0] ... name[n-1]`` of signal ``name``."""
+    """python-control labels ``name[0] ... name[n-1]`` of signal ``name``.
+
+    Parameters
+    ----------
+    name : str
+        A signal of `SIGNALS`.
+    m : int
+        Number of joints (for joint vectors).
+
+    Returns
+    -------
+    list of str
+    """
     return [f"{name}[{i}]" for i in range(SIGNALS[name].length(m))]

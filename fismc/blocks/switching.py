@@ -8,7 +8,18 @@ __all__ = ["sig", "sat", "sat_power", "sat_power_kernel", "surface_rate_kernel"]
 
 
 def sig(x, p):
-    """``[x^p] = sign(x) |x|^p``, element-wise (the paper's bracket notation)."""
+    """``[x^p] = sign(x) |x|^p``, element-wise (the paper's bracket notation).
+
+    Parameters
+    ----------
+    x : array_like
+    p : float
+        The power.
+
+    Returns
+    -------
+    ndarray
+    """
     return np.sign(x) * np.abs(x) ** p
 
 
@@ -37,7 +48,21 @@ def sat(s, eps, continuous=False):
 
 
 def sat_power(s, p, eps, continuous=False):
-    """``[s^p]`` with ``sign`` replaced by `sat`: ``|s|^p sat(s)`` (SPEC §1)."""
+    """``[s^p]`` with ``sign`` replaced by `sat`: ``|s|^p sat(s)`` (SPEC §1).
+
+    Parameters
+    ----------
+    s : array_like
+        Sliding variable.
+    p : float
+        The power.
+    eps, continuous
+        As for `sat`.
+
+    Returns
+    -------
+    ndarray
+    """
     return np.abs(s) ** p * sat(s, eps, continuous)
 
 

@@ -27,7 +27,20 @@ class FmuError(RuntimeError):
 
 
 def read_fmu(path):
-    """The model description of an FMI 2.0 FMU, with clear errors for bad files."""
+    """The model description of an FMI 2.0 FMU, with clear errors for bad files.
+
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    fmpy.model_description.ModelDescription
+
+    Raises
+    ------
+    FileNotFoundError, FmuError
+    """
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"no FMU at {path}")

@@ -78,6 +78,18 @@ EXPORTABLE = {
 def build_block(name, kwargs=None):
     """``(block, x0, description)`` of an exportable block.
 
+    Parameters
+    ----------
+    name : str
+        One of `EXPORTABLE`.
+    kwargs : dict, optional
+        Arguments of the block's factory.
+
+    Returns
+    -------
+    tuple
+        The python-control block, its initial state and a description.
+
     Raises
     ------
     ValueError

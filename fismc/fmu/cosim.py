@@ -81,6 +81,15 @@ def group(blocks, name="group"):
 
     Inputs that no block produces become the group's inputs; every output of
     every block is an output of the group.
+
+    Parameters
+    ----------
+    blocks : list of control.InputOutputSystem
+    name : str
+
+    Returns
+    -------
+    control.InterconnectedSystem
     """
     produced = {lbl for b in blocks for lbl in b.output_labels}
     inputs = list(

@@ -118,6 +118,16 @@ def frames(params, q):
 def end_effector_pose(params, q):
     """Homogeneous transform (4 x 4) of the end effector (last frame).
 
+    Parameters
+    ----------
+    params : ArmParameters
+    q : array_like, shape (m,)
+        Joint angles, rad.
+
+    Returns
+    -------
+    ndarray, shape (4, 4)
+
     Examples
     --------
     >>> import numpy as np
@@ -134,13 +144,37 @@ def end_effector_pose(params, q):
 
 
 def jacobian(params, q):
-    """Geometric Jacobian ``J`` (6 x m) of the end effector: ``[v; omega] = J dq``."""
+    """Geometric Jacobian ``J`` (6 x m) of the end effector: ``[v; omega] = J dq``.
+
+    Parameters
+    ----------
+    params : ArmParameters
+    q : array_like, shape (m,)
+        Joint angles, rad.
+
+    Returns
+    -------
+    ndarray, shape (6, m)
+    """
     R, o = frames(params, q)
     return jacobian_kernel(R, o, o[-1], params.m - 1)
 
 
 def jacobian_dot(params, q, dq):
-    """Time derivative ``dJ/dt`` (6 x m) of the end-effector Jacobian."""
+    """Time derivative ``dJ/dt`` (6 x m) of the end-effector Jacobian.
+
+    Parameters
+    ----------
+    params : ArmParameters
+    q : array_like, shape (m,)
+        Joint angles, rad.
+    dq : array_like, shape (m,)
+        Joint velocities, rad/s.
+
+    Returns
+    -------
+    ndarray, shape (6, m)
+    """
     R, o = frames(params, q)
     dq = _as_joints(dq, params.m, "dtheta")
     return jacobian_dot_kernel(R, o, o[-1], dq)

@@ -151,7 +151,16 @@ def _spec(number):
 
 
 def controller_gains(number):
-    """The controller arguments of case ``number`` (or a `CaseSpec`): Table 2 and SPEC §5."""
+    """The controller arguments of case ``number`` (or a `CaseSpec`): Table 2 and SPEC §5.
+
+    Parameters
+    ----------
+    number : int or CaseSpec
+
+    Returns
+    -------
+    dict
+    """
     return _spec(number).gains
 
 
@@ -204,7 +213,16 @@ def case(number, arm=None, T=None, path=None):
 
 
 def case_title(number):
-    """A one-line description of case ``number`` (SPEC §5)."""
+    """A one-line description of case ``number`` (SPEC §5).
+
+    Parameters
+    ----------
+    number : int or CaseSpec
+
+    Returns
+    -------
+    str
+    """
     return _spec(number).title
 
 

@@ -23,7 +23,19 @@ PAPER_BLOCKS = (
 
 
 def no_observer_block(m, name="observer"):
-    """Stand-in for the observer when there is none (case 2): ``d_hat = 0``."""
+    """Stand-in for the observer when there is none (case 2): ``d_hat = 0``.
+
+    Parameters
+    ----------
+    m : int
+        Number of joints.
+    name : str
+        The block's name in a loop.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+    """
     zero = np.zeros(m)
     system = ct.nlsys(
         None, lambda t, x, u, p: zero, name=name, inputs=0, outputs=labels("d_hat", m)
