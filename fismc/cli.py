@@ -31,7 +31,7 @@ def _positive(text):
     return value
 
 
-def _jobs(text):
+def _count(text):
     try:
         value = int(text)
     except ValueError:
@@ -203,7 +203,7 @@ def build_parser():
         help="comma-separated case numbers (default 1,2,3,4,5)",
     )
     rep.add_argument(
-        "--jobs", type=_jobs, default=None, help="parallel processes (default: number of cores)"
+        "--jobs", type=_count, default=None, help="parallel processes (default: number of cores)"
     )
     rep.add_argument(
         "--force",
@@ -244,7 +244,7 @@ def build_parser():
         metavar="FILE",
         help="FILE.gif, FILE.mp4 (needs ffmpeg) or FILE.html",
     )
-    ani.add_argument("--frames", type=_jobs, default=120, help="number of frames (default 120)")
+    ani.add_argument("--frames", type=_count, default=120, help="number of frames (default 120)")
     ani.add_argument("--force", action="store_true", help="replace FILE if it exists")
     ani.set_defaults(run=_animate)
 

@@ -402,13 +402,14 @@ def test_every_exported_block_runs_as_its_block_does(name, fmu_dir):
             component.do_step(t, h)
 
 
-def test_a_case_fmu_runs_as_simulate_does(fmu_dir):
-    path = export_fmu("case5", fmu_dir / "case5_compare.fmu", step=0.01)
+@pytest.mark.parametrize("number", [1, 2, 3, 4, 5])
+def test_every_case_fmu_runs_as_simulate_does(fmu_dir, number):
+    path = export_fmu(f"case{number}", fmu_dir / f"case{number}_compare.fmu", step=0.01)
     labels = ["p[0]", "p[2]", "tau[1]", "d_hat[3]", "theta[4]"]
     result = fmpy.simulate_fmu(
         str(path), stop_time=1.0, step_size=0.1, output_interval=0.1, output=labels
     )
-    reference = simulate(case(5, T=1.0), dt=0.01)
+    reference = simulate(case(number, T=1.0), dt=0.01)
     for label in labels:
         row = reference.output_labels.index(label)
         # the same RK4 at dt = 0.01 s: measured 2.8e-15 of each signal's largest value
