@@ -83,7 +83,7 @@ def test_every_block_of_a_case_runs_once_and_the_plant_twice():
         ["disturbance", "current", "reference", "observer", "controller", "end_effector"]
         + ["plant", "plant"]
     )
-    (early,) = [mask for n, mask in ev.live if n.sys.name == "plant" and not mask.all()]
+    (early,) = [mask for n, mask in ev.live if n.sys.name == "plant" and mask is not None]
     assert early.sum() == 12  # theta, dtheta before tau is known; d after
 
 

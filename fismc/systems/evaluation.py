@@ -37,7 +37,7 @@ PRIVATE_API = {
 
 def discrete(sys):
     """Whether ``sys`` is a discrete-time system (``dt > 0`` or ``dt = True``)."""
-    return sys.dt is not None and sys.dt is not False and sys.dt != 0
+    return sys.dt is not None and sys.dt != 0
 
 
 def sample_period(sys):
@@ -129,8 +129,9 @@ class _Node:
 def _schedule(nodes, n_signals, hold):
     """Output evaluations ``(node, mask)`` in an order where each reads only known signals.
 
-    ``mask`` says which of the node's outputs that evaluation provides. With
-    ``hold``, held (discrete) blocks are sources, filled in beforehand.
+    ``mask`` says which of the node's outputs that evaluation provides (None:
+    all of them). With ``hold``, held (discrete) blocks are sources, filled in
+    beforehand.
     Returns None if the declared structure leaves a cycle.
     """
     needs = []  # per node, per output: the loop signals it reads
@@ -149,7 +150,7 @@ def _schedule(nodes, n_signals, hold):
                 if (~known[n.ys]).any() and computable[k][~known[n.ys]].all()]  # fmt: skip
         if done:
             for k in done:
-                sequence.append((nodes[k], np.ones(nodes[k].sys.noutputs, dtype=bool)))
+                sequence.append((nodes[k], None))
                 known[nodes[k].ys] = True
             continue
         partial = [k for k in range(len(nodes)) if computable[k].any()]
@@ -310,7 +311,7 @@ class Evaluator:
         # outputs in dependency order (an output is computed from known signals only) ...
         for n, mask in sequence:
             y = n.sys._out(t, x[n.xs], n.inputs(base, y_sub))
-            if mask.all():
+            if mask is None:
                 y_sub[n.ys] = y
             else:
                 y_sub[n.ys][mask] = y[mask]
