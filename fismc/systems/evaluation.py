@@ -26,7 +26,7 @@ import numpy as np
 
 from ..blocks.declaration import feedthrough
 
-__all__ = ["Evaluator", "PRIVATE_API", "discrete", "sample_period", "shared_period"]
+__all__ = ["Evaluator", "PRIVATE_API", "discrete", "shared_period"]
 
 #: python-control's private names this module relies on, by class.
 PRIVATE_API = {
@@ -38,17 +38,6 @@ PRIVATE_API = {
 def discrete(sys):
     """Whether ``sys`` is a discrete-time system (``dt > 0`` or ``dt = True``)."""
     return sys.dt is not None and sys.dt != 0
-
-
-def sample_period(sys):
-    """The sample period of the discrete blocks of ``sys``, or None if it has none.
-
-    Raises
-    ------
-    ValueError
-        As `shared_period`.
-    """
-    return shared_period(sys.syslist if isinstance(sys, ct.InterconnectedSystem) else [sys])
 
 
 def shared_period(subs):
@@ -196,7 +185,7 @@ class Evaluator:
         self.generic = not self.interconnected
         if self.generic:
             return
-        period = sample_period(sys)
+        period = shared_period(sys.syslist)
         mixed = period is not None and any(sub.dt == 0 for sub in sys.syslist)
         self.period = period if mixed else None
         nodes = []

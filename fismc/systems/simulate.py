@@ -26,7 +26,7 @@ import control as ct
 import numpy as np
 
 from ..blocks.declaration import horizon
-from .evaluation import Evaluator, discrete, sample_period
+from .evaluation import Evaluator, discrete
 from .run_params import check_run_params
 from .stepping import euler_step, rk4_step
 
@@ -282,11 +282,14 @@ def simulate(
     >>> float(resp.outputs[0, -1]) == 0.5**10
     True
     """
-    for ours, theirs, value in (("T", "timepts", timepts), ("x0", "initial_state", initial_state)):
-        if value is not None:
-            if {"T": T, "x0": x0}[ours] is not None:
-                raise TypeError(f"give {ours} or {theirs}, not both")
-            T, x0 = (value, x0) if ours == "T" else (T, value)
+    if timepts is not None:
+        if T is not None:
+            raise TypeError("give T or timepts, not both")
+        T = timepts
+    if initial_state is not None:
+        if x0 is not None:
+            raise TypeError("give x0 or initial_state, not both")
+        x0 = initial_state
     if hasattr(sys, "system"):  # a Case
         T = sys.T if T is None else T
         x0 = sys.x0 if x0 is None else x0
@@ -349,8 +352,7 @@ class _Recorder:
 
 def _simulate_discrete(sys, ev, grid, x0, params, u_of, options):
     """A discrete-time system: ``x[k+1] = f(t_k, x[k], u(t_k))`` at its own period."""
-    period = sys.dt if discrete(sys) else sample_period(sys)
-    Ts = grid[1] - grid[0] if period is True else float(period)
+    Ts = grid[1] - grid[0] if sys.dt is True else float(sys.dt)
     rec = _Recorder(sys, params, options.bound)
     x, k, t0 = x0.copy(), 0, grid[0]
     try:
