@@ -18,6 +18,7 @@ a loop in an order where every input is final. It is declared, never guessed:
 
 import control as ct
 import numpy as np
+from scipy.linalg import block_diag
 
 __all__ = ["declare_feedthrough", "feedthrough", "owned", "own", "declare_horizon", "horizon"]
 
@@ -122,14 +123,7 @@ def feedthrough(sys):
 
 def _paths(sys):
     """Feedthrough of an interconnection: the paths from its inputs through its blocks."""
-    blocks = [feedthrough(sub) for sub in sys.syslist]
-    n_y = sum(b.shape[0] for b in blocks)
-    n_u = sum(b.shape[1] for b in blocks)
-    through = np.zeros((n_y, n_u), dtype=bool)  # block outputs <- block inputs
-    r = c = 0
-    for b in blocks:
-        through[r : r + b.shape[0], c : c + b.shape[1]] = b
-        r, c = r + b.shape[0], c + b.shape[1]
+    through = block_diag(*(feedthrough(sub) for sub in sys.syslist)) != 0  # outputs <- inputs
     wired = np.asarray(sys.connect_map) != 0  # block inputs <- block outputs
     reached = np.asarray(sys.input_map) != 0  # block inputs <- system inputs
     while True:
