@@ -20,7 +20,15 @@ import control as ct
 import numpy as np
 from scipy.linalg import block_diag
 
-__all__ = ["declare_feedthrough", "feedthrough", "owned", "own", "declare_horizon", "horizon"]
+__all__ = [
+    "declare_feedthrough",
+    "feedthrough",
+    "owned",
+    "own",
+    "declare_horizon",
+    "horizon",
+    "subsystems",
+]
 
 _FEEDTHROUGH = "fismc_feedthrough"
 _OWNED = "fismc_owned"
@@ -90,10 +98,35 @@ def declare_horizon(sys, T):
     return sys
 
 
+def subsystems(sys):
+    """``sys`` and every system inside it, nested interconnections included, outermost first.
+
+    Parameters
+    ----------
+    sys : control.InputOutputSystem
+
+    Returns
+    -------
+    list of control.InputOutputSystem
+    """
+    out = [sys]
+    for sub in getattr(sys, "syslist", ()):
+        out += subsystems(sub)
+    return out
+
+
 def horizon(sys):
-    """The last time ``sys`` and every block inside it are valid for, s (inf if unbounded)."""
-    own_horizon = getattr(sys, _HORIZON, np.inf)
-    return min([own_horizon] + [horizon(sub) for sub in getattr(sys, "syslist", ())])
+    """The last time ``sys`` and every block inside it are valid for, s (inf if unbounded).
+
+    Parameters
+    ----------
+    sys : control.InputOutputSystem
+
+    Returns
+    -------
+    float
+    """
+    return min(getattr(s, _HORIZON, np.inf) for s in subsystems(sys))
 
 
 def feedthrough(sys):

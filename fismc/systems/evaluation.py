@@ -24,7 +24,7 @@ it on the installed version.
 import control as ct
 import numpy as np
 
-from ..blocks.declaration import feedthrough
+from ..blocks.declaration import feedthrough, subsystems
 
 __all__ = ["Evaluator", "PRIVATE_API", "discrete", "shared_period"]
 
@@ -62,14 +62,6 @@ def shared_period(subs):
         names = ", ".join(periods)
         raise ValueError(f"discrete blocks in a continuous loop need a sample period: {names}")
     return period
-
-
-def _systems(sys):
-    """``sys`` and every system inside it (nested interconnections included)."""
-    out = [sys]
-    for sub in getattr(sys, "syslist", ()):
-        out += _systems(sub)
-    return out
 
 
 class _Linear:
@@ -177,7 +169,7 @@ class Evaluator:
     def __init__(self, sys, params=None):
         self.sys = sys
         self._saved = [
-            (s, s._current_params) for s in _systems(sys) if hasattr(s, "_update_params")
+            (s, s._current_params) for s in subsystems(sys) if hasattr(s, "_update_params")
         ]
         sys._update_params(params)
         self.interconnected = isinstance(sys, ct.InterconnectedSystem)

@@ -12,16 +12,10 @@ them, unchecked.
 import control as ct
 import numpy as np
 
-from ..blocks.declaration import owned
+from ..blocks.declaration import owned, subsystems
 from ..blocks.parameters import as_numbers, check_params
 
 __all__ = ["check_run_params"]
-
-
-def _blocks(sys):
-    if isinstance(sys, ct.InterconnectedSystem):
-        return [b for sub in sys.syslist for b in _blocks(sub)]
-    return [sys]
 
 
 def check_run_params(sys, params):
@@ -52,7 +46,7 @@ continuous_sat, delta, eps, lambda0, lambda1, lambda2, varpi2, z_init
         return
     if not isinstance(params, dict):
         raise TypeError(f"params must be a dict, got {type(params).__name__}")
-    blocks = _blocks(sys)
+    blocks = [s for s in subsystems(sys) if not isinstance(s, ct.InterconnectedSystem)]
     declared = {}
     for block in blocks:
         for name in block.params:
