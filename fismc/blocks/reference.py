@@ -186,8 +186,8 @@ def _kernel(p, seed, pt, weights, tol):
         seed,
         np.asarray(pt.position, dtype=float),
         np.asarray(pt.rotation, dtype=float),
-        np.concatenate((pt.velocity, pt.angular_velocity)).astype(float),
-        np.concatenate((pt.acceleration, pt.angular_acceleration)).astype(float),
+        np.concatenate((pt.velocity, pt.angular_velocity), dtype=float),
+        np.concatenate((pt.acceleration, pt.angular_acceleration), dtype=float),
         weights,
         tol,
     )

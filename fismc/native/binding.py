@@ -12,9 +12,7 @@ import ctypes
 import casadi as cs
 import numpy as np
 
-from .build import library
-
-__all__ = ["NativeFunction", "native_functions"]
+__all__ = ["NativeFunction"]
 
 _DOUBLE_P = ctypes.POINTER(ctypes.c_double)
 
@@ -99,16 +97,3 @@ class NativeFunction:
             raise RuntimeError(f"{self.name} failed")
         return tuple(o.reshape(shape, order="F").copy()
                      for o, shape in zip(self._outputs, self.out_shapes, strict=True))  # fmt: skip
-
-
-def native_functions(name, functions, fixed=None):
-    """``{key: NativeFunction}`` of a dict of CasADi functions, compiled as one library.
-
-    ``fixed`` (input name -> value) is set once in every function that has that input.
-    """
-    lib = library(name, list(functions.values()))
-    fixed = dict(fixed or {})
-    return {
-        k: NativeFunction(fn, lib, {n: v for n, v in fixed.items() if n in fn.name_in()})
-        for k, fn in functions.items()
-    }
