@@ -59,3 +59,12 @@ def test_paper_disturbance_sets_need_six_joints():
     four = Manipulator(ArmParameters(**table, q_start=[0.1, 0.4, 0.8, 0.2]))
     with pytest.raises(ValueError, match="disturbance set A has 6 entries; the arm has m = 4"):
         case(1, arm=four, T=5.0)
+
+
+def test_a_reference_without_a_start_configuration_says_so():
+    from fismc.blocks import PathPoint, reference_block
+
+    arm = Manipulator(puma560_arm(q_start=None))
+    path = lambda t: PathPoint(np.zeros(3), np.zeros(3), np.zeros(3))  # noqa: E731
+    with pytest.raises(ValueError, match="q_start is needed"):
+        reference_block(arm, path=path, horizon=1.0)

@@ -14,7 +14,6 @@ from dataclasses import dataclass, field
 import control as ct
 import numpy as np
 
-from ..manipulator import THETA0_PAPER
 from ..manipulator.inverse_kinematics import IKError, joint_reference_kernel
 from .declaration import declare_horizon, own
 from .parameters import as_numbers
@@ -208,7 +207,7 @@ def reference_block(
         Configuration on the wanted IK branch near ``path(0)``; the arm's
         ``q_start`` by default.
     horizon : float
-        Time span of the seed grid, s. Outside it the seed is the nearest end.
+        Time span of the seed grid, s; beyond it the block refuses ``t`` (`IKError`).
     grid : float
         Spacing of the seed grid, s.
     tol : float
@@ -232,7 +231,9 @@ def reference_block(
     m = arm.m
     p = arm.params
     if q_start is None:
-        q_start = THETA0_PAPER if p.q_start is None else p.q_start
+        q_start = p.q_start
+    if q_start is None:
+        raise ValueError("q_start is needed: give it here or as ArmParameters(q_start=...)")
     q = as_numbers("q_start", q_start)
     if q.shape != (m,):
         raise ValueError(f"q_start must have {m} entries, got shape {q.shape}")
