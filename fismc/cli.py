@@ -21,24 +21,24 @@ def _cases(text):
     return numbers
 
 
-def _positive(text):
+def _parsed(text, kind, ok, requirement):
+    """``kind(text)`` if it passes ``ok``, else an argparse error that says what is wanted."""
     try:
-        value = float(text)
+        value = kind(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
-    if not (np.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text}")
+        noun = "a whole number" if kind is int else "a number"
+        raise argparse.ArgumentTypeError(f"must be {noun}, got {text!r}") from None
+    if not ok(value):
+        raise argparse.ArgumentTypeError(f"must be {requirement}, got {value:g}")
     return value
+
+
+def _positive(text):
+    return _parsed(text, float, lambda v: np.isfinite(v) and v > 0, "a finite number > 0")
 
 
 def _count(text):
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
-    return value
+    return _parsed(text, int, lambda v: v >= 1, "at least 1")
 
 
 def _solver_options(args):
