@@ -60,9 +60,17 @@ def read_fmu(path):
         raise FmuError(f"{path}: cannot read modelDescription.xml: {exc}") from exc
 
 
+class _Variables(list):
+    """FMU variables with their value references, listed once for the calls of every step."""
+
+    def __init__(self, variables):
+        super().__init__(variables)
+        self.refs = [v.valueReference for v in self]
+
+
 def _real_variables(md, causality):
     """The FMU's real variables of one causality ("input", "output")."""
-    return [v for v in md.modelVariables if v.causality == causality and v.type == "Real"]
+    return _Variables(v for v in md.modelVariables if v.causality == causality and v.type == "Real")
 
 
 def _named(md, path, names):
@@ -71,7 +79,7 @@ def _named(md, path, names):
     missing = [n for n in names if n not in by_name]
     if missing:
         raise FmuError(f"{path}: no variable named {missing[0]!r}")
-    return [by_name[n] for n in names]
+    return _Variables(by_name[n] for n in names)
 
 
 def _load(path, md, kind, name):
@@ -126,7 +134,7 @@ def _set_real(path, fmu, variables, values):
 def _by_variable(path, what, variables, call, values=None):
     """``call(refs[, values])`` at once; if it fails, again one variable at a time to
     name the first one the FMU refuses."""
-    refs = [v.valueReference for v in variables]
+    refs = variables.refs
     try:
         return call(refs) if values is None else call(refs, values)
     except Exception as exc:
