@@ -212,22 +212,22 @@ def test_blocks_work_for_another_number_of_joints(second):
     assert ctrl.ninputs == 6 * 4 + 6 and plant.nstates == 8
 
 
-def test_compiled_switching_kernels_match_the_numpy_definitions(rng):
-    from fismc.blocks.switching import sat_power_kernel, surface_rate_kernel
+def test_symbolic_switching_matches_the_numpy_definitions(rng):
+    import casadi as cs
 
-    s = np.r_[rng.normal(0, 0.3, 20), 0.3, -0.3, 0.0]
-    eps = np.full(s.size, 0.3)
-    for p in (1 / 3, 2 / 3):
+    from fismc.model import controllers, switching
+
+    x, p, e, c = cs.SX.sym("x"), cs.SX.sym("p"), cs.SX.sym("e"), cs.SX.sym("c")
+    sp = cs.Function("sp", [x, p, e, c], [switching.sat_power(x, p, e, c)])
+    s = np.r_[rng.normal(0, 0.3, 20), 0.3, -0.3, 0.0, 0.2999, -0.3001]
+    for power in (1 / 3, 2 / 3):
         for continuous in (False, True):
-            np.testing.assert_allclose(
-                sat_power_kernel(s, p, eps, continuous),
-                sat_power(s, p, 0.3, continuous),
-                rtol=1e-14,
-            )
+            got = np.array([float(sp(v, power, 0.3, continuous)) for v in s])
+            np.testing.assert_allclose(got, sat_power(s, power, 0.3, continuous), rtol=1e-14)
     th, om = rng.normal(0, 0.1, 6), rng.normal(0, 0.1, 6)
-    a2, v2 = np.full(6, 7 / 8), np.full(6, 9 / 8)
+    rate = cs.Function("rate", [x, e], [controllers.surface_rate(x, e, 3.0, 4.0, 7 / 8, 9 / 8)])
     expected = 4 * (sig(om, 7 / 8) + sig(om, 9 / 8)) + 3 * (sig(th, 7 / 9) + sig(th, 9 / 7))
-    got = surface_rate_kernel(th, om, np.full(6, 3.0), np.full(6, 4.0), a2, v2)
+    got = [float(rate(a, b)) for a, b in zip(th, om, strict=True)]
     np.testing.assert_allclose(got, expected, rtol=1e-14)
 
 

@@ -35,8 +35,9 @@ def test_the_model_matches_the_golden_numbers_of_the_kernels_it_replaced(name, p
         # measured: 5e-16 relative to the largest entry
         np.testing.assert_allclose(terms.M, M, rtol=0, atol=1e-12 * np.abs(M).max())
         np.testing.assert_allclose(terms.H, H, rtol=0, atol=1e-12 * np.abs(H).max())
-        M_hot, H_hot = arm.mass_and_bias(*state)
-        np.testing.assert_array_equal(M_hot, terms.M)
+        M_hot, H_hot = arm.mass_and_bias(*state)  # one congruence of the summed inertias
+        np.testing.assert_allclose(M_hot, terms.M, rtol=0, atol=1e-14 * np.abs(M).max())
+        np.testing.assert_array_equal(M_hot, M_hot.T)
         np.testing.assert_allclose(H_hot, terms.H, rtol=1e-14, atol=1e-12)
 
 
@@ -147,5 +148,5 @@ def test_a_failing_compiler_is_named_with_the_end_of_its_output(tmp_path):
     fake.chmod(0o755)
     done = run_two_links(tmp_path / "cache", CC=str(fake))
     assert done.returncode != 0
-    assert "BuildError" in done.stderr and f"{fake} -O2 -shared" in done.stderr
+    assert "BuildError" in done.stderr and f"{fake} -O1 -shared" in done.stderr
     assert "failed (3)" in done.stderr and "fatal error: out of disk space" in done.stderr

@@ -102,23 +102,21 @@ def test_gravity_is_the_gradient_of_potential_energy(paper, rng):
 def test_mass_matrix_and_bias_are_the_sums_of_the_terms(paper, rng):
     q, dq = rng.uniform(-np.pi, np.pi, 6), rng.uniform(-1, 1, 6)
     t = paper.terms(q, dq)
-    np.testing.assert_array_equal(paper.mass_matrix(q), t.M_rb + t.M_am)
+    np.testing.assert_allclose(paper.mass_matrix(q), t.M_rb + t.M_am, rtol=0,
+                               atol=1e-14 * np.abs(t.M).max())  # fmt: skip
     np.testing.assert_allclose(paper.bias(q, dq), t.Cdq + t.G + t.B + t.tau_h, rtol=1e-15)
     ddq = paper.forward_dynamics(q, dq, np.zeros(6))
     np.testing.assert_allclose(t.M @ ddq + t.H, 0, atol=1e-8 * np.abs(t.H).max())
 
 
-def test_the_fast_paths_recompute_when_any_argument_changes(paper, rng):
-    """The hot-loop paths keep their last answer; a change of any argument must show."""
+def test_the_fast_paths_agree_with_the_terms(paper, rng):
+    """``mass_and_bias`` sums the inertias first: the same M to round-off, exactly symmetric."""
     q, dq = rng.uniform(-1, 1, 6), rng.uniform(-1, 1, 6)
     u_f, a_f = np.array([0.1, 0, 0]), np.array([0.01, 0, 0])
-    M, H = paper.mass_and_bias(q, dq, u_f, a_f)
-    assert not M.flags.writeable
-    for changed in ((q + 1e-3, dq, u_f, a_f), (q, dq + 1e-3, u_f, a_f),
-                    (q, dq, u_f + 0.1, a_f), (q, dq, u_f, a_f + 0.1)):  # fmt: skip
-        t = paper.terms(*changed)
-        M2, H2 = paper.mass_and_bias(*changed)
-        np.testing.assert_array_equal(M2, t.M)
-        np.testing.assert_array_equal(H2, t.H)
-    np.testing.assert_array_equal(paper.mass_only(q + 2e-3), paper.terms(q + 2e-3, dq).M)
-    np.testing.assert_array_equal(paper.mass_and_bias(q, dq, u_f, a_f)[1], H)
+    for state in ((q, dq, u_f, a_f), (q + 1e-3, dq, u_f + 0.1, a_f + 0.1)):
+        t = paper.terms(*state)
+        M, H = paper.mass_and_bias(*state)
+        np.testing.assert_allclose(M, t.M, rtol=0, atol=1e-14 * np.abs(t.M).max())
+        np.testing.assert_array_equal(M, M.T)
+        np.testing.assert_allclose(H, t.H, rtol=0, atol=1e-13 * np.abs(t.H).max())
+        np.testing.assert_array_equal(paper.mass_only(state[0]), M)

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import control as ct
 import numpy as np
 
-from ..manipulator.linalg import spd_solve
+from .compiled_system import compiled_system
 from .declaration import own
 from .parameters import check_params, joint_vector
 from .signals import labels
@@ -21,6 +21,7 @@ __all__ = [
     "split_inputs",
     "nominal",
     "controller_system",
+    "compiled_controller",
     "gains",
     "ERRORS_AND_ESTIMATE",
 ]
@@ -92,7 +93,7 @@ def nominal(arm, inp):
     F : ndarray, shape (m,)
     """
     M0, H0 = arm.mass_and_bias(inp.theta, inp.dtheta, inp.u_f, inp.a_f)
-    return M0, -spd_solve(M0, H0) - inp.ddtheta_d
+    return M0, -np.linalg.solve(M0, H0) - inp.ddtheta_d
 
 
 def gains(m, **values):
@@ -106,17 +107,29 @@ def gains(m, **values):
 ERRORS_AND_ESTIMATE = ("theta_d", "dtheta_d", "theta", "dtheta", "d_hat")
 
 
+def _labels(m, states, outputs):
+    inputs = [lbl for sig in INPUT_SIGNALS for lbl in labels(sig, m)]
+    out = labels("tau", m) + labels("Fu", m) + [lbl for sig in outputs for lbl in labels(sig, m)]
+    st = [lbl for sig in states for lbl in labels(sig, m)] if states else None
+    return inputs, out, st
+
+
+def compiled_controller(model, m, name, states, outputs, params, reads):
+    """A controller block on the compiled functions of ``model`` (`fismc.model.controllers`),
+    with the shared inputs and ``tau, Fu`` first; ``reads`` as for `controller_system`."""
+    inputs, out, st = _labels(m, states, outputs)
+    return compiled_system(model, name, params, st, inputs, out, {"tau": INPUT_SIGNALS, **reads})
+
+
 def controller_system(arm, name, dynamics, output, states, outputs, params, reads):
-    """A controller ``NonlinearIOSystem`` with the shared inputs and ``tau, Fu`` first.
+    """A controller ``NonlinearIOSystem`` of Python functions, with the shared inputs and
+    ``tau, Fu`` first (a controller of your own; see `split_inputs` and `nominal`).
 
     ``reads`` declares, for each output signal but ``tau`` (which reads every
     input), the input signals it reads at the same instant (its direct
     feedthrough); outputs not named are states.
     """
-    m = arm.m
-    inputs = [lbl for sig in INPUT_SIGNALS for lbl in labels(sig, m)]
-    out = labels("tau", m) + labels("Fu", m) + [lbl for sig in outputs for lbl in labels(sig, m)]
-    st = [lbl for sig in states for lbl in labels(sig, m)] if states else None
+    inputs, out, st = _labels(arm.m, states, outputs)
     system = ct.nlsys(
         dynamics if states else None,
         output,

@@ -28,11 +28,17 @@ __all__ = [
     "declare_horizon",
     "horizon",
     "subsystems",
+    "declare_model",
+    "model_of",
+    "declare_time_function",
+    "time_function",
 ]
 
 _FEEDTHROUGH = "fismc_feedthrough"
 _OWNED = "fismc_owned"
 _HORIZON = "fismc_horizon"
+_MODEL = "fismc_model"
+_TIME_FUNCTION = "fismc_time_function"
 
 
 def _base(label):
@@ -90,6 +96,29 @@ def own(sys, depends):
 def owned(sys):
     """Whether ``sys`` is one of fismc's blocks."""
     return bool(getattr(sys, _OWNED, False))
+
+
+def declare_model(sys, model):
+    """Declare the `fismc.model.block.BlockModel` whose compiled functions ``sys`` calls."""
+    setattr(sys, _MODEL, model)
+    return sys
+
+
+def model_of(sys):
+    """The `BlockModel` of a fismc block, or None."""
+    return getattr(sys, _MODEL, None)
+
+
+def declare_time_function(sys, fn):
+    """Declare that ``sys`` (no inputs, no states) outputs ``fn(t)``, a pure function of
+    time, so a fused loop may tabulate it."""
+    setattr(sys, _TIME_FUNCTION, fn)
+    return sys
+
+
+def time_function(sys):
+    """``fn(t)`` of a block declared by `declare_time_function`, or None."""
+    return getattr(sys, _TIME_FUNCTION, None)
 
 
 def declare_horizon(sys, T):

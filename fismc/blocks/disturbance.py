@@ -4,12 +4,15 @@ The paper's external disturbances (Sec. 4, SPEC §5) are sets A and B, each
 switched on over a time window. Any function of time can stand in for them.
 """
 
+import casadi as cs
 import control as ct
 import numpy as np
 
 from ..manipulator import CURRENT_ACCELERATION, CURRENT_VELOCITY
-from .declaration import own
-from .parameters import as_numbers
+from ..model.disturbances import SETS, WINDOWS, current_model, disturbance_model
+from .compiled_system import compiled_system
+from .declaration import declare_time_function, own
+from .parameters import as_numbers, check_params
 from .signals import labels
 
 __all__ = [
@@ -22,6 +25,9 @@ __all__ = [
     "disturbance_block",
     "current_block",
 ]
+
+_T = cs.SX.sym("t")
+_SET_FUNCTIONS = {name: cs.Function(f"set_{name}", [_T], [fn(_T)]) for name, fn in SETS.items()}
 
 
 def set_a(t):
@@ -36,16 +42,7 @@ def set_a(t):
     -------
     ndarray, shape (6,)
     """
-    return np.array(
-        [
-            0.1 * np.sin(0.15 * t) + 0.03,
-            0.1 * np.cos(0.2 * t),
-            0.1 * np.sin(0.2 * t) + 0.01,
-            0.1 * np.cos(0.2 * t),
-            0.1 * np.sin(0.15 * t) + 0.02,
-            0.1 * np.cos(0.15 * t),
-        ]
-    )
+    return np.array(_SET_FUNCTIONS["A"](t)).reshape(-1)
 
 
 def set_b(t):
@@ -60,16 +57,7 @@ def set_b(t):
     -------
     ndarray, shape (6,)
     """
-    return np.array(
-        [
-            0.8 * np.sin(0.15 * t),
-            0.1 * np.cos(0.2 * t),
-            0.1 * np.sin(0.2 * t),
-            0.5 * np.cos(0.2 * t),
-            0.1 * np.sin(0.2 * t),
-            np.cos(0.15 * t),
-        ]
-    )
+    return np.array(_SET_FUNCTIONS["B"](t)).reshape(-1)
 
 
 def windowed(fn, start, stop):
@@ -94,9 +82,6 @@ def windowed(fn, start, stop):
     return windowed_fn
 
 
-#: Time windows of the paper's disturbance sets, s (SPEC §5).
-WINDOWS = {"A": (50.0, 150.0), "B": (0.0, 300.0)}
-
 #: The paper's disturbances with their windows (SPEC §5).
 DISTURBANCES = {
     "A": windowed(set_a, *WINDOWS["A"]),
@@ -109,15 +94,17 @@ def jump_times(name, T=300.0):
     return tuple(t for t in WINDOWS[name] if 0.0 < t < T)
 
 
-def disturbance_block(disturbance="A", m=6, name="disturbance"):
+def disturbance_block(disturbance="A", m=6, amplitude=1.0, name="disturbance"):
     """Block with output ``d_tau[i] = f(t)``.
 
     Parameters
     ----------
     disturbance : {"A", "B"} or callable
-        A paper set with its window, or ``f(t) -> array of m``.
+        A paper set with its window, or ``f(t) -> array of m`` (a pure function of t).
     m : int
         Number of joints (the paper's sets need 6).
+    amplitude : float
+        Scale of a paper set (block param ``amplitude``, >= 0; 1 as printed).
     name : str
         The block's name in a loop.
 
@@ -132,25 +119,31 @@ def disturbance_block(disturbance="A", m=6, name="disturbance"):
     >>> blk.output(10.0, [], []), blk.output(60.0, [], [])[1].round(4)
     (array([0., 0., 0., 0., 0., 0.]), np.float64(0.0844))
     """
+    outputs = labels("d_tau", m)
     if isinstance(disturbance, str):
-        if disturbance not in DISTURBANCES:
-            raise ValueError(f"disturbance must be one of {sorted(DISTURBANCES)} or a callable")
+        if disturbance not in SETS:
+            raise ValueError(f"disturbance must be one of {sorted(SETS)} or a callable")
         if m != 6:
             raise ValueError(f"disturbance set {disturbance} has 6 entries; the arm has m = {m}")
-        fn = DISTURBANCES[disturbance]
-    elif callable(disturbance):
-        fn = disturbance
-        if np.shape(fn(0.0)) != (m,):
-            raise ValueError(
-                f"disturbance(t) must return {m} values, got shape {np.shape(fn(0.0))}"
-            )
-    else:
+        check_params({"amplitude": amplitude})
+        if np.ndim(amplitude) != 0:
+            raise ValueError(f"amplitude must be a number, got {amplitude!r}")
+        params = {"amplitude": float(amplitude)}
+        return compiled_system(disturbance_model(disturbance), name, params, None, [], outputs,
+                               False)  # fmt: skip
+    if not callable(disturbance):
         raise TypeError("disturbance must be 'A', 'B' or a callable f(t)")
+    if amplitude != 1.0:
+        raise ValueError("amplitude scales the paper's sets; scale your f(t) itself")
+    fn = disturbance
+    if np.shape(fn(0.0)) != (m,):
+        raise ValueError(f"disturbance(t) must return {m} values, got shape {np.shape(fn(0.0))}")
 
     def output(t, x, u, params):
         return fn(t)
 
-    return own(ct.nlsys(None, output, name=name, inputs=0, outputs=labels("d_tau", m)), False)
+    system = ct.nlsys(None, output, name=name, inputs=0, outputs=outputs)
+    return declare_time_function(own(system, False), lambda t: np.asarray(fn(t), dtype=float))
 
 
 def current_block(velocity=CURRENT_VELOCITY, acceleration=CURRENT_ACCELERATION, name="current"):
@@ -170,22 +163,38 @@ def current_block(velocity=CURRENT_VELOCITY, acceleration=CURRENT_ACCELERATION, 
 
     The paper's current is constant, (0.1, 0, 0) m/s and (0.01, 0, 0) m/s²,
     as printed (SPEC §3), although the two are not each other's derivative.
+    A constant current is the block params ``current_velocity`` and
+    ``current_acceleration``, which a run can change.
     """
+
+    outputs = labels("u_f", 3) + labels("a_f", 3)
+    if not callable(velocity) and not callable(acceleration):
+        params = {"current_velocity": _vector(velocity, "velocity"),
+                  "current_acceleration": _vector(acceleration, "acceleration")}  # fmt: skip
+        return compiled_system(current_model(), name, params, None, [], outputs, False)
 
     def as_fn(value, what):
         if callable(value):
             return value
-        arr = as_numbers(what, value).reshape(-1)
-        if arr.shape != (3,):
-            raise ValueError(f"{what} must be a 3-vector or a callable, got shape {arr.shape}")
-        if not np.all(np.isfinite(arr)):
-            raise ValueError(f"{what} must be finite, got {arr}")
+        arr = _vector(value, what)
         return lambda t: arr
 
     vel, acc = as_fn(velocity, "velocity"), as_fn(acceleration, "acceleration")
 
-    def output(t, x, u, params):
-        return np.concatenate((vel(t), acc(t)))
+    def at(t):
+        return np.concatenate((vel(t), acc(t))).astype(float)
 
-    outputs = labels("u_f", 3) + labels("a_f", 3)
-    return own(ct.nlsys(None, output, name=name, inputs=0, outputs=outputs), False)
+    def output(t, x, u, params):
+        return at(t)
+
+    system = ct.nlsys(None, output, name=name, inputs=0, outputs=outputs)
+    return declare_time_function(own(system, False), at)
+
+
+def _vector(value, what):
+    arr = as_numbers(what, value).reshape(-1)
+    if arr.shape != (3,):
+        raise ValueError(f"{what} must be a 3-vector or a callable, got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{what} must be finite, got {arr}")
+    return arr

@@ -1,9 +1,7 @@
 """End-effector block of Fig. 2 (right): forward kinematics ``theta -> p``."""
 
-import control as ct
-
-from ..manipulator.kinematics import frames_kernel
-from .declaration import own
+from ..model.plant import end_effector_model
+from .compiled_system import compiled_system
 from .signals import labels
 
 __all__ = ["end_effector_block"]
@@ -29,12 +27,6 @@ def end_effector_block(arm, name="end_effector"):
     >>> ee.output(0, [], THETA0_PAPER).round(9) + 0.0
     array([10.72,  0.  ,  1.  ])
     """
-    p = arm.params
-
-    def output(t, x, u, params):
-        return frames_kernel(p.alpha, p.a, p.d, u)[1][-1]
-
-    system = ct.nlsys(
-        None, output, name=name, inputs=labels("theta", arm.m), outputs=labels("p", 3)
+    return compiled_system(
+        end_effector_model(arm), name, {}, None, labels("theta", arm.m), labels("p", 3), True
     )
-    return own(system, True)

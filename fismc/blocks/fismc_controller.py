@@ -13,16 +13,8 @@ with ``alpha1 = alpha2 / (2 - alpha2)``, ``varpi1 = varpi2 / (2 - varpi2)``
 torque ``tau = M0 U_omega``.
 """
 
-import numpy as np
-
-from .controller_io import (
-    ERRORS_AND_ESTIMATE,
-    controller_system,
-    gains,
-    nominal,
-    split_inputs,
-)
-from .switching import sat_power_kernel, surface_rate_kernel
+from ..model.controllers import fismc_model
+from .controller_io import ERRORS_AND_ESTIMATE, compiled_controller, gains
 
 __all__ = ["fismc_block", "TABLE2"]
 
@@ -31,26 +23,6 @@ TABLE2 = {
     1: dict(C1=4.0, C2=4.0, alpha2=7 / 8, varpi2=9 / 8, Kp=5.0, Kw=0.1, eps=0.3),
     5: dict(C1=4.0, C2=4.0, alpha2=7 / 8, varpi2=9 / 8, Kp=10.0, Kw=0.05, eps=0.3),
 }
-
-
-def _vec(value):
-    """A gain as the kernels take it: 1-D, one entry per joint or one for all.
-
-    The block's own params are vectors already; values passed at run time
-    (``simulate(..., params={"Kp": 8.0})``) may be scalars.
-    """
-    return np.atleast_1d(np.asarray(value, dtype=float))
-
-
-def _rate(inp, p):
-    return surface_rate_kernel(
-        inp.theta_e,
-        inp.omega_e,
-        _vec(p["C1"]),
-        _vec(p["C2"]),
-        _vec(p["alpha2"]),
-        _vec(p["varpi2"]),
-    )
 
 
 def fismc_block(
@@ -98,28 +70,6 @@ def fismc_block(
     params = gains(m, C1=C1, C2=C2, alpha2=alpha2, varpi2=varpi2, Kp=Kp, Kw=Kw, eps=eps)
     params["continuous_sat"] = bool(continuous_sat)
 
-    def dynamics(t, x, u, p):
-        inp = split_inputs(u, m)
-        s = inp.omega_e + x[:m]
-        rate = _rate(inp, p)
-        return np.concatenate(
-            (rate, -p["Kw"] * sat_power_kernel(s, 1 / 3, _vec(p["eps"]), p["continuous_sat"]))
-        )
-
-    def output(t, x, u, p):
-        inp = split_inputs(u, m)
-        integral, w = x[:m], x[m:]
-        s = inp.omega_e + integral
-        M0, F = nominal(arm, inp)
-        U = (
-            -_rate(inp, p)
-            - inp.d_hat
-            - F
-            - p["Kp"] * sat_power_kernel(s, 2 / 3, _vec(p["eps"]), p["continuous_sat"])
-            + w
-        )
-        return np.concatenate((M0 @ U, F + U, s, w, integral))
-
     reads = {"Fu": ERRORS_AND_ESTIMATE, "s": ("dtheta_d", "dtheta")}  # s = omega_e + integral
     states, outputs = ("integral", "w"), ("s", "w", "integral")
-    return controller_system(arm, name, dynamics, output, states, outputs, params, reads)
+    return compiled_controller(fismc_model(arm), m, name, states, outputs, params, reads)

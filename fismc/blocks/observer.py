@@ -13,22 +13,14 @@ so that ``z0 -> omega_e``, ``d_hat = z1 -> d`` and ``z2 -> dd/dt`` in finite
 time when ``|dd d/dt²| <= L`` (eq. 9).
 """
 
-import control as ct
 import numpy as np
 
-from .declaration import own
+from ..model.observer import observer_model
+from .compiled_system import compiled_system
 from .parameters import as_numbers, check_params
 from .signals import labels
-from .switching import sig
 
 __all__ = ["observer_block", "observer_initial_state"]
-
-
-def _rates(z0, z1, z2, omega_e, fu, params):
-    lam0, lam1, lam2, L = params["lambda0"], params["lambda1"], params["lambda2"], params["L"]
-    v0 = -lam0 * L ** (1 / 3) * sig(z0 - omega_e, 2 / 3) + z1
-    v1 = -lam1 * L**0.5 * sig(z1 - v0, 0.5) + z2
-    return v0 + fu, v1, -lam2 * L * np.sign(z2 - v1)
 
 
 def _coefficient(name, value, n):
@@ -88,21 +80,16 @@ def observer_block(m=6, lambda0=3.0, lambda1=1.5, lambda2=1.1, L=0.1, z_init=0.0
         raise ValueError(f"z_init must be finite, got {z_init}")
     z_init = np.broadcast_to(z_init, (3 * m,)).copy()
 
-    def dynamics(t, x, u, params):
-        omega_e = u[:m] - u[m : 2 * m]
-        return np.concatenate(_rates(x[:m], x[m : 2 * m], x[2 * m :], omega_e, u[2 * m :], params))
-
     state = labels("z0", m) + labels("d_hat", m) + labels("z2", m)
-    system = ct.nlsys(
-        dynamics,
+    return compiled_system(
+        observer_model(m),
+        name,
+        {**params, "z_init": z_init},
+        state,
+        labels("dtheta", m) + labels("dtheta_d", m) + labels("Fu", m),
         None,
-        name=name,
-        params={**params, "z_init": z_init},
-        inputs=labels("dtheta", m) + labels("dtheta_d", m) + labels("Fu", m),
-        states=state,
-        outputs=state,
+        False,  # the outputs are the states
     )
-    return own(system, False)  # the outputs are the states
 
 
 def observer_initial_state(observer):

@@ -31,6 +31,9 @@ RULES = {
     "lambda2": (lambda v: np.all(v > 0), "> 0"),
     "L": (lambda v: np.all(v > 0), "> 0"),
     "delta": (lambda v: np.all(v > -1), "> -1"),
+    "amplitude": (lambda v: np.all(v >= 0), ">= 0"),
+    "current_velocity": (lambda v: v.shape == (3,), "a finite 3-vector"),
+    "current_acceleration": (lambda v: v.shape == (3,), "a finite 3-vector"),
 }
 
 #: name -> (SI unit, description), for reports and FMU variables.
@@ -49,6 +52,9 @@ DESCRIPTIONS = {
     "L": ("rad/s4", "bound on the second derivative of the disturbance, eq. (8)"),
     "delta": ("1", "relative model uncertainty of the plant (cases 3-5: 0.1)"),
     "z_init": ("1", "initial observer state z(0) = (z0, z1, z2)"),
+    "amplitude": ("1", "scale of the paper's disturbance set (1 as printed)"),
+    "current_velocity": ("m/s", "current velocity u_f in the base frame"),
+    "current_acceleration": ("m/s2", "current acceleration a_f in the base frame"),
 }
 
 

@@ -1,14 +1,7 @@
 """DO-PD controller of case 3, eq. (16): ``U = -C2 omega_e - C1 theta_e - d_hat - F_omega``."""
 
-import numpy as np
-
-from .controller_io import (
-    ERRORS_AND_ESTIMATE,
-    controller_system,
-    gains,
-    nominal,
-    split_inputs,
-)
+from ..model.controllers import pd_model
+from .controller_io import ERRORS_AND_ESTIMATE, compiled_controller, gains
 
 __all__ = ["pd_block"]
 
@@ -38,11 +31,5 @@ def pd_block(arm, C1=4.0, C2=4.0, name="controller"):
     m = arm.m
     params = gains(m, C1=C1, C2=C2)
 
-    def output(t, x, u, p):
-        inp = split_inputs(u, m)
-        M0, F = nominal(arm, inp)
-        U = -p["C2"] * inp.omega_e - p["C1"] * inp.theta_e - inp.d_hat - F
-        return np.concatenate((M0 @ U, F + U))
-
     reads = {"Fu": ERRORS_AND_ESTIMATE}
-    return controller_system(arm, name, None, output, (), (), params, reads)
+    return compiled_controller(pd_model(arm), m, name, (), (), params, reads)

@@ -8,16 +8,8 @@
 with ``sat`` of eq. (15) and ``sigma = max_i(k_wi k_pi) = 0.5`` (SPEC §2).
 """
 
-import numpy as np
-
-from .controller_io import (
-    ERRORS_AND_ESTIMATE,
-    controller_system,
-    gains,
-    nominal,
-    split_inputs,
-)
-from .switching import sat
+from ..model.controllers import pid_smc_model
+from .controller_io import ERRORS_AND_ESTIMATE, compiled_controller, gains
 
 __all__ = ["pid_smc_block"]
 
@@ -55,23 +47,6 @@ def pid_smc_block(arm, C1=4.0, C2=4.0, sigma=0.5, eps=0.3, continuous_sat=False,
     params = gains(m, C1=C1, C2=C2, sigma=sigma, eps=eps)
     params["continuous_sat"] = bool(continuous_sat)
 
-    def dynamics(t, x, u, p):
-        return split_inputs(u, m).theta_e
-
-    def output(t, x, u, p):
-        inp = split_inputs(u, m)
-        s = inp.omega_e + p["C2"] * inp.theta_e + p["C1"] * x
-        M0, F = nominal(arm, inp)
-        U = (
-            -p["C2"] * inp.omega_e
-            - p["C1"] * inp.theta_e
-            - inp.d_hat
-            - F
-            - p["sigma"] * sat(s, p["eps"], p["continuous_sat"])
-        )
-        return np.concatenate((M0 @ U, F + U, s, x))
-
     reads = {"Fu": ERRORS_AND_ESTIMATE, "s": ("theta_d", "dtheta_d", "theta", "dtheta")}  # eq. 18
-    return controller_system(
-        arm, name, dynamics, output, ("theta_e_integral",), ("s", "theta_e_integral"), params, reads
-    )
+    states, outputs = ("theta_e_integral",), ("s", "theta_e_integral")
+    return compiled_controller(pid_smc_model(arm), m, name, states, outputs, params, reads)

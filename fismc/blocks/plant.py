@@ -8,11 +8,10 @@ also outputs the lumped disturbance it actually feels (eq. 3),
 so that ``E_d`` of eq. (19) compares the observer with the truth.
 """
 
-import control as ct
 import numpy as np
 
-from ..manipulator.linalg import spd_solve
-from .declaration import own
+from ..model.plant import plant_model
+from .compiled_system import compiled_system
 from .parameters import check_params
 from .signals import labels
 
@@ -53,28 +52,13 @@ def plant_block(arm, delta=0.0, name="plant"):
     if np.ndim(delta) != 0:
         raise ValueError(f"delta must be a number, got {delta!r}")
 
-    def split(x, u):
-        return x[:m], x[m:], u[:m], u[m : 2 * m], u[2 * m : 2 * m + 3], u[2 * m + 3 :]
-
-    def dynamics(t, x, u, params):
-        q, dq, tau, d_tau, u_f, a_f = split(x, u)
-        M0, H0 = arm.mass_and_bias(q, dq, u_f, a_f)
-        ddq = spd_solve(M0, (tau + M0 @ d_tau) / (1.0 + params["delta"]) - H0)
-        return np.concatenate((dq, ddq))
-
-    def output(t, x, u, params):
-        q, dq, tau, d_tau, _, _ = split(x, u)
-        delta = params["delta"]
-        d = (d_tau - delta * spd_solve(arm.mass_only(q), tau)) / (1.0 + delta)
-        return np.concatenate((q, dq, d))
-
-    system = ct.nlsys(
-        dynamics,
-        output,
-        name=name,
-        params={"delta": float(delta)},
-        states=labels("theta", m) + labels("dtheta", m),
-        inputs=labels("tau", m) + labels("d_tau", m) + labels("u_f", m) + labels("a_f", m),
-        outputs=labels("theta", m) + labels("dtheta", m) + labels("d", m),
+    states = labels("theta", m) + labels("dtheta", m)
+    return compiled_system(
+        plant_model(arm),
+        name,
+        {"delta": float(delta)},
+        states,
+        labels("tau", m) + labels("d_tau", m) + labels("u_f", m) + labels("a_f", m),
+        states + labels("d", m),
+        {"d": ("tau", "d_tau")},  # theta, dtheta are states
     )
-    return own(system, {"d": ("tau", "d_tau")})  # theta, dtheta are states

@@ -15,7 +15,7 @@ import control as ct
 import numpy as np
 
 from ..manipulator.inverse_kinematics import IKError, joint_reference_kernel
-from .declaration import declare_horizon, own
+from .declaration import declare_horizon, declare_time_function, own
 from .parameters import as_numbers
 from .signals import labels
 
@@ -308,4 +308,4 @@ def reference_block(
         + labels("ddtheta_d", m)
         + labels("p_d", m),
     )
-    return declare_horizon(own(system, False), horizon)
+    return declare_time_function(declare_horizon(own(system, False), horizon), at)

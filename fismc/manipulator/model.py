@@ -73,11 +73,6 @@ def _compiled(layout):
     return functions, library(f"fismc_dynamics_{layout.key}", list(functions.values()))
 
 
-def _frozen(array):
-    array.flags.writeable = False
-    return array
-
-
 class Manipulator:
     """An m-DOF underwater manipulator: kinematics and dynamics of eq. (1).
 
@@ -106,8 +101,6 @@ class Manipulator:
         self._native = {
             name: NativeFunction(fn, lib, {"arm": vector}) for name, fn in functions.items()
         }
-        self._memo_MH = (None, None)
-        self._memo_M = (None, None)
 
     @property
     def m(self):
@@ -130,26 +123,19 @@ class Manipulator:
             raise ValueError(f"{name} must be a 3-vector, got shape {value.shape}")
         return value
 
-    # -- fast paths for the blocks (no input checks) ---------------------------------
-    # In a closed loop the plant and the controller ask for the nominal model at the
-    # same state within one evaluation; the last answer is kept, keyed by the values
-    # of the arguments, so it is computed once. The arrays are read-only.
+    # -- fast paths (no input checks) ----------------------------------------------
     def mass_and_bias(self, q, dq, u_f, a_f):
-        """``(M, H)`` of eq. (1) without input checks, for hot loops."""
-        key = b"".join((q.tobytes(), dq.tobytes(), u_f.tobytes(), a_f.tobytes()))
-        if self._memo_MH[0] != key:
-            M, H = self._native["mass_bias"](q, dq, u_f, a_f)
-            M, H = _frozen(M), _frozen(H.reshape(-1))
-            self._memo_MH = (key, (M, H))
-            self._memo_M = (q.tobytes(), M)
-        return self._memo_MH[1]
+        """``(M, H)`` of eq. (1) without input checks, for hot loops.
+
+        ``M`` sums the rigid and added-mass inertias before the congruence, so it
+        equals ``terms(...).M`` to round-off, and is exactly symmetric.
+        """
+        M, H = self._native["mass_bias"](q, dq, u_f, a_f)
+        return M, H.reshape(-1)
 
     def mass_only(self, q):
-        """``M`` of eq. (1) without input checks, for hot loops."""
-        key = q.tobytes()
-        if self._memo_M[0] != key:
-            self._memo_M = (key, _frozen(self._native["mass"](q)[0]))
-        return self._memo_M[1]
+        """``M`` of eq. (1) without input checks, as `mass_and_bias` computes it."""
+        return self._native["mass"](q)[0]
 
     # -- dynamics -------------------------------------------------------------------
     def terms(self, theta, dtheta, u_f=None, a_f=None):

@@ -15,30 +15,10 @@ point belongs to.
 
 import casadi as cs
 
+from .kinematics import frames
 from .layout import ArmLayout
 
-__all__ = ["build_dynamics", "frames"]
-
-
-def frames(alpha, a, d, q):
-    """World rotations ``R[i]`` and origins ``o[i]`` of frames 1..m (modified D-H, Table 1).
-
-    ``T_{i-1,i} = RotX(alpha_{i-1}) TransX(a_{i-1}) RotZ(theta_i) TransZ(d_i)``.
-    """
-    R, o = cs.SX.eye(3), cs.SX.zeros(3, 1)
-    Rs, os = [], []
-    for i in range(q.shape[0]):
-        ca, sa, ct, st = cs.cos(alpha[i]), cs.sin(alpha[i]), cs.cos(q[i]), cs.sin(q[i])
-        local = cs.vertcat(
-            cs.horzcat(ct, -st, 0),
-            cs.horzcat(ca * st, ca * ct, -sa),
-            cs.horzcat(sa * st, sa * ct, ca),
-        )
-        o = o + R @ cs.vertcat(a[i], -sa * d[i], ca * d[i])
-        R = R @ local
-        Rs.append(R)
-        os.append(o)
-    return Rs, os
+__all__ = ["build_dynamics", "mass_and_bias"]
 
 
 def _normal(e, u):
@@ -61,7 +41,7 @@ def _mass(Rs, os, spatial):
             cols.append(cs.vertcat(lin, Rs[i].T @ z))
         J = cs.horzcat(*cols)
         M = M + J.T @ spatial[i] @ J
-    return M
+    return cs.tril(M) + cs.tril(M, False).T  # exactly symmetric, from the lower triangle
 
 
 def _project(forces, moments, Rs, os):
@@ -78,11 +58,16 @@ def _project(forces, moments, Rs, os):
 def _terms(layout, arm, q, dq, u_f, a_f):
     """``M_rb, M_am, C dq, G, B, tau_h`` at ``(q, dq)`` in the current ``(u_f, a_f)``."""
     p = layout.unpack(arm)
+    Rs, os = frames(p["alpha"], p["a"], p["d"], q)
+    M_rb, M_am = _mass(Rs, os, p["spatial_rb"]), _mass(Rs, os, p["spatial_am"])
+    return (M_rb, M_am, *_bias(layout, p, Rs, os, dq, u_f, a_f))
+
+
+def _bias(layout, p, Rs, os, dq, u_f, a_f):
+    """``C dq, G, B, tau_h`` on the frames ``Rs, os``."""
     m = layout.m
     rho_w, c_d, c_m, r_out, g = (p["fluid"][k] for k in range(5))
     area = cs.pi * r_out**2
-    Rs, os = frames(p["alpha"], p["a"], p["d"], q)
-    M_rb, M_am = _mass(Rs, os, p["spatial_rb"]), _mass(Rs, os, p["spatial_am"])
 
     # forward recursion: velocities, and accelerations with ddq = 0
     w, v, al, ac, prev = (cs.SX.zeros(3, 1) for _ in range(5))
@@ -139,7 +124,20 @@ def _terms(layout, arm, q, dq, u_f, a_f):
 
     C_dq, G, B = (_project(*wrenches[name], Rs, os) for name in ("coriolis", "gravity", "buoyancy"))
     tau_h = _project(f_fluid, n_fluid, Rs, os)
-    return M_rb, M_am, C_dq, G, B, tau_h
+    return C_dq, G, B, tau_h
+
+
+def mass_and_bias(layout, arm, q, dq, u_f, a_f):
+    """``M = M_rb + M_am`` and ``H = C dq + G + B + tau_h`` of eq. (1), as SX.
+
+    ``M`` sums the rigid and added-mass spatial inertias of each link first,
+    one congruence per link instead of two.
+    """
+    p = layout.unpack(arm)
+    Rs, os = frames(p["alpha"], p["a"], p["d"], q)
+    spatial = [rb + am for rb, am in zip(p["spatial_rb"], p["spatial_am"], strict=True)]
+    C_dq, G, B, tau_h = _bias(layout, p, Rs, os, dq, u_f, a_f)
+    return _mass(Rs, os, spatial), C_dq + G + B + tau_h
 
 
 def build_dynamics(layout):
@@ -176,9 +174,11 @@ def build_dynamics(layout):
         "mass_bias": cs.Function(
             "fismc_mass_bias",
             args,
-            [dense(M_rb + M_am), dense(C_dq + G + B + tau_h)],
+            [dense(M) for M in mass_and_bias(layout, arm, q, dq, u_f, a_f)],
             names,
             ["M", "H"],
         ),
-        "mass": cs.Function("fismc_mass", [q, arm], [dense(M_rb + M_am)], ["q", "arm"], ["M"]),
+        "mass": cs.Function("fismc_mass", [q, arm],
+                            [dense(mass_and_bias(layout, arm, q, dq, u_f, a_f)[0])],
+                            ["q", "arm"], ["M"]),  # fmt: skip
     }

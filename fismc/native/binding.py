@@ -8,11 +8,14 @@ Where no library could be built, the same object calls the CasADi function.
 """
 
 import ctypes
+import functools
 
 import casadi as cs
 import numpy as np
 
-__all__ = ["NativeFunction"]
+from .build import library
+
+__all__ = ["NativeFunction", "block_functions"]
 
 _DOUBLE_P = ctypes.POINTER(ctypes.c_double)
 
@@ -97,3 +100,20 @@ class NativeFunction:
             raise RuntimeError(f"{self.name} failed")
         return tuple(o.reshape(shape, order="F").copy()
                      for o, shape in zip(self._outputs, self.out_shapes, strict=True))  # fmt: skip
+
+
+@functools.cache
+def _block_library(key, functions):
+    return library(f"fismc_{key}", list(functions))
+
+
+def block_functions(model):
+    """New `NativeFunction` s ``(rhs or None, out)`` of a `fismc.model.block.BlockModel`.
+
+    Each call gives functions with buffers of their own; the library is
+    built (or loaded) once per model key.
+    """
+    functions = tuple(model.functions())
+    lib = _block_library(model.key, functions)
+    natives = [NativeFunction(fn, lib) for fn in functions]
+    return (None, *natives) if model.rhs is None else tuple(natives)

@@ -57,15 +57,16 @@ def _versions():
     return f"fismc {ours}, casadi {cs.__version__}"
 
 
-def _source(name, functions, key):
-    """The generated C of ``functions``, with a ``<name>_key`` function that returns ``key``."""
+def _source(name, functions, key, extra):
+    """The generated C of ``functions`` and ``extra``, with a ``<name>_key`` function that
+    returns ``key``."""
     gen = cs.CodeGenerator(f"{name}.c", {"with_header": False, "casadi_int": "long long int"})
     for fn in functions:
         gen.add(fn)
     with tempfile.TemporaryDirectory() as tmp:
         gen.generate(tmp + os.sep)
         code = Path(tmp, f"{name}.c").read_text()
-    return code + f'\nconst char* {name}_key(void) {{ return "{key}"; }}\n'
+    return code + extra + f'\nconst char* {name}_key(void) {{ return "{key}"; }}\n'
 
 
 def _compile(code, target):
@@ -76,7 +77,7 @@ def _compile(code, target):
         source = Path(tmp, target.stem + ".c")
         source.write_text(code)
         out = Path(tmp, target.name)
-        command = [cc, "-O2", "-shared", "-fPIC", "-o", str(out), str(source), "-lm"]
+        command = [cc, "-O1", "-shared", "-fPIC", "-o", str(out), str(source), "-lm"]
         done = subprocess.run(command, capture_output=True, text=True)
         if done.returncode != 0:
             tail = "\n".join(done.stderr.strip().splitlines()[-12:])
@@ -111,7 +112,7 @@ _WARNED = []
 _COUNTER = itertools.count()
 
 
-def library(name, functions):
+def library(name, functions, extra=""):
     """A loaded shared library of ``functions`` (CasADi), built once and cached.
 
     Parameters
@@ -119,6 +120,8 @@ def library(name, functions):
     name : str
         The library's base name, e.g. ``"fismc_dynamics_m6_..."``.
     functions : list of casadi.Function
+    extra : str
+        C code appended to the generated code (it may call the functions).
 
     Returns
     -------
@@ -126,7 +129,8 @@ def library(name, functions):
         None where no C compiler exists: call the CasADi functions instead
         (a warning says so, once).
     """
-    key = hashlib.sha256((_versions() + "\n".join(f.serialize() for f in functions)).encode())
+    text = _versions() + "\n".join(f.serialize() for f in functions) + extra
+    key = hashlib.sha256(text.encode())
     key = key.hexdigest()[:20]
     path = cache_folder() / f"{name}-{key}.so"
     lib = _load(path, name, key) if path.exists() else None
@@ -143,7 +147,7 @@ def library(name, functions):
             _WARNED.append(True)
         return None
     print(f"fismc: compiling the model for this arm structure ({name})", file=sys.stderr)
-    _compile(_source(name, functions, key), path)
+    _compile(_source(name, functions, key, extra), path)
     lib = _load(path, name, key)
     if lib is None:
         raise BuildError(f"{path} was built but does not load or carries another key")

@@ -40,7 +40,8 @@ def check_run_params(sys, params):
     Traceback (most recent call last):
     ...
     ValueError: case5 has no parameter 'kp'; its parameters are C1, C2, Kp, Kw, L, alpha2, \
-continuous_sat, delta, eps, lambda0, lambda1, lambda2, varpi2, z_init
+amplitude, continuous_sat, current_acceleration, current_velocity, delta, eps, lambda0, lambda1, \
+lambda2, varpi2, z_init
     """
     if not params:
         return

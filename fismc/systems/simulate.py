@@ -27,6 +27,7 @@ import numpy as np
 
 from ..blocks.declaration import horizon
 from .evaluation import Evaluator, discrete
+from .fused import FusedLoop, fused_loop
 from .run_params import check_run_params
 from .stepping import euler_step, rk4_step
 
@@ -67,6 +68,11 @@ class SolverOptions:
     ivp_rtol, ivp_atol : float
         ``solve_ivp`` tolerances for ``"ivp"`` (scipy's own defaults, 1e-3 and
         1e-6, leave errors of order 1e-3).
+    fused : bool or None
+        Run a loop of fismc blocks compiled whole (`fismc.systems.fused`):
+        None where it can (``"rk4"``, ``"euler"``), True to insist (an error
+        says why a loop cannot be), False for the generic path. Both give the
+        same numbers.
     """
 
     method: str = "rk4"
@@ -76,6 +82,7 @@ class SolverOptions:
     ivp_method: str = "RK45"
     ivp_rtol: float = 1e-6
     ivp_atol: float = 1e-9
+    fused: bool | None = None
 
     def __post_init__(self):
         if self.method not in METHODS:
@@ -92,6 +99,10 @@ class SolverOptions:
         for name in ("ivp_rtol", "ivp_atol"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
+        if self.fused not in (None, True, False):
+            raise ValueError(f"fused must be None, True or False, got {self.fused!r}")
+        if self.fused and self.method == "ivp":
+            raise ValueError('fused=True needs method "rk4" or "euler", not "ivp"')
 
 
 class SimulationError(RuntimeError):
@@ -309,6 +320,9 @@ def simulate(
     grid = t0 + t_out * np.arange(int(np.floor((t_end - t0) / t_out + 1e-9)) + 1)
     if t_end - grid[-1] > 1e-9 * t_out:
         grid = np.append(grid, t_end)  # the final time is always kept
+    loop = _fused(sys, options, inputs)
+    if loop is not None:
+        return _simulate_fused(sys, loop, t0, t_end, t_out, x0, params, options, progress)
     u_of = _input_fn(sys, inputs, np.asarray(T, dtype=float) if np.ndim(T) else grid)
     with Evaluator(sys, params) as ev:
         if discrete(sys):
@@ -492,3 +506,83 @@ def _simulate_fixed(sys, ev, t0, t_end, t_out, x0, params, u_of, options, progre
     if progress is not None:
         progress(t_end, t_end)
     return rec.response()
+
+
+def _fused(sys, options, inputs):
+    """The `FusedLoop` to run ``sys`` with, or None for the generic path."""
+    if options.fused is False or options.method == "ivp":
+        return None
+    loop = fused_loop(sys)
+    if isinstance(loop, FusedLoop) and inputs is None:
+        return loop
+    if options.fused:
+        why = loop if isinstance(loop, str) else "inputs were given"
+        raise ValueError(f"fused=True, but {sys.name} cannot run fused: {why}")
+    return None
+
+
+def _step_times(t0, h, n_steps, rk4):
+    """Every time the steps evaluate the loop at: ``t_k`` (and ``t_k + h/2``, ``t_k + h``
+    for RK4), and ``t_n`` of the final sample."""
+    tk = t0 + np.arange(n_steps + 1) * h  # as t0 + k * h
+    if not rk4:
+        return tk
+    return np.append(np.stack((tk, tk + 0.5 * h, tk + h), axis=1)[:-1].reshape(-1), tk[-1])
+
+
+def _fused_table(sys, loop, t0, h, n_steps, rk4):
+    """The time blocks' table for these steps, kept on ``sys`` for the next run."""
+    tables = sys.__dict__.setdefault("_fismc_tables", {})
+    key = (t0, h, n_steps, rk4)
+    if key not in tables:
+        if len(tables) >= 4:
+            tables.pop(next(iter(tables)))
+        tables[key] = loop.table(sys, _step_times(t0, h, n_steps, rk4))
+    return tables[key]
+
+
+def _simulate_fused(sys, loop, t0, t_end, t_out, x0, params, options, progress):
+    """`simulate` of a loop compiled whole: the steps and the sampling run in C."""
+    h = options.dt
+    n_steps, every = int(round((t_end - t0) / h)), int(round(t_out / h))
+    rk4 = options.method == "rk4"
+    stages = 3 if rk4 else 1
+    table, failed = _fused_table(sys, loop, t0, h, n_steps, rk4)
+    stop = n_steps if failed is None else failed[0] // stages
+    p = loop.pack(sys, params)
+    x = np.array(x0, dtype=float)
+    size = n_steps // every + 2
+    ts, xs, ys = np.zeros(size), np.zeros((size, sys.nstates)), np.zeros((size, sys.noutputs))
+    info = np.zeros(3, dtype=np.int64)
+    chunk = max(1, n_steps // 100) if progress is not None else n_steps + 1
+    status = 0
+    for k0 in range(0, stop, chunk):
+        k1 = min(k0 + chunk, stop)
+        last = n_steps if failed is None else -1  # the final sample, unless cut short
+        status = loop.stepper.run(rk4, k0, k1, last, every, t0, h, options.bound, x, p, table,
+                                  ts, xs, ys, info)  # fmt: skip
+        if status:
+            break
+        if progress is not None:
+            progress(t0 + k1 * h, t_end)
+    if failed is not None and status == 0 and stop % every == 0 and failed[0] % stages:
+        loop.stepper.run(rk4, stop, stop, stop, every, t0, h, options.bound, x, p, table,
+                         ts, xs, ys, info)  # the sample before the failing stage  # fmt: skip
+    n = int(info[0])
+
+    def response(message=None):
+        return _labelled(sys, ts[:n].copy(), ys[:n].T.copy(), xs[:n].T.copy(),
+                         np.zeros((0, n)), params, message)  # fmt: skip
+
+    if status == 1:
+        t, i = t0 + int(info[2]) * h + h, int(info[1])
+        label = sys.state_labels[i]
+        msg = (f"simulation diverged at t = {t:.4f} s: state {label} = {x[i]:.3g} "
+               f"(bound {options.bound:g})")  # fmt: skip
+        raise SimulationError(msg, t, label, response(msg))
+    if status == 2 or failed is not None:
+        t = t0 + int(info[2]) * h if status == 2 else t0 + stop * h
+        exc = RuntimeError("a compiled function failed") if status == 2 else failed[1]
+        msg = f"simulation failed at t = {t:.4f} s: {type(exc).__name__}: {exc}"
+        raise SimulationError(msg, t, None, response(msg)) from (None if status == 2 else exc)
+    return response()

@@ -1,0 +1,51 @@
+"""A python-control block that calls the compiled functions of its `BlockModel`."""
+
+import control as ct
+
+from ..native.binding import block_functions
+from .declaration import declare_model, own
+
+__all__ = ["compiled_system"]
+
+
+def compiled_system(model, name, params, states, inputs, outputs, depends):
+    """``ct.nlsys`` whose ``updfcn`` and ``outfcn`` run ``model``'s compiled functions.
+
+    Parameters
+    ----------
+    model : fismc.model.block.BlockModel
+    name : str
+    params : dict
+        The block's params (every name of ``model.params``).
+    states, inputs, outputs : list of str or None
+        Labels; ``outputs=None`` makes the outputs the states.
+    depends
+        The direct feedthrough, as `fismc.blocks.declaration.declare_feedthrough` takes it.
+
+    ``p`` is packed from the params python-control passes, once per params
+    dict (python-control makes a new one whenever the values change).
+    """
+    rhs, out = block_functions(model)
+    memo = [None, None]
+
+    def packed(values):
+        if memo[0] is not values:
+            memo[0], memo[1] = values, model.pack(values)
+        return memo[1]
+
+    def dynamics(t, x, u, values):
+        return rhs(t, x, u, packed(values))[0].reshape(-1)
+
+    def output(t, x, u, values):
+        return out(t, x, u, packed(values))[0].reshape(-1)
+
+    system = ct.nlsys(
+        dynamics if rhs is not None else None,
+        output if outputs is not None else None,
+        name=name,
+        params=params,
+        states=states,
+        inputs=inputs if inputs else 0,
+        outputs=outputs if outputs is not None else states,
+    )
+    return own(declare_model(system, model), depends)

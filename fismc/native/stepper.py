@@ -1,0 +1,74 @@
+"""The fused loop's compiled stepper: generated functions plus ``c/stepper.c`` in one library.
+
+`FusedStepper` compiles ``rhs(t, x, r, p) -> dx`` and ``out(t, x, r, p) -> y`` of a
+loop with the fixed-step integrator of ``c/stepper.c`` and runs steps of it
+from Python through ctypes, which releases the GIL: runs in several threads
+proceed in parallel.
+"""
+
+import ctypes
+from pathlib import Path
+
+import casadi as cs
+import numpy as np
+
+from .build import library
+
+__all__ = ["FusedStepper", "STEPPER_SOURCE"]
+
+#: The integrator's C source.
+STEPPER_SOURCE = (Path(__file__).parent / "c" / "stepper.c").read_text()
+
+_D = ctypes.POINTER(ctypes.c_double)
+_LL = ctypes.c_longlong
+
+
+class FusedStepper:
+    """A loop's functions compiled with the integrator.
+
+    Parameters
+    ----------
+    name : str
+        The library's name (unique per loop structure).
+    rhs, out : casadi.Function
+        ``(t, x, r, p) -> dx`` and ``-> y``, dense.
+
+    Attributes
+    ----------
+    available : bool
+        False where no library could be built (no C compiler).
+    """
+
+    def __init__(self, name, rhs, out):
+        self.nx, self.ny, self.nr = rhs.size1_in(1), out.size1_out(0), rhs.size1_in(2)
+        rhs = cs.Function(f"{name}_rhs", rhs.sx_in(), rhs.call(rhs.sx_in()))
+        out = cs.Function(f"{name}_out", out.sx_in(), out.call(out.sx_in()))
+        extra = (f"\n#define fused_rhs {name}_rhs\n#define fused_rhs_work {name}_rhs_work\n"
+                 f"#define fused_out {name}_out\n#define fused_out_work {name}_out_work\n"
+                 f"#define NX {self.nx}\n#define NY {self.ny}\n#define NR {self.nr}\n"
+                 + STEPPER_SOURCE)  # fmt: skip
+        lib = library(name, [rhs, out], extra)
+        self.available = lib is not None
+        if lib is not None:
+            self._run = lib.fismc_run
+            self._run.restype = ctypes.c_int
+            self._run.argtypes = [ctypes.c_int, _LL, _LL, _LL, _LL, ctypes.c_double,
+                                  ctypes.c_double, ctypes.c_double, _D, _D, _D, _D, _D, _D,
+                                  ctypes.POINTER(_LL)]  # fmt: skip
+
+    def run(self, rk4, k0, k1, n_steps, every, t0, h, bound, x, p, table, ts, xs, ys, info):
+        """Steps ``k0 <= k < k1`` (see ``c/stepper.c``); ``x`` and ``info`` are updated.
+
+        ``info`` is a 3-entry int64 array: samples written so far, the index of
+        a state that left the bound, the last step. Returns 0, 1 (diverged) or
+        2 (a function failed).
+        """
+        arrays = (x, p, table, ts, xs, ys)
+        for a in arrays:
+            if a.dtype != np.float64 or not a.flags.c_contiguous:
+                raise ValueError("the stepper takes C-contiguous float64 arrays")
+        if info.dtype != np.int64 or info.shape != (3,):
+            raise ValueError("info must be 3 int64 entries")
+        return self._run(int(rk4), k0, k1, n_steps, every, t0, h, bound,
+                         *(a.ctypes.data_as(_D) for a in arrays),
+                         info.ctypes.data_as(ctypes.POINTER(_LL)))  # fmt: skip

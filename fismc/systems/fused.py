@@ -1,0 +1,229 @@
+"""A loop of fismc blocks compiled whole: the fused path of `simulate` and `simulate_batch`.
+
+When every block of a continuous loop is a fismc block (its equations are a
+`fismc.model.block.BlockModel`, or it is a pure function of time such as the
+reference), the loop's ``dx/dt`` and outputs are composed symbolically, in the
+order `fismc.systems.evaluation.Evaluator` evaluates them, from the same
+expressions the blocks' compiled functions run, and compiled with the
+fixed-step integrator (`fismc.native.stepper`). A run then makes one call into
+C. The blocks that are functions of time are tabulated at every time the
+steps ask for, with the same function the generic path calls. Both paths do
+the same floating-point operations, so they agree to the last bit in practice.
+
+Any other loop (a block of your own, an imported FMU, a discrete block) has
+no fused form; `fused_loop` says why.
+"""
+
+import hashlib
+from dataclasses import dataclass
+
+import casadi as cs
+import control as ct
+import numpy as np
+
+from ..blocks.declaration import model_of, time_function
+from ..native.stepper import FusedStepper
+from .evaluation import Evaluator, discrete
+
+__all__ = ["FusedLoop", "fused_loop", "loop_functions"]
+
+
+@dataclass(frozen=True, eq=False)
+class FusedLoop:
+    """A loop's compiled form.
+
+    Attributes
+    ----------
+    stepper : fismc.native.stepper.FusedStepper
+    models : list of (index, BlockModel)
+        The blocks with equations, by their index in ``sys.syslist``.
+    timed : list of (index, slice)
+        The blocks that are functions of time, and their rows of the table.
+    """
+
+    stepper: object
+    models: list
+    timed: list
+
+    def pack(self, sys, params=None):
+        """``p`` of the loop: every block's params merged with ``params``, then the blocks'
+        distinct fixed numbers (one arm's, shared by the blocks of that arm)."""
+        parts = [model.pack({**sys.syslist[i].params, **(params or {})})[: -model.fixed.size
+                 or None] for i, model in self.models]  # fmt: skip
+        return np.concatenate(parts + _distinct_fixed(self.models))
+
+    def table(self, sys, times):
+        """The time blocks' outputs at ``times`` (1-D), one row per time.
+
+        Returns
+        -------
+        rows : ndarray, shape (len(times), nr)
+        failed : (int, Exception) or None
+            The first time index where a block raised, and what; the rows
+            before it are filled.
+        """
+        rows = np.zeros((len(times), self.stepper.nr))
+        failed = None
+        for i, span in self.timed:
+            fn = time_function(sys.syslist[i])
+            for k, t in enumerate(times[: len(times) if failed is None else failed[0]]):
+                try:
+                    rows[k, span] = fn(float(t))
+                except Exception as exc:  # noqa: BLE001 - handed on with its time
+                    failed = (k, exc)
+                    break
+        return rows, failed
+
+
+def _distinct_fixed(models):
+    """The distinct fixed vectors of ``models`` (equal ones once), in order of first use."""
+    seen = {}
+    for _, model in models:
+        seen.setdefault(model.fixed.tobytes(), model.fixed)
+    return list(seen.values())
+
+
+def _reason(sys):
+    """Why ``sys`` has no fused form, or None."""
+    if not isinstance(sys, ct.InterconnectedSystem):
+        return "it is not an interconnected system"
+    if discrete(sys) or any(discrete(sub) for sub in sys.syslist):
+        return "it has discrete-time blocks"
+    for sub in sys.syslist:
+        if isinstance(sub, ct.InterconnectedSystem):
+            return f"block {sub.name!r} is itself an interconnection"
+        if model_of(sub) is None and time_function(sub) is None:
+            return f"block {sub.name!r} is not a fismc block with compiled equations"
+    return None
+
+
+def _structure_key(sys):
+    parts = [repr([(model_of(s).key if model_of(s) else ("time", s.noutputs), s.nstates,
+                    s.ninputs, s.noutputs) for s in sys.syslist])]  # fmt: skip
+    models = [m for m in map(model_of, sys.syslist) if m is not None]
+    fixed = [f.tobytes() for f in _distinct_fixed([(None, m) for m in models])]
+    parts.append(repr([fixed.index(m.fixed.tobytes()) for m in models]))  # who shares an arm
+    for matrix in (sys.connect_map, sys.input_map, sys.output_map):
+        parts.append(np.asarray(matrix, dtype=float).tobytes().hex())
+    return hashlib.sha1("|".join(parts).encode()).hexdigest()[:16]
+
+
+def _apply(wiring, y):
+    """``wiring`` (`evaluation._Linear`) on a list of SX entries."""
+    if wiring.gather is not None:
+        return [y[j] for j in wiring.gather]
+    return [sum((g * y[j] for j, g in zip(cols, gains, strict=True)), cs.SX(0.0))
+            for cols, gains in wiring.rows]  # fmt: skip
+
+
+def loop_functions(sys):
+    """``(rhs, out, models, timed)``: the loop's CasADi functions of ``(t, x, u, r, p)``.
+
+    ``u`` are the loop's external inputs, ``r`` the time blocks' outputs and
+    ``p`` the blocks' packed params, in the order of ``models``.
+
+    Raises
+    ------
+    ValueError
+        If the loop has no fused form (the message says why).
+    """
+    reason = _reason(sys)
+    if reason is not None:
+        raise ValueError(f"{sys.name} has no fused form: {reason}")
+    ev = Evaluator(sys)
+    ev.close()
+    if ev.generic:
+        raise ValueError(f"{sys.name} has no fused form: its declared feedthrough has a cycle")
+    index = {id(n): k for k, n in enumerate(ev.nodes)}
+    models, timed, nr = [], [], 0
+    for k, sub in enumerate(sys.syslist):
+        if model_of(sub) is not None:
+            models.append((k, model_of(sub)))
+        else:
+            timed.append((k, slice(nr, nr + sub.noutputs)))
+            nr += sub.noutputs
+    fixed = [f.tobytes() for f in _distinct_fixed(models)]
+    n_tune = [model.np - model.fixed.size for _, model in models]
+    n_fixed = [len(f) // 8 for f in fixed]
+    t, x = cs.SX.sym("t"), cs.SX.sym("x", sys.nstates)
+    u, r = cs.SX.sym("u", sys.ninputs), cs.SX.sym("r", nr)
+    p = cs.SX.sym("p", sum(n_tune) + sum(n_fixed))
+    starts = np.cumsum([sum(n_tune)] + n_fixed)
+    p_of, k0 = {}, 0
+    for (k, model), n in zip(models, n_tune, strict=True):
+        j = fixed.index(model.fixed.tobytes())
+        p_of[k] = cs.vertcat(p[k0 : k0 + n], p[int(starts[j]) : int(starts[j]) + n_fixed[j]])
+        k0 += n
+    r_of = dict(timed)
+    base = _apply(ev.input_map, [u[i] for i in range(sys.ninputs)]) if sys.ninputs else None
+    y = [cs.SX(0.0)] * ev.n_sub_outputs
+
+    def inputs(node):
+        got = _apply(node.wiring, y)
+        if base is not None:
+            got = [base[i] + g for i, g in zip(range(node.us.start, node.us.stop), got, strict=True)]
+        return cs.vertcat(*got) if got else cs.SX(0, 1)
+
+    for node, mask in ev.live:
+        k = index[id(node)]
+        if k in r_of:
+            values = r[r_of[k]]
+        else:
+            model = model_of(node.sys)
+            values = model.out(t, x[node.xs], inputs(node), p_of[k])
+        for j, row in enumerate(range(node.ys.start, node.ys.stop)):
+            if mask is None or mask[j]:
+                y[row] = values[j]
+    u_sub = [inputs(node) for node in ev.nodes]
+    dx = []
+    for node, u_node in zip(ev.nodes, u_sub, strict=True):
+        if node.nstates:
+            k = index[id(node)]
+            dx.append(model_of(node.sys).rhs(t, x[node.xs], u_node, p_of[k]))
+    signals = y + [u_node[i] for u_node in u_sub for i in range(u_node.shape[0])]
+    outputs = _apply(ev.output_map, signals)
+    args, names = [t, x, u, r, p], ["t", "x", "u", "r", "p"]
+    rhs = cs.Function("rhs", args, [cs.densify(cs.vertcat(*dx))], names, ["dx"])
+    out = cs.Function("out", args, [cs.densify(cs.vertcat(*outputs))], names, ["y"])
+    return rhs, out, models, timed
+
+
+def _compiled(key, sys):
+    rhs, out, models, timed = loop_functions(sys)
+    t, x, u, r, p = rhs.sx_in()
+    no_u = [t, x, r, p]  # the fused stepper runs loops without external inputs
+    rhs = cs.Function("rhs", no_u, [cs.cse(rhs(t, x, cs.SX(0, 1), r, p))])
+    out = cs.Function("out", no_u, [cs.cse(out(t, x, cs.SX(0, 1), r, p))])
+    stepper = FusedStepper(f"fismc_loop_{key}", rhs, out)
+    return FusedLoop(stepper, models, timed) if stepper.available else None
+
+
+def fused_loop(sys):
+    """The compiled form of ``sys``, or the reason it has none (a str).
+
+    Loops of one structure (blocks, wiring) share one compiled library and
+    one `FusedLoop`; their numbers come in through `FusedLoop.pack`.
+
+    Parameters
+    ----------
+    sys : control.InputOutputSystem
+
+    Returns
+    -------
+    FusedLoop or str
+    """
+    reason = _reason(sys)
+    if reason is None and sys.ninputs:
+        reason = "it has external inputs"
+    if reason is not None:
+        return reason
+    key = _structure_key(sys)
+    if key not in _CACHE:
+        _CACHE[key] = _compiled(key, sys)
+    loop = _CACHE[key]
+    if loop is None:
+        return "no C compiler: the model runs in CasADi's virtual machine"
+    return loop
+
+
+_CACHE = {}
