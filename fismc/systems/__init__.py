@@ -15,9 +15,15 @@ from .closed_loop import PAPER_BLOCKS, closed_loop, no_observer_block, rename
 from .discretize import discretize
 from .evaluation import PRIVATE_API, Evaluator
 from .sampled import SampledDataSystem, interconnect
+from .batch import simulate_batch
+from .fused import fused_loop
+from .linearize import linearize
 from .simulate import METHODS, SimulationError, SolverOptions, simulate
 
 __all__ = [
+    "simulate_batch",
+    "linearize",
+    "fused_loop",
     "closed_loop",
     "no_observer_block",
     "PAPER_BLOCKS",

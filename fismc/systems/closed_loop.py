@@ -11,7 +11,7 @@ import copy
 import control as ct
 import numpy as np
 
-from ..blocks.declaration import own
+from ..blocks.declaration import declare_time_function, own
 from ..blocks.signals import labels
 
 __all__ = ["closed_loop", "no_observer_block", "rename", "PAPER_BLOCKS"]
@@ -40,7 +40,7 @@ def no_observer_block(m, name="observer"):
     system = ct.nlsys(
         None, lambda t, x, u, p: zero, name=name, inputs=0, outputs=labels("d_hat", m)
     )
-    return own(system, False)
+    return declare_time_function(own(system, False), lambda t: zero)
 
 
 def rename(sys, inputs=None, outputs=None, name=None):

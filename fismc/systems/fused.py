@@ -25,25 +25,34 @@ from ..blocks.declaration import model_of, time_function
 from ..native.stepper import FusedStepper
 from .evaluation import Evaluator, discrete
 
-__all__ = ["FusedLoop", "fused_loop", "loop_functions"]
+__all__ = ["LoopModel", "FusedLoop", "fused_loop", "loop_model"]
 
 
 @dataclass(frozen=True, eq=False)
-class FusedLoop:
-    """A loop's compiled form.
+class LoopModel:
+    """A loop's equations as CasADi functions of ``(t, x, u, r, p)``.
+
+    ``u`` are the loop's external inputs, ``r`` the outputs of its blocks that
+    are functions of time (`table`), ``p`` every block's params (`pack`).
 
     Attributes
     ----------
-    stepper : fismc.native.stepper.FusedStepper
+    rhs, out : casadi.Function
+        ``-> dx`` and ``-> y`` (the loop's outputs).
     models : list of (index, BlockModel)
         The blocks with equations, by their index in ``sys.syslist``.
     timed : list of (index, slice)
-        The blocks that are functions of time, and their rows of the table.
+        The blocks that are functions of time, and their entries of ``r``.
     """
 
-    stepper: object
+    rhs: object
+    out: object
     models: list
     timed: list
+
+    @property
+    def nr(self):
+        return self.rhs.size1_in(3)
 
     def pack(self, sys, params=None):
         """``p`` of the loop: every block's params merged with ``params``, then the blocks'
@@ -62,7 +71,7 @@ class FusedLoop:
             The first time index where a block raised, and what; the rows
             before it are filled.
         """
-        rows = np.zeros((len(times), self.stepper.nr))
+        rows = np.zeros((len(times), self.nr))
         failed = None
         for i, span in self.timed:
             fn = time_function(sys.syslist[i])
@@ -73,6 +82,20 @@ class FusedLoop:
                     failed = (k, exc)
                     break
         return rows, failed
+
+
+@dataclass(frozen=True, eq=False)
+class FusedLoop:
+    """A loop compiled whole with its integrator.
+
+    Attributes
+    ----------
+    model : LoopModel
+    stepper : fismc.native.stepper.FusedStepper
+    """
+
+    model: LoopModel
+    stepper: object
 
 
 def _distinct_fixed(models):
@@ -116,11 +139,8 @@ def _apply(wiring, y):
             for cols, gains in wiring.rows]  # fmt: skip
 
 
-def loop_functions(sys):
-    """``(rhs, out, models, timed)``: the loop's CasADi functions of ``(t, x, u, r, p)``.
-
-    ``u`` are the loop's external inputs, ``r`` the time blocks' outputs and
-    ``p`` the blocks' packed params, in the order of ``models``.
+def loop_model(sys):
+    """The `LoopModel` of a loop of fismc blocks.
 
     Raises
     ------
@@ -183,19 +203,20 @@ def loop_functions(sys):
     signals = y + [u_node[i] for u_node in u_sub for i in range(u_node.shape[0])]
     outputs = _apply(ev.output_map, signals)
     args, names = [t, x, u, r, p], ["t", "x", "u", "r", "p"]
-    rhs = cs.Function("rhs", args, [cs.densify(cs.vertcat(*dx))], names, ["dx"])
+    dx = cs.vertcat(*dx) if dx else cs.SX(0, 1)
+    rhs = cs.Function("rhs", args, [cs.densify(dx)], names, ["dx"])
     out = cs.Function("out", args, [cs.densify(cs.vertcat(*outputs))], names, ["y"])
-    return rhs, out, models, timed
+    return LoopModel(rhs, out, models, timed)
 
 
 def _compiled(key, sys):
-    rhs, out, models, timed = loop_functions(sys)
-    t, x, u, r, p = rhs.sx_in()
+    model = loop_model(sys)
+    t, x, u, r, p = model.rhs.sx_in()
     no_u = [t, x, r, p]  # the fused stepper runs loops without external inputs
-    rhs = cs.Function("rhs", no_u, [cs.cse(rhs(t, x, cs.SX(0, 1), r, p))])
-    out = cs.Function("out", no_u, [cs.cse(out(t, x, cs.SX(0, 1), r, p))])
+    rhs = cs.Function("rhs", no_u, [cs.cse(model.rhs(t, x, cs.SX(0, 1), r, p))])
+    out = cs.Function("out", no_u, [cs.cse(model.out(t, x, cs.SX(0, 1), r, p))])
     stepper = FusedStepper(f"fismc_loop_{key}", rhs, out)
-    return FusedLoop(stepper, models, timed) if stepper.available else None
+    return FusedLoop(model, stepper) if stepper.available else None
 
 
 def fused_loop(sys):

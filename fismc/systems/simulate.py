@@ -293,6 +293,27 @@ def simulate(
     >>> float(resp.outputs[0, -1]) == 0.5**10
     True
     """
+    sys, T, x0, options, (t0, t_end, t_out) = _setup(sys, T, x0, options, solver,
+                                                     timepts, initial_state)  # fmt: skip
+    check_run_params(sys, params)
+    x0 = _initial(sys, x0)
+    grid = t0 + t_out * np.arange(int(np.floor((t_end - t0) / t_out + 1e-9)) + 1)
+    if t_end - grid[-1] > 1e-9 * t_out:
+        grid = np.append(grid, t_end)  # the final time is always kept
+    loop = _fused(sys, options, inputs)
+    if loop is not None:
+        return _simulate_fused(sys, loop, t0, t_end, t_out, x0, params, options, progress)
+    u_of = _input_fn(sys, inputs, np.asarray(T, dtype=float) if np.ndim(T) else grid)
+    with Evaluator(sys, params) as ev:
+        if discrete(sys):
+            return _simulate_discrete(sys, ev, grid, x0, params, u_of, options)
+        if options.method == "ivp":
+            return _simulate_ivp(sys, ev, grid, x0, params, u_of, options)
+        return _simulate_fixed(sys, ev, t0, t_end, t_out, x0, params, u_of, options, progress)
+
+
+def _setup(sys, T, x0, options, solver, timepts=None, initial_state=None):
+    """What `simulate` and `simulate_batch` share: the system, horizon, options and grid."""
     if timepts is not None:
         if T is not None:
             raise TypeError("give T or timepts, not both")
@@ -313,23 +334,23 @@ def simulate(
         raise TypeError(f"give either options or solver keywords, not both: {sorted(solver)}")
     t0, t_end, t_out = _time_grid(T, options)
     _check_work(sys, t0, t_end, t_out, options)
-    check_run_params(sys, params)
+    return sys, T, x0, options, (t0, t_end, t_out)
+
+
+def _initial(sys, x0):
+    """``x0`` as a float vector of the system's states (zeros if None)."""
     x0 = np.zeros(sys.nstates) if x0 is None else np.asarray(x0, dtype=float).reshape(-1)
     if x0.shape != (sys.nstates,):
         raise ValueError(f"x0 must have {sys.nstates} entries, got shape {x0.shape}")
-    grid = t0 + t_out * np.arange(int(np.floor((t_end - t0) / t_out + 1e-9)) + 1)
-    if t_end - grid[-1] > 1e-9 * t_out:
-        grid = np.append(grid, t_end)  # the final time is always kept
-    loop = _fused(sys, options, inputs)
-    if loop is not None:
-        return _simulate_fused(sys, loop, t0, t_end, t_out, x0, params, options, progress)
-    u_of = _input_fn(sys, inputs, np.asarray(T, dtype=float) if np.ndim(T) else grid)
-    with Evaluator(sys, params) as ev:
-        if discrete(sys):
-            return _simulate_discrete(sys, ev, grid, x0, params, u_of, options)
-        if options.method == "ivp":
-            return _simulate_ivp(sys, ev, grid, x0, params, u_of, options)
-        return _simulate_fixed(sys, ev, t0, t_end, t_out, x0, params, u_of, options, progress)
+    return x0
+
+
+def _steps(t0, t_end, t_out, h):
+    """``(n_steps, every)``: steps of ``h`` to ``t_end``, and steps per output sample."""
+    ratio = t_out / h
+    if abs(ratio - round(ratio)) > 1e-9 * ratio:
+        raise ValueError(f"the output period {t_out:g} s must be a multiple of dt = {h:g} s")
+    return int(round((t_end - t0) / h)), int(round(ratio))
 
 
 class _Recorder:
@@ -460,11 +481,7 @@ def _simulate_sampled_ivp(sys, ev, grid, x0, params, u_of, options):
 
 def _simulate_fixed(sys, ev, t0, t_end, t_out, x0, params, u_of, options, progress):
     h = options.dt
-    ratio = t_out / h
-    if abs(ratio - round(ratio)) > 1e-9 * ratio:
-        raise ValueError(f"the output period {t_out:g} s must be a multiple of dt = {h:g} s")
-    n_steps = int(round((t_end - t0) / h))
-    every = int(round(ratio))
+    n_steps, every = _steps(t0, t_end, t_out, h)
     per_sample = None
     if ev.period is not None:
         per_sample = int(round(ev.period / h))
@@ -537,19 +554,19 @@ def _fused_table(sys, loop, t0, h, n_steps, rk4):
     if key not in tables:
         if len(tables) >= 4:
             tables.pop(next(iter(tables)))
-        tables[key] = loop.table(sys, _step_times(t0, h, n_steps, rk4))
+        tables[key] = loop.model.table(sys, _step_times(t0, h, n_steps, rk4))
     return tables[key]
 
 
 def _simulate_fused(sys, loop, t0, t_end, t_out, x0, params, options, progress):
     """`simulate` of a loop compiled whole: the steps and the sampling run in C."""
     h = options.dt
-    n_steps, every = int(round((t_end - t0) / h)), int(round(t_out / h))
+    n_steps, every = _steps(t0, t_end, t_out, h)
     rk4 = options.method == "rk4"
     stages = 3 if rk4 else 1
     table, failed = _fused_table(sys, loop, t0, h, n_steps, rk4)
     stop = n_steps if failed is None else failed[0] // stages
-    p = loop.pack(sys, params)
+    p = loop.model.pack(sys, params)
     x = np.array(x0, dtype=float)
     size = n_steps // every + 2
     ts, xs, ys = np.zeros(size), np.zeros((size, sys.nstates)), np.zeros((size, sys.noutputs))

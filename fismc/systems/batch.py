@@ -1,0 +1,110 @@
+"""Many runs of one loop, each with its own params and initial state, in compiled code."""
+
+import os
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+
+from .fused import FusedLoop, fused_loop
+from .run_params import check_run_params
+from .simulate import SimulationError, _fused_table, _initial, _setup, _simulate_fused, simulate
+
+__all__ = ["simulate_batch"]
+
+
+def simulate_batch(sys, T=None, params=None, x0=None, options=None, workers=None, progress=None,
+                   **solver):  # fmt: skip
+    """Simulate ``sys`` once per parameter dict; the runs share one compiled loop.
+
+    A loop of fismc blocks (`fismc.systems.fused`) runs each member in C, on
+    ``workers`` threads at once (the compiled calls release the GIL, nothing is
+    pickled); each member equals ``simulate(sys, T, params=p, x0=x)``. Any other
+    system is simulated member by member with `simulate`.
+
+    Parameters
+    ----------
+    sys : control.InputOutputSystem or Case
+    T : float or array_like, optional
+        As for `simulate` (a `Case` brings its own).
+    params : list of dict
+        One dict of parameter values per run, e.g. ``{"delta": 0.15,
+        "current_velocity": [0.2, 0, 0]}``; an empty dict runs the blocks' own.
+    x0 : array_like, optional
+        One initial state for all runs, or one per run (shape (runs, nstates)).
+    options : SolverOptions, optional
+    workers : int, optional
+        Threads (the number of CPUs by default).
+    progress : callable, optional
+        Called as ``progress(done, total)`` after each run.
+    **solver
+        `SolverOptions` fields.
+
+    Returns
+    -------
+    list of control.TimeResponseData
+        In the order of ``params``. A run that diverges or fails is kept as the
+        response it computed until then, with ``success=False`` and its
+        ``message``; the other runs go on.
+
+    Examples
+    --------
+    >>> from fismc.systems import case
+    >>> runs = simulate_batch(case(5, T=2.0), params=[{"delta": 0.0}, {"delta": 0.2}])
+    >>> [r.success for r in runs], runs[0].outputs.shape == runs[1].outputs.shape
+    ([True, True], True)
+    """
+    if not isinstance(params, (list, tuple)) or not all(isinstance(p, dict) for p in params):
+        raise TypeError("params must be a list of dicts, one per run")
+    n = len(params)
+    sys, T, x0, options, (t0, t_end, t_out) = _setup(sys, T, x0, options, solver)
+    for p in params:
+        check_run_params(sys, p)
+    starts = _starts(sys, x0, n)
+    loop = fused_loop(sys) if options.method != "ivp" and options.fused is not False else None
+    if not isinstance(loop, FusedLoop):
+        if options.fused:
+            raise ValueError(f"fused=True, but {sys.name} cannot run fused: {loop}")
+        return _each(n, progress, lambda k: simulate(sys, T, starts[k], params[k], options=options))
+    _fused_table(sys, loop, t0, options.dt, *_table_steps(t0, t_end, options))  # before threads
+
+    def one(k):
+        return _simulate_fused(sys, loop, t0, t_end, t_out, starts[k], params[k], options, None)
+
+    workers = workers or os.cpu_count() or 1
+    if not (isinstance(workers, int) and workers >= 1):
+        raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        return _each(n, progress, one, pool)
+
+
+def _table_steps(t0, t_end, options):
+    return int(round((t_end - t0) / options.dt)), options.method == "rk4"
+
+
+def _starts(sys, x0, n):
+    """One initial state per run."""
+    arr = None if x0 is None else np.asarray(x0, dtype=float)
+    if arr is not None and arr.ndim == 2:
+        if arr.shape[0] != n:
+            raise ValueError(f"x0 has {arr.shape[0]} rows, but there are {n} runs")
+        return [_initial(sys, row) for row in arr]
+    start = _initial(sys, arr)
+    return [start] * n
+
+
+def _each(n, progress, run, pool=None):
+    """``run(k)`` for every run, a failed run kept as its partial response."""
+
+    def kept(k):
+        try:
+            return run(k)
+        except SimulationError as exc:
+            return exc.response
+
+    results = pool.map(kept, range(n)) if pool is not None else map(kept, range(n))
+    out = []
+    for k, response in enumerate(results):
+        out.append(response)
+        if progress is not None:
+            progress(k + 1, n)
+    return out
