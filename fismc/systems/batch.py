@@ -56,6 +56,9 @@ def simulate_batch(sys, T=None, params=None, x0=None, options=None, workers=None
     if not isinstance(params, (list, tuple)) or not all(isinstance(p, dict) for p in params):
         raise TypeError("params must be a list of dicts, one per run")
     n = len(params)
+    workers = (os.cpu_count() or 1) if workers is None else workers
+    if isinstance(workers, bool) or not (isinstance(workers, int) and workers >= 1):
+        raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
     sys, T, x0, options, (t0, t_end, t_out) = _setup(sys, T, x0, options, solver)
     for p in params:
         check_run_params(sys, p)
@@ -70,9 +73,6 @@ def simulate_batch(sys, T=None, params=None, x0=None, options=None, workers=None
     def one(k):
         return _simulate_fused(sys, loop, t0, t_end, t_out, starts[k], params[k], options, None)
 
-    workers = workers or os.cpu_count() or 1
-    if not (isinstance(workers, int) and workers >= 1):
-        raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
     with ThreadPoolExecutor(max_workers=workers) as pool:
         return _each(n, progress, one, pool)
 
