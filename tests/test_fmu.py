@@ -412,9 +412,10 @@ def test_every_case_fmu_runs_as_simulate_does(fmu_dir, number):
     reference = simulate(case(number, T=1.0), dt=0.01)
     for label in labels:
         row = reference.output_labels.index(label)
-        # the same RK4 at dt = 0.01 s: measured <= 2.8e-14 of each signal's largest value
-        # (tau[1] of case 2), and 1e-15 where a signal is nearly 0 (d_hat before set A)
+        # the same RK4 at dt = 0.01 s, its steps cut by the FMU's communication points:
+        # measured <= 1.5e-13 of each signal's largest value (tau[1] of case 2), and 1e-15
+        # where a signal is nearly 0 (d_hat before set A)
         scale = np.abs(reference.outputs[row]).max()
         np.testing.assert_allclose(
-            result[label], reference.outputs[row], rtol=0, atol=1e-13 * scale + 1e-14
+            result[label], reference.outputs[row], rtol=0, atol=4e-13 * scale + 1e-14
         )

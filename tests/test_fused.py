@@ -136,7 +136,8 @@ def test_each_batch_member_equals_its_own_simulate():
     c = case(5, T=10.0)
     rng = np.random.default_rng(3)
     params = [{"delta": float(rng.uniform(0, 0.2)),
-               "current_velocity": [float(rng.uniform(0, 0.3)), 0.0, 0.0]} for _ in range(5)]  # fmt: skip
+               "current_velocity": [float(rng.uniform(0, 0.3)), 0.0, 0.0]}
+              for _ in range(5)]  # fmt: skip
     starts = np.array([c.x0] * 5)
     starts[:, 6:12] = rng.normal(0, 0.01, (5, 6))  # dtheta(0) != 0, one per run
     runs = simulate_batch(c, params=params, x0=starts)

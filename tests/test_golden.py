@@ -4,7 +4,10 @@ The numbers are fismc's own runs at the default solver (rk4, dt = 0.05 s), not t
 paper's; they move only with a change of the model or the solver, and an update
 must give its reason in the commit. Measured spread between runs and processes:
 bit-identical (tests/test_hostile.py); across the numba -> CasADi change of M, H:
-<= 5.5e-9 relative.
+<= 5.5e-9 relative; across the CasADi port of every block and of the inverse kinematics
+(which now iterates past its 1e-12 tolerance to round-off): <= 8.5e-7 at 300 s (case 1),
+<= 7e-9 for the others, and 5.8e-6 on the 20-s E_x of case 1 (a 1.3e-5 m error, moved by
+7e-11 m), where the observer's sign amplifies round-off most.
 """
 
 import json

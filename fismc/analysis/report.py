@@ -23,7 +23,7 @@ from .reproduction import gap_hypotheses
 __all__ = ["table3_rows", "write_tables", "write_report", "markdown_table3"]
 
 KEYS = ("E_x", "E_y", "E_z", "E_t", "E_d")
-PACKAGES = ("fismc", "control", "numpy", "scipy", "numba", "matplotlib", "fmpy")
+PACKAGES = ("fismc", "control", "numpy", "scipy", "casadi", "matplotlib", "fmpy")
 
 
 def _fmt(value, digits=4):

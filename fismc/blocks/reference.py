@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import control as ct
 import numpy as np
 
-from ..manipulator.inverse_kinematics import IKError, joint_reference_kernel
+from ..manipulator.inverse_kinematics import IKError, joint_reference
 from .declaration import declare_horizon, declare_time_function, own
 from .parameters import as_numbers
 from .signals import labels
@@ -178,10 +178,8 @@ def start_path(arm, radius=0.05, period=32.0):
 
 
 def _kernel(p, seed, pt, weights, tol):
-    return joint_reference_kernel(
-        p.alpha,
-        p.a,
-        p.d,
+    return joint_reference(
+        p,
         seed,
         np.asarray(pt.position, dtype=float),
         np.asarray(pt.rotation, dtype=float),

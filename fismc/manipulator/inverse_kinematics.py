@@ -8,61 +8,31 @@ point with the previous solution (`ik_path`).
 
 import numpy as np
 
-from ..compiled import jit as _jit
-from .kinematics import frames_kernel, jacobian_dot_kernel, jacobian_kernel
+from .kinematics import compiled_kinematics, dh_vector
 
-__all__ = ["rotation_log", "ik", "ik_path", "IKError"]
+__all__ = ["ik", "ik_path", "joint_reference", "IKError"]
 
 
 class IKError(RuntimeError):
     """Inverse kinematics did not reach the requested tolerance."""
 
 
-@_jit
-def rotation_log(R):
-    """Rotation vector ``w`` (axis * angle) with ``expm([w]x) = R``."""
-    c = min(1.0, max(-1.0, 0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0)))
-    angle = np.arccos(c)
-    vee = 0.5 * np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
-    if angle < 1e-7:
-        return vee
-    if np.pi - angle > 1e-6:
-        return angle / np.sin(angle) * vee
-    # near pi: axis from the symmetric part, sign from the largest component
-    axis = np.sqrt(np.maximum(0.0, (np.diag(R) + 1.0) * 0.5))
-    k = np.argmax(axis)
-    for j in range(3):
-        if j != k:
-            axis[j] = np.copysign(axis[j], R[k, j] + R[j, k])
-    return angle * axis / np.linalg.norm(axis)
+def _newton(params, q0, p_des, R_des, weights, tol, max_iter, damping):
+    """Newton-DLS steps (`fismc.model.kinematics.build_inverse_kinematics`) until the weighted
+    pose error is below ``tol``; returns ``(q, error norm)``."""
+    step = compiled_kinematics(params.m)["ik"]
+    dh = dh_vector(params)
+    q, err = np.asarray(q0, dtype=float), np.inf
+    for _ in range(0, max_iter, STEPS):
+        q, err = step(q, p_des, R_des, weights, damping, dh)
+        q, err = q[:, 0], float(err[0, 0])
+        if err < tol:
+            break
+    return q, err
 
 
-@_jit
-def pose_error(alpha, a, d, q, p_des, R_des, weights):
-    R, o = frames_kernel(alpha, a, d, q)
-    err = np.empty(6)
-    err[0:3] = p_des - o[-1]
-    err[3:6] = rotation_log(R_des @ np.ascontiguousarray(R[-1].T))
-    return err * weights, R, o
-
-
-@_jit
-def ik_kernel(alpha, a, d, q0, p_des, R_des, weights, tol, max_iter, damping):
-    """Newton-DLS iterations; returns ``(q, weighted error norm, iterations)``."""
-    q = q0.copy()
-    m = q.shape[0]
-    for it in range(max_iter):
-        err, R, o = pose_error(alpha, a, d, q, p_des, R_des, weights)
-        norm = np.sqrt(err @ err)
-        if norm < tol:
-            return q, norm, it
-        J = jacobian_kernel(R, o, o[-1], m - 1)
-        for r in range(6):
-            J[r] *= weights[r]
-        A = J @ J.T + damping * damping * np.eye(6)
-        q = q + np.ascontiguousarray(J.T) @ np.linalg.solve(A, err)
-    err, R, o = pose_error(alpha, a, d, q, p_des, R_des, weights)
-    return q, np.sqrt(err @ err), max_iter
+#: Newton steps per compiled call.
+STEPS = 4
 
 
 def _weights(position_only):
@@ -102,18 +72,8 @@ def ik(params, T_des, q0, tol=1e-12, max_iter=50, damping=1e-4, position_only=Fa
     q0 = np.asarray(q0, dtype=float).reshape(-1)
     if q0.shape != (params.m,):
         raise ValueError(f"q0 must have {params.m} entries, got shape {q0.shape}")
-    q, err, _ = ik_kernel(
-        params.alpha,
-        params.a,
-        params.d,
-        q0,
-        T_des[:3, 3].copy(),
-        T_des[:3, :3].copy(),
-        _weights(position_only),
-        tol,
-        max_iter,
-        damping,
-    )
+    q, err = _newton(params, q0, T_des[:3, 3], T_des[:3, :3], _weights(position_only), tol,
+                     max_iter, damping)  # fmt: skip
     if not err < tol:
         raise IKError(f"IK did not converge: pose error {err:.3e} > tol {tol:.1e}")
     return q
@@ -143,30 +103,20 @@ def ik_path(params, poses, q0, **options):
     return np.array(out)
 
 
-@_jit
-def _solve(J, b):
-    if J.shape[1] == 6:
-        return np.linalg.solve(J, b)
-    return np.linalg.lstsq(J, b)[0]
-
-
-@_jit
-def joint_reference_kernel(alpha, a, d, seed, p_des, R_des, twist, accel, weights, tol):
+def joint_reference(params, seed, p_des, R_des, twist, accel, weights, tol):
     """``theta_d, dtheta_d, ddtheta_d`` of a pose and its derivatives (SPEC §4).
 
     ``theta_d`` by Newton-DLS from ``seed``; ``dtheta_d = J^-1 twist`` and
     ``ddtheta_d = J^-1 (accel - dJ dtheta_d)``, rows weighted by ``weights``.
+    One compiled call where ``seed`` is close; more Newton steps where not.
     Returns the three vectors and the final pose error norm.
     """
-    m = seed.shape[0]
-    q, err, _ = ik_kernel(alpha, a, d, seed, p_des, R_des, weights, tol, 50, 1e-4)
-    R, o = frames_kernel(alpha, a, d, q)
-    J = jacobian_kernel(R, o, o[-1], m - 1)
-    for r in range(6):
-        J[r] *= weights[r]
-    dq = _solve(J, twist * weights)
-    Jd = jacobian_dot_kernel(R, o, o[-1], dq)
-    for r in range(6):
-        Jd[r] *= weights[r]
-    ddq = _solve(J, accel * weights - Jd @ dq)
-    return q, dq, ddq, err
+    fns = compiled_kinematics(params.m)
+    dh = dh_vector(params)
+    q, dq, ddq, err = fns["joint_reference"](seed, p_des, R_des, twist, accel, weights, 1e-4, dh)
+    q, err = q[:, 0], float(err[0, 0])
+    if err < tol:
+        return q, dq[:, 0], ddq[:, 0], err
+    q, err = _newton(params, q, p_des, R_des, weights, tol, 50, 1e-4)
+    dq, ddq = fns["joint_rates"](q, twist, accel, weights, dh)
+    return q, dq[:, 0], ddq[:, 0], err

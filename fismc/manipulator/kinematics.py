@@ -4,90 +4,40 @@
 The end effector is the origin and orientation of the last frame. Twists and
 Jacobians stack (linear; angular) in the base frame.
 
-The kernels are compiled with numba: they run thousands of times per simulated
-second inside the plant, controller and reference blocks.
+The expressions are `fismc.model.kinematics`, compiled once per number of
+joints (`fismc.native`); the D-H table is a parameter of the functions.
 """
+
+import functools
 
 import numpy as np
 
-from .vec3 import add, axis_z, cross, jit, row, scale, sub
+from ..model import kinematics as model
+from ..native.binding import NativeFunction
+from ..native.build import library
 
-__all__ = ["frames", "jacobian", "jacobian_dot", "end_effector_pose"]
-
-
-@jit
-def frames_into(alpha, a, d, q, R, o):
-    """Fill ``R[i]`` (world rotation) and ``o[i]`` (world origin) of frames 1..m."""
-    m = q.shape[0]
-    for i in range(m):
-        ca, sa = np.cos(alpha[i]), np.sin(alpha[i])
-        ct, st = np.cos(q[i]), np.sin(q[i])
-        # T = RotX(alpha) TransX(a) RotZ(theta) TransZ(d): local rotation
-        # [[ct, -st, 0], [ca st, ca ct, -sa], [sa st, sa ct, ca]], origin (a, -sa d, ca d)
-        px, py, pz = a[i], -sa * d[i], ca * d[i]
-        for r in range(3):
-            if i == 0:
-                p0 = 1.0 if r == 0 else 0.0
-                p1 = 1.0 if r == 1 else 0.0
-                p2 = 1.0 if r == 2 else 0.0
-                base = 0.0
-            else:
-                p0, p1, p2 = R[i - 1, r, 0], R[i - 1, r, 1], R[i - 1, r, 2]
-                base = o[i - 1, r]
-            R[i, r, 0] = p0 * ct + p1 * ca * st + p2 * sa * st
-            R[i, r, 1] = -p0 * st + p1 * ca * ct + p2 * sa * ct
-            R[i, r, 2] = -p1 * sa + p2 * ca
-            o[i, r] = base + p0 * px + p1 * py + p2 * pz
+__all__ = ["frames", "jacobian", "jacobian_dot", "end_effector_pose", "compiled_kinematics"]
 
 
-@jit
-def frames_kernel(alpha, a, d, q):
-    """World rotation ``R[i]`` and origin ``o[i]`` of frames 1..m."""
-    m = q.shape[0]
-    R = np.empty((m, 3, 3))
-    o = np.empty((m, 3))
-    frames_into(alpha, a, d, q, R, o)
-    return R, o
+@functools.cache
+def compiled_kinematics(m):
+    """The compiled kinematics of m-joint chains, by name: ``"kinematics"`` (p, R, J, dJ),
+    ``"frames"``, ``"ik"`` (Newton steps), ``"joint_rates"`` and ``"joint_reference"``
+    (`fismc.model.kinematics`)."""
+    fns = {"kinematics": model.build_kinematics(m), "frames": model.build_frames(m),
+           "ik": model.build_inverse_kinematics(m), "joint_rates": model.build_joint_rates(m),
+           "joint_reference": model.build_joint_reference(m)}  # fmt: skip
+    lib = library(f"fismc_kinematics_m{m}", list(fns.values()))
+    return {name: NativeFunction(fn, lib) for name, fn in fns.items()}
 
 
-@jit
-def jacobian_kernel(R, o, p, upto):
-    """Geometric Jacobian (6 x m) of a point ``p`` moving with link ``upto``."""
-    m = R.shape[0]
-    J = np.zeros((6, m))
-    pt = (p[0], p[1], p[2])
-    for j in range(upto + 1):
-        z = axis_z(R, j)
-        v = cross(z, sub(pt, row(o, j)))
-        for r in range(3):
-            J[r, j] = v[r]
-            J[3 + r, j] = z[r]
-    return J
+def dh_vector(params):
+    """``(alpha, a, d)`` of the D-H table as one vector, as the compiled functions take it."""
+    return np.concatenate((params.alpha, params.a, params.d))
 
 
-@jit
-def jacobian_dot_kernel(R, o, p, dq):
-    """Time derivative of the end-point Jacobian along joint velocity ``dq``."""
-    m = R.shape[0]
-    Jd = np.zeros((6, m))
-    pt = (p[0], p[1], p[2])
-    p_dot = (0.0, 0.0, 0.0)
-    for i in range(m):
-        p_dot = add(p_dot, scale(dq[i], cross(axis_z(R, i), sub(pt, row(o, i)))))
-    omega = (0.0, 0.0, 0.0)
-    for j in range(m):
-        oj = row(o, j)
-        o_dot = (0.0, 0.0, 0.0)
-        for i in range(j):
-            o_dot = add(o_dot, scale(dq[i], cross(axis_z(R, i), sub(oj, row(o, i)))))
-        z = axis_z(R, j)
-        omega = add(omega, scale(dq[j], z))
-        z_dot = cross(omega, z)
-        v = add(cross(z_dot, sub(pt, oj)), cross(z, sub(p_dot, o_dot)))
-        for r in range(3):
-            Jd[r, j] = v[r]
-            Jd[3 + r, j] = z_dot[r]
-    return Jd
+def _kinematics(params, q, dq):
+    return compiled_kinematics(params.m)["kinematics"](q, dq, dh_vector(params))
 
 
 def _as_joints(q, m, name="theta"):
@@ -112,7 +62,8 @@ def frames(params, q):
     o : ndarray, shape (m, 3)
     """
     q = _as_joints(q, params.m)
-    return frames_kernel(params.alpha, params.a, params.d, q)
+    R, o = compiled_kinematics(params.m)["frames"](q, dh_vector(params))
+    return R.reshape(3, params.m, 3).transpose(1, 0, 2), o.T.copy()
 
 
 def end_effector_pose(params, q):
@@ -136,10 +87,10 @@ def end_effector_pose(params, q):
     >>> np.round(end_effector_pose(paper_arm(), q0)[:3, 3], 6) + 0.0
     array([10.72,  0.  ,  1.  ])
     """
-    R, o = frames(params, q)
+    p, R, _, _ = _kinematics(params, _as_joints(q, params.m), np.zeros(params.m))
     T = np.eye(4)
-    T[:3, :3] = R[-1]
-    T[:3, 3] = o[-1]
+    T[:3, :3] = R
+    T[:3, 3] = p[:, 0]
     return T
 
 
@@ -156,8 +107,7 @@ def jacobian(params, q):
     -------
     ndarray, shape (6, m)
     """
-    R, o = frames(params, q)
-    return jacobian_kernel(R, o, o[-1], params.m - 1)
+    return _kinematics(params, _as_joints(q, params.m), np.zeros(params.m))[2]
 
 
 def jacobian_dot(params, q, dq):
@@ -175,6 +125,5 @@ def jacobian_dot(params, q, dq):
     -------
     ndarray, shape (6, m)
     """
-    R, o = frames(params, q)
-    dq = _as_joints(dq, params.m, "dtheta")
-    return jacobian_dot_kernel(R, o, o[-1], dq)
+    q, dq = _as_joints(q, params.m), _as_joints(dq, params.m, "dtheta")
+    return _kinematics(params, q, dq)[3]

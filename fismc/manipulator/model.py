@@ -15,7 +15,6 @@ from ..native.binding import NativeFunction
 from ..native.build import library
 from . import inverse_kinematics, kinematics
 from .bodies import link_bodies
-from .linalg import spd_solve
 from .parameters import ArmParameters
 
 __all__ = ["Manipulator", "DynamicsTerms", "CURRENT_VELOCITY", "CURRENT_ACCELERATION"]
@@ -167,7 +166,7 @@ class Manipulator:
     def forward_dynamics(self, theta, dtheta, tau, u_f=None, a_f=None):
         """``ddtheta = M^-1 (tau - H)`` (eq. 1 with ``tau_d = 0``)."""
         t = self.terms(theta, dtheta, u_f, a_f)
-        return spd_solve(t.M, self._joints(tau, "tau") - t.H)
+        return np.linalg.solve(t.M, self._joints(tau, "tau") - t.H)
 
     def energy(self, theta, dtheta):
         """Kinetic energy ``½ dtheta^T M_rb dtheta`` plus gravity potential, J."""

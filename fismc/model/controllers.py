@@ -24,7 +24,8 @@ def _controller(kind, arm, params, nx, law):
 
     def full(t, x, u, p):
         parts = [u[k * m : (k + 1) * m] for k in range(6)]
-        e = dict(zip(("theta_d", "dtheta_d", "ddtheta_d", "theta", "dtheta", "d_hat"), parts))
+        names = ("theta_d", "dtheta_d", "ddtheta_d", "theta", "dtheta", "d_hat")
+        e = dict(zip(names, parts, strict=True))
         e["theta_e"], e["omega_e"] = e["theta"] - e["theta_d"], e["dtheta"] - e["dtheta_d"]
         u_f, a_f = u[6 * m : 6 * m + 3], u[6 * m + 3 :]
         M0, H0 = mass_and_bias(layout, p["fixed"], e["theta"], e["dtheta"], u_f, a_f)

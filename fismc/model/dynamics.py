@@ -178,7 +178,11 @@ def build_dynamics(layout):
             names,
             ["M", "H"],
         ),
-        "mass": cs.Function("fismc_mass", [q, arm],
-                            [dense(mass_and_bias(layout, arm, q, dq, u_f, a_f)[0])],
-                            ["q", "arm"], ["M"]),  # fmt: skip
+        "mass": cs.Function(
+            "fismc_mass",
+            [q, arm],
+            [dense(mass_and_bias(layout, arm, q, dq, u_f, a_f)[0])],
+            ["q", "arm"],
+            ["M"],
+        ),  # fmt: skip
     }

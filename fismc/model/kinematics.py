@@ -7,7 +7,16 @@ geometric Jacobian stacks (linear; angular) rows in the base frame.
 
 import casadi as cs
 
-__all__ = ["frames", "end_effector", "build_kinematics"]
+__all__ = [
+    "frames",
+    "end_effector",
+    "rotation_log",
+    "build_kinematics",
+    "build_frames",
+    "build_inverse_kinematics",
+    "build_joint_rates",
+    "build_joint_reference",
+]
 
 
 def frames(alpha, a, d, q):
@@ -49,3 +58,109 @@ def build_kinematics(m):
     dJ = cs.reshape(cs.jtimes(cs.reshape(J, 6 * m, 1), q, dq), 6, m)
     return cs.Function(f"fismc_kinematics_m{m}", [q, dq, dh], [p, R, J, dJ],
                        ["q", "dq", "dh"], ["p", "R", "J", "dJ"])  # fmt: skip
+
+
+def rotation_log(R):
+    """Rotation vector ``w`` (axis * angle) with ``expm([w]x) = R``, every branch in SX."""
+    c = cs.fmin(1.0, cs.fmax(-1.0, 0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0)))
+    angle = cs.acos(c)
+    vee = 0.5 * cs.vertcat(R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1])
+    # near pi: axis from the symmetric part, sign from its largest component k
+    a = [cs.sqrt(cs.fmax(0.0, (R[i, i] + 1.0) * 0.5)) for i in range(3)]
+    first = cs.logic_and(a[0] >= a[1], a[0] >= a[2])
+    second = cs.logic_and(cs.logic_not(first), a[1] >= a[2])
+    axes = []
+    for k in range(3):
+        axis = cs.vertcat(*(a[j] if j == k else cs.copysign(a[j], R[k, j] + R[j, k])
+                            for j in range(3)))  # fmt: skip
+        axes.append(angle * axis / cs.norm_2(axis))
+    near_pi = cs.if_else(first, axes[0], cs.if_else(second, axes[1], axes[2]))
+    regular = angle / cs.sin(angle) * vee
+    return cs.if_else(angle < 1e-7, vee, cs.if_else(cs.pi - angle > 1e-6, regular, near_pi))
+
+
+def _dh(dh, m):
+    return dh[:m], dh[m : 2 * m], dh[2 * m :]
+
+
+def _newton_steps(m, q, p_des, R_des, weights, damping, dh, steps):
+    """``steps`` damped least-squares Newton steps on the weighted 6-D pose error
+    ``q += J^T (J J^T + damping² I)^-1 e``; returns ``q`` and the error norm there."""
+
+    def error(q):
+        p, R, J = end_effector(*_dh(dh, m), q)
+        e = cs.vertcat(p_des - p, rotation_log(R_des @ R.T)) * weights
+        return e, J * cs.repmat(weights, 1, m)
+
+    for _ in range(steps):
+        e, J = error(q)
+        q = q + J.T @ cs.solve(J @ J.T + damping**2 * cs.SX.eye(6), e)
+    return q, cs.norm_2(error(q)[0])
+
+
+def _rates(m, q, twist, accel, weights, dh):
+    """``dq = J^-1 twist``, ``ddq = J^-1 (accel - dJ dq)`` on the weighted rows (least
+    squares where ``m < 6``), SPEC §4."""
+    _, _, J = end_effector(*_dh(dh, m), q)
+    W = cs.diag(weights)
+
+    def solve(b):
+        Jw = W @ J
+        if m == 6:
+            return cs.solve(Jw, W @ b)
+        return cs.solve(Jw.T @ Jw, Jw.T @ (W @ b))
+
+    dq = solve(twist)
+    dJ = cs.reshape(cs.jtimes(cs.reshape(J, 6 * m, 1), q, dq), 6, m)
+    return dq, solve(accel - dJ @ dq)
+
+
+def _reference_symbols(m):
+    return {"q": cs.SX.sym("q", m), "p_des": cs.SX.sym("p_des", 3),
+            "R_des": cs.SX.sym("R_des", 3, 3), "twist": cs.SX.sym("twist", 6),
+            "accel": cs.SX.sym("accel", 6), "weights": cs.SX.sym("weights", 6),
+            "damping": cs.SX.sym("damping"), "dh": cs.SX.sym("dh", 3 * m)}  # fmt: skip
+
+
+def build_inverse_kinematics(m, steps=4):
+    """``(q, p_des, R_des, weights, damping, dh) -> (q_next, err)``: ``steps`` Newton
+    steps (`_newton_steps`) and the weighted pose error norm at ``q_next``."""
+    s = _reference_symbols(m)
+    names = ["q", "p_des", "R_des", "weights", "damping", "dh"]
+    q, err = _newton_steps(m, s["q"], s["p_des"], s["R_des"], s["weights"], s["damping"],
+                           s["dh"], steps)  # fmt: skip
+    return cs.Function(f"fismc_ik_m{m}", [s[n] for n in names], [q, err], names,
+                       ["q_next", "err"])  # fmt: skip
+
+
+def build_joint_rates(m):
+    """``(q, twist, accel, weights, dh) -> (dq, ddq)`` (`_rates`)."""
+    s = _reference_symbols(m)
+    names = ["q", "twist", "accel", "weights", "dh"]
+    dq, ddq = _rates(m, *(s[n] for n in names))
+    return cs.Function(f"fismc_joint_rates_m{m}", [s[n] for n in names], [dq, ddq], names,
+                       ["dq", "ddq"])  # fmt: skip
+
+
+def build_joint_reference(m, steps=2):
+    """``theta_d, dtheta_d, ddtheta_d`` of a pose from a close seed in one call (SPEC §4):
+    ``(q, p_des, R_des, twist, accel, weights, damping, dh) -> (q, dq, ddq, err)``, with
+    ``steps`` Newton steps; where ``err`` is not yet small, iterate with
+    `build_inverse_kinematics` and take the rates with `build_joint_rates`."""
+    s = _reference_symbols(m)
+    names = ["q", "p_des", "R_des", "twist", "accel", "weights", "damping", "dh"]
+    q, err = _newton_steps(m, s["q"], s["p_des"], s["R_des"], s["weights"], s["damping"],
+                           s["dh"], steps)  # fmt: skip
+    dq, ddq = build_joint_rates(m)(q, s["twist"], s["accel"], s["weights"], s["dh"])
+    outputs = ["theta_d", "dtheta_d", "ddtheta_d", "err"]
+    return cs.Function(f"fismc_joint_reference_m{m}", [s[n] for n in names],
+                       [q, dq, ddq, err], names, outputs)  # fmt: skip
+
+
+def build_frames(m):
+    """``(q, dh) -> (R, o)``: the world rotation of every frame (3 x 3m, side by side) and
+    its origin (3 x m)."""
+    q, dh = cs.SX.sym("q", m), cs.SX.sym("dh", 3 * m)
+    Rs, os = frames(*_dh(dh, m), q)
+    return cs.Function(f"fismc_frames_m{m}", [q, dh], [cs.horzcat(*Rs), cs.horzcat(*os)],
+                       ["q", "dh"], ["R", "o"])  # fmt: skip

@@ -95,7 +95,7 @@ class NativeFunction:
             return tuple(np.array(cs.DM(o)).reshape(shape, order="F")
                          for o, shape in zip(out, self.out_shapes, strict=True))  # fmt: skip
         for i, value in zip(self._free, args, strict=True):
-            self._inputs[i][:] = value  # vectors, as the model's inputs are
+            self._inputs[i][:] = np.ravel(value, order="F") if np.ndim(value) > 1 else value
         if self._c(*self._pointers, 0) != 0:
             raise RuntimeError(f"{self.name} failed")
         return tuple(o.reshape(shape, order="F").copy()

@@ -1,5 +1,6 @@
 """Wiring and simulation: the closed loop of Fig. 2, the paper's cases, solvers."""
 
+from .batch import simulate_batch
 from .cases import (
     CASES,
     CONTROLLERS,
@@ -14,10 +15,9 @@ from .cases import (
 from .closed_loop import PAPER_BLOCKS, closed_loop, no_observer_block, rename
 from .discretize import discretize
 from .evaluation import PRIVATE_API, Evaluator
-from .sampled import SampledDataSystem, interconnect
-from .batch import simulate_batch
 from .fused import fused_loop
 from .linearize import linearize
+from .sampled import SampledDataSystem, interconnect
 from .simulate import METHODS, SimulationError, SolverOptions, simulate
 
 __all__ = [

@@ -181,7 +181,8 @@ def loop_model(sys):
     def inputs(node):
         got = _apply(node.wiring, y)
         if base is not None:
-            got = [base[i] + g for i, g in zip(range(node.us.start, node.us.stop), got, strict=True)]
+            rows = range(node.us.start, node.us.stop)
+            got = [base[i] + g for i, g in zip(rows, got, strict=True)]
         return cs.vertcat(*got) if got else cs.SX(0, 1)
 
     for node, mask in ev.live:
