@@ -203,7 +203,10 @@ def build_parser():
         help="comma-separated case numbers (default 1,2,3,4,5)",
     )
     rep.add_argument(
-        "--jobs", type=_count, default=None, help="parallel processes (default: number of cores)"
+        "--jobs",
+        type=_count,
+        default=None,
+        help="parallel processes (default 1: in this process, fastest on the fused path)",
     )
     rep.add_argument(
         "--force",

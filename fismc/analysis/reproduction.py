@@ -7,7 +7,6 @@ trace; `gap_hypotheses` tests explanations of the gap to the paper's Table 3.
 The paper's claims are checked in `fismc.analysis.claims`.
 """
 
-import os
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -15,6 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..blocks import reference_block
+from ..manipulator import Manipulator, paper_arm
 from ..systems import CASES, CaseSpec, SolverOptions, case, simulate
 from .claims import SETTLED
 from .lyapunov import lyapunov_summary, lyapunov_trace
@@ -106,7 +107,7 @@ def case_run(number, response, wall=float("nan")):
     )
 
 
-def run_case(number, options=None, T=300.0, show_progress=False):
+def run_case(number, options=None, T=300.0, show_progress=False, reference=None):
     """Simulate case ``number`` and compute its metrics and Lyapunov trace.
 
     Parameters
@@ -117,12 +118,14 @@ def run_case(number, options=None, T=300.0, show_progress=False):
         Horizon, s.
     show_progress : bool
         Print the progress on stderr.
+    reference : control.NonlinearIOSystem, optional
+        The paper's reference block to share (see `fismc.systems.case`).
 
     Returns
     -------
     CaseRun
     """
-    c = case(number, T=T)
+    c = case(number, T=T, reference=reference)
     start = time.perf_counter()
     progress = _progress_printer(number) if show_progress else None
     response = simulate(
@@ -136,7 +139,10 @@ def _run(args):
 
 
 def run_cases(numbers, options=None, T=300.0, jobs=None, show_progress=True):
-    """Run several cases, in up to ``jobs`` processes (default: the number of cores).
+    """Run several cases, one after the other, or in up to ``jobs`` processes.
+
+    A case on the fused path takes a fraction of a second in this process; processes
+    pay off for the solvers that run in Python (``method="ivp"``).
 
     Parameters
     ----------
@@ -145,7 +151,7 @@ def run_cases(numbers, options=None, T=300.0, jobs=None, show_progress=True):
     T : float
         Horizon of each, s.
     jobs : int, optional
-        Processes (default: the number of cores, at most one per case).
+        Processes (default 1: in this process; at most one per case).
     show_progress : bool
         Print the progress on stderr.
 
@@ -157,10 +163,11 @@ def run_cases(numbers, options=None, T=300.0, jobs=None, show_progress=True):
     for n in numbers:
         if n not in CASES:
             raise ValueError(f"case numbers must be in {sorted(CASES)}, got {n}")
-    jobs = min(len(numbers), jobs or os.cpu_count() or 1)
+    jobs = min(len(numbers), jobs or 1)
     args = [(n, options, T, show_progress) for n in numbers]
-    if jobs <= 1:
-        runs = [_run(a) for a in args]
+    if jobs <= 1:  # one reference for all: tabulated once
+        shared = reference_block(Manipulator(paper_arm()), horizon=T)
+        runs = [run_case(*a, reference=shared) for a in args]
     else:
         with ProcessPoolExecutor(max_workers=jobs) as pool:
             runs = list(pool.map(_run, args))

@@ -9,6 +9,7 @@ Where no library could be built, the same object calls the CasADi function.
 
 import ctypes
 import functools
+import threading
 
 import casadi as cs
 import numpy as np
@@ -34,7 +35,8 @@ class NativeFunction:
         then take the other inputs, in order.
 
     Calling it returns the outputs as 2-D float arrays of their CasADi shapes
-    (a vector is a column), new each call.
+    (a vector is a column), new each call. Calls from several threads take
+    turns on its buffers.
     """
 
     def __init__(self, fn, lib=None, fixed=None):
@@ -51,6 +53,7 @@ class NativeFunction:
                        for k, v in fixed.items()}  # fmt: skip
         self._free = [i for i in range(fn.n_in()) if i not in self._fixed]
         self._c = None if lib is None else self._bind(lib)
+        self._lock = threading.Lock()
 
     def _bind(self, lib):
         c = getattr(lib, self.name)
@@ -86,6 +89,10 @@ class NativeFunction:
         return self._c is not None
 
     def __call__(self, *args):
+        with self._lock:
+            return self._call(args)
+
+    def _call(self, args):
         if self._c is None:
             full = list(self._fixed.get(i) for i in range(self.fn.n_in()))
             for i, value in zip(self._free, args, strict=True):

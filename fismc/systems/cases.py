@@ -5,6 +5,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import blocks
+from ..blocks.declaration import horizon
 from ..manipulator import Manipulator, paper_arm
 from .closed_loop import closed_loop
 
@@ -164,7 +165,7 @@ def controller_gains(number):
     return _spec(number).gains
 
 
-def case(number, arm=None, T=None, path=None):
+def case(number, arm=None, T=None, path=None, reference=None):
     """The paper's case ``number`` (1-5) of SPEC §5, or any `CaseSpec`.
 
     Parameters
@@ -180,6 +181,10 @@ def case(number, arm=None, T=None, path=None):
     path : callable, optional
         ``path(t) -> PathPoint`` of the target; the arm's `start_path` by default
         (the paper's circle for the paper's arm).
+    reference : control.NonlinearIOSystem, optional
+        A `fismc.blocks.reference_block` of ``arm`` to use instead of a new one
+        (``path`` is then ignored): cases that share one share its tabulated
+        values.
 
     Returns
     -------
@@ -198,7 +203,12 @@ def case(number, arm=None, T=None, path=None):
     arm = Manipulator(paper_arm()) if arm is None else arm
     if not isinstance(arm, Manipulator):
         raise TypeError(f"arm must be a Manipulator, got {type(arm).__name__}")
-    reference = blocks.reference_block(arm, path=path, horizon=T)
+    if reference is None:
+        reference = blocks.reference_block(arm, path=path, horizon=T)
+    elif horizon(reference) < T:
+        raise ValueError(
+            f"the reference's horizon {horizon(reference):g} s is shorter than T = {T:g} s"
+        )
     system = closed_loop(
         reference=reference,
         plant=blocks.plant_block(arm, delta=spec.delta),

@@ -74,13 +74,10 @@ class LoopModel:
         rows = np.zeros((len(times), self.nr))
         failed = None
         for i, span in self.timed:
-            fn = time_function(sys.syslist[i])
-            for k, t in enumerate(times[: len(times) if failed is None else failed[0]]):
-                try:
-                    rows[k, span] = fn(float(t))
-                except Exception as exc:  # noqa: BLE001 - handed on with its time
-                    failed = (k, exc)
-                    break
+            block_rows, block_failed = _block_table(sys.syslist[i], times)
+            rows[:, span] = block_rows
+            if block_failed is not None and (failed is None or block_failed[0] < failed[0]):
+                failed = block_failed
         return rows, failed
 
 
@@ -96,6 +93,26 @@ class FusedLoop:
 
     model: LoopModel
     stepper: object
+
+
+def _block_table(block, times):
+    """``fn(t)`` of a time block at ``times``, and where it failed; kept on the block for
+    the next loop that asks for the same times (cases sharing one reference)."""
+    tables = block.__dict__.setdefault("_fismc_tables", {})
+    key = hashlib.sha1(np.ascontiguousarray(times, dtype=float).tobytes()).hexdigest()
+    if key not in tables:
+        fn = time_function(block)
+        rows, failed = np.zeros((len(times), block.noutputs)), None
+        for k, t in enumerate(times):
+            try:
+                rows[k] = fn(float(t))
+            except Exception as exc:  # noqa: BLE001 - handed on with its time
+                failed = (k, exc)
+                break
+        if len(tables) >= 4:
+            tables.pop(next(iter(tables)))
+        tables[key] = (rows, failed)
+    return tables[key]
 
 
 def _distinct_fixed(models):

@@ -547,24 +547,13 @@ def _step_times(t0, h, n_steps, rk4):
     return np.append(np.stack((tk, tk + 0.5 * h, tk + h), axis=1)[:-1].reshape(-1), tk[-1])
 
 
-def _fused_table(sys, loop, t0, h, n_steps, rk4):
-    """The time blocks' table for these steps, kept on ``sys`` for the next run."""
-    tables = sys.__dict__.setdefault("_fismc_tables", {})
-    key = (t0, h, n_steps, rk4)
-    if key not in tables:
-        if len(tables) >= 4:
-            tables.pop(next(iter(tables)))
-        tables[key] = loop.model.table(sys, _step_times(t0, h, n_steps, rk4))
-    return tables[key]
-
-
 def _simulate_fused(sys, loop, t0, t_end, t_out, x0, params, options, progress):
     """`simulate` of a loop compiled whole: the steps and the sampling run in C."""
     h = options.dt
     n_steps, every = _steps(t0, t_end, t_out, h)
     rk4 = options.method == "rk4"
     stages = 3 if rk4 else 1
-    table, failed = _fused_table(sys, loop, t0, h, n_steps, rk4)
+    table, failed = loop.model.table(sys, _step_times(t0, h, n_steps, rk4))
     stop = n_steps if failed is None else failed[0] // stages
     p = loop.model.pack(sys, params)
     x = np.array(x0, dtype=float)
