@@ -86,6 +86,12 @@ class LinkBodies:
     pt_link, pt_r, pt_axis, pt_w : ndarray
         Gauss-Legendre strip points: owning link, position (m), tube axis and
         integration weight (m), shapes (P,), (P, 3), (P, 3), (P,).
+    seg_link, seg_start, seg_axis, seg_points : ndarray
+        The tube segments the points lie on, in order: link, start (m) and axis
+        in the link frame, number of points; shapes (S,), (S, 3), (S, 3), (S,).
+    pt_s : ndarray, shape (P,)
+        Distance of each point from its segment's start along the axis, m
+        (``pt_r = seg_start + pt_s seg_axis``).
     """
 
     mass: np.ndarray
@@ -99,6 +105,11 @@ class LinkBodies:
     pt_r: np.ndarray
     pt_axis: np.ndarray
     pt_w: np.ndarray
+    seg_link: np.ndarray
+    seg_start: np.ndarray
+    seg_axis: np.ndarray
+    seg_points: np.ndarray
+    pt_s: np.ndarray
 
 
 def _tube_inertia(mass, r_out, r_in, length, axis):
@@ -163,12 +174,14 @@ def link_bodies(params):
             [[mass[k] * np.eye(3), -mass[k] * cx], [mass[k] * cx, inertia[k] - mass[k] * cx @ cx]]
         )
 
-    pt_link, pt_r, pt_axis, pt_w = [], [], [], []
+    pt_link, pt_r, pt_axis, pt_w, pt_s = [], [], [], [], []
     spatial_am = np.zeros((m, 6, 6))
     for seg in segments:
         projector = np.eye(3) - np.outer(seg.axis, seg.axis)
         for x, w in zip(nodes, weights, strict=True):
-            r = seg.start + 0.5 * (x + 1.0) * seg.length * seg.axis
+            s = 0.5 * (x + 1.0) * seg.length
+            pt_s.append(s)
+            r = seg.start + s * seg.axis
             weight = 0.5 * w * seg.length
             pt_link.append(seg.link)
             pt_r.append(r)
@@ -189,4 +202,9 @@ def link_bodies(params):
         pt_r=np.array(pt_r, dtype=float).reshape(-1, 3),
         pt_axis=np.array(pt_axis, dtype=float).reshape(-1, 3),
         pt_w=np.array(pt_w, dtype=float).reshape(-1),
+        seg_link=np.array([seg.link for seg in segments], dtype=np.int64),
+        seg_start=np.array([seg.start for seg in segments], dtype=float).reshape(-1, 3),
+        seg_axis=np.array([seg.axis for seg in segments], dtype=float).reshape(-1, 3),
+        seg_points=np.full(len(segments), params.n_gauss, dtype=np.int64),
+        pt_s=np.array(pt_s, dtype=float).reshape(-1),
     )

@@ -103,24 +103,36 @@ def _bias(layout, p, Rs, os, dq, u_f, a_f):
             wrenches[name][0].append(f)
             wrenches[name][1].append(n)
 
+    # strip theory, segment by segment: a point at r0 + s e moves with V0 + s V1 and
+    # accelerates with A0 + s A1, so the per-point work is the drag alone
     f_fluid = [cs.SX.zeros(3, 1) for _ in range(m)]
     n_fluid = [cs.SX.zeros(3, 1) for _ in range(m)]
-    for k, i in enumerate(layout.pt_link):
-        wi = omega[i]
-        r = Rs[i] @ p["pt_r"][k]
-        e = Rs[i] @ p["pt_axis"][k]
-        v_p = vel[i] + cs.cross(wi, r)
-        a_p = acc[i] + cs.cross(acc_ang[i], r) + cs.cross(wi, cs.cross(wi, r))
-        u_n = _normal(e, u_f - v_p)
-        s2 = cs.dot(u_n, u_n)
-        speed = cs.if_else(s2 > 0, cs.sqrt(s2), 0)  # finite Jacobians at zero relative flow
-        f_ext = p["pt_w"][k] * (
-            0.5 * rho_w * c_d * 2 * r_out * speed * u_n
-            + rho_w * area * (1 + c_m) * _normal(e, a_f)
-            - rho_w * c_m * area * _normal(e, a_p)
-        )
-        f_fluid[i] = f_fluid[i] - f_ext
-        n_fluid[i] = n_fluid[i] - cs.cross(os[i] + r, f_ext)
+    c_drag, c_fk, c_am = 0.5 * rho_w * c_d * 2 * r_out, rho_w * area * (1 + c_m), rho_w * c_m * area
+    k = 0
+    for g, (i, count) in enumerate(zip(layout.seg_link, layout.seg_points, strict=True)):
+        wi, ali = omega[i], acc_ang[i]
+        r0, e = Rs[i] @ p["seg_start"][g], Rs[i] @ p["seg_axis"][g]
+        V0, V1 = vel[i] + cs.cross(wi, r0), cs.cross(wi, e)
+        A0 = acc[i] + cs.cross(ali, r0) + cs.cross(wi, cs.cross(wi, r0))
+        A1 = cs.cross(ali, e) + cs.cross(wi, cs.cross(wi, e))
+        N0, N1 = _normal(e, u_f - V0), _normal(e, V1)  # u_n = N0 - s N1
+        # f(s) = w (c_drag |u_n| u_n + G - s H1): Froude-Krylov and added mass
+        G, H1 = c_fk * _normal(e, a_f) - c_am * _normal(e, A0), c_am * _normal(e, A1)
+        drag, drag_s = cs.SX.zeros(3, 1), cs.SX.zeros(3, 1)
+        w0 = w1 = w2 = 0
+        for _ in range(count):
+            s, w = p["pt_s"][k], p["pt_w"][k]
+            u_n = N0 - s * N1
+            s2 = cs.dot(u_n, u_n)
+            speed = cs.if_else(s2 > 0, cs.sqrt(s2), 0)  # finite Jacobians at zero relative flow
+            term = (w * speed) * u_n
+            drag, drag_s = drag + term, drag_s + s * term
+            w0, w1, w2 = w0 + w, w1 + w * s, w2 + w * s * s
+            k += 1
+        force = c_drag * drag + w0 * G - w1 * H1  # sum of f(s)
+        force_s = c_drag * drag_s + w1 * G - w2 * H1  # sum of s f(s)
+        f_fluid[i] = f_fluid[i] - force
+        n_fluid[i] = n_fluid[i] - (cs.cross(os[i] + r0, force) + cs.cross(e, force_s))
 
     C_dq, G, B = (_project(*wrenches[name], Rs, os) for name in ("coriolis", "gravity", "buoyancy"))
     tau_h = _project(f_fluid, n_fluid, Rs, os)

@@ -1,8 +1,9 @@
 """The arm's numbers as one flat parameter vector of the compiled model, and its structure.
 
-A compiled model depends on the arm's *structure* only: the number of joints
-and which link each strip point belongs to. Everything else (D-H table, link
-bodies, strip points, fluid constants) is a parameter vector packed by
+A compiled model depends on the arm's *structure* only: the number of joints,
+the link of each tube segment and the number of strip points on each.
+Everything else (D-H table, link bodies, strip points, fluid constants) is a
+parameter vector packed by
 `ArmLayout.pack` in the order of `ArmLayout.fields`, so one library serves
 every arm of the same structure.
 """
@@ -18,22 +19,25 @@ __all__ = ["ArmLayout", "arm_layout"]
 
 @dataclass(frozen=True)
 class ArmLayout:
-    """Structure of an arm: ``m`` joints and the link of every strip point.
+    """Structure of an arm: ``m`` joints, its tube segments and their strip points.
 
     Attributes
     ----------
     m : int
-    pt_link : tuple of int
-        Link (0-based) of each strip (Gauss) point.
+    seg_link : tuple of int
+        Link (0-based) of each tube segment.
+    seg_points : tuple of int
+        Number of strip (Gauss) points on each segment, in order.
     """
 
     m: int
-    pt_link: tuple
+    seg_link: tuple
+    seg_points: tuple
 
     @property
     def fields(self):
         """``(name, shape)`` of each parameter, in the vector's order."""
-        m, n = self.m, len(self.pt_link)
+        m, n, g = self.m, sum(self.seg_points), len(self.seg_link)
         return (
             ("alpha", (m,)),
             ("a", (m,)),
@@ -45,8 +49,9 @@ class ArmLayout:
             ("spatial_am", (m, 6, 6)),
             ("buoyancy", (m,)),
             ("cob", (m, 3)),
-            ("pt_r", (n, 3)),
-            ("pt_axis", (n, 3)),
+            ("seg_start", (g, 3)),
+            ("seg_axis", (g, 3)),
+            ("pt_s", (n,)),
             ("pt_w", (n,)),
             ("fluid", (5,)),  # rho_w, C_D, C_M, outer radius, g
         )
@@ -58,8 +63,9 @@ class ArmLayout:
     @property
     def key(self):
         """A short text that names the structure (for the compiled library's cache)."""
-        links = hashlib.sha1(",".join(map(str, self.pt_link)).encode()).hexdigest()[:8]
-        return f"m{self.m}_p{len(self.pt_link)}_{links}"
+        text = ",".join(map(str, self.seg_link)) + ";" + ",".join(map(str, self.seg_points))
+        digest = hashlib.sha1(text.encode()).hexdigest()[:8]
+        return f"m{self.m}_s{len(self.seg_link)}_p{sum(self.seg_points)}_{digest}"
 
     def pack(self, values):
         """The flat float vector of ``values`` (a dict name -> array of its shape)."""
@@ -97,11 +103,12 @@ class ArmLayout:
 def arm_layout(manipulator):
     """``(layout, vector)`` of a `fismc.manipulator.Manipulator`."""
     p, b = manipulator.params, manipulator.bodies
-    layout = ArmLayout(p.m, tuple(int(k) for k in b.pt_link))
+    layout = ArmLayout(p.m, tuple(int(k) for k in b.seg_link), tuple(int(k) for k in b.seg_points))
     fluid = [p.rho_w, p.C_D, p.C_M, p.radius, p.g]
     values = dict(alpha=p.alpha, a=p.a, d=p.d, mass=b.mass, com=b.com, inertia=b.inertia,
                   spatial_rb=b.spatial_rb, spatial_am=b.spatial_am, buoyancy=b.buoyancy,
-                  cob=b.cob, pt_r=b.pt_r, pt_axis=b.pt_axis, pt_w=b.pt_w, fluid=fluid)  # fmt: skip
+                  cob=b.cob, seg_start=b.seg_start, seg_axis=b.seg_axis, pt_s=b.pt_s,
+                  pt_w=b.pt_w, fluid=fluid)  # fmt: skip
     return layout, layout.pack(values)
 
 
