@@ -1,4 +1,4 @@
-"""Command line: ``fismc reproduce``, ``fismc simulate``, ``fismc fmu ...``."""
+"""Command line: ``fismc reproduce``, ``fismc build``, ``fismc simulate``, ``fismc fmu ...``."""
 
 import argparse
 import sys
@@ -174,6 +174,19 @@ def _fmu_export(args):
     return 0
 
 
+def _build(args):
+    from .native.build import cache_folder
+    from .systems.prebuild import prebuild
+
+    start = time.perf_counter()
+    spent = prebuild(args.cases)
+    print(
+        f"fismc build: the compiled model of cases {sorted(spent)} is in {cache_folder()} "
+        f"({time.perf_counter() - start:.1f} s)"
+    )
+    return 0
+
+
 def build_parser():
     parser = argparse.ArgumentParser(
         prog="fismc",
@@ -216,6 +229,20 @@ def build_parser():
     rep.add_argument("--svg", action="store_true", help="also write SVG figures")
     _add_solver_arguments(rep)
     rep.set_defaults(run=_reproduce)
+
+    bld = sub.add_parser(
+        "build",
+        help="compile the model of the paper's cases now (run once after installing)",
+        description="Generate and compile the C of every block and loop of the paper's cases "
+        "into the cache ($FISMC_CACHE, else ~/.cache/fismc), so that no later run compiles.",
+    )
+    bld.add_argument(
+        "--cases",
+        type=_cases,
+        default=[1, 2, 3, 4, 5],
+        help="comma-separated case numbers (default 1,2,3,4,5)",
+    )
+    bld.set_defaults(run=_build)
 
     sim = sub.add_parser(
         "simulate",

@@ -83,7 +83,7 @@ def built(tmp_path_factory):
 def test_a_new_structure_is_built_once_with_a_message_and_then_loaded(built, tmp_path):
     cache, first, stderr = built
     assert first["compiled"] and first["warnings"] == []
-    assert stderr.count("fismc: compiling the model for this arm structure") == 1
+    assert stderr.count("fismc: compiling fismc_dynamics_") == 1
     libraries = list(cache.glob("*.so"))
     assert len(libraries) == 1 and not list(cache.glob(".build-*"))
     again = run_two_links(cache)
@@ -150,3 +150,32 @@ def test_a_failing_compiler_is_named_with_the_end_of_its_output(tmp_path):
     assert done.returncode != 0
     assert "BuildError" in done.stderr and f"{fake} -O1 -shared" in done.stderr
     assert "failed (3)" in done.stderr and "fatal error: out of disk space" in done.stderr
+
+
+A_CASE = """
+import json, warnings
+warnings.simplefilter("always")
+from fismc.systems import case, fused_loop, simulate
+with warnings.catch_warnings(record=True) as caught:
+    c = case(5, T=1.0)
+    run = simulate(c)
+fused = not isinstance(fused_loop(c.system), str)
+print(json.dumps({"y": run.outputs[:, -1].tolist(), "fused": fused,
+                  "warnings": [str(w.message) for w in caught]}))
+"""
+
+
+def test_without_a_compiler_a_case_runs_on_the_generic_path_with_the_same_numbers(tmp_path):
+    """The loop has no fused form there (no library); the blocks run in CasADi's VM."""
+    empty = tmp_path / "no_cc"
+    empty.mkdir()
+    runs = []
+    for env in ({}, {"PATH": str(empty), "CC": "", "FISMC_CACHE": str(tmp_path / "fresh")}):
+        environment = {**os.environ, **env}  # compiled: the libraries `fismc build` made
+        done = subprocess.run([sys.executable, "-c", A_CASE], capture_output=True, text=True,
+                              env=environment)  # fmt: skip
+        runs.append(result(done))
+    compiled, vm = runs
+    assert compiled["fused"] and not vm["fused"]
+    assert len(vm["warnings"]) == 1 and "no C compiler found" in vm["warnings"][0]
+    np.testing.assert_allclose(vm["y"], compiled["y"], rtol=1e-12, atol=1e-12)

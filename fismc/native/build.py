@@ -146,7 +146,7 @@ def library(name, functions, extra=""):
             )
             _WARNED.append(True)
         return None
-    print(f"fismc: compiling the model for this arm structure ({name})", file=sys.stderr)
+    print(f"fismc: compiling {name} (once, into {cache_folder()})", file=sys.stderr)
     _compile(_source(name, functions, key, extra), path)
     lib = _load(path, name, key)
     if lib is None:

@@ -1,0 +1,40 @@
+"""Compile, ahead of the first run, every library the paper's cases use."""
+
+import time
+from concurrent.futures import ThreadPoolExecutor
+
+from .cases import CASES, case
+from .fused import FusedLoop, fused_loop
+
+__all__ = ["prebuild"]
+
+
+def prebuild(numbers=None, workers=2):
+    """Build (or load) the compiled model of the paper's cases: every block and every loop.
+
+    `fismc build` runs it once after installing, so that the first run compiles
+    nothing; without it each library is built on its first use instead.
+
+    Parameters
+    ----------
+    numbers : list of int, optional
+        Cases (all five by default).
+    workers : int
+        Cases built at once (the compiler runs in its own processes).
+
+    Returns
+    -------
+    dict
+        case number -> seconds spent on it (0 where everything was cached).
+    """
+    numbers = list(CASES) if numbers is None else list(numbers)
+
+    def one(n):
+        start = time.perf_counter()
+        loop = fused_loop(case(n, T=1.0).system)
+        if not isinstance(loop, FusedLoop):
+            raise RuntimeError(f"case {n} has no compiled loop: {loop}")
+        return n, time.perf_counter() - start
+
+    with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
+        return dict(pool.map(one, numbers))
