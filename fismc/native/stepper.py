@@ -31,7 +31,8 @@ class FusedStepper:
     name : str
         The library's name (unique per loop structure).
     rhs, out : casadi.Function
-        ``(t, x, r, p) -> dx`` and ``-> y``, dense.
+        ``(t, x, r, p) -> dx`` and ``-> y``, dense; compiled as ``rhs`` and as one
+        function of both (for the sampled steps, where they share their work).
 
     Attributes
     ----------
@@ -41,13 +42,14 @@ class FusedStepper:
 
     def __init__(self, name, rhs, out):
         self.nx, self.ny, self.nr = rhs.size1_in(1), out.size1_out(0), rhs.size1_in(2)
-        rhs = cs.Function(f"{name}_rhs", rhs.sx_in(), rhs.call(rhs.sx_in()))
-        out = cs.Function(f"{name}_out", out.sx_in(), out.call(out.sx_in()))
+        args = rhs.sx_in()
+        both = cs.Function(f"{name}_both", args, cs.cse([rhs(*args), out(*args)]))
+        rhs = cs.Function(f"{name}_rhs", args, [cs.cse(rhs(*args))])
         extra = (f"\n#define fused_rhs {name}_rhs\n#define fused_rhs_work {name}_rhs_work\n"
-                 f"#define fused_out {name}_out\n#define fused_out_work {name}_out_work\n"
+                 f"#define fused_both {name}_both\n#define fused_both_work {name}_both_work\n"
                  f"#define NX {self.nx}\n#define NY {self.ny}\n#define NR {self.nr}\n"
                  + STEPPER_SOURCE)  # fmt: skip
-        lib = library(name, [rhs, out], extra)
+        lib = library(name, [rhs, both], extra)
         self.available = lib is not None
         if lib is not None:
             self._run = lib.fismc_run

@@ -2,7 +2,7 @@
  * The fused loop's fixed-step integration (RK4 or explicit Euler) and output sampling.
  *
  * Compiled into the same library as the CasADi-generated functions
- *   fused_rhs(t, x, r, p) -> dx   and   fused_out(t, x, r, p) -> y
+ *   fused_rhs(t, x, r, p) -> dx   and   fused_both(t, x, r, p) -> (dx, y)
  * of one loop (fismc.systems.fused). r holds the outputs of the loop's blocks that are
  * pure functions of time (the reference), tabulated by the caller at every time the
  * steps ask for: for step k, rows t_k, t_k + h/2 and t_k + h (RK4) or t_k (Euler).
@@ -17,20 +17,21 @@ typedef int (*fismc_fn)(const casadi_real** arg, casadi_real** res, casadi_int* 
 typedef struct {
   casadi_int* iw;
   casadi_real* w;
-  const casadi_real* arg[8];
-  casadi_real* res[8];
+  const casadi_real* arg[4];
+  casadi_real* res[2];
   const casadi_real* p;
   casadi_real t;
 } fismc_work;
 
 static int fismc_eval(fismc_fn f, fismc_work* wk, double t, const double* x, const double* r,
-                      double* out) {
+                      double* dx, double* y) {
   wk->t = t;
   wk->arg[0] = &wk->t;
   wk->arg[1] = x;
   wk->arg[2] = r;
   wk->arg[3] = wk->p;
-  wk->res[0] = out;
+  wk->res[0] = dx;
+  wk->res[1] = y;
   return f(wk->arg, wk->res, wk->iw, wk->w, 0);
 }
 
@@ -44,7 +45,7 @@ CASADI_SYMBOL_EXPORT int fismc_run(int rk4, long long k0, long long k1, long lon
                                    double* ts, double* xs, double* ys, long long* info) {
   casadi_int sz_arg, sz_res, sz_iw, sz_w, a2, r2, i2, w2;
   fused_rhs_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
-  fused_out_work(&a2, &r2, &i2, &w2);
+  fused_both_work(&a2, &r2, &i2, &w2);
   if (i2 > sz_iw) sz_iw = i2;
   if (w2 > sz_w) sz_w = w2;
   const long long nx = NX, ny = NY, nr = NR, stages = rk4 ? 3 : 1;
@@ -64,29 +65,28 @@ CASADI_SYMBOL_EXPORT int fismc_run(int rk4, long long k0, long long k1, long lon
     info[2] = k;
     const double t = t0 + (double)k * h;
     const double* row = table + k * stages * nr;
-    if (fismc_eval(fused_rhs, &wk, t, x, row, k1v)) {
-      status = 2;
-      goto done;
-    }
     if (k % every == 0 || k == n_steps) {
       long long n = info[0];
       ts[n] = t;
       for (long long i = 0; i < nx; i++) xs[n * nx + i] = x[i];
-      if (fismc_eval(fused_out, &wk, t, x, row, ys + n * ny)) {
+      if (fismc_eval(fused_both, &wk, t, x, row, k1v, ys + n * ny)) {
         status = 2;
         goto done;
       }
       info[0] = n + 1;
+    } else if (fismc_eval(fused_rhs, &wk, t, x, row, k1v, NULL)) {
+      status = 2;
+      goto done;
     }
     if (k == n_steps) break;
     if (rk4) {
       const double half = 0.5 * h, sixth = h / 6.0;
       for (long long i = 0; i < nx; i++) tmp[i] = x[i] + half * k1v[i];
-      if (fismc_eval(fused_rhs, &wk, t + 0.5 * h, tmp, row + nr, k2v)) { status = 2; goto done; }
+      if (fismc_eval(fused_rhs, &wk, t + 0.5 * h, tmp, row + nr, k2v, NULL)) { status = 2; goto done; }
       for (long long i = 0; i < nx; i++) tmp[i] = x[i] + half * k2v[i];
-      if (fismc_eval(fused_rhs, &wk, t + 0.5 * h, tmp, row + nr, k3v)) { status = 2; goto done; }
+      if (fismc_eval(fused_rhs, &wk, t + 0.5 * h, tmp, row + nr, k3v, NULL)) { status = 2; goto done; }
       for (long long i = 0; i < nx; i++) tmp[i] = x[i] + h * k3v[i];
-      if (fismc_eval(fused_rhs, &wk, t + h, tmp, row + 2 * nr, k4v)) { status = 2; goto done; }
+      if (fismc_eval(fused_rhs, &wk, t + h, tmp, row + 2 * nr, k4v, NULL)) { status = 2; goto done; }
       for (long long i = 0; i < nx; i++)
         x[i] = x[i] + sixth * (k1v[i] + 2.0 * k2v[i] + 2.0 * k3v[i] + k4v[i]);
     } else {
