@@ -157,48 +157,6 @@ def test_model_exchange_block_in_an_interconnection(oscillator_me_fmu):
     np.testing.assert_allclose(r.outputs[0], np.cos(np.sqrt(4.8) * r.time), atol=1e-9)
 
 
-PYTHONFMU_OSCILLATOR = '''
-from pythonfmu import Fmi2Causality, Fmi2Slave, Real
-
-from fismc.fmu.slave import hold_namespace
-
-hold_namespace(globals())  # PythonFMU 0.7 releases this dict once too often per instantiation
-
-
-class cs_oscillator(Fmi2Slave):
-    """der(x) = v, der(v) = -4 x; RK4 with 10 substeps per doStep."""
-
-    def __init__(self, **kwargs):
-        super().__init__(**kwargs)
-        self.x, self.v = 1.0, 0.0
-        self.register_variable(Real("x", causality=Fmi2Causality.output))
-
-    def do_step(self, t, h):
-        n = 10
-        for _ in range(n):
-            dt = h / n
-            f = lambda x, v: (v, -4.0 * x)
-            k1 = f(self.x, self.v)
-            k2 = f(self.x + dt / 2 * k1[0], self.v + dt / 2 * k1[1])
-            k3 = f(self.x + dt / 2 * k2[0], self.v + dt / 2 * k2[1])
-            k4 = f(self.x + dt * k3[0], self.v + dt * k3[1])
-            self.x += dt / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
-            self.v += dt / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
-        return True
-'''
-
-
-def test_co_simulation_fmu_from_pythonfmu_comes_back_as_a_component(tmp_path):
-    from pythonfmu.builder import FmuBuilder
-
-    script = tmp_path / "cs_oscillator.py"
-    script.write_text(PYTHONFMU_OSCILLATOR)
-    path = FmuBuilder.build_FMU(script, dest=tmp_path)
-    with fmu_block(path) as osc:
-        r = cosimulate([osc], 3.0, 0.01)
-    np.testing.assert_allclose(r.outputs[0], np.cos(2 * r.time), atol=1e-8)
-
-
 # -- errors --------------------------------------------------------------------------------
 def test_missing_file(tmp_path):
     with pytest.raises(FileNotFoundError, match="no FMU at .*absent.fmu"):
@@ -229,9 +187,10 @@ def test_other_fmi_version(tmp_path, oscillator_me_fmu):
         fmu_block(v3)
 
 
-def test_kind_the_fmu_does_not_offer(plant_fmu, oscillator_me_fmu):
-    with pytest.raises(FmuError, match="plant.fmu: the FMU has no Model Exchange interface"):
-        fmu_block(plant_fmu, kind="me")
+def test_kind_the_fmu_does_not_offer(fmu_dir, oscillator_me_fmu):
+    cs_only = export_fmu("plant", fmu_dir / "plant_cs.fmu", kind="cs")
+    with pytest.raises(FmuError, match="plant_cs.fmu: the FMU has no Model Exchange interface"):
+        fmu_block(cs_only, kind="me")
     with pytest.raises(FmuError, match="oscillator.fmu: the FMU has no Co-Simulation"):
         fmu_block(oscillator_me_fmu, kind="cs")
 
@@ -241,10 +200,16 @@ def test_unknown_variable_name(plant_fmu):
         CoSimFmu(plant_fmu, start_values={"torque": 1.0})
 
 
-def test_failing_do_step_names_the_file_and_the_call(plant_fmu):
+def test_a_failing_call_names_the_file_the_call_and_what_the_fmu_logged(plant_fmu):
     with CoSimFmu(plant_fmu, start_values={"start.theta[1]": float("nan")}) as fmu:
+        with pytest.raises(FmuError, match=r"plant.fmu: fmi2ExitInitializationMode failed: .*"
+                           r"the FMU logged: start.theta\[1\] must be finite, got nan"):
+            fmu.reset()
+    with CoSimFmu(plant_fmu, start_values={"start.theta[1]": 1e7}) as fmu:
         fmu.reset()
-        with pytest.raises(FmuError, match=r"plant.fmu: fmi2DoStep at t = 0 s"):
+        fmu.set_inputs(_plant_inputs([0.0])[0])
+        with pytest.raises(FmuError, match=r"plant.fmu: fmi2DoStep at t = 0 s .*the FMU "
+                           r"logged: the simulation diverged at t = .* state.theta\[1\]"):
             fmu.do_step(0.0, 0.05)
 
 

@@ -9,32 +9,50 @@ for the values a user passes at run time.
 
 import numpy as np
 
-__all__ = ["RULES", "DESCRIPTIONS", "check_params", "joint_vector", "as_numbers"]
+__all__ = ["BOUNDS", "RULES", "DESCRIPTIONS", "check_params", "joint_vector", "as_numbers"]
 
 
-def _open(low, high):
-    return lambda v: np.all((v > low) & (v < high))
+#: name -> (low, high, low excluded, high excluded): the allowed range of every entry.
+BOUNDS = {
+    **{name: (0.0, np.inf, True, True)
+       for name in ("C1", "C2", "Kp", "Kw", "eps", "sigma", "lambda0", "lambda1", "lambda2", "L")},
+    "alpha2": (0.0, 1.0, True, True),
+    "varpi2": (1.0, 2.0, True, True),
+    "delta": (-1.0, np.inf, True, True),
+    "amplitude": (0.0, np.inf, False, True),
+    "current_velocity": (-np.inf, np.inf, True, True),
+    "current_acceleration": (-np.inf, np.inf, True, True),
+}  # fmt: skip
+
+#: The entries a parameter must have, where it is not one per joint.
+SHAPES = {"current_velocity": (3,), "current_acceleration": (3,)}
+
+
+def _range_text(low, high, low_open, high_open):
+    if np.isinf(low) and np.isinf(high):
+        return "finite"
+    if np.isinf(high):
+        return f"{'>' if low_open else '>='} {low:g}"
+    return f"in {'(' if low_open else '['}{low:g}, {high:g}{')' if high_open else ']'}"
+
+
+def _rule(name):
+    low, high, low_open, high_open = BOUNDS[name]
+    shape = SHAPES.get(name)
+
+    def test(v):
+        if shape is not None and v.shape != shape:
+            return False
+        above = v > low if low_open else v >= low
+        below = v < high if high_open else v <= high
+        return bool(np.all(above & below))
+
+    text = _range_text(*BOUNDS[name])
+    return test, text if shape is None else f"a {text} {shape[0]}-vector"
 
 
 #: name -> (test on the array value, allowed range as text)
-RULES = {
-    "C1": (lambda v: np.all(v > 0), "> 0"),
-    "C2": (lambda v: np.all(v > 0), "> 0"),
-    "Kp": (lambda v: np.all(v > 0), "> 0"),
-    "Kw": (lambda v: np.all(v > 0), "> 0"),
-    "eps": (lambda v: np.all(v > 0), "> 0"),
-    "sigma": (lambda v: np.all(v > 0), "> 0"),
-    "alpha2": (_open(0.0, 1.0), "in (0, 1)"),
-    "varpi2": (_open(1.0, 2.0), "in (1, 2)"),
-    "lambda0": (lambda v: np.all(v > 0), "> 0"),
-    "lambda1": (lambda v: np.all(v > 0), "> 0"),
-    "lambda2": (lambda v: np.all(v > 0), "> 0"),
-    "L": (lambda v: np.all(v > 0), "> 0"),
-    "delta": (lambda v: np.all(v > -1), "> -1"),
-    "amplitude": (lambda v: np.all(v >= 0), ">= 0"),
-    "current_velocity": (lambda v: v.shape == (3,), "a finite 3-vector"),
-    "current_acceleration": (lambda v: v.shape == (3,), "a finite 3-vector"),
-}
+RULES = {name: _rule(name) for name in BOUNDS}
 
 #: name -> (SI unit, description), for reports and FMU variables.
 DESCRIPTIONS = {

@@ -19,7 +19,49 @@ from .declaration import declare_horizon, declare_time_function, own
 from .parameters import as_numbers
 from .signals import labels
 
-__all__ = ["PathPoint", "circle_path", "start_path", "reference_block"]
+__all__ = [
+    "PathPoint",
+    "CirclePath",
+    "circle_path",
+    "start_path",
+    "reference_block",
+    "ReferenceTable",
+    "reference_table",
+]
+
+
+@dataclass(frozen=True)
+class ReferenceTable:
+    """What a reference block computes from: its seed grid, and what the Newton polish uses.
+
+    Attributes
+    ----------
+    grid, horizon, tol : float
+    seeds, rates : ndarray, shape (points, m)
+        ``theta_d`` and ``dtheta_d`` at ``k * grid``.
+    weights : ndarray, shape (6,)
+        Rows of the pose error that count (position only for m < 6).
+    path : callable
+        ``path(t) -> PathPoint``.
+    params : ArmParameters
+    """
+
+    grid: float
+    horizon: float
+    tol: float
+    seeds: np.ndarray
+    rates: np.ndarray
+    weights: np.ndarray
+    path: object
+    params: object
+
+
+_TABLE = "fismc_reference_table"
+
+
+def reference_table(sys):
+    """The `ReferenceTable` of a reference block, or None."""
+    return getattr(sys, _TABLE, None)
 
 
 @dataclass(frozen=True)
@@ -113,6 +155,42 @@ def _check_derivatives(path, t):
             )
 
 
+class CirclePath:
+    """A horizontal circle at constant speed, ``path(t) -> PathPoint`` (see `circle_path`).
+
+    It is also a CasADi expression of ``t`` (`symbolic`), which is how an exported
+    FMU evaluates the reference without Python.
+    """
+
+    def __init__(self, radius, centre, omega, rotation):
+        self.radius, self.omega = float(radius), float(omega)
+        self.centre = np.asarray(centre, dtype=float)
+        self.rotation = np.array(rotation, dtype=float)  # contiguous copy
+
+    def __call__(self, t):
+        r, w, c = self.radius, self.omega, self.centre
+        cs_, sn = np.cos(w * t), np.sin(w * t)
+        return PathPoint(
+            position=c + r * np.array([cs_, sn, 0.0]),
+            velocity=r * w * np.array([-sn, cs_, 0.0]),
+            acceleration=-r * w**2 * np.array([cs_, sn, 0.0]),
+            rotation=self.rotation,
+        )
+
+    def symbolic(self, t):
+        """``(position, rotation, twist, acceleration twist)`` of ``path(t)`` as CasADi SX."""
+        import casadi as cs
+
+        r, w, c = self.radius, self.omega, self.centre
+        cs_, sn = cs.cos(w * t), cs.sin(w * t)
+        position = cs.vertcat(c[0] + r * cs_, c[1] + r * sn, c[2] + r * 0.0)
+        velocity = cs.vertcat(r * w * -sn, r * w * cs_, 0.0)
+        acceleration = cs.vertcat(-r * w**2 * cs_, -r * w**2 * sn, 0.0)
+        zeros = cs.SX.zeros(3, 1)
+        return (position, cs.SX(cs.DM(self.rotation)), cs.vertcat(velocity, zeros),
+                cs.vertcat(acceleration, zeros))  # fmt: skip
+
+
 def circle_path(radius=10.0, centre=(0.72, 0.0, 1.0), omega=np.pi / 160, rotation=None):
     """A horizontal circle at constant speed; by default the paper's (Sec. 4, SPEC §4).
 
@@ -127,22 +205,10 @@ def circle_path(radius=10.0, centre=(0.72, 0.0, 1.0), omega=np.pi / 160, rotatio
 
     Returns
     -------
-    callable
+    CirclePath
         ``path(t) -> PathPoint``.
     """
-    c = np.asarray(centre, dtype=float)
-    R = np.eye(3) if rotation is None else np.array(rotation, dtype=float)  # contiguous copy
-
-    def path(t):
-        cs, sn = np.cos(omega * t), np.sin(omega * t)
-        return PathPoint(
-            position=c + radius * np.array([cs, sn, 0.0]),
-            velocity=radius * omega * np.array([-sn, cs, 0.0]),
-            acceleration=-radius * omega**2 * np.array([cs, sn, 0.0]),
-            rotation=R,
-        )
-
-    return path
+    return CirclePath(radius, centre, omega, np.eye(3) if rotation is None else rotation)
 
 
 def start_path(arm, radius=0.05, period=32.0):
@@ -306,4 +372,5 @@ def reference_block(
         + labels("ddtheta_d", m)
         + labels("p_d", m),
     )
+    setattr(system, _TABLE, ReferenceTable(grid, horizon, tol, seeds, rates, weights, path, p))
     return declare_time_function(declare_horizon(own(system, False), horizon), at)

@@ -5,17 +5,26 @@ The FMU is extracted and instantiated once (FMPy's lifecycle); the instance is
 freed when the block is garbage-collected or the component is closed.
 """
 
+import collections
 import shutil
 import weakref
 import xml.etree.ElementTree as ET
 import zipfile
-from ctypes import POINTER, c_double
+from ctypes import POINTER, byref, c_double
 from pathlib import Path
 
 import control as ct
+import fmpy
 import numpy as np
 from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Model, FMU2Slave
+from fmpy.fmi2 import (
+    FMU2Model,
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+)
 
 from .cosim import checked_inputs, checked_step
 
@@ -109,10 +118,45 @@ def _load(path, md, kind, name):
     return fmu, unzipdir
 
 
+#: The most recent messages of an FMU that an `FmuError` quotes.
+LOGGED = 8
+
+
+def _listen(fmu):
+    """Callbacks whose logger keeps the FMU's messages (``fmu.fismc_log``) for `FmuError`."""
+    fmu.fismc_log = log = collections.deque(maxlen=LOGGED)
+
+    def logger(env, name, status, category, message):
+        log.append((message or b"").decode("utf-8", "replace"))
+
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = fmi2CallbackLoggerTYPE(logger)
+    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
+    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
+    try:
+        from fmpy.logging import addLoggerProxy  # formats the printf-style messages
+
+        addLoggerProxy(byref(callbacks))
+    except Exception:  # noqa: BLE001, S110 - without the proxy the raw text is kept
+        pass
+    fmu.fismc_callbacks = (callbacks, logger)  # alive as long as the instance
+    return callbacks
+
+
+def _logged(fn):
+    """``"; the FMU logged: ..."`` for the FMU a bound method belongs to, or ""."""
+    log = getattr(getattr(fn, "__self__", None), "fismc_log", None)
+    if not log:
+        return ""
+    text = " | ".join(log)
+    log.clear()
+    return f"; the FMU logged: {text}"
+
+
 def _instantiate(path, fmu, unzipdir):
     """``fmi2Instantiate``; on failure the library is unloaded and the files removed."""
     try:
-        _call(path, "fmi2Instantiate", fmu.instantiate)
+        _call(path, "fmi2Instantiate", fmu.instantiate, False, _listen(fmu))
     except FmuError:
         try:
             fmu.freeLibrary()
@@ -144,15 +188,16 @@ def _by_variable(path, what, variables, call, values=None):
             except Exception:
                 raise FmuError(
                     f"{path}: {what} failed for {v.name!r} (valueReference {refs[k]}): {exc}"
+                    f"{_logged(call)}"
                 ) from exc
-        raise FmuError(f"{path}: {what} failed: {exc}") from exc
+        raise FmuError(f"{path}: {what} failed: {exc}{_logged(call)}") from exc
 
 
 def _call(path, what, fn, *args):
     try:
         return fn(*args)
     except Exception as exc:
-        raise FmuError(f"{path}: {what} failed: {exc}") from exc
+        raise FmuError(f"{path}: {what} failed: {exc}{_logged(fn)}") from exc
 
 
 def _apply_start_values(fmu, md, path, start_values):
@@ -265,7 +310,10 @@ def _ptr(array):
 
 def _release(fmu, unzipdir):
     try:
-        fmu.terminate()
+        try:
+            fmu.terminate()
+        except Exception:  # noqa: BLE001, S110 - an instance in error may refuse it; free it
+            pass
         fmu.freeInstance()
         fmu.freeLibrary()
     finally:
@@ -338,6 +386,7 @@ class CoSimFmu:
         except Exception as exc:
             raise FmuError(
                 f"{self.path}: fmi2DoStep at t = {t:g} s (step {h:g} s) failed: {exc}"
+                f"{_logged(fmu.doStep)}"
             ) from exc
 
     def close(self):

@@ -1,43 +1,91 @@
-"""Export a fismc block as an FMI 2.0 Co-Simulation FMU (with pythonfmu).
+"""Export a fismc block or case as an FMU that carries its own compiled model (no Python).
 
-The FMU holds a generated script whose class derives from `fismc.fmu.slave.BlockSlave`,
-and a JSON spec of the block; it runs in a Python that has fismc installed
-(pythonfmu embeds the interpreter). After building, the model description is
-completed with the units of every variable (``UnitDefinitions``), the initial
-unknowns FMI 2.0 asks for, and a default experiment, so that
-``fmpy.validation.validate_fmu`` reports nothing.
+The FMU holds ``modelDescription.xml``, ``sources/`` (the model generated from
+CasADi, our FMI wrapper ``fmu/c`` and the FMI headers of the installed fmpy),
+``binaries/linux64/<identifier>.so`` compiled from those sources (it links only
+libc and libm) and ``documentation/index.html``. It is FMI 2.0, Model Exchange
+and Co-Simulation in one file by default; co-simulation integrates with fixed
+RK4 substeps of the parameter ``step``.
 """
 
-import io
-import json
+import html
+import inspect
+import shutil
+import subprocess
 import tempfile
 import uuid
-import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
 
-from pythonfmu.builder import FmuBuilder
-
+from ..native.build import compiler
 from .blocks import build_block
-from .slave import SPEC_FILE
-from .variables import block_variables
+from .description import SOURCE_FILES, model_description
+from .sources import C_SOURCES, fmu_model, model_source
 
-__all__ = ["export_fmu"]
+__all__ = ["export_fmu", "KINDS", "compile_sources"]
 
-_SCRIPT = '''"""FMU of the fismc block {block!r}: {description}."""
-
-from fismc.fmu.slave import BlockSlave, hold_namespace
-
-hold_namespace(globals())  # balances a release by the PythonFMU binary, see hold_namespace
+#: ``--kind`` -> the FMI kinds in the FMU.
+KINDS = {"both": ("me", "cs"), "me": ("me",), "cs": ("cs",)}
+_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
 
 
-class {identifier}(BlockSlave):
-    """{description}"""
-'''
+def _fmi_headers():
+    import fmpy
+
+    return Path(fmpy.__file__).parent / "c-code"
 
 
-def export_fmu(block, path, kwargs=None, step=0.01, stop_time=300.0):
-    """Write block ``block`` as an FMI 2.0 Co-Simulation FMU.
+def compile_sources(sources, target):
+    """Compile the FMU's ``sources/`` into the shared library ``target`` with cc.
+
+    The command is the one the README gives:
+    ``cc -O1 -shared -fPIC -I sources -o target sources/*.c -lm``.
+    """
+    cc = compiler()
+    if cc is None:
+        raise RuntimeError("exporting an FMU needs a C compiler (cc, gcc or $CC): none found")
+    files = [str(Path(sources) / name) for name in SOURCE_FILES]
+    command = [cc, "-O1", "-shared", "-fPIC", "-I", str(sources), "-o", str(target), *files, "-lm"]
+    done = subprocess.run(command, capture_output=True, text=True)
+    if done.returncode != 0:
+        tail = "\n".join(done.stderr.strip().splitlines()[-12:])
+        raise RuntimeError(f"{' '.join(command)} failed ({done.returncode}):\n{tail}")
+
+
+def _documentation(model, block, kwargs):
+    from .blocks import EXPORTABLE
+
+    factory = EXPORTABLE[block][0]
+    doc = inspect.getdoc(getattr(factory, "__wrapped__", factory)) or ""
+    rows = "\n".join(
+        f"<tr><td>{html.escape(v.name)}</td><td>{v.causality}</td><td>{v.variability}</td>"
+        f"<td>{html.escape(v.unit)}</td><td>{'' if v.start is None else f'{v.start:g}'}</td>"
+        f"<td>{html.escape(v.description)}</td></tr>"
+        for v in model.variables
+    )
+    return f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>{model.identifier}</title>
+<style>body{{font-family:sans-serif;max-width:60em;margin:2em auto}}
+table{{border-collapse:collapse}}td,th{{border:1px solid #ccc;padding:2px 6px}}</style>
+</head><body>
+<h1>{model.identifier}</h1>
+<p>{html.escape(model.description)}, exported by fismc with the arguments
+<code>{html.escape(repr(kwargs or {}))}</code>. The model is compiled C generated from the
+same CasADi expressions as the fismc block (no Python inside). Co-simulation integrates
+with fixed RK4 substeps of the parameter <code>step</code>; model exchange gives the
+derivatives of the states <code>state.*</code>. Parameters are checked at the end of
+initialization: a value outside its range is an error whose message names it.</p>
+<pre>{html.escape(doc)}</pre>
+<h2>Variables</h2>
+<table><tr><th>name</th><th>causality</th><th>variability</th><th>unit</th><th>start</th>
+<th>description</th></tr>
+{rows}
+</table></body></html>
+"""
+
+
+def export_fmu(block, path, kwargs=None, step=0.01, stop_time=300.0, fmi="2", kind="both"):
+    """Write a block (or a case's closed loop) as an FMU that runs without Python.
 
     Parameters
     ----------
@@ -53,6 +101,10 @@ def export_fmu(block, path, kwargs=None, step=0.01, stop_time=300.0):
         Default of the FMU's internal RK4 step (parameter ``step``), s.
     stop_time : float
         Stop time of the FMU's default experiment, s.
+    fmi : {"2"}
+        FMI version.
+    kind : {"both", "me", "cs"}
+        Model Exchange, Co-Simulation, or both in one FMU.
 
     Returns
     -------
@@ -63,55 +115,36 @@ def export_fmu(block, path, kwargs=None, step=0.01, stop_time=300.0):
         raise ValueError(f"path must end in .fmu, got {path}")
     if not step > 0:
         raise ValueError(f"step must be > 0, got {step}")
+    if str(fmi) != "2":
+        raise ValueError(f"fmi must be '2', got {fmi!r}")
+    if kind not in KINDS:
+        raise ValueError(f"kind must be one of {sorted(KINDS)}, got {kind!r}")
     sys, x0, description = build_block(block, kwargs)  # bad arguments fail here, clearly
     identifier = f"fismc_{block}"
+    model = fmu_model(sys, x0, identifier, description, step)
+    token = "{" + str(uuid.uuid4()) + "}"
     with tempfile.TemporaryDirectory(prefix="fismc_fmu_") as tmp:
-        tmp = Path(tmp)
-        # a module name of its own: FMUs of one block can run side by side in one process
-        script = tmp / f"{identifier}_{uuid.uuid4().hex[:12]}.py"
-        script.write_text(
-            _SCRIPT.format(block=block, description=description, identifier=identifier)
+        root = Path(tmp)
+        sources = root / "sources"
+        sources.mkdir()
+        (sources / "model.c").write_text(model_source(model, token))
+        for name in ("fismc_core.c", "fismc_core.h", "fismc_model.h", "fmi2.c"):
+            shutil.copyfile(C_SOURCES / name, sources / name)
+        for name in _HEADERS:
+            shutil.copyfile(_fmi_headers() / name, sources / name)
+        binaries = root / "binaries" / "linux64"
+        binaries.mkdir(parents=True)
+        compile_sources(sources, binaries / f"{identifier}.so")
+        (root / "documentation").mkdir()
+        (root / "documentation" / "index.html").write_text(_documentation(model, block, kwargs))
+        (root / "modelDescription.xml").write_bytes(
+            model_description(model, token, KINDS[kind], stop_time)
         )
-        spec = tmp / SPEC_FILE
-        spec.write_text(json.dumps({"block": block, "kwargs": kwargs or {}, "step": step}))
         path.parent.mkdir(parents=True, exist_ok=True)
-        FmuBuilder.build_FMU(script, dest=path, project_files=[spec])
-    _complete_model_description(path, block_variables(sys, x0, step), step, stop_time)
+        partial = path.with_name(f".{path.name}.{uuid.uuid4().hex[:8]}")
+        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as fmu:
+            for file in sorted(root.rglob("*")):
+                if file.is_file():
+                    fmu.write(file, file.relative_to(root).as_posix())
+        partial.replace(path)
     return path
-
-
-def _complete_model_description(path, variables, step, stop_time):
-    with zipfile.ZipFile(path) as fmu:
-        members = {name: fmu.read(name) for name in fmu.namelist()}
-    root = ET.fromstring(members["modelDescription.xml"])
-    units = sorted({v.unit for v in variables})
-    unit_defs = ET.Element("UnitDefinitions")
-    for unit in units:
-        ET.SubElement(unit_defs, "Unit", name=unit)
-    position = list(root).index(root.find("CoSimulation")) + 1
-    root.insert(position, unit_defs)
-    if root.find("DefaultExperiment") is None:
-        experiment = ET.Element(
-            "DefaultExperiment", startTime="0", stopTime=f"{stop_time:g}", stepSize=f"{step:g}"
-        )
-        root.insert(list(root).index(root.find("ModelVariables")), experiment)
-    scalars = root.find("ModelVariables").findall("ScalarVariable")
-    if len(scalars) != len(variables):
-        raise RuntimeError(f"{path}: {len(scalars)} FMU variables, {len(variables)} expected")
-    for scalar, var in zip(scalars, variables, strict=True):
-        if scalar.get("name") != var.name:
-            raise RuntimeError(f"{path}: variable {scalar.get('name')} where {var.name} expected")
-        scalar.find("Real").set("unit", var.unit)
-    structure = root.find("ModelStructure")
-    outputs = structure.find("Outputs")
-    if outputs is not None:
-        initial = ET.SubElement(structure, "InitialUnknowns")
-        for unknown in outputs.findall("Unknown"):
-            ET.SubElement(initial, "Unknown", index=unknown.get("index"))
-    ET.indent(root)
-    members["modelDescription.xml"] = ET.tostring(root, encoding="UTF-8", xml_declaration=True)
-    buffer = io.BytesIO()
-    with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as fmu:
-        for name, data in members.items():
-            fmu.writestr(name, data)
-    path.write_bytes(buffer.getvalue())

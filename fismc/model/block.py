@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import casadi as cs
 import numpy as np
 
-__all__ = ["BlockModel", "block_model"]
+__all__ = ["BlockModel", "block_model", "zero_model"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -103,3 +103,8 @@ def _functions(key, nx, nu, params, n_fixed, law):
     out = cs.Function(f"{key}_out", args, [cs.densify(y)], names, ["y"])
     rhs = None if dx is None else cs.Function(f"{key}_rhs", args, [cs.densify(dx)], names, ["dx"])
     return rhs, out
+
+
+def zero_model(n):
+    """`BlockModel` of a block with ``n`` outputs that are always 0 (no inputs, no states)."""
+    return block_model(f"zeros_{n}", 0, 0, [], [], lambda t, x, u, p: (None, cs.SX.zeros(n)))

@@ -11,7 +11,9 @@ import copy
 import control as ct
 import numpy as np
 
-from ..blocks.declaration import declare_time_function, own
+from ..blocks.compiled_system import compiled_system
+from ..blocks.declaration import own
+from ..model.block import zero_model
 from ..blocks.signals import labels
 
 __all__ = ["closed_loop", "no_observer_block", "rename", "PAPER_BLOCKS"]
@@ -36,11 +38,7 @@ def no_observer_block(m, name="observer"):
     -------
     control.NonlinearIOSystem
     """
-    zero = np.zeros(m)
-    system = ct.nlsys(
-        None, lambda t, x, u, p: zero, name=name, inputs=0, outputs=labels("d_hat", m)
-    )
-    return declare_time_function(own(system, False), lambda t: zero)
+    return compiled_system(zero_model(m), name, {}, None, [], labels("d_hat", m), False)
 
 
 def rename(sys, inputs=None, outputs=None, name=None):

@@ -1,0 +1,380 @@
+/*
+ * The FMU's numerics and checks on top of the generated model (fismc_model.h): values by
+ * value reference, parameter ranges, the reference, outputs and derivatives, fixed-step RK4
+ * for co-simulation, and copies of the state for rollback. Only libc and libm.
+ */
+#include "fismc_core.h"
+
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#if defined(__GNUC__)
+#pragma GCC visibility push(hidden) /* only the FMI functions leave the library */
+#endif
+#include "fismc_model.h"
+
+static long long int work_iw, work_w;
+
+static void work_size(fismc_work_function f) {
+  long long int a, r, i, w;
+  f(&a, &r, &i, &w);
+  if (i > work_iw) work_iw = i;
+  if (w > work_w) work_w = w;
+}
+
+static double* doubles(int n) { return (double*)calloc(n > 0 ? (size_t)n : 1, sizeof(double)); }
+
+int fismc_fail(fismc_instance* inst, const char* format, ...) {
+  char message[1024];
+  va_list args;
+  va_start(args, format);
+  vsnprintf(message, sizeof message, format, args);
+  va_end(args);
+  inst->phase = FISMC_FAILED;
+  if (inst->log) inst->log(inst->env, FISMC_ERROR, "logStatusError", message);
+  return FISMC_ERROR;
+}
+
+static const char* phase_names[] = {"instantiated", "initialization mode", "step mode",
+                                    "event mode", "continuous-time mode", "terminated",
+                                    "error"};
+
+int fismc_check_phase(fismc_instance* inst, const char* function, unsigned allowed) {
+  if (allowed & FISMC_IN(inst->phase)) return FISMC_OK;
+  char message[256];
+  snprintf(message, sizeof message, "%s is not allowed in %s", function,
+           phase_names[inst->phase]);
+  if (inst->log) inst->log(inst->env, FISMC_ERROR, "logStatusError", message);
+  return FISMC_ERROR; /* an illegal call is refused; the instance stays as it was */
+}
+
+void fismc_reset(fismc_instance* inst) {
+  memcpy(inst->v.p, fismc_p_start, sizeof(double) * (size_t)fismc_np);
+  memcpy(inst->v.x0, fismc_x_start, sizeof(double) * (size_t)fismc_nx);
+  memcpy(inst->v.x, fismc_x_start, sizeof(double) * (size_t)fismc_nx);
+  memset(inst->v.u, 0, sizeof(double) * (size_t)(fismc_nu > 0 ? fismc_nu : 1));
+  inst->v.t = 0.0;
+  inst->v.step = fismc_step_start;
+  inst->phase = FISMC_INSTANTIATED;
+  fismc_changed(inst);
+}
+
+fismc_instance* fismc_new(const char* name, int kind, fismc_logger log, void* env, int logging) {
+  fismc_instance* inst = (fismc_instance*)calloc(1, sizeof(fismc_instance));
+  if (!inst) return NULL;
+  inst->kind = kind;
+  inst->log = log;
+  inst->env = env;
+  inst->logging = logging;
+  snprintf(inst->name, sizeof inst->name, "%s", name ? name : "fismc");
+  work_size(fismc_rhs_work);
+  work_size(fismc_out_work);
+  work_size(fismc_ref_work);
+  work_size(fismc_ref_more_work);
+  inst->v.x = doubles(fismc_nx);
+  inst->v.x0 = doubles(fismc_nx);
+  inst->v.u = doubles(fismc_nu);
+  inst->v.p = doubles(fismc_np);
+  inst->dx = doubles(fismc_nx);
+  inst->y = doubles(fismc_ny);
+  inst->r = doubles(fismc_nr);
+  inst->k = doubles(4 * fismc_nx);
+  inst->tmp = doubles(2 * fismc_nx);
+  inst->iw = (long long int*)calloc((size_t)(work_iw > 0 ? work_iw : 1), sizeof(long long int));
+  inst->w = doubles((int)work_w);
+  if (!inst->v.x || !inst->v.x0 || !inst->v.u || !inst->v.p || !inst->dx || !inst->y ||
+      !inst->r || !inst->k || !inst->tmp || !inst->iw || !inst->w) {
+    fismc_free(inst);
+    return NULL;
+  }
+  fismc_reset(inst);
+  return inst;
+}
+
+void fismc_free(fismc_instance* inst) {
+  if (!inst) return;
+  free(inst->v.x);
+  free(inst->v.x0);
+  free(inst->v.u);
+  free(inst->v.p);
+  free(inst->dx);
+  free(inst->y);
+  free(inst->r);
+  free(inst->k);
+  free(inst->tmp);
+  free(inst->iw);
+  free(inst->w);
+  free(inst);
+}
+
+void fismc_changed(fismc_instance* inst) { inst->y_valid = 0; }
+
+static unsigned settable(const fismc_variable* v) {
+  switch (v->kind) {
+    case FISMC_INPUT:
+      return FISMC_IN(FISMC_INITIALIZATION) | FISMC_IN(FISMC_STEP) | FISMC_IN(FISMC_EVENT) |
+             FISMC_IN(FISMC_CONTINUOUS) | FISMC_IN(FISMC_INSTANTIATED);
+    case FISMC_PARAM: /* tunable: between steps (CS) or in event mode (ME) */
+      return FISMC_IN(FISMC_INSTANTIATED) | FISMC_IN(FISMC_INITIALIZATION) |
+             FISMC_IN(FISMC_STEP) | FISMC_IN(FISMC_EVENT);
+    case FISMC_START:
+    case FISMC_STEP: /* fixed: before the end of initialization */
+      return FISMC_IN(FISMC_INSTANTIATED) | FISMC_IN(FISMC_INITIALIZATION);
+    default:
+      return 0;
+  }
+}
+
+static int check_value(fismc_instance* inst, const fismc_variable* v, double value) {
+  if (!isfinite(value)) return fismc_fail(inst, "%s must be finite, got %g", v->name, value);
+  if (v->kind == FISMC_STEP && !(value > 0))
+    return fismc_fail(inst, "step must be > 0 s, got %g", value);
+  if (v->kind != FISMC_PARAM) return FISMC_OK;
+  int below = v->low_open ? !(value > v->low) : !(value >= v->low);
+  int above = v->high_open ? !(value < v->high) : !(value <= v->high);
+  if (below || above) {
+    return fismc_fail(inst, "parameter %s must be in %s%g, %g%s, got %g", v->name,
+                      v->low_open ? "(" : "[", v->low, v->high, v->high_open ? ")" : "]", value);
+  }
+  return FISMC_OK;
+}
+
+int fismc_set(fismc_instance* inst, unsigned vr, double value) {
+  if (vr >= (unsigned)fismc_nv) return fismc_fail(inst, "no variable has value reference %u", vr);
+  const fismc_variable* v = &fismc_variables[vr];
+  if (!settable(v) || !(settable(v) & FISMC_IN(inst->phase))) {
+    char message[256];
+    snprintf(message, sizeof message, "%s cannot be set in %s", v->name,
+             phase_names[inst->phase]);
+    if (inst->log) inst->log(inst->env, FISMC_ERROR, "logStatusError", message);
+    return FISMC_ERROR;
+  }
+  if (v->kind == FISMC_INPUT) {
+    if (!isfinite(value)) return fismc_fail(inst, "input %s is not finite (%g)", v->name, value);
+    inst->v.u[v->index] = value;
+  } else if (v->kind == FISMC_PARAM) {
+    /* checked at once where a run is on, at the end of initialization otherwise */
+    if (inst->phase != FISMC_INSTANTIATED && inst->phase != FISMC_INITIALIZATION &&
+        check_value(inst, v, value) != FISMC_OK)
+      return FISMC_ERROR;
+    for (int j = 0; j < v->count; j++) inst->v.p[v->index + j] = value;
+  } else if (v->kind == FISMC_START) {
+    inst->v.x0[v->index] = value;
+  } else {
+    inst->v.step = value;
+  }
+  fismc_changed(inst);
+  return FISMC_OK;
+}
+
+static int reference(fismc_instance* inst, double t) {
+  if (fismc_nr == 0 || (inst->r_valid && inst->r_time == t)) return FISMC_OK;
+  if (!(t >= 0.0 && t <= fismc_ref_horizon + 1e-9))
+    return fismc_fail(inst, "reference: t = %g s is outside its horizon [0, %g] s", t,
+                      fismc_ref_horizon);
+  int m = fismc_ref_joints, n = fismc_ref_points;
+  int k = (int)(t / fismc_ref_grid);
+  if (k < 0) k = 0;
+  if (k > n - 2) k = n - 2;
+  double s = (t - k * fismc_ref_grid) / fismc_ref_grid;
+  s = s < 0.0 ? 0.0 : (s > 1.0 ? 1.0 : s);
+  double h00 = 2 * s * s * s - 3 * s * s + 1, h10 = s * s * s - 2 * s * s + s;
+  double h01 = 3 * s * s - 2 * s * s * s, h11 = s * s * s - s * s;
+  double seed[64], q[64], err = 0.0;
+  const double *a = fismc_ref_seeds + k * m, *b = a + m;
+  const double *da = fismc_ref_rates + k * m, *db = da + m;
+  for (int i = 0; i < m; i++)
+    seed[i] = h00 * a[i] + h10 * fismc_ref_grid * da[i] + h01 * b[i] +
+              h11 * fismc_ref_grid * db[i];
+  const double* arg[2] = {seed, &t};
+  double* res[2] = {inst->r, &err};
+  if (fismc_ref(arg, res, inst->iw, inst->w, 0)) return fismc_fail(inst, "reference failed");
+  for (int it = 0; it < 12 && !(err < fismc_ref_tol); it++) {
+    memcpy(q, inst->r, sizeof(double) * (size_t)m); /* theta_d comes first in r */
+    const double* more_arg[2] = {q, &t};
+    double* more_res[2] = {inst->r, &err};
+    if (fismc_ref_more(more_arg, more_res, inst->iw, inst->w, 0))
+      return fismc_fail(inst, "reference failed");
+  }
+  if (!(err < fismc_ref_tol))
+    return fismc_fail(inst, "reference: IK failed at t = %.6f s (error %.2e)", t, err);
+  inst->r_time = t;
+  inst->r_valid = 1;
+  return FISMC_OK;
+}
+
+static int evaluate(fismc_instance* inst, fismc_function f, double t, const double* x,
+                    double* out) {
+  if (reference(inst, t) != FISMC_OK) return FISMC_ERROR;
+  const double* arg[5] = {&t, x, inst->v.u, inst->r, inst->v.p};
+  double* res[1] = {out};
+  if (f(arg, res, inst->iw, inst->w, 0)) return fismc_fail(inst, "the model failed at t = %g", t);
+  return FISMC_OK;
+}
+
+static int outputs(fismc_instance* inst) {
+  if (inst->y_valid) return FISMC_OK;
+  if (evaluate(inst, fismc_out, inst->v.t, inst->v.x, inst->y) != FISMC_OK) return FISMC_ERROR;
+  inst->y_valid = 1;
+  return FISMC_OK;
+}
+
+int fismc_get(fismc_instance* inst, unsigned vr, double* value) {
+  if (vr >= (unsigned)fismc_nv) return fismc_fail(inst, "no variable has value reference %u", vr);
+  const fismc_variable* v = &fismc_variables[vr];
+  switch (v->kind) {
+    case FISMC_INPUT: *value = inst->v.u[v->index]; return FISMC_OK;
+    case FISMC_PARAM: *value = inst->v.p[v->index]; return FISMC_OK;
+    case FISMC_START: *value = inst->v.x0[v->index]; return FISMC_OK;
+    case FISMC_STEP: *value = inst->v.step; return FISMC_OK;
+    case FISMC_STATE: *value = inst->v.x[v->index]; return FISMC_OK;
+    default: break;
+  }
+  if (inst->phase == FISMC_FAILED) return FISMC_ERROR; /* no model calls after an error */
+  if (v->kind == FISMC_OUTPUT) {
+    if (outputs(inst) != FISMC_OK) return FISMC_ERROR;
+    *value = inst->y[v->index];
+    return FISMC_OK;
+  }
+  if (fismc_derivatives(inst, inst->dx) != FISMC_OK) return FISMC_ERROR;
+  *value = inst->dx[v->index];
+  return FISMC_OK;
+}
+
+int fismc_check_parameters(fismc_instance* inst) {
+  for (int i = 0; i < fismc_nv; i++) {
+    const fismc_variable* v = &fismc_variables[i];
+    double value;
+    if (v->kind == FISMC_PARAM)
+      value = inst->v.p[v->index];
+    else if (v->kind == FISMC_START)
+      value = inst->v.x0[v->index];
+    else if (v->kind == FISMC_STEP)
+      value = inst->v.step;
+    else
+      continue;
+    if (check_value(inst, v, value) != FISMC_OK) return FISMC_ERROR;
+  }
+  return FISMC_OK;
+}
+
+int fismc_start(fismc_instance* inst) {
+  memcpy(inst->v.x, inst->v.x0, sizeof(double) * (size_t)fismc_nx);
+  fismc_changed(inst);
+  return FISMC_OK;
+}
+
+int fismc_derivatives(fismc_instance* inst, double* dx) {
+  return evaluate(inst, fismc_rhs, inst->v.t, inst->v.x, dx);
+}
+
+static const char* state_name(int i) {
+  for (int j = 0; j < fismc_nv; j++)
+    if (fismc_variables[j].kind == FISMC_STATE && fismc_variables[j].index == i)
+      return fismc_variables[j].name;
+  return "?";
+}
+
+int fismc_check_states(fismc_instance* inst) {
+  for (int i = 0; i < fismc_nx; i++) {
+    double xi = inst->v.x[i];
+    if (!isfinite(xi) || fabs(xi) > fismc_bound) {
+      return fismc_fail(inst, "the simulation diverged at t = %.4f s: %s = %g (bound %g)",
+                        inst->v.t, state_name(i), xi, fismc_bound);
+    }
+  }
+  return FISMC_OK;
+}
+
+int fismc_step(fismc_instance* inst, double h) {
+  if (!(h >= 0.0) || !isfinite(h))
+    return fismc_fail(inst, "the communication step must be >= 0, got %g", h);
+  int n = (int)ceil(h / inst->v.step - 1e-9);
+  if (n < 1) n = 1;
+  double sub = h / n, t0 = inst->v.t;
+  int nx = fismc_nx;
+  double *x = inst->v.x, *k1 = inst->k, *k2 = k1 + nx, *k3 = k2 + nx, *k4 = k3 + nx;
+  double* tmp = inst->tmp;
+  for (int j = 0; j < n && h > 0.0; j++) {
+    double t = t0 + j * sub;
+    if (evaluate(inst, fismc_rhs, t, x, k1) != FISMC_OK) return FISMC_ERROR;
+    for (int i = 0; i < nx; i++) tmp[i] = x[i] + 0.5 * sub * k1[i];
+    if (evaluate(inst, fismc_rhs, t + 0.5 * sub, tmp, k2) != FISMC_OK) return FISMC_ERROR;
+    for (int i = 0; i < nx; i++) tmp[i] = x[i] + 0.5 * sub * k2[i];
+    if (evaluate(inst, fismc_rhs, t + 0.5 * sub, tmp, k3) != FISMC_OK) return FISMC_ERROR;
+    for (int i = 0; i < nx; i++) tmp[i] = x[i] + sub * k3[i];
+    if (evaluate(inst, fismc_rhs, t + sub, tmp, k4) != FISMC_OK) return FISMC_ERROR;
+    for (int i = 0; i < nx; i++) x[i] = x[i] + sub / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    inst->v.t = t + sub;
+    if (fismc_check_states(inst) != FISMC_OK) return FISMC_ERROR;
+  }
+  inst->v.t = t0 + h;
+  fismc_changed(inst);
+  return FISMC_OK;
+}
+
+/* --- FMU state ------------------------------------------------------------------------ */
+
+#define STATE_MAGIC 0x66736d63 /* "fsmc" */
+
+size_t fismc_state_size(void) {
+  return sizeof(long long) * 2 + sizeof(double) * (size_t)(2 + 2 * fismc_nx + fismc_nu + fismc_np);
+}
+
+void* fismc_state_new(fismc_instance* inst) {
+  (void)inst;
+  return calloc(1, fismc_state_size());
+}
+
+void fismc_state_get(fismc_instance* inst, void* state) {
+  long long* head = (long long*)state;
+  head[0] = STATE_MAGIC;
+  head[1] = inst->phase;
+  double* d = (double*)(head + 2);
+  d[0] = inst->v.t;
+  d[1] = inst->v.step;
+  d += 2;
+  memcpy(d, inst->v.x, sizeof(double) * (size_t)fismc_nx);
+  d += fismc_nx;
+  memcpy(d, inst->v.x0, sizeof(double) * (size_t)fismc_nx);
+  d += fismc_nx;
+  memcpy(d, inst->v.u, sizeof(double) * (size_t)fismc_nu);
+  d += fismc_nu;
+  memcpy(d, inst->v.p, sizeof(double) * (size_t)fismc_np);
+}
+
+void fismc_state_set(fismc_instance* inst, const void* state) {
+  const long long* head = (const long long*)state;
+  inst->phase = (fismc_phase)head[1];
+  const double* d = (const double*)(head + 2);
+  inst->v.t = d[0];
+  inst->v.step = d[1];
+  d += 2;
+  memcpy(inst->v.x, d, sizeof(double) * (size_t)fismc_nx);
+  d += fismc_nx;
+  memcpy(inst->v.x0, d, sizeof(double) * (size_t)fismc_nx);
+  d += fismc_nx;
+  memcpy(inst->v.u, d, sizeof(double) * (size_t)fismc_nu);
+  d += fismc_nu;
+  memcpy(inst->v.p, d, sizeof(double) * (size_t)fismc_np);
+  inst->r_valid = 0;
+  fismc_changed(inst);
+}
+
+void fismc_state_free(void* state) { free(state); }
+
+void fismc_state_write(const void* state, char* bytes) { memcpy(bytes, state, fismc_state_size()); }
+
+int fismc_state_read(fismc_instance* inst, const char* bytes, size_t size, void* state) {
+  long long magic;
+  if (size != fismc_state_size())
+    return fismc_fail(inst, "a serialized state of %zu bytes, %zu expected", size,
+                      fismc_state_size());
+  memcpy(&magic, bytes, sizeof magic);
+  if (magic != STATE_MAGIC) return fismc_fail(inst, "not a serialized state of this FMU");
+  memcpy(state, bytes, size);
+  return FISMC_OK;
+}
