@@ -169,7 +169,8 @@ def _param(text):
 def _fmu_export(args):
     from .fmu import export_fmu
 
-    path = export_fmu(args.block, args.output, dict(args.param), step=args.step)
+    path = export_fmu(args.block, args.output, dict(args.param), step=args.step, fmi=args.fmi,
+                      kind=args.kind)  # fmt: skip
     print(f"wrote {path}")
     return 0
 
@@ -282,15 +283,16 @@ def build_parser():
 
     fmu = sub.add_parser(
         "fmu",
-        help="FMI 2.0 co-simulation: export blocks as FMUs",
-        description="Export fismc blocks as FMI 2.0 Co-Simulation FMUs.",
+        help="FMI: export blocks and cases as FMUs that run in any FMI tool",
+        description="Export fismc blocks and cases as FMI 2.0 or 3.0 FMUs (Model Exchange and "
+        "Co-Simulation) that carry their own compiled model: no Python inside.",
     )
     fmu_sub = fmu.add_subparsers(dest="fmu_command", required=True)
     exp = fmu_sub.add_parser(
         "export",
         help="write a block or a case's closed loop as an FMU",
-        description="Write a block (" + ", ".join(EXPORTABLE) + ") as an FMI 2.0 "
-        "Co-Simulation FMU whose variables carry the block's signal and parameter names.",
+        description="Write a block or case (" + ", ".join(EXPORTABLE) + ") as an FMU whose "
+        "variables carry the block's signal and parameter names.",
     )
     exp.add_argument(
         "block", choices=sorted(EXPORTABLE), metavar="BLOCK", help="one of " + ", ".join(EXPORTABLE)
@@ -309,6 +311,13 @@ def build_parser():
         type=_positive,
         default=0.01,
         help="default internal RK4 step of the FMU in s (default 0.01)",
+    )
+    exp.add_argument("--fmi", choices=("2", "3"), default="2", help="FMI version (default 2)")
+    exp.add_argument(
+        "--kind",
+        choices=("both", "me", "cs"),
+        default="both",
+        help="Model Exchange, Co-Simulation or both in one FMU (default both)",
     )
     exp.set_defaults(run=_fmu_export)
     return parser

@@ -202,14 +202,20 @@ def test_unknown_variable_name(plant_fmu):
 
 def test_a_failing_call_names_the_file_the_call_and_what_the_fmu_logged(plant_fmu):
     with CoSimFmu(plant_fmu, start_values={"start.theta[1]": float("nan")}) as fmu:
-        with pytest.raises(FmuError, match=r"plant.fmu: fmi2ExitInitializationMode failed: .*"
-                           r"the FMU logged: start.theta\[1\] must be finite, got nan"):
+        with pytest.raises(
+            FmuError,
+            match=r"plant.fmu: fmi2ExitInitializationMode failed: .*"
+            r"the FMU logged: start.theta\[1\] must be finite, got nan",
+        ):
             fmu.reset()
     with CoSimFmu(plant_fmu, start_values={"start.theta[1]": 1e7}) as fmu:
         fmu.reset()
         fmu.set_inputs(_plant_inputs([0.0])[0])
-        with pytest.raises(FmuError, match=r"plant.fmu: fmi2DoStep at t = 0 s .*the FMU "
-                           r"logged: the simulation diverged at t = .* state.theta\[1\]"):
+        with pytest.raises(
+            FmuError,
+            match=r"plant.fmu: fmi2DoStep at t = 0 s .*the FMU "
+            r"logged: the simulation diverged at t = .* state.theta\[1\]",
+        ):
             fmu.do_step(0.0, 0.05)
 
 

@@ -10,7 +10,7 @@ import shutil
 import weakref
 import xml.etree.ElementTree as ET
 import zipfile
-from ctypes import POINTER, byref, c_double
+from ctypes import POINTER, c_double
 from pathlib import Path
 
 import control as ct
@@ -133,12 +133,8 @@ def _listen(fmu):
     callbacks.logger = fmi2CallbackLoggerTYPE(logger)
     callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
     callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
-    try:
-        from fmpy.logging import addLoggerProxy  # formats the printf-style messages
-
-        addLoggerProxy(byref(callbacks))
-    except Exception:  # noqa: BLE001, S110 - without the proxy the raw text is kept
-        pass
+    # not fmpy's addLoggerProxy: its target is global to the process, and would outlive us;
+    # a message with printf arguments is kept as its format text
     fmu.fismc_callbacks = (callbacks, logger)  # alive as long as the instance
     return callbacks
 

@@ -1,8 +1,7 @@
-"""The blocks that can leave as FMUs, built from a small JSON-able spec.
+"""The blocks and cases that can leave as FMUs, by name, with the arguments they take.
 
-An exported FMU carries ``{"block": name, "kwargs": {...}, "step": dt}``;
-inside the FMU the same factory rebuilds the block, so the FMU runs exactly
-the code of the python-control block.
+`fismc.fmu.export` builds the block with its factory and compiles the same
+CasADi expressions the block runs into the FMU.
 """
 
 import inspect

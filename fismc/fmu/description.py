@@ -1,12 +1,99 @@
-"""``modelDescription.xml`` of an exported FMU (FMI 2.0), from its `FmuModel`."""
+"""``modelDescription.xml`` (FMI 2.0 or 3.0) and ``buildDescription.xml`` of an exported FMU,
+from its `FmuModel`."""
 
 import xml.etree.ElementTree as ET
 from importlib.metadata import PackageNotFoundError, version
 
-__all__ = ["model_description", "SOURCE_FILES"]
+__all__ = ["model_description", "build_description", "source_files"]
 
-#: The C files of ``sources/`` an FMI 2.0 FMU compiles.
-SOURCE_FILES = ("model.c", "fismc_core.c", "fmi2.c")
+
+def source_files(fmi):
+    """The C files of ``sources/`` an FMU of FMI version ``fmi`` ("2" or "3") compiles."""
+    return ("model.c", "fismc_core.c", f"fmi{fmi}.c")
+
+
+def _initial(v):
+    if v.kind in ("param", "start", "step"):
+        return {"initial": "exact"}
+    if v.kind in ("output", "state", "derivative"):
+        return {"initial": "calculated"}
+    return {}
+
+
+def _head(model, fmi_version, token_name, token):
+    return ET.Element("fmiModelDescription", {
+        "fmiVersion": fmi_version, "modelName": model.identifier, token_name: token,
+        "description": model.description, "generationTool": f"fismc {_version()}",
+        "variableNamingConvention": "structured",
+    })  # fmt: skip
+
+
+def _common(root, model, stop_time):
+    units = ET.SubElement(root, "UnitDefinitions")
+    for unit in sorted({v.unit for v in model.variables}):
+        ET.SubElement(units, "Unit", name=unit)
+    categories = ET.SubElement(root, "LogCategories")
+    ET.SubElement(categories, "Category", name="logStatusError",
+                  description="errors: bad parameters, illegal calls, divergence")  # fmt: skip
+    horizon = model.reference.horizon if model.reference is not None else stop_time
+    ET.SubElement(root, "DefaultExperiment", startTime="0", stopTime=_g(min(stop_time, horizon)),
+                  stepSize=_g(model.step))  # fmt: skip
+
+
+def _fmi3(model, token, kinds, stop_time):
+    root = _head(model, "3.0", "instantiationToken", token)
+    common = {"modelIdentifier": model.identifier, "canGetAndSetFMUState": "true",
+              "canSerializeFMUState": "true"}  # fmt: skip
+    for kind in kinds:
+        if kind == "me":
+            ET.SubElement(root, "ModelExchange", {**common, "needsCompletedIntegratorStep": "true"})
+        else:
+            ET.SubElement(root, "CoSimulation", {
+                **common, "canHandleVariableCommunicationStepSize": "true",
+                "hasEventMode": "true"})  # fmt: skip
+    _common(root, model, stop_time)
+    variables = ET.SubElement(root, "ModelVariables")
+    vr = {(v.kind, v.index): k for k, v in enumerate(model.variables)}
+    for k, v in enumerate(model.variables):
+        attrs = {"name": v.name, "valueReference": str(k), "description": v.description,
+                 "causality": v.causality, "variability": v.variability, "unit": v.unit,
+                 **_initial(v)}  # fmt: skip
+        if v.start is not None:
+            attrs["start"] = _g(v.start)
+        if v.kind == "derivative":
+            attrs["derivative"] = str(vr[("state", v.index)])
+        if v.kind == "time":
+            del attrs["unit"]
+        ET.SubElement(variables, "Float64", attrs)
+    structure = ET.SubElement(root, "ModelStructure")
+
+    def deps(states, inputs):
+        found = [vr[("state", i)] for i in states] + [vr[("input", j)] for j in inputs]
+        return " ".join(map(str, sorted(found)))
+
+    for v in model.of_kind("output"):
+        ET.SubElement(structure, "Output", valueReference=str(vr[("output", v.index)]),
+                      dependencies=deps(*model.dependencies["out"][v.index]))  # fmt: skip
+    for v in model.of_kind("derivative"):
+        ET.SubElement(structure, "ContinuousStateDerivative",
+                      valueReference=str(vr[("derivative", v.index)]),
+                      dependencies=deps(*model.dependencies["rhs"][v.index]))  # fmt: skip
+    for k, v in enumerate(model.variables):
+        if v.kind in ("output", "state", "derivative"):
+            ET.SubElement(structure, "InitialUnknown", valueReference=str(k))
+    ET.indent(root)
+    return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+
+
+def build_description(model):
+    """``sources/buildDescription.xml`` of an FMI 3.0 FMU, as UTF-8 bytes."""
+    root = ET.Element("fmiBuildDescription", fmiVersion="3.0")
+    config = ET.SubElement(root, "BuildConfiguration", modelIdentifier=model.identifier)
+    files = ET.SubElement(config, "SourceFileSet", language="C99")
+    for name in source_files("3"):
+        ET.SubElement(files, "SourceFile", name=name)
+    ET.indent(root)
+    return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
 
 
 def _version():
@@ -20,8 +107,8 @@ def _g(value):
     return f"{value:.17g}"
 
 
-def model_description(model, token, kinds=("me", "cs"), stop_time=300.0):
-    """The FMI 2.0 model description of ``model`` as UTF-8 bytes.
+def model_description(model, token, kinds=("me", "cs"), stop_time=300.0, fmi="2"):
+    """The model description of ``model`` as UTF-8 bytes.
 
     Parameters
     ----------
@@ -31,14 +118,18 @@ def model_description(model, token, kinds=("me", "cs"), stop_time=300.0):
     kinds : tuple of {"me", "cs"}
     stop_time : float
         Of the default experiment, s (at most the reference's horizon).
+    fmi : {"2", "3"}
     """
-    root = ET.Element("fmiModelDescription", {
-        "fmiVersion": "2.0", "modelName": model.identifier, "guid": token,
-        "description": model.description, "generationTool": f"fismc {_version()}",
-        "variableNamingConvention": "structured", "numberOfEventIndicators": "0",
-    })  # fmt: skip
-    common = {"modelIdentifier": model.identifier, "canGetAndSetFMUstate": "true",
-              "canSerializeFMUstate": "true", "canNotUseMemoryManagementFunctions": "true"}  # fmt: skip
+    if fmi == "3":
+        return _fmi3(model, token, kinds, stop_time)
+    root = _head(model, "2.0", "guid", token)
+    root.set("numberOfEventIndicators", "0")
+    common = {
+        "modelIdentifier": model.identifier,
+        "canGetAndSetFMUstate": "true",
+        "canSerializeFMUstate": "true",
+        "canNotUseMemoryManagementFunctions": "true",
+    }
     for kind in kinds:
         if kind == "me":
             element = ET.SubElement(root, "ModelExchange", common)
@@ -47,17 +138,9 @@ def model_description(model, token, kinds=("me", "cs"), stop_time=300.0):
                 **common, "canHandleVariableCommunicationStepSize": "true",
                 "canInterpolateInputs": "false", "maxOutputDerivativeOrder": "0"})  # fmt: skip
         files = ET.SubElement(element, "SourceFiles")
-        for name in SOURCE_FILES:
+        for name in source_files("2"):
             ET.SubElement(files, "File", name=name)
-    units = ET.SubElement(root, "UnitDefinitions")
-    for unit in sorted({v.unit for v in model.variables}):
-        ET.SubElement(units, "Unit", name=unit)
-    categories = ET.SubElement(root, "LogCategories")
-    ET.SubElement(categories, "Category", name="logStatusError",
-                  description="errors: bad parameters, illegal calls, divergence")  # fmt: skip
-    horizon = model.reference.horizon if model.reference is not None else stop_time
-    ET.SubElement(root, "DefaultExperiment", startTime="0", stopTime=_g(min(stop_time, horizon)),
-                  stepSize=_g(model.step))  # fmt: skip
+    _common(root, model, stop_time)
     variables = ET.SubElement(root, "ModelVariables")
     index = {}  # (kind, index) -> 1-based position
     for k, v in enumerate(model.variables):
@@ -65,16 +148,15 @@ def model_description(model, token, kinds=("me", "cs"), stop_time=300.0):
     for k, v in enumerate(model.variables):
         attrs = {"name": v.name, "valueReference": str(k), "description": v.description,
                  "causality": v.causality, "variability": v.variability}  # fmt: skip
-        if v.kind in ("param", "start", "step"):
-            attrs["initial"] = "exact"
-        elif v.kind in ("output", "state", "derivative"):
-            attrs["initial"] = "calculated"
+        attrs.update(_initial(v))
         scalar = ET.SubElement(variables, "ScalarVariable", attrs)
         real = {"unit": v.unit}
         if v.start is not None:
             real["start"] = _g(v.start)
         if v.kind == "derivative":
             real["derivative"] = str(index[("state", v.index)])
+        if v.kind == "time":
+            del real["unit"]
         ET.SubElement(scalar, "Real", real)
     structure = ET.SubElement(root, "ModelStructure")
 

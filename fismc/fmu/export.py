@@ -3,8 +3,8 @@
 The FMU holds ``modelDescription.xml``, ``sources/`` (the model generated from
 CasADi, our FMI wrapper ``fmu/c`` and the FMI headers of the installed fmpy),
 ``binaries/linux64/<identifier>.so`` compiled from those sources (it links only
-libc and libm) and ``documentation/index.html``. It is FMI 2.0, Model Exchange
-and Co-Simulation in one file by default; co-simulation integrates with fixed
+libc and libm) and ``documentation/index.html``. It is FMI 2.0 (or 3.0), Model
+Exchange and Co-Simulation in one file by default; co-simulation integrates with fixed
 RK4 substeps of the parameter ``step``.
 """
 
@@ -19,14 +19,18 @@ from pathlib import Path
 
 from ..native.build import compiler
 from .blocks import build_block
-from .description import SOURCE_FILES, model_description
+from .description import build_description, model_description, source_files
 from .sources import C_SOURCES, fmu_model, model_source
 
 __all__ = ["export_fmu", "KINDS", "compile_sources"]
 
 #: ``--kind`` -> the FMI kinds in the FMU.
 KINDS = {"both": ("me", "cs"), "me": ("me",), "cs": ("cs",)}
-_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
+#: The FMI headers each version's sources need (from the installed fmpy).
+_HEADERS = {"2": ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"),
+            "3": ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h")}  # fmt: skip
+#: Where the binary goes, by version.
+_PLATFORM = {"2": "linux64", "3": "x86_64-linux"}
 
 
 def _fmi_headers():
@@ -35,16 +39,17 @@ def _fmi_headers():
     return Path(fmpy.__file__).parent / "c-code"
 
 
-def compile_sources(sources, target):
+def compile_sources(sources, target, fmi="2"):
     """Compile the FMU's ``sources/`` into the shared library ``target`` with cc.
 
     The command is the one the README gives:
-    ``cc -O1 -shared -fPIC -I sources -o target sources/*.c -lm``.
+    ``cc -O1 -shared -fPIC -I sources -o target sources/model.c sources/fismc_core.c
+    sources/fmi2.c -lm`` (``fmi3.c`` for FMI 3.0).
     """
     cc = compiler()
     if cc is None:
         raise RuntimeError("exporting an FMU needs a C compiler (cc, gcc or $CC): none found")
-    files = [str(Path(sources) / name) for name in SOURCE_FILES]
+    files = [str(Path(sources) / name) for name in source_files(fmi)]
     command = [cc, "-O1", "-shared", "-fPIC", "-I", str(sources), "-o", str(target), *files, "-lm"]
     done = subprocess.run(command, capture_output=True, text=True)
     if done.returncode != 0:
@@ -101,7 +106,7 @@ def export_fmu(block, path, kwargs=None, step=0.01, stop_time=300.0, fmi="2", ki
         Default of the FMU's internal RK4 step (parameter ``step``), s.
     stop_time : float
         Stop time of the FMU's default experiment, s.
-    fmi : {"2"}
+    fmi : {"2", "3"}
         FMI version.
     kind : {"both", "me", "cs"}
         Model Exchange, Co-Simulation, or both in one FMU.
@@ -115,8 +120,9 @@ def export_fmu(block, path, kwargs=None, step=0.01, stop_time=300.0, fmi="2", ki
         raise ValueError(f"path must end in .fmu, got {path}")
     if not step > 0:
         raise ValueError(f"step must be > 0, got {step}")
-    if str(fmi) != "2":
-        raise ValueError(f"fmi must be '2', got {fmi!r}")
+    fmi = str(fmi)
+    if fmi not in ("2", "3"):
+        raise ValueError(f"fmi must be '2' or '3', got {fmi!r}")
     if kind not in KINDS:
         raise ValueError(f"kind must be one of {sorted(KINDS)}, got {kind!r}")
     sys, x0, description = build_block(block, kwargs)  # bad arguments fail here, clearly
@@ -128,17 +134,19 @@ def export_fmu(block, path, kwargs=None, step=0.01, stop_time=300.0, fmi="2", ki
         sources = root / "sources"
         sources.mkdir()
         (sources / "model.c").write_text(model_source(model, token))
-        for name in ("fismc_core.c", "fismc_core.h", "fismc_model.h", "fmi2.c"):
+        for name in ("fismc_core.c", "fismc_core.h", "fismc_model.h", f"fmi{fmi}.c"):
             shutil.copyfile(C_SOURCES / name, sources / name)
-        for name in _HEADERS:
+        for name in _HEADERS[fmi]:
             shutil.copyfile(_fmi_headers() / name, sources / name)
-        binaries = root / "binaries" / "linux64"
+        if fmi == "3":
+            (sources / "buildDescription.xml").write_bytes(build_description(model))
+        binaries = root / "binaries" / _PLATFORM[fmi]
         binaries.mkdir(parents=True)
-        compile_sources(sources, binaries / f"{identifier}.so")
+        compile_sources(sources, binaries / f"{identifier}.so", fmi)
         (root / "documentation").mkdir()
         (root / "documentation" / "index.html").write_text(_documentation(model, block, kwargs))
         (root / "modelDescription.xml").write_bytes(
-            model_description(model, token, KINDS[kind], stop_time)
+            model_description(model, token, KINDS[kind], stop_time, fmi)
         )
         path.parent.mkdir(parents=True, exist_ok=True)
         partial = path.with_name(f".{path.name}.{uuid.uuid4().hex[:8]}")

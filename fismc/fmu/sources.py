@@ -30,7 +30,8 @@ __all__ = ["FmuVariable", "FmuModel", "fmu_model", "model_source", "C_SOURCES", 
 #: Our FMI sources, next to the generated model.c.
 C_SOURCES = Path(__file__).parent / "c"
 #: The kinds of FMI variables, as ``fmu/c/fismc_model.h`` numbers them.
-KINDS = {"input": 0, "output": 1, "param": 2, "start": 3, "step": 4, "state": 5, "derivative": 6}
+KINDS = {"input": 0, "output": 1, "param": 2, "start": 3, "step": 4, "state": 5, "derivative": 6,
+         "time": 7}  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -53,8 +54,8 @@ class FmuVariable:
 
     @property
     def causality(self):
-        return {"input": "input", "output": "output", "state": "local",
-                "derivative": "local"}.get(self.kind, "parameter")  # fmt: skip
+        return {"input": "input", "output": "output", "state": "local", "derivative": "local",
+                "time": "independent"}.get(self.kind, "parameter")  # fmt: skip
 
     @property
     def variability(self):
@@ -216,6 +217,7 @@ def fmu_model(sys, x0, identifier, description, step=0.01):
     for i, label in enumerate(sys.state_labels):
         variables.append(FmuVariable(f"der(state.{label})", "derivative", i, f"{units[i]}/s",
                                      f"time derivative of state {label}"))  # fmt: skip
+    variables.append(FmuVariable("time", "time", 0, "s", "simulation time"))
     if model_of(sys) is not None:
         p_start = model_of(sys).pack(sys.params)
     else:
@@ -299,13 +301,14 @@ def model_source(model, token):
     ]
     for v in model.variables:
         low, high, low_open, high_open = v.bounds
-        lines.append(f"  {{{_c_string(v.name)}, {KINDS[v.kind]}, {v.index}, {v.count}, "
-                     f"{_c_number(low)}, {_c_number(high)}, {int(low_open)}, {int(high_open)}}},")  # fmt: skip
+        bounds = f"{_c_number(low)}, {_c_number(high)}, {int(low_open)}, {int(high_open)}"
+        lines.append(f"  {{{_c_string(v.name)}, {KINDS[v.kind]}, {v.index}, {v.count}, {bounds}}},")
     lines.append("};")
     table = model.reference
     if table is not None:
         lines += [
-            f"const int fismc_ref_joints = {table.params.m}, fismc_ref_points = {len(table.seeds)};",
+            f"const int fismc_ref_joints = {table.params.m};",
+            f"const int fismc_ref_points = {len(table.seeds)};",
             f"const double fismc_ref_grid = {_c_number(table.grid)};",
             f"const double fismc_ref_horizon = {_c_number(table.horizon)};",
             f"const double fismc_ref_tol = {_c_number(table.tol)};",
@@ -314,7 +317,8 @@ def model_source(model, token):
         ]
     else:
         lines += ["const int fismc_ref_joints = 0, fismc_ref_points = 0;",
-                  "const double fismc_ref_grid = 1, fismc_ref_horizon = HUGE_VAL, fismc_ref_tol = 1;",
+                  "const double fismc_ref_grid = 1, fismc_ref_tol = 1;",
+                  "const double fismc_ref_horizon = HUGE_VAL;",
                   "const double fismc_ref_seeds[] = {0}, fismc_ref_rates[] = {0};"]  # fmt: skip
     lines += [_c_array("double", "fismc_events", model.events),
               f"static const int fismc_n_events = {len(model.events)};",

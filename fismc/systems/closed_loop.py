@@ -9,12 +9,10 @@ a new block can sit between two others (the controller's ``tau`` renamed
 import copy
 
 import control as ct
-import numpy as np
 
 from ..blocks.compiled_system import compiled_system
-from ..blocks.declaration import own
-from ..model.block import zero_model
 from ..blocks.signals import labels
+from ..model.block import zero_model
 
 __all__ = ["closed_loop", "no_observer_block", "rename", "PAPER_BLOCKS"]
 

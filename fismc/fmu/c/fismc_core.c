@@ -231,6 +231,7 @@ int fismc_get(fismc_instance* inst, unsigned vr, double* value) {
     case FISMC_START: *value = inst->v.x0[v->index]; return FISMC_OK;
     case FISMC_STEP: *value = inst->v.step; return FISMC_OK;
     case FISMC_STATE: *value = inst->v.x[v->index]; return FISMC_OK;
+    case FISMC_TIME: *value = inst->v.t; return FISMC_OK;
     default: break;
   }
   if (inst->phase == FISMC_FAILED) return FISMC_ERROR; /* no model calls after an error */

@@ -14,6 +14,7 @@
 #define FISMC_STEP 4       /* the internal integration step, fixed */
 #define FISMC_STATE 5      /* x[index] */
 #define FISMC_DERIVATIVE 6 /* dx[index] */
+#define FISMC_TIME 7       /* the independent variable */
 
 typedef struct {
   const char* name;

@@ -1,0 +1,543 @@
+/*
+ * FMI 3.0 Model Exchange and Co-Simulation on the fismc core (fismc_core.h).
+ * Every function checks its instance and the call sequence; none aborts or exits.
+ * Only Float64 variables exist; Scheduled Execution, clocks and configuration mode are
+ * not offered (the calls say so).
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fismc_core.h"
+#include "fismc_model.h"
+#include "fmi3Functions.h"
+
+typedef struct {
+  fismc_instance* core;
+  fmi3LogMessageCallback logger;
+  fmi3InstanceEnvironment env;
+  int event_mode_used;
+} fmi3_instance;
+
+#define ALL (~0u)
+#define RUNNING (FISMC_IN(FISMC_STEP) | FISMC_IN(FISMC_EVENT) | FISMC_IN(FISMC_CONTINUOUS))
+
+static void log_message(void* env, int status, const char* category, const char* message) {
+  fmi3_instance* c = (fmi3_instance*)env;
+  if (c->logger) c->logger(c->env, (fmi3Status)status, category, message);
+}
+
+#define INSTANCE(function, allowed)                                  \
+  fmi3_instance* c = (fmi3_instance*)instance;                       \
+  if (!c || !c->core) return fmi3Error;                              \
+  if (fismc_check_phase(c->core, function, (allowed)) != FISMC_OK) return fmi3Error
+
+#define FAIL(...) ((fmi3Status)fismc_fail(c->core, __VA_ARGS__))
+
+const char* fmi3GetVersion(void) { return fmi3Version; }
+
+fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn, size_t n,
+                               const fmi3String categories[]) {
+  (void)n;
+  (void)categories;
+  INSTANCE("fmi3SetDebugLogging", ALL);
+  c->core->logging = loggingOn;
+  return fmi3OK;
+}
+
+static fmi3Instance instantiate(fmi3String name, fmi3String token, int kind, fmi3Boolean logging,
+                                fmi3InstanceEnvironment env, fmi3LogMessageCallback logger,
+                                int event_mode_used) {
+  if (!token || strcmp(token, fismc_token) != 0) {
+    if (logger)
+      logger(env, fmi3Error, "logStatusError",
+             "the instantiation token does not match this FMU's modelDescription.xml");
+    return NULL;
+  }
+  fmi3_instance* c = (fmi3_instance*)calloc(1, sizeof(fmi3_instance));
+  if (!c) return NULL;
+  c->logger = logger;
+  c->env = env;
+  c->event_mode_used = event_mode_used;
+  c->core = fismc_new(name ? name : "fismc", kind, log_message, c, logging);
+  if (!c->core) {
+    if (logger) logger(env, fmi3Error, "logStatusError", "out of memory");
+    free(c);
+    return NULL;
+  }
+  return c;
+}
+
+fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName, fmi3String instantiationToken,
+                                          fmi3String resourcePath, fmi3Boolean visible,
+                                          fmi3Boolean loggingOn,
+                                          fmi3InstanceEnvironment instanceEnvironment,
+                                          fmi3LogMessageCallback logMessage) {
+  (void)resourcePath;
+  (void)visible;
+  return instantiate(instanceName, instantiationToken, FISMC_ME, loggingOn, instanceEnvironment,
+                     logMessage, 0);
+}
+
+fmi3Instance fmi3InstantiateCoSimulation(
+    fmi3String instanceName, fmi3String instantiationToken, fmi3String resourcePath,
+    fmi3Boolean visible, fmi3Boolean loggingOn, fmi3Boolean eventModeUsed,
+    fmi3Boolean earlyReturnAllowed, const fmi3ValueReference requiredIntermediateVariables[],
+    size_t nRequiredIntermediateVariables, fmi3InstanceEnvironment instanceEnvironment,
+    fmi3LogMessageCallback logMessage, fmi3IntermediateUpdateCallback intermediateUpdate) {
+  (void)resourcePath;
+  (void)visible;
+  (void)earlyReturnAllowed;
+  (void)requiredIntermediateVariables;
+  (void)nRequiredIntermediateVariables;
+  (void)intermediateUpdate;
+  return instantiate(instanceName, instantiationToken, FISMC_CS, loggingOn, instanceEnvironment,
+                     logMessage, eventModeUsed);
+}
+
+fmi3Instance fmi3InstantiateScheduledExecution(
+    fmi3String instanceName, fmi3String instantiationToken, fmi3String resourcePath,
+    fmi3Boolean visible, fmi3Boolean loggingOn, fmi3InstanceEnvironment instanceEnvironment,
+    fmi3LogMessageCallback logMessage, fmi3ClockUpdateCallback clockUpdate,
+    fmi3LockPreemptionCallback lockPreemption, fmi3UnlockPreemptionCallback unlockPreemption) {
+  (void)instanceName;
+  (void)instantiationToken;
+  (void)resourcePath;
+  (void)visible;
+  (void)loggingOn;
+  (void)clockUpdate;
+  (void)lockPreemption;
+  (void)unlockPreemption;
+  if (logMessage)
+    logMessage(instanceEnvironment, fmi3Error, "logStatusError",
+               "this FMU does not offer Scheduled Execution");
+  return NULL;
+}
+
+void fmi3FreeInstance(fmi3Instance instance) {
+  fmi3_instance* c = (fmi3_instance*)instance;
+  if (!c) return;
+  fismc_free(c->core);
+  free(c);
+}
+
+fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean toleranceDefined,
+                                       fmi3Float64 tolerance, fmi3Float64 startTime,
+                                       fmi3Boolean stopTimeDefined, fmi3Float64 stopTime) {
+  (void)toleranceDefined;
+  (void)tolerance;
+  INSTANCE("fmi3EnterInitializationMode", FISMC_IN(FISMC_INSTANTIATED));
+  if (!isfinite(startTime)) return FAIL("startTime must be finite");
+  if (fismc_nr > 0 && stopTimeDefined && stopTime > fismc_ref_horizon + 1e-9)
+    return FAIL("stopTime = %g s is past the reference's horizon, %g s", stopTime,
+                fismc_ref_horizon);
+  c->core->v.t = startTime;
+  c->core->phase = FISMC_INITIALIZATION;
+  return fmi3OK;
+}
+
+fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) {
+  INSTANCE("fmi3ExitInitializationMode", FISMC_IN(FISMC_INITIALIZATION));
+  if (fismc_check_parameters(c->core) != FISMC_OK) return fmi3Error;
+  fismc_start(c->core);
+  c->core->phase = (c->core->kind == FISMC_CS && !c->event_mode_used) ? FISMC_STEP : FISMC_EVENT;
+  return fmi3OK;
+}
+
+fmi3Status fmi3EnterEventMode(fmi3Instance instance) {
+  INSTANCE("fmi3EnterEventMode", RUNNING);
+  c->core->phase = FISMC_EVENT;
+  return fmi3OK;
+}
+
+fmi3Status fmi3Terminate(fmi3Instance instance) {
+  INSTANCE("fmi3Terminate", RUNNING | FISMC_IN(FISMC_INITIALIZATION));
+  c->core->phase = FISMC_TERMINATED;
+  return fmi3OK;
+}
+
+fmi3Status fmi3Reset(fmi3Instance instance) {
+  INSTANCE("fmi3Reset", ALL);
+  fismc_reset(c->core);
+  return fmi3OK;
+}
+
+fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+                          fmi3Float64 values[], size_t nValues) {
+  INSTANCE("fmi3GetFloat64", ALL);
+  if (nvr > 0 && (!vr || !values)) return FAIL("fmi3GetFloat64: NULL array");
+  if (nValues != nvr) return FAIL("fmi3GetFloat64: %zu values for %zu variables", nValues, nvr);
+  for (size_t i = 0; i < nvr; i++)
+    if (fismc_get(c->core, vr[i], &values[i]) != FISMC_OK) return fmi3Error;
+  return fmi3OK;
+}
+
+fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+                          const fmi3Float64 values[], size_t nValues) {
+  INSTANCE("fmi3SetFloat64", ALL & ~FISMC_IN(FISMC_FAILED) & ~FISMC_IN(FISMC_TERMINATED));
+  if (nvr > 0 && (!vr || !values)) return FAIL("fmi3SetFloat64: NULL array");
+  if (nValues != nvr) return FAIL("fmi3SetFloat64: %zu values for %zu variables", nValues, nvr);
+  for (size_t i = 0; i < nvr; i++)
+    if (fismc_set(c->core, vr[i], values[i]) != FISMC_OK) return fmi3Error;
+  return fmi3OK;
+}
+
+static fmi3Status only_float64(fmi3Instance instance, const char* function, size_t nvr) {
+  INSTANCE(function, ALL);
+  return nvr == 0 ? fmi3OK : FAIL("%s: this FMU has only Float64 variables", function);
+}
+
+#define GET_OTHER(Name, Type)                                                             \
+  fmi3Status fmi3Get##Name(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, \
+                           Type values[], size_t nValues) {                                 \
+    (void)vr;                                                                              \
+    (void)values;                                                                          \
+    (void)nValues;                                                                         \
+    return only_float64(instance, "fmi3Get" #Name, nvr);                                   \
+  }                                                                                        \
+  fmi3Status fmi3Set##Name(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, \
+                           const Type values[], size_t nValues) {                           \
+    (void)vr;                                                                              \
+    (void)values;                                                                          \
+    (void)nValues;                                                                         \
+    return only_float64(instance, "fmi3Set" #Name, nvr);                                   \
+  }
+
+GET_OTHER(Float32, fmi3Float32)
+GET_OTHER(Int8, fmi3Int8)
+GET_OTHER(UInt8, fmi3UInt8)
+GET_OTHER(Int16, fmi3Int16)
+GET_OTHER(UInt16, fmi3UInt16)
+GET_OTHER(Int32, fmi3Int32)
+GET_OTHER(UInt32, fmi3UInt32)
+GET_OTHER(Int64, fmi3Int64)
+GET_OTHER(UInt64, fmi3UInt64)
+GET_OTHER(Boolean, fmi3Boolean)
+GET_OTHER(String, fmi3String)
+
+fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+                         size_t sizes[], fmi3Binary values[], size_t nValues) {
+  (void)vr;
+  (void)sizes;
+  (void)values;
+  (void)nValues;
+  return only_float64(instance, "fmi3GetBinary", nvr);
+}
+
+fmi3Status fmi3SetBinary(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+                         const size_t sizes[], const fmi3Binary values[], size_t nValues) {
+  (void)vr;
+  (void)sizes;
+  (void)values;
+  (void)nValues;
+  return only_float64(instance, "fmi3SetBinary", nvr);
+}
+
+fmi3Status fmi3GetClock(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+                        fmi3Clock values[]) {
+  (void)vr;
+  (void)values;
+  return only_float64(instance, "fmi3GetClock", nvr);
+}
+
+fmi3Status fmi3SetClock(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+                        const fmi3Clock values[]) {
+  (void)vr;
+  (void)values;
+  return only_float64(instance, "fmi3SetClock", nvr);
+}
+
+static fmi3Status not_offered(fmi3Instance instance, const char* what) {
+  INSTANCE(what, ALL);
+  return FAIL("%s is not offered by this FMU", what);
+}
+
+fmi3Status fmi3GetNumberOfVariableDependencies(fmi3Instance instance, fmi3ValueReference vr,
+                                               size_t* n) {
+  (void)vr;
+  (void)n;
+  return not_offered(instance, "fmi3GetNumberOfVariableDependencies");
+}
+
+fmi3Status fmi3GetVariableDependencies(fmi3Instance instance, fmi3ValueReference dependent,
+                                       size_t elementIndicesOfDependent[],
+                                       fmi3ValueReference independents[],
+                                       size_t elementIndicesOfIndependents[],
+                                       fmi3DependencyKind dependencyKinds[], size_t n) {
+  (void)dependent;
+  (void)elementIndicesOfDependent;
+  (void)independents;
+  (void)elementIndicesOfIndependents;
+  (void)dependencyKinds;
+  (void)n;
+  return not_offered(instance, "fmi3GetVariableDependencies");
+}
+
+fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState* state) {
+  INSTANCE("fmi3GetFMUState", ALL & ~FISMC_IN(FISMC_FAILED));
+  if (!state) return FAIL("fmi3GetFMUState: NULL state");
+  if (!*state) *state = fismc_state_new(c->core);
+  if (!*state) return FAIL("out of memory");
+  fismc_state_get(c->core, *state);
+  return fmi3OK;
+}
+
+fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState state) {
+  INSTANCE("fmi3SetFMUState", ALL);
+  if (!state) return FAIL("fmi3SetFMUState: NULL state");
+  fismc_state_set(c->core, state);
+  return fmi3OK;
+}
+
+fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState* state) {
+  INSTANCE("fmi3FreeFMUState", ALL);
+  if (state && *state) {
+    fismc_state_free(*state);
+    *state = NULL;
+  }
+  return fmi3OK;
+}
+
+fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState state, size_t* size) {
+  (void)state;
+  INSTANCE("fmi3SerializedFMUStateSize", ALL);
+  if (!size) return fmi3Error;
+  *size = fismc_state_size();
+  return fmi3OK;
+}
+
+fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState state, fmi3Byte bytes[],
+                                 size_t size) {
+  INSTANCE("fmi3SerializeFMUState", ALL);
+  if (!state || !bytes || size < fismc_state_size())
+    return FAIL("fmi3SerializeFMUState: bad state or buffer");
+  fismc_state_write(state, (char*)bytes);
+  return fmi3OK;
+}
+
+fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte bytes[], size_t size,
+                                   fmi3FMUState* state) {
+  INSTANCE("fmi3DeserializeFMUState", ALL);
+  if (!bytes || !state) return FAIL("fmi3DeserializeFMUState: NULL");
+  void* s = *state ? *state : fismc_state_new(c->core);
+  if (!s) return FAIL("out of memory");
+  if (fismc_state_read(c->core, (const char*)bytes, size, s) != FISMC_OK) {
+    if (!*state) fismc_state_free(s);
+    return fmi3Error;
+  }
+  *state = s;
+  return fmi3OK;
+}
+
+fmi3Status fmi3GetDirectionalDerivative(fmi3Instance instance, const fmi3ValueReference u[],
+                                        size_t nu, const fmi3ValueReference k[], size_t nk,
+                                        const fmi3Float64 seed[], size_t ns,
+                                        fmi3Float64 sens[], size_t nsens) {
+  (void)u, (void)nu, (void)k, (void)nk, (void)seed, (void)ns, (void)sens, (void)nsens;
+  return not_offered(instance, "fmi3GetDirectionalDerivative");
+}
+
+fmi3Status fmi3GetAdjointDerivative(fmi3Instance instance, const fmi3ValueReference u[],
+                                    size_t nu, const fmi3ValueReference k[], size_t nk,
+                                    const fmi3Float64 seed[], size_t ns, fmi3Float64 sens[],
+                                    size_t nsens) {
+  (void)u, (void)nu, (void)k, (void)nk, (void)seed, (void)ns, (void)sens, (void)nsens;
+  return not_offered(instance, "fmi3GetAdjointDerivative");
+}
+
+fmi3Status fmi3EnterConfigurationMode(fmi3Instance instance) {
+  return not_offered(instance, "fmi3EnterConfigurationMode");
+}
+fmi3Status fmi3ExitConfigurationMode(fmi3Instance instance) {
+  return not_offered(instance, "fmi3ExitConfigurationMode");
+}
+
+fmi3Status fmi3GetIntervalDecimal(fmi3Instance instance, const fmi3ValueReference vr[],
+                                  size_t nvr, fmi3Float64 intervals[],
+                                  fmi3IntervalQualifier qualifiers[]) {
+  (void)vr, (void)nvr, (void)intervals, (void)qualifiers;
+  return not_offered(instance, "fmi3GetIntervalDecimal");
+}
+fmi3Status fmi3GetIntervalFraction(fmi3Instance instance, const fmi3ValueReference vr[],
+                                   size_t nvr, fmi3UInt64 counters[], fmi3UInt64 resolutions[],
+                                   fmi3IntervalQualifier qualifiers[]) {
+  (void)vr, (void)nvr, (void)counters, (void)resolutions, (void)qualifiers;
+  return not_offered(instance, "fmi3GetIntervalFraction");
+}
+fmi3Status fmi3GetShiftDecimal(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+                               fmi3Float64 shifts[]) {
+  (void)vr, (void)nvr, (void)shifts;
+  return not_offered(instance, "fmi3GetShiftDecimal");
+}
+fmi3Status fmi3GetShiftFraction(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+                                fmi3UInt64 counters[], fmi3UInt64 resolutions[]) {
+  (void)vr, (void)nvr, (void)counters, (void)resolutions;
+  return not_offered(instance, "fmi3GetShiftFraction");
+}
+fmi3Status fmi3SetIntervalDecimal(fmi3Instance instance, const fmi3ValueReference vr[],
+                                  size_t nvr, const fmi3Float64 intervals[]) {
+  (void)vr, (void)nvr, (void)intervals;
+  return not_offered(instance, "fmi3SetIntervalDecimal");
+}
+fmi3Status fmi3SetIntervalFraction(fmi3Instance instance, const fmi3ValueReference vr[],
+                                   size_t nvr, const fmi3UInt64 counters[],
+                                   const fmi3UInt64 resolutions[]) {
+  (void)vr, (void)nvr, (void)counters, (void)resolutions;
+  return not_offered(instance, "fmi3SetIntervalFraction");
+}
+fmi3Status fmi3SetShiftDecimal(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+                               const fmi3Float64 shifts[]) {
+  (void)vr, (void)nvr, (void)shifts;
+  return not_offered(instance, "fmi3SetShiftDecimal");
+}
+fmi3Status fmi3SetShiftFraction(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+                                const fmi3UInt64 counters[], const fmi3UInt64 resolutions[]) {
+  (void)vr, (void)nvr, (void)counters, (void)resolutions;
+  return not_offered(instance, "fmi3SetShiftFraction");
+}
+
+fmi3Status fmi3EvaluateDiscreteStates(fmi3Instance instance) {
+  INSTANCE("fmi3EvaluateDiscreteStates", ALL);
+  return fmi3OK;
+}
+
+fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean* discreteStatesNeedUpdate,
+                                    fmi3Boolean* terminateSimulation,
+                                    fmi3Boolean* nominalsOfContinuousStatesChanged,
+                                    fmi3Boolean* valuesOfContinuousStatesChanged,
+                                    fmi3Boolean* nextEventTimeDefined,
+                                    fmi3Float64* nextEventTime) {
+  INSTANCE("fmi3UpdateDiscreteStates", FISMC_IN(FISMC_EVENT));
+  double next = fismc_next_event(c->core->v.t);
+  if (discreteStatesNeedUpdate) *discreteStatesNeedUpdate = fmi3False;
+  if (terminateSimulation) *terminateSimulation = fmi3False;
+  if (nominalsOfContinuousStatesChanged) *nominalsOfContinuousStatesChanged = fmi3False;
+  if (valuesOfContinuousStatesChanged) *valuesOfContinuousStatesChanged = fmi3False;
+  if (nextEventTimeDefined) *nextEventTimeDefined = next >= 0.0 ? fmi3True : fmi3False;
+  if (nextEventTime) *nextEventTime = next >= 0.0 ? next : 0.0;
+  return fmi3OK;
+}
+
+/* --- Model Exchange ------------------------------------------------------------------- */
+
+fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance instance) {
+  INSTANCE("fmi3EnterContinuousTimeMode", FISMC_IN(FISMC_EVENT));
+  c->core->phase = FISMC_CONTINUOUS;
+  return fmi3OK;
+}
+
+fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance, fmi3Boolean noSetPrior,
+                                       fmi3Boolean* enterEventMode, fmi3Boolean* terminate) {
+  (void)noSetPrior;
+  INSTANCE("fmi3CompletedIntegratorStep", FISMC_IN(FISMC_CONTINUOUS));
+  if (enterEventMode) *enterEventMode = fmi3False;
+  if (terminate) *terminate = fmi3False;
+  return fismc_check_states(c->core) == FISMC_OK ? fmi3OK : fmi3Error;
+}
+
+fmi3Status fmi3SetTime(fmi3Instance instance, fmi3Float64 time) {
+  INSTANCE("fmi3SetTime", FISMC_IN(FISMC_EVENT) | FISMC_IN(FISMC_CONTINUOUS));
+  if (!isfinite(time)) return FAIL("fmi3SetTime: time is not finite");
+  c->core->v.t = time;
+  fismc_changed(c->core);
+  return fmi3OK;
+}
+
+fmi3Status fmi3SetContinuousStates(fmi3Instance instance, const fmi3Float64 x[], size_t nx) {
+  INSTANCE("fmi3SetContinuousStates", FISMC_IN(FISMC_CONTINUOUS) | FISMC_IN(FISMC_EVENT));
+  if (nx != (size_t)fismc_nx || (nx && !x))
+    return FAIL("fmi3SetContinuousStates: %zu states given, %d expected", nx, fismc_nx);
+  for (size_t i = 0; i < nx; i++)
+    if (!isfinite(x[i])) return FAIL("fmi3SetContinuousStates: state %zu is not finite", i);
+  memcpy(c->core->v.x, x, sizeof(double) * nx);
+  fismc_changed(c->core);
+  return fmi3OK;
+}
+
+fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance instance, fmi3Float64 dx[], size_t nx) {
+  INSTANCE("fmi3GetContinuousStateDerivatives", RUNNING | FISMC_IN(FISMC_INITIALIZATION));
+  if (nx != (size_t)fismc_nx || (nx && !dx))
+    return FAIL("fmi3GetContinuousStateDerivatives: %zu states asked, %d exist", nx, fismc_nx);
+  return fismc_derivatives(c->core, dx) == FISMC_OK ? fmi3OK : fmi3Error;
+}
+
+fmi3Status fmi3GetEventIndicators(fmi3Instance instance, fmi3Float64 indicators[], size_t n) {
+  (void)indicators;
+  INSTANCE("fmi3GetEventIndicators", ALL);
+  return n == 0 ? fmi3OK : FAIL("this FMU has no event indicators");
+}
+
+fmi3Status fmi3GetContinuousStates(fmi3Instance instance, fmi3Float64 x[], size_t nx) {
+  INSTANCE("fmi3GetContinuousStates", ALL);
+  if (nx != (size_t)fismc_nx || (nx && !x))
+    return FAIL("fmi3GetContinuousStates: %zu asked, %d exist", nx, fismc_nx);
+  memcpy(x, c->core->v.x, sizeof(double) * nx);
+  return fmi3OK;
+}
+
+fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 x[], size_t nx) {
+  INSTANCE("fmi3GetNominalsOfContinuousStates", ALL);
+  if (nx != (size_t)fismc_nx || (nx && !x)) return fmi3Error;
+  for (size_t i = 0; i < nx; i++) x[i] = 1.0;
+  return fmi3OK;
+}
+
+fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t* n) {
+  INSTANCE("fmi3GetNumberOfEventIndicators", ALL);
+  if (!n) return fmi3Error;
+  *n = 0;
+  return fmi3OK;
+}
+
+fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t* n) {
+  INSTANCE("fmi3GetNumberOfContinuousStates", ALL);
+  if (!n) return fmi3Error;
+  *n = (size_t)fismc_nx;
+  return fmi3OK;
+}
+
+/* --- Co-Simulation -------------------------------------------------------------------- */
+
+fmi3Status fmi3EnterStepMode(fmi3Instance instance) {
+  INSTANCE("fmi3EnterStepMode", FISMC_IN(FISMC_EVENT));
+  if (c->core->kind != FISMC_CS) return FAIL("fmi3EnterStepMode: not a co-simulation instance");
+  c->core->phase = FISMC_STEP;
+  return fmi3OK;
+}
+
+fmi3Status fmi3GetOutputDerivatives(fmi3Instance instance, const fmi3ValueReference vr[],
+                                    size_t nvr, const fmi3Int32 orders[], fmi3Float64 values[],
+                                    size_t nValues) {
+  (void)vr, (void)orders, (void)values, (void)nValues;
+  if (nvr == 0) return fmi3OK;
+  return not_offered(instance, "fmi3GetOutputDerivatives");
+}
+
+fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoint,
+                      fmi3Float64 communicationStepSize, fmi3Boolean noSetFMUStatePrior,
+                      fmi3Boolean* eventHandlingNeeded, fmi3Boolean* terminateSimulation,
+                      fmi3Boolean* earlyReturn, fmi3Float64* lastSuccessfulTime) {
+  (void)noSetFMUStatePrior;
+  INSTANCE("fmi3DoStep", FISMC_IN(FISMC_STEP));
+  if (eventHandlingNeeded) *eventHandlingNeeded = fmi3False;
+  if (terminateSimulation) *terminateSimulation = fmi3False;
+  if (earlyReturn) *earlyReturn = fmi3False;
+  double t = c->core->v.t;
+  if (lastSuccessfulTime) *lastSuccessfulTime = t;
+  if (fabs(currentCommunicationPoint - t) > 1e-9 * (1.0 + fabs(t)))
+    return FAIL("fmi3DoStep at t = %g s, but the FMU is at t = %g s", currentCommunicationPoint,
+                t);
+  if (!(communicationStepSize >= 0.0))
+    return FAIL("fmi3DoStep: the step must be >= 0, got %g", communicationStepSize);
+  c->core->v.t = currentCommunicationPoint;
+  if (fismc_step(c->core, communicationStepSize) != FISMC_OK) return fmi3Error;
+  if (lastSuccessfulTime) *lastSuccessfulTime = c->core->v.t;
+  return fmi3OK;
+}
+
+fmi3Status fmi3ActivateModelPartition(fmi3Instance instance, fmi3ValueReference clockReference,
+                                      fmi3Float64 activationTime) {
+  (void)clockReference, (void)activationTime;
+  return not_offered(instance, "fmi3ActivateModelPartition");
+}

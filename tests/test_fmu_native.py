@@ -1,0 +1,307 @@
+"""Exported FMUs on their own: no Python inside, every kind in fmpy, rebuilt from sources/,
+run by a C host, errors as FMI asks for them, rollback of their state."""
+
+import shutil
+import subprocess
+import zipfile
+
+import control as ct
+import fmpy
+import numpy as np
+import pytest
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import FMU2Slave
+from fmpy.validation import validate_fmu
+
+from fismc import blocks
+from fismc.analysis import table3_metrics
+from fismc.fmu import CoSimFmu, FmuError, build_block, export_fmu
+from fismc.native.build import compiler
+from fismc.systems import Evaluator, case, simulate
+from fismc.systems.stepping import advance
+
+HOST = __import__("pathlib").Path(__file__).parent / "fmus" / "host.c"
+
+
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory):
+    """``exported(name, **options)``: an FMU exported once per module."""
+    folder = tmp_path_factory.mktemp("native_fmus")
+    done = {}
+
+    def get(name, **options):
+        key = (name, repr(sorted(options.items())))
+        if key not in done:
+            stem = f"{name}_{len(done)}"
+            done[key] = export_fmu(name, folder / f"{stem}.fmu", **options)
+        return done[key]
+
+    return get
+
+
+def torque_inputs(times):
+    """A recorded torque (a wobble about the pose's holding torque), set B, the current."""
+    return np.array([np.r_[300.0 * np.sin(0.5 * t + np.arange(6)), blocks.set_b(t),
+                           0.1, 0, 0, 0.01, 0, 0] for t in times])  # fmt: skip
+
+
+def block_steps(name, U, h, step, kwargs=None):
+    """The block stepped as co-simulation steps it: each input held over its step."""
+    block, x0, _ = build_block(name, kwargs)
+    ev, x, t, out = Evaluator(block), x0.copy(), 0.0, []
+    for u in U:
+        x = advance(ev, t, x, u, h, step)
+        t += h
+        out.append(ev.evaluate(t, x, u, with_outputs=True)[1])
+    return np.array(out)
+
+
+def test_the_binary_needs_no_python_and_exports_only_fmi_functions(exported):
+    path = exported("plant")
+    with zipfile.ZipFile(path) as fmu:
+        names = set(fmu.namelist())
+        binary = fmu.read("binaries/linux64/fismc_plant.so")
+    expected = {"modelDescription.xml", "documentation/index.html", "sources/model.c",
+                "sources/fmi2.c", "sources/fismc_core.c", "sources/fmi2Functions.h"}  # fmt: skip
+    assert expected <= names
+    so = path.with_suffix(".so")
+    so.write_bytes(binary)
+    linked = subprocess.run(["ldd", str(so)], capture_output=True, text=True).stdout
+    libraries = {line.split()[0] for line in linked.splitlines() if "=>" in line}
+    assert libraries <= {"libm.so.6", "libc.so.6"}, linked
+    symbols = subprocess.run(["nm", "-D", "--defined-only", str(so)], capture_output=True,
+                             text=True).stdout.split()  # fmt: skip
+    exported_names = [s for s in symbols if s.startswith(("fmi", "fismc", "casadi"))]
+    assert exported_names and all(s.startswith("fmi2") for s in exported_names)
+
+
+@pytest.mark.parametrize("name", ["plant", "observer", "fismc", "pd", "pid_smc", "case2"])
+def test_every_exported_fmu_validates(name, exported):
+    assert validate_fmu(str(exported(name))) == []
+
+
+@pytest.mark.parametrize("kind", ["CoSimulation", "ModelExchange"])
+def test_fmpy_runs_both_kinds_of_the_plant_as_the_block_runs(kind, exported):
+    path = exported("plant", kwargs={"delta": 0.1})
+    plant, x0, _ = build_block("plant", {"delta": 0.1})
+    options = {"step_size": 0.01} if kind == "CoSimulation" else {"relative_tolerance": 1e-10}
+    result = fmpy.simulate_fmu(str(path), fmi_type=kind, stop_time=2.0, output_interval=0.1,
+                               output=["theta[1]", "dtheta[2]"], **options)  # fmt: skip
+    reference = simulate(plant, 2.0, x0=x0, dt=1e-3)
+    for label in ("theta[1]", "dtheta[2]"):
+        row = reference.output_labels.index(label)
+        # CS: RK4 at 0.01 s against 1e-3 s, measured 2e-9; ME: CVode at rtol 1e-10, 5e-8
+        np.testing.assert_allclose(result[label], reference.outputs[row], rtol=0, atol=2e-6)
+
+
+def test_a_case_fmu_runs_as_model_exchange_too(exported):
+    path = exported("case3")
+    result = fmpy.simulate_fmu(str(path), fmi_type="ModelExchange", stop_time=2.0,
+                               output_interval=0.1, relative_tolerance=1e-8,
+                               output=["p[0]", "p[2]"])  # fmt: skip
+    reference = simulate(case(3, T=2.0), dt=1e-3)
+    for label in ("p[0]", "p[2]"):
+        row = reference.output_labels.index(label)
+        # the observer's sign chatters differently under CVode and under fixed-step RK4:
+        # measured 6.8e-5 m at 2 s; a wrong derivative would be off by far more
+        np.testing.assert_allclose(result[label], reference.outputs[row], rtol=0, atol=2e-4)
+
+
+def test_the_fmu_rebuilt_from_its_sources_behaves_the_same(exported, tmp_path):
+    from fmpy.build import build_platform_binary
+
+    path = exported("fismc")
+    unzipped = tmp_path / "fismc"
+    with zipfile.ZipFile(path) as fmu:
+        fmu.extractall(unzipped)
+    shutil.rmtree(unzipped / "binaries")
+    (tmp_path / "build").mkdir()
+    build_platform_binary(unzipped, build_dir=tmp_path / "build")
+    assert (unzipped / "binaries" / "linux64" / "fismc_fismc.so").is_file()
+    rebuilt = tmp_path / "rebuilt.fmu"
+    with zipfile.ZipFile(rebuilt, "w") as fmu:
+        for file in unzipped.rglob("*"):
+            if file.is_file():
+                fmu.write(file, file.relative_to(unzipped).as_posix())
+    u = np.r_[[0, -0.3, 2.25, 0, -1.94, 0], np.full(6, 0.01), np.zeros(6),
+              [0.01, -0.29, 2.26, 0, -1.95, 0], np.full(6, 0.02), np.full(6, 0.05),
+              0.1, 0, 0, 0.01, 0, 0]  # fmt: skip
+    runs = []
+    for fmu_path in (path, rebuilt):
+        with CoSimFmu(fmu_path) as fmu:
+            fmu.reset()
+            fmu.set_inputs(u)
+            outs = [fmu.outputs()]
+            for k in range(5):
+                fmu.do_step(0.05 * k, 0.05)
+                outs.append(fmu.outputs())
+            runs.append(np.array(outs))
+    np.testing.assert_array_equal(runs[0], runs[1])  # the same C, another compiler call
+
+
+@pytest.mark.skipif(compiler() is None, reason="needs a C compiler")
+def test_a_c_host_without_python_runs_the_plant_as_the_block_runs(exported, tmp_path):
+    path = exported("plant")
+    unzipped = tmp_path / "plant"
+    with zipfile.ZipFile(path) as fmu:
+        fmu.extractall(unzipped)
+    host = tmp_path / "host"
+    subprocess.run([compiler(), "-O1", "-I", str(unzipped / "sources"), "-o", str(host),
+                    str(HOST), "-ldl"], check=True)  # fmt: skip
+    md = fmpy.read_model_description(str(path))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    plant, _, _ = build_block("plant")
+    h, steps = 0.01, 1000  # 10 s
+    U = torque_inputs(h * np.arange(steps))
+    args = [
+        str(host),
+        str(unzipped / "binaries" / "linux64" / "fismc_plant.so"),
+        md.guid,
+        str(h),
+        str(steps),
+        str(len(plant.input_labels)),
+        str(len(plant.output_labels)),
+    ]
+    args += [str(vr[n]) for n in plant.input_labels + plant.output_labels]
+    text = "\n".join(" ".join(f"{v:.17g}" for v in row) for row in U)
+    done = subprocess.run(args, input=text, capture_output=True, text=True, env={})  # no PATH
+    assert done.returncode == 0, done.stderr
+    got = np.loadtxt(done.stdout.splitlines())
+    expected = block_steps("plant", U, h, 0.01)
+    scale = np.abs(expected).max(axis=0)
+    assert np.all(np.abs(got - expected) <= 1e-9 * np.maximum(scale, 1e-12))  # measured: 0
+
+
+def test_two_instances_side_by_side_give_identical_results(exported):
+    path = exported("plant")
+    U = torque_inputs(0.05 * np.arange(20))
+    with CoSimFmu(path) as a, CoSimFmu(path) as b:
+        a.reset()
+        b.reset()
+        for k, u in enumerate(U):
+            for fmu in (a, b):  # interleaved: no state shared between the two
+                fmu.set_inputs(u)
+                fmu.do_step(0.05 * k, 0.05)
+            np.testing.assert_array_equal(a.outputs(), b.outputs())
+
+
+def test_variable_communication_steps_match_the_block(exported):
+    path = exported("plant")
+    steps = [0.01, 0.03, 0.07, 0.015, 0.1, 0.002]
+    U = torque_inputs(np.cumsum([0.0] + steps[:-1]))
+    block, x0, _ = build_block("plant")
+    ev, x, t, expected = Evaluator(block), x0.copy(), 0.0, []
+    with CoSimFmu(path) as fmu:
+        fmu.reset()
+        for u, h in zip(U, steps, strict=True):
+            fmu.set_inputs(u)
+            fmu.do_step(t, h)
+            x = advance(ev, t, x, u, h, 0.01)
+            t += h
+            expected = ev.evaluate(t, x, u, with_outputs=True)[1]
+            np.testing.assert_allclose(fmu.outputs(), expected, rtol=1e-13, atol=1e-13)
+
+
+def _slave(path, tmp_path):
+    unzipped = fmpy.extract(str(path), unzipdir=str(tmp_path / path.stem))
+    md = fmpy.read_model_description(str(path))
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipped,
+                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="t")  # fmt: skip
+    fmu.instantiate()
+    return fmu, {v.name: v.valueReference for v in md.modelVariables}
+
+
+def test_illegal_calls_are_errors_never_crashes(exported, tmp_path):
+    fmu, vr = _slave(exported("plant"), tmp_path)
+    with pytest.raises(FMICallException):
+        fmu.doStep(0.0, 0.01)  # before initialization
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    with pytest.raises(FMICallException):
+        fmu.setReal([vr["start.theta[0]"]], [0.5])  # a fixed parameter, after initialization
+    with pytest.raises(FMICallException):
+        fmu.setReal([10**6], [0.0])  # no such variable
+    with pytest.raises(FMICallException):
+        fmu.doStep(0.0, -0.01)  # an error: the instance now refuses all but reset and free
+    with pytest.raises(FMICallException):
+        fmu.doStep(0.0, 0.01)
+    fmu.reset()
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    fmu.doStep(0.0, 0.01)  # back in business
+    fmu.terminate()
+    fmu.freeInstance()
+    fmu.freeLibrary()
+
+
+def test_a_bad_parameter_fails_initialization_with_its_name(exported):
+    path = exported("plant")
+    with CoSimFmu(path, start_values={"delta": -2.0}) as fmu:
+        with pytest.raises(FmuError, match=r"parameter delta must be in \(-1, inf\), got -2"):
+            fmu.reset()
+    with CoSimFmu(exported("fismc"), start_values={"alpha2[3]": 1.5}) as fmu:
+        with pytest.raises(FmuError, match=r"parameter alpha2\[3\] must be in \(0, 1\), got 1.5"):
+            fmu.reset()
+
+
+def test_a_tunable_parameter_set_between_steps_is_checked_at_once(exported, tmp_path):
+    fmu, vr = _slave(exported("plant"), tmp_path)
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    fmu.setReal([vr["delta"]], [0.3])  # tunable between steps
+    with pytest.raises(FMICallException):
+        fmu.setReal([vr["delta"]], [-1.0])  # out of range: refused at once, not at the next step
+    fmu.freeInstance()
+    fmu.freeLibrary()
+
+
+def test_the_state_rolls_back_and_survives_serialization(exported, tmp_path):
+    fmu, vr = _slave(exported("plant"), tmp_path)
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    outputs = [vr[f"theta[{i}]"] for i in range(6)]
+    U = torque_inputs(0.05 * np.arange(6))
+    inputs = [vr[n] for n in build_block("plant")[0].input_labels]
+    fmu.setReal(inputs, list(U[0]))
+    fmu.doStep(0.0, 0.05)
+    saved = fmu.getFMUstate()
+    blob = fmu.serializeFMUstate(saved)
+
+    def run():
+        for k in range(1, 6):
+            fmu.setReal(inputs, list(U[k]))
+            fmu.doStep(0.05 * k, 0.05)
+        return np.array(fmu.getReal(outputs))
+
+    first = run()
+    fmu.setFMUstate(saved)
+    np.testing.assert_array_equal(run(), first)
+    restored = fmu.deSerializeFMUstate(blob)
+    fmu.setFMUstate(restored)
+    np.testing.assert_array_equal(run(), first)
+    fmu.freeFMUstate(saved)
+    fmu.terminate()
+    fmu.freeInstance()
+    fmu.freeLibrary()
+
+
+@pytest.mark.slow
+def test_the_case_5_fmu_over_300_s_gives_table_3_within_half_a_percent(exported):
+    path = exported("case5", step=0.05)
+    labels = [f"p[{i}]" for i in range(3)] + [f"p_d[{i}]" for i in range(3)]
+    labels += [f"d[{i}]" for i in range(6)] + [f"d_hat[{i}]" for i in range(6)]
+    result = fmpy.simulate_fmu(str(path), stop_time=300.0, step_size=0.1, output_interval=0.1,
+                               output=labels)  # fmt: skip
+    reference = simulate(case(5))
+    rows = [reference.output_labels.index(n) for n in labels]
+    np.testing.assert_allclose(np.array([result[n] for n in labels]), reference.outputs[rows],
+                               rtol=0, atol=1e-9)  # fmt: skip
+    from_fmu = ct.TimeResponseData(result["time"], np.array([result[n] for n in labels]),
+                                   output_labels=labels, issiso=False)  # fmt: skip
+    ours, theirs = table3_metrics(reference), table3_metrics(from_fmu, observer=True)
+    for key in ("E_x", "E_y", "E_z", "E_t", "E_d"):
+        assert getattr(theirs, key) == pytest.approx(getattr(ours, key), rel=5e-3)
