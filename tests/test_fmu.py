@@ -181,9 +181,9 @@ def test_other_fmi_version(tmp_path, oscillator_me_fmu):
         for name in src.namelist():
             data = src.read(name)
             if name == "modelDescription.xml":
-                data = data.replace(b'fmiVersion="2.0"', b'fmiVersion="3.0"')
+                data = data.replace(b'fmiVersion="2.0"', b'fmiVersion="1.0"')
             dst.writestr(name, data)
-    with pytest.raises(FmuError, match="v3.fmu.*FMI version 3.0"):
+    with pytest.raises(FmuError, match="v3.fmu.*FMI version 1.0 is not supported"):
         fmu_block(v3)
 
 

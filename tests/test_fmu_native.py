@@ -305,3 +305,86 @@ def test_the_case_5_fmu_over_300_s_gives_table_3_within_half_a_percent(exported)
     ours, theirs = table3_metrics(reference), table3_metrics(from_fmu, observer=True)
     for key in ("E_x", "E_y", "E_z", "E_t", "E_d"):
         assert getattr(theirs, key) == pytest.approx(getattr(ours, key), rel=5e-3)
+
+
+# --- FMI 3.0, and what comes back in -------------------------------------------------------
+
+
+@pytest.mark.parametrize("name", ["plant", "case5"])
+def test_fmi3_fmus_validate_and_run_as_their_fmi2_twins(name, exported):
+    v2, v3 = exported(name), exported(name, fmi="3")
+    assert validate_fmu(str(v3)) == []
+    assert fmpy.read_model_description(str(v3)).fmiVersion == "3.0"
+    with zipfile.ZipFile(v3) as fmu:
+        assert f"binaries/x86_64-linux/fismc_{name}.so" in fmu.namelist()
+        assert "sources/buildDescription.xml" in fmu.namelist()
+    labels = ["theta[1]", "dtheta[2]"] if name == "plant" else ["p[0]", "tau[1]"]
+    for kind in ("CoSimulation", "ModelExchange"):
+        if name == "case5" and kind == "ModelExchange":
+            continue  # its CVode run is checked with FMI 2.0 above
+        runs = [
+            fmpy.simulate_fmu(
+                str(p),
+                fmi_type=kind,
+                stop_time=1.0,
+                output_interval=0.1,
+                output=labels,
+                **({"step_size": 0.01} if kind == "CoSimulation" else {}),
+            )  # fmt: skip
+            for p in (v2, v3)
+        ]
+        for label in labels:
+            np.testing.assert_array_equal(runs[0][label], runs[1][label])
+
+
+def test_an_fmi3_fmu_comes_in_as_a_block_and_as_a_component(exported):
+    from fismc.fmu import fmu_block
+
+    u = torque_inputs([0.0])[0]
+    v2, v3 = (
+        fmu_block(exported("plant"), kind="me"),
+        fmu_block(exported("plant", fmi="3"), kind="me"),
+    )
+    np.testing.assert_array_equal(v3.dynamics(0.0, v3.x0, u), v2.dynamics(0.0, v2.x0, u))
+    with CoSimFmu(exported("plant", fmi="3"), start_values={"delta": -3.0}) as fmu:
+        with pytest.raises(FmuError, match="fmi3ExitInitializationMode failed.*the FMU logged: "
+                           r"parameter delta must be in \(-1, inf\), got -3"):  # fmt: skip
+            fmu.reset()
+
+
+def test_a_model_exchange_block_pickles_by_its_path(exported):
+    import pickle
+
+    from fismc.fmu import fmu_block
+
+    block = fmu_block(exported("plant"), kind="me", start_values={"delta": 0.05})
+    again = pickle.loads(pickle.dumps(block))
+    u = torque_inputs([0.3])[0]
+    np.testing.assert_array_equal(
+        again.dynamics(0.3, block.x0, u), block.dynamics(0.3, block.x0, u)
+    )
+
+
+def test_an_fmu_with_a_time_event_is_refused_as_a_continuous_block(exported):
+    from fismc.fmu import fmu_block
+
+    with pytest.raises(FmuError, match=r"time event at t = 50 s.*kind='cs'"):
+        fmu_block(exported("case1"), kind="me")  # disturbance set A switches on at 50 s
+
+
+def test_a_discarded_step_ends_the_cosimulation_with_what_it_computed(exported):
+    from fismc.fmu import cosimulate
+
+    with CoSimFmu(exported("case1")) as fmu:
+        original = fmu._fmu.doStep
+
+        def stair(currentCommunicationPoint, communicationStepSize):  # stops itself at 0.3 s
+            if currentCommunicationPoint >= 0.3 - 1e-9:
+                raise FMICallException(function="fmi2DoStep", status=2)
+            return original(currentCommunicationPoint=currentCommunicationPoint,
+                            communicationStepSize=communicationStepSize)  # fmt: skip
+
+        fmu._fmu.doStep = stair
+        response = cosimulate([fmu], 1.0, 0.1)
+    assert not response.success and "discarded the step from t = 0.3 s" in response.message
+    assert response.time[-1] == pytest.approx(0.3) and np.all(np.isfinite(response.outputs))

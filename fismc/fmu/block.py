@@ -1,12 +1,14 @@
 """FMUs from other tools as blocks: Model Exchange as a python-control system,
 Co-Simulation as a component stepped by the master of `fismc.fmu.cosim`.
 
-The FMU is extracted and instantiated once (FMPy's lifecycle); the instance is
-freed when the block is garbage-collected or the component is closed.
+FMI 2.0 and 3.0 FMUs come in alike (`_Calls` hides the difference). The FMU is
+extracted and instantiated once (FMPy's lifecycle); the instance is freed when the
+block is garbage-collected or the component is closed.
 """
 
 import collections
 import shutil
+import warnings
 import weakref
 import xml.etree.ElementTree as ET
 import zipfile
@@ -25,18 +27,23 @@ from fmpy.fmi2 import (
     fmi2CallbackFunctions,
     fmi2CallbackLoggerTYPE,
 )
+from fmpy.fmi3 import FMU3Model, FMU3Slave
 
-from .cosim import checked_inputs, checked_step
+from .cosim import DISCARDED, checked_inputs, checked_step
 
-__all__ = ["FmuError", "fmu_block", "CoSimFmu", "read_fmu"]
+__all__ = ["FmuError", "FmuSystem", "fmu_block", "CoSimFmu", "read_fmu"]
 
 
 class FmuError(RuntimeError):
     """An FMU could not be read, instantiated or stepped; the message names file and call."""
 
 
+#: The FMI versions that come in, with the folder of their Linux binary.
+VERSIONS = {"2.0": "linux64", "3.0": "x86_64-linux"}
+
+
 def read_fmu(path):
-    """The model description of an FMI 2.0 FMU, with clear errors for bad files.
+    """The model description of an FMI 2.0 or 3.0 FMU, with clear errors for bad files.
 
     Parameters
     ----------
@@ -61,8 +68,8 @@ def read_fmu(path):
     except (KeyError, ET.ParseError) as exc:
         raise FmuError(f"{path}: cannot read modelDescription.xml: {exc}") from exc
     version = root.get("fmiVersion")
-    if version != "2.0":
-        raise FmuError(f"{path}: FMI version {version} is not supported (FMI 2.0 only)")
+    if version not in VERSIONS:
+        raise FmuError(f"{path}: FMI version {version} is not supported (FMI 2.0 and 3.0)")
     try:
         return read_model_description(str(path), validate=False)
     except Exception as exc:
@@ -77,9 +84,20 @@ class _Variables(list):
         self.refs = [v.valueReference for v in self]
 
 
+def _warn_dropped(md, path):
+    """Warn of the inputs and outputs that are not Real: they are left out."""
+    real = ("Real", "Float64")
+    dropped = [f"{v.name} ({v.type})" for v in md.modelVariables
+               if v.causality in ("input", "output") and v.type not in real]  # fmt: skip
+    if dropped:
+        warnings.warn(f"{path}: only Real signals come in; left out: {', '.join(dropped)}",
+                      RuntimeWarning, stacklevel=3)  # fmt: skip
+
+
 def _real_variables(md, causality):
     """The FMU's real variables of one causality ("input", "output")."""
-    return _Variables(v for v in md.modelVariables if v.causality == causality and v.type == "Real")
+    return _Variables(v for v in md.modelVariables
+                      if v.causality == causality and v.type in ("Real", "Float64"))  # fmt: skip
 
 
 def _named(md, path, names):
@@ -99,19 +117,21 @@ def _load(path, md, kind, name):
     """
     interface = md.modelExchange if kind == "me" else md.coSimulation
     unzipdir = extract(str(path))
-    binary = Path(unzipdir, "binaries", "linux64", interface.modelIdentifier + ".so")
+    folder = VERSIONS[md.fmiVersion]
+    binary = Path(unzipdir, "binaries", folder, interface.modelIdentifier + ".so")
     try:
         if not binary.is_file():
             raise FmuError(
-                f"{path}: no binary for this platform (binaries/linux64/{binary.name} is "
+                f"{path}: no binary for this platform (binaries/{folder}/{binary.name} is "
                 "missing); build it from its sources/, e.g. with fmpy.build.build_platform_binary"
             )
-        cls = FMU2Model if kind == "me" else FMU2Slave
+        v3 = md.fmiVersion == "3.0"
+        cls = (FMU3Model if v3 else FMU2Model) if kind == "me" else (FMU3Slave if v3 else FMU2Slave)
         try:
             fmu = cls(guid=md.guid, unzipDirectory=unzipdir,
                       modelIdentifier=interface.modelIdentifier, instanceName=name)  # fmt: skip
         except Exception as exc:
-            raise FmuError(f"{path}: cannot load binaries/linux64/{binary.name}: {exc}") from exc
+            raise FmuError(f"{path}: cannot load binaries/{folder}/{binary.name}: {exc}") from exc
     except BaseException:
         shutil.rmtree(unzipdir, ignore_errors=True)
         raise
@@ -149,10 +169,27 @@ def _logged(fn):
     return f"; the FMU logged: {text}"
 
 
+def _listen3(fmu):
+    """The FMI 3.0 logger that keeps the FMU's messages for `FmuError`."""
+    fmu.fismc_log = log = collections.deque(maxlen=LOGGED)
+
+    def logger(env, status, category, message):
+        log.append((message or b"").decode("utf-8", "replace"))
+
+    return logger
+
+
+def _v3(fmu):
+    return isinstance(fmu, FMU3Model | FMU3Slave)
+
+
 def _instantiate(path, fmu, unzipdir):
-    """``fmi2Instantiate``; on failure the library is unloaded and the files removed."""
+    """``fmi*Instantiate``; on failure the library is unloaded and the files removed."""
     try:
-        _call(path, "fmi2Instantiate", fmu.instantiate, False, _listen(fmu))
+        if _v3(fmu):
+            _call(path, "fmi3Instantiate", fmu.instantiate, logMessage=_listen3(fmu))
+        else:
+            _call(path, "fmi2Instantiate", fmu.instantiate, False, _listen(fmu))
     except FmuError:
         try:
             fmu.freeLibrary()
@@ -162,13 +199,32 @@ def _instantiate(path, fmu, unzipdir):
 
 
 def _get_real(path, fmu, variables):
-    """``fmi2GetReal`` of ``variables``; a failure names the variable that caused it."""
+    """``fmi2GetReal`` (``fmi3GetFloat64``) of ``variables``; a failure names the variable."""
+    if _v3(fmu):
+        return np.array(_by_variable(path, "fmi3GetFloat64", variables, fmu.getFloat64))
     return np.array(_by_variable(path, "fmi2GetReal", variables, fmu.getReal))
 
 
 def _set_real(path, fmu, variables, values):
-    """``fmi2SetReal``; a failure names the variable that caused it."""
-    _by_variable(path, "fmi2SetReal", variables, fmu.setReal, [float(v) for v in values])
+    """``fmi2SetReal`` (``fmi3SetFloat64``); a failure names the variable that caused it."""
+    values = [float(v) for v in values]
+    if _v3(fmu):
+        _by_variable(path, "fmi3SetFloat64", variables, fmu.setFloat64, values)
+    else:
+        _by_variable(path, "fmi2SetReal", variables, fmu.setReal, values)
+
+
+def _initialize(path, fmu, md, start_values, t0):
+    """Start values, then initialization at ``t0``, in either FMI version."""
+    if _v3(fmu):
+        _apply_start_values(fmu, md, path, start_values)
+        _call(path, "fmi3EnterInitializationMode", fmu.enterInitializationMode, None, t0)
+        _call(path, "fmi3ExitInitializationMode", fmu.exitInitializationMode)
+        return
+    _call(path, "fmi2SetupExperiment", fmu.setupExperiment, None, t0)
+    _apply_start_values(fmu, md, path, start_values)
+    _call(path, "fmi2EnterInitializationMode", fmu.enterInitializationMode)
+    _call(path, "fmi2ExitInitializationMode", fmu.exitInitializationMode)
 
 
 def _by_variable(path, what, variables, call, values=None):
@@ -189,9 +245,9 @@ def _by_variable(path, what, variables, call, values=None):
         raise FmuError(f"{path}: {what} failed: {exc}{_logged(call)}") from exc
 
 
-def _call(path, what, fn, *args):
+def _call(path, what, fn, *args, **kwargs):
     try:
-        return fn(*args)
+        return fn(*args, **kwargs)
     except Exception as exc:
         raise FmuError(f"{path}: {what} failed: {exc}{_logged(fn)}") from exc
 
@@ -252,23 +308,37 @@ def _model_exchange_block(path, md, name, start_values):
             f"blocks ({md.numberOfEventIndicators} indicators)"
         )
     nx = md.numberOfContinuousStates
+    _warn_dropped(md, path)
+    discrete = [v.name for v in _real_variables(md, "input") if v.variability == "discrete"]
+    if discrete:
+        raise FmuError(
+            f"{path}: discrete inputs ({', '.join(discrete)}) can change only at events, "
+            "which a continuous block has not; import it as co-simulation (kind='cs')"
+        )
     inputs = _real_variables(md, "input")
     outputs = _real_variables(md, "output")
     states = [d.variable.derivative for d in md.derivatives]
     fmu, unzipdir = _load(path, md, "me", name or md.modelName)
     _instantiate(path, fmu, unzipdir)
-    _call(path, "fmi2SetupExperiment", fmu.setupExperiment, None, 0.0)
-    _apply_start_values(fmu, md, path, start_values)
-    _call(path, "fmi2EnterInitializationMode", fmu.enterInitializationMode)
-    _call(path, "fmi2ExitInitializationMode", fmu.exitInitializationMode)
+    _initialize(path, fmu, md, start_values, 0.0)
+    v = "fmi3" if _v3(fmu) else "fmi2"
+    update = fmu.updateDiscreteStates if _v3(fmu) else fmu.newDiscreteStates
     while True:
-        status = _call(path, "fmi2NewDiscreteStates", fmu.newDiscreteStates)
-        if not status[0]:  # newDiscreteStatesNeeded
+        status = _call(path, f"{v}{'UpdateDiscreteStates' if _v3(fmu) else 'NewDiscreteStates'}",
+                       update)  # fmt: skip
+        if not status[0]:  # new discrete states needed
             break
-    _call(path, "fmi2EnterContinuousTimeMode", fmu.enterContinuousTimeMode)
+    if status[4]:  # a time event ahead: a continuous block would step over it
+        _release(fmu, unzipdir)
+        raise FmuError(
+            f"{path}: the FMU has a time event at t = {status[5]:g} s, which a continuous "
+            "block cannot stop at; import it as co-simulation (kind='cs')"
+        )
+    _call(path, f"{v}EnterContinuousTimeMode", fmu.enterContinuousTimeMode)
     x0 = np.zeros(nx)
     if nx:
-        _call(path, "fmi2GetContinuousStates", fmu.getContinuousStates, _ptr(x0), nx)
+        _call(path, f"{v}GetContinuousStates", fmu.getContinuousStates, _ptr(x0), nx)
+    derivatives = fmu.getContinuousStateDerivatives if _v3(fmu) else fmu.getDerivatives
 
     def load(t, x, u):
         fmu.setTime(t)
@@ -280,14 +350,14 @@ def _model_exchange_block(path, md, name, start_values):
     def dynamics(t, x, u, params):
         load(t, x, u)
         dx = np.zeros(nx)
-        _call(path, "fmi2GetDerivatives", fmu.getDerivatives, _ptr(dx), nx)
+        _call(path, f"{v}GetDerivatives", derivatives, _ptr(dx), nx)
         return dx
 
     def output(t, x, u, params):
         load(t, x, u)
         return _get_real(path, fmu, outputs)
 
-    sys = ct.nlsys(
+    sys = FmuSystem(
         dynamics if nx else None,
         output,
         name=name or md.modelName,
@@ -296,8 +366,30 @@ def _model_exchange_block(path, md, name, start_values):
         states=[s.name for s in states] if nx else None,
     )
     sys.x0 = x0
+    sys.fmu_source = (str(path), name, dict(start_values or {}))
     weakref.finalize(sys, _release, fmu, unzipdir)
     return sys
+
+
+class FmuSystem(ct.NonlinearIOSystem):
+    """A Model-Exchange FMU as a continuous block (`fmu_block`). It pickles as its path,
+    name and start values, so a process pool rebuilds it from the file."""
+
+    def __reduce__(self):
+        path, name, start_values = self.fmu_source
+        return _rebuilt, (path, name, start_values)
+
+    def __copy__(self):  # a copy in this process shares the instance (python-control copies)
+        new = object.__new__(type(self))
+        new.__dict__.update(self.__dict__)
+        return new
+
+    def __deepcopy__(self, memo):
+        return self.__copy__()
+
+
+def _rebuilt(path, name, start_values):
+    return fmu_block(path, kind="me", name=name, start_values=start_values)
 
 
 def _ptr(array):
@@ -339,6 +431,7 @@ class CoSimFmu:
         self.name = name or md.modelName
         self.start_values = dict(start_values or {})
         _named(md, self.path, list(self.start_values))  # names checked now
+        _warn_dropped(md, self.path)
         inputs, outputs = _real_variables(md, "input"), _real_variables(md, "output")
         self.input_labels = [v.name for v in inputs]
         self.output_labels = [v.name for v in outputs]
@@ -358,12 +451,9 @@ class CoSimFmu:
         """Back to the start: reset, start values, initialization at ``t0``."""
         fmu, path = self._open(), self.path
         if not self._fresh:
-            _call(path, "fmi2Reset", fmu.reset)
+            _call(path, "fmiReset", fmu.reset)
         self._fresh = False
-        _call(path, "fmi2SetupExperiment", fmu.setupExperiment, None, t0)
-        _apply_start_values(fmu, self.md, path, self.start_values)
-        _call(path, "fmi2EnterInitializationMode", fmu.enterInitializationMode)
-        _call(path, "fmi2ExitInitializationMode", fmu.exitInitializationMode)
+        _initialize(path, fmu, self.md, self.start_values, t0)
 
     def set_inputs(self, u):
         fmu = self._open()
@@ -375,11 +465,14 @@ class CoSimFmu:
         return _get_real(self.path, self._open(), self._outputs)
 
     def do_step(self, t, h):
+        """One communication step; `fismc.fmu.cosim.DISCARDED` if the FMU discards it."""
         fmu = self._open()
         checked_step(self.name, h)
         try:
             fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
         except Exception as exc:
+            if getattr(exc, "status", None) == 2:  # fmi2Discard / fmi3Discard
+                return DISCARDED
             raise FmuError(
                 f"{self.path}: fmi2DoStep at t = {t:g} s (step {h:g} s) failed: {exc}"
                 f"{_logged(fmu.doStep)}"

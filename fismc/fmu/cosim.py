@@ -150,6 +150,10 @@ def _wiring(components):
     return wiring
 
 
+#: What a component's ``do_step`` returns when it discards the step (FMI's Discard).
+DISCARDED = "discarded"
+
+
 def cosimulate(components, T, h, t_out=None, progress=None):
     """Co-simulate components at the communication step ``h``.
 
@@ -169,6 +173,10 @@ def cosimulate(components, T, h, t_out=None, progress=None):
     -------
     control.TimeResponseData
         Every component's outputs at the sampled communication points.
+
+        A co-simulation FMU that discards a step (it stops itself, as FMI lets
+        it) ends the run there: the response up to that point comes back with
+        ``success=False`` and a message that says who and when, as fmpy does.
 
     Raises
     ------
@@ -218,7 +226,9 @@ def cosimulate(components, T, h, t_out=None, progress=None):
                 break
             for comp in components:
                 current = comp.name
-                comp.do_step(t, h)
+                if comp.do_step(t, h) is DISCARDED:
+                    return response(f"{comp.name} discarded the step from t = {t:g} s: "
+                                    "the run ends there")  # fmt: skip
             if progress is not None and k % report == 0:
                 progress(t, T)
     except Exception as exc:
