@@ -188,6 +188,15 @@ def _build(args):
     return 0
 
 
+def _add_cases_argument(parser):
+    parser.add_argument(
+        "--cases",
+        type=_cases,
+        default=[1, 2, 3, 4, 5],
+        help="comma-separated case numbers (default 1,2,3,4,5)",
+    )
+
+
 def build_parser():
     parser = argparse.ArgumentParser(
         prog="fismc",
@@ -210,12 +219,7 @@ def build_parser():
         help="output folder (default out), written whole: a temporary sibling folder is "
         "renamed into place at the end, with a manifest.json",
     )
-    rep.add_argument(
-        "--cases",
-        type=_cases,
-        default=[1, 2, 3, 4, 5],
-        help="comma-separated case numbers (default 1,2,3,4,5)",
-    )
+    _add_cases_argument(rep)
     rep.add_argument(
         "--jobs",
         type=_count,
@@ -237,12 +241,7 @@ def build_parser():
         description="Generate and compile the C of every block and loop of the paper's cases "
         "into the cache ($FISMC_CACHE, else ~/.cache/fismc), so that no later run compiles.",
     )
-    bld.add_argument(
-        "--cases",
-        type=_cases,
-        default=[1, 2, 3, 4, 5],
-        help="comma-separated case numbers (default 1,2,3,4,5)",
-    )
+    _add_cases_argument(bld)
     bld.set_defaults(run=_build)
 
     sim = sub.add_parser(

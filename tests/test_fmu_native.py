@@ -211,6 +211,15 @@ def _slave(path, tmp_path):
     return fmu, {v.name: v.valueReference for v in md.modelVariables}
 
 
+def _running(path, tmp_path):
+    """`_slave` after initialization at t = 0."""
+    fmu, vr = _slave(path, tmp_path)
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    return fmu, vr
+
+
 def test_illegal_calls_are_errors_never_crashes(exported, tmp_path):
     fmu, vr = _slave(exported("plant"), tmp_path)
     with pytest.raises(FMICallException):
@@ -247,10 +256,7 @@ def test_a_bad_parameter_fails_initialization_with_its_name(exported):
 
 
 def test_a_tunable_parameter_set_between_steps_is_checked_at_once(exported, tmp_path):
-    fmu, vr = _slave(exported("plant"), tmp_path)
-    fmu.setupExperiment(startTime=0.0)
-    fmu.enterInitializationMode()
-    fmu.exitInitializationMode()
+    fmu, vr = _running(exported("plant"), tmp_path)
     fmu.setReal([vr["delta"]], [0.3])  # tunable between steps
     with pytest.raises(FMICallException):
         fmu.setReal([vr["delta"]], [-1.0])  # out of range: refused at once, not at the next step
@@ -259,10 +265,7 @@ def test_a_tunable_parameter_set_between_steps_is_checked_at_once(exported, tmp_
 
 
 def test_the_state_rolls_back_and_survives_serialization(exported, tmp_path):
-    fmu, vr = _slave(exported("plant"), tmp_path)
-    fmu.setupExperiment(startTime=0.0)
-    fmu.enterInitializationMode()
-    fmu.exitInitializationMode()
+    fmu, vr = _running(exported("plant"), tmp_path)
     outputs = [vr[f"theta[{i}]"] for i in range(6)]
     U = torque_inputs(0.05 * np.arange(6))
     inputs = [vr[n] for n in build_block("plant")[0].input_labels]

@@ -20,6 +20,23 @@ def _initial(v):
     return {}
 
 
+def _values(v, ref):
+    """A variable's unit, start and the state it is the derivative of (``ref``: (kind,
+    index) -> the number the version refers to a variable by)."""
+    out = {} if v.kind == "time" else {"unit": v.unit}
+    if v.start is not None:
+        out["start"] = _g(v.start)
+    if v.kind == "derivative":
+        out["derivative"] = str(ref[("state", v.index)])
+    return out
+
+
+def _dependencies(ref, states, inputs):
+    """The ``dependencies`` attribute: the states and inputs an unknown reads."""
+    found = [ref[("state", i)] for i in states] + [ref[("input", j)] for j in inputs]
+    return " ".join(map(str, sorted(found)))
+
+
 def _head(model, fmi_version, token_name, token):
     return ET.Element("fmiModelDescription", {
         "fmiVersion": fmi_version, "modelName": model.identifier, token_name: token,
@@ -56,20 +73,12 @@ def _fmi3(model, token, kinds, stop_time):
     vr = {(v.kind, v.index): k for k, v in enumerate(model.variables)}
     for k, v in enumerate(model.variables):
         attrs = {"name": v.name, "valueReference": str(k), "description": v.description,
-                 "causality": v.causality, "variability": v.variability, "unit": v.unit,
-                 **_initial(v)}  # fmt: skip
-        if v.start is not None:
-            attrs["start"] = _g(v.start)
-        if v.kind == "derivative":
-            attrs["derivative"] = str(vr[("state", v.index)])
-        if v.kind == "time":
-            del attrs["unit"]
-        ET.SubElement(variables, "Float64", attrs)
+                 "causality": v.causality, "variability": v.variability, **_initial(v)}  # fmt: skip
+        ET.SubElement(variables, "Float64", {**attrs, **_values(v, vr)})
     structure = ET.SubElement(root, "ModelStructure")
 
     def deps(states, inputs):
-        found = [vr[("state", i)] for i in states] + [vr[("input", j)] for j in inputs]
-        return " ".join(map(str, sorted(found)))
+        return _dependencies(vr, states, inputs)
 
     for v in model.of_kind("output"):
         ET.SubElement(structure, "Output", valueReference=str(vr[("output", v.index)]),
@@ -150,19 +159,11 @@ def model_description(model, token, kinds=("me", "cs"), stop_time=300.0, fmi="2"
                  "causality": v.causality, "variability": v.variability}  # fmt: skip
         attrs.update(_initial(v))
         scalar = ET.SubElement(variables, "ScalarVariable", attrs)
-        real = {"unit": v.unit}
-        if v.start is not None:
-            real["start"] = _g(v.start)
-        if v.kind == "derivative":
-            real["derivative"] = str(index[("state", v.index)])
-        if v.kind == "time":
-            del real["unit"]
-        ET.SubElement(scalar, "Real", real)
+        ET.SubElement(scalar, "Real", _values(v, index))
     structure = ET.SubElement(root, "ModelStructure")
 
     def deps(states, inputs):
-        found = [index[("state", i)] for i in states] + [index[("input", j)] for j in inputs]
-        return " ".join(map(str, sorted(found)))
+        return _dependencies(index, states, inputs)
 
     outputs = model.of_kind("output")
     if outputs:

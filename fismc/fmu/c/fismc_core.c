@@ -325,12 +325,7 @@ size_t fismc_state_size(void) {
   return sizeof(long long) * 2 + sizeof(double) * (size_t)(2 + 2 * fismc_nx + fismc_nu + fismc_np);
 }
 
-void* fismc_state_new(fismc_instance* inst) {
-  (void)inst;
-  return calloc(1, fismc_state_size());
-}
-
-void fismc_state_get(fismc_instance* inst, void* state) {
+static void copy_out(fismc_instance* inst, void* state) {
   long long* head = (long long*)state;
   head[0] = STATE_MAGIC;
   head[1] = inst->phase;
@@ -347,7 +342,16 @@ void fismc_state_get(fismc_instance* inst, void* state) {
   memcpy(d, inst->v.p, sizeof(double) * (size_t)fismc_np);
 }
 
-void fismc_state_set(fismc_instance* inst, const void* state) {
+int fismc_state_save(fismc_instance* inst, void** state) {
+  if (!state) return fismc_fail(inst, "get FMU state: NULL state");
+  if (!*state) *state = calloc(1, fismc_state_size());
+  if (!*state) return fismc_fail(inst, "out of memory");
+  copy_out(inst, *state);
+  return FISMC_OK;
+}
+
+int fismc_state_restore(fismc_instance* inst, const void* state) {
+  if (!state) return fismc_fail(inst, "set FMU state: NULL state");
   const long long* head = (const long long*)state;
   inst->phase = (fismc_phase)head[1];
   const double* d = (const double*)(head + 2);
@@ -363,19 +367,33 @@ void fismc_state_set(fismc_instance* inst, const void* state) {
   memcpy(inst->v.p, d, sizeof(double) * (size_t)fismc_np);
   inst->r_valid = 0;
   fismc_changed(inst);
+  return FISMC_OK;
 }
 
-void fismc_state_free(void* state) { free(state); }
+void fismc_state_release(void** state) {
+  if (state && *state) {
+    free(*state);
+    *state = NULL;
+  }
+}
 
-void fismc_state_write(const void* state, char* bytes) { memcpy(bytes, state, fismc_state_size()); }
+int fismc_state_serialize(fismc_instance* inst, const void* state, char* bytes, size_t size) {
+  if (!state || !bytes || size < fismc_state_size())
+    return fismc_fail(inst, "serialize FMU state: bad state or buffer");
+  memcpy(bytes, state, fismc_state_size());
+  return FISMC_OK;
+}
 
-int fismc_state_read(fismc_instance* inst, const char* bytes, size_t size, void* state) {
+int fismc_state_deserialize(fismc_instance* inst, const char* bytes, size_t size, void** state) {
   long long magic;
+  if (!bytes || !state) return fismc_fail(inst, "deserialize FMU state: NULL");
   if (size != fismc_state_size())
     return fismc_fail(inst, "a serialized state of %zu bytes, %zu expected", size,
                       fismc_state_size());
   memcpy(&magic, bytes, sizeof magic);
   if (magic != STATE_MAGIC) return fismc_fail(inst, "not a serialized state of this FMU");
-  memcpy(state, bytes, size);
+  if (!*state) *state = calloc(1, size);
+  if (!*state) return fismc_fail(inst, "out of memory");
+  memcpy(*state, bytes, size);
   return FISMC_OK;
 }

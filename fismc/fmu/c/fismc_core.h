@@ -64,13 +64,12 @@ int fismc_step(fismc_instance* inst, double h);
 int fismc_check_states(fismc_instance* inst);
 void fismc_changed(fismc_instance* inst); /* after t, x, u or p changed */
 
-/* FMU state: a copy of the values */
+/* FMU state: a copy of the values (rollback); each returns FISMC_OK or fails the instance */
 size_t fismc_state_size(void);
-void* fismc_state_new(fismc_instance* inst);
-void fismc_state_get(fismc_instance* inst, void* state);
-void fismc_state_set(fismc_instance* inst, const void* state);
-void fismc_state_free(void* state);
-void fismc_state_write(const void* state, char* bytes);
-int fismc_state_read(fismc_instance* inst, const char* bytes, size_t size, void* state);
+int fismc_state_save(fismc_instance* inst, void** state); /* allocates *state if NULL */
+int fismc_state_restore(fismc_instance* inst, const void* state);
+void fismc_state_release(void** state);
+int fismc_state_serialize(fismc_instance* inst, const void* state, char* bytes, size_t size);
+int fismc_state_deserialize(fismc_instance* inst, const char* bytes, size_t size, void** state);
 
 #endif

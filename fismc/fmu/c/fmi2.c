@@ -197,26 +197,17 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 
 fmi2Status fmi2GetFMUstate(fmi2Component component, fmi2FMUstate* state) {
   INSTANCE("fmi2GetFMUstate", ALL & ~FISMC_IN(FISMC_FAILED));
-  if (!state) return (fmi2Status)fismc_fail(c->core, "fmi2GetFMUstate: NULL state");
-  if (!*state) *state = fismc_state_new(c->core);
-  if (!*state) return (fmi2Status)fismc_fail(c->core, "out of memory");
-  fismc_state_get(c->core, *state);
-  return fmi2OK;
+  return (fmi2Status)fismc_state_save(c->core, state);
 }
 
 fmi2Status fmi2SetFMUstate(fmi2Component component, fmi2FMUstate state) {
   INSTANCE("fmi2SetFMUstate", ALL);
-  if (!state) return (fmi2Status)fismc_fail(c->core, "fmi2SetFMUstate: NULL state");
-  fismc_state_set(c->core, state);
-  return fmi2OK;
+  return (fmi2Status)fismc_state_restore(c->core, state);
 }
 
 fmi2Status fmi2FreeFMUstate(fmi2Component component, fmi2FMUstate* state) {
   INSTANCE("fmi2FreeFMUstate", ALL);
-  if (state && *state) {
-    fismc_state_free(*state);
-    *state = NULL;
-  }
+  fismc_state_release(state);
   return fmi2OK;
 }
 
@@ -228,27 +219,14 @@ fmi2Status fmi2SerializedFMUstateSize(fmi2Component component, fmi2FMUstate stat
   return fmi2OK;
 }
 
-fmi2Status fmi2SerializeFMUstate(fmi2Component component, fmi2FMUstate state, fmi2Byte bytes[],
-                                 size_t size) {
+fmi2Status fmi2SerializeFMUstate(fmi2Component component, fmi2FMUstate state, fmi2Byte bytes[], size_t size) {
   INSTANCE("fmi2SerializeFMUstate", ALL);
-  if (!state || !bytes || size < fismc_state_size())
-    return (fmi2Status)fismc_fail(c->core, "fmi2SerializeFMUstate: bad state or buffer");
-  fismc_state_write(state, bytes);
-  return fmi2OK;
+  return (fmi2Status)fismc_state_serialize(c->core, state, (char*)bytes, size);
 }
 
-fmi2Status fmi2DeSerializeFMUstate(fmi2Component component, const fmi2Byte bytes[], size_t size,
-                                   fmi2FMUstate* state) {
+fmi2Status fmi2DeSerializeFMUstate(fmi2Component component, const fmi2Byte bytes[], size_t size, fmi2FMUstate* state) {
   INSTANCE("fmi2DeSerializeFMUstate", ALL);
-  if (!bytes || !state) return (fmi2Status)fismc_fail(c->core, "fmi2DeSerializeFMUstate: NULL");
-  void* s = *state ? *state : fismc_state_new(c->core);
-  if (!s) return (fmi2Status)fismc_fail(c->core, "out of memory");
-  if (fismc_state_read(c->core, bytes, size, s) != FISMC_OK) {
-    if (!*state) fismc_state_free(s);
-    return fmi2Error;
-  }
-  *state = s;
-  return fmi2OK;
+  return (fmi2Status)fismc_state_deserialize(c->core, (const char*)bytes, size, state);
 }
 
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component component, const fmi2ValueReference u[],

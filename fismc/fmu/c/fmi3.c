@@ -276,26 +276,17 @@ fmi3Status fmi3GetVariableDependencies(fmi3Instance instance, fmi3ValueReference
 
 fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState* state) {
   INSTANCE("fmi3GetFMUState", ALL & ~FISMC_IN(FISMC_FAILED));
-  if (!state) return FAIL("fmi3GetFMUState: NULL state");
-  if (!*state) *state = fismc_state_new(c->core);
-  if (!*state) return FAIL("out of memory");
-  fismc_state_get(c->core, *state);
-  return fmi3OK;
+  return (fmi3Status)fismc_state_save(c->core, state);
 }
 
 fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState state) {
   INSTANCE("fmi3SetFMUState", ALL);
-  if (!state) return FAIL("fmi3SetFMUState: NULL state");
-  fismc_state_set(c->core, state);
-  return fmi3OK;
+  return (fmi3Status)fismc_state_restore(c->core, state);
 }
 
 fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState* state) {
   INSTANCE("fmi3FreeFMUState", ALL);
-  if (state && *state) {
-    fismc_state_free(*state);
-    *state = NULL;
-  }
+  fismc_state_release(state);
   return fmi3OK;
 }
 
@@ -307,27 +298,14 @@ fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState state,
   return fmi3OK;
 }
 
-fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState state, fmi3Byte bytes[],
-                                 size_t size) {
+fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState state, fmi3Byte bytes[], size_t size) {
   INSTANCE("fmi3SerializeFMUState", ALL);
-  if (!state || !bytes || size < fismc_state_size())
-    return FAIL("fmi3SerializeFMUState: bad state or buffer");
-  fismc_state_write(state, (char*)bytes);
-  return fmi3OK;
+  return (fmi3Status)fismc_state_serialize(c->core, state, (char*)bytes, size);
 }
 
-fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte bytes[], size_t size,
-                                   fmi3FMUState* state) {
+fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte bytes[], size_t size, fmi3FMUState* state) {
   INSTANCE("fmi3DeserializeFMUState", ALL);
-  if (!bytes || !state) return FAIL("fmi3DeserializeFMUState: NULL");
-  void* s = *state ? *state : fismc_state_new(c->core);
-  if (!s) return FAIL("out of memory");
-  if (fismc_state_read(c->core, (const char*)bytes, size, s) != FISMC_OK) {
-    if (!*state) fismc_state_free(s);
-    return fmi3Error;
-  }
-  *state = s;
-  return fmi3OK;
+  return (fmi3Status)fismc_state_deserialize(c->core, (const char*)bytes, size, state);
 }
 
 fmi3Status fmi3GetDirectionalDerivative(fmi3Instance instance, const fmi3ValueReference u[],
