@@ -75,7 +75,8 @@ def test_the_binary_needs_no_python_and_exports_only_fmi_functions(exported):
     assert exported_names and all(s.startswith("fmi2") for s in exported_names)
 
 
-@pytest.mark.parametrize("name", ["plant", "observer", "fismc", "pd", "pid_smc", "case2"])
+@pytest.mark.parametrize("name", ["plant", "observer", "fismc", "pd", "pid_smc", "case1",
+                                  "case2", "case3", "case4", "case5"])  # fmt: skip
 def test_every_exported_fmu_validates(name, exported):
     assert validate_fmu(str(exported(name))) == []
 
@@ -107,17 +108,19 @@ def test_a_case_fmu_runs_as_model_exchange_too(exported):
         np.testing.assert_allclose(result[label], reference.outputs[row], rtol=0, atol=2e-4)
 
 
-def test_the_fmu_rebuilt_from_its_sources_behaves_the_same(exported, tmp_path):
+@pytest.mark.parametrize("fmi", ["2", "3"])
+def test_the_fmu_rebuilt_from_its_sources_behaves_the_same(fmi, exported, tmp_path):
     from fmpy.build import build_platform_binary
 
-    path = exported("fismc")
+    path = exported("fismc", fmi=fmi)
     unzipped = tmp_path / "fismc"
     with zipfile.ZipFile(path) as fmu:
         fmu.extractall(unzipped)
     shutil.rmtree(unzipped / "binaries")
     (tmp_path / "build").mkdir()
     build_platform_binary(unzipped, build_dir=tmp_path / "build")
-    assert (unzipped / "binaries" / "linux64" / "fismc_fismc.so").is_file()
+    folder = "linux64" if fmi == "2" else "x86_64-linux"
+    assert (unzipped / "binaries" / folder / "fismc_fismc.so").is_file()
     rebuilt = tmp_path / "rebuilt.fmu"
     with zipfile.ZipFile(rebuilt, "w") as fmu:
         for file in unzipped.rglob("*"):
@@ -349,6 +352,12 @@ def test_an_fmi3_fmu_comes_in_as_a_block_and_as_a_component(exported):
         fmu_block(exported("plant", fmi="3"), kind="me"),
     )
     np.testing.assert_array_equal(v3.dynamics(0.0, v3.x0, u), v2.dynamics(0.0, v2.x0, u))
+    with CoSimFmu(exported("plant")) as a, CoSimFmu(exported("plant", fmi="3")) as b:
+        for fmu in (a, b):
+            fmu.reset()
+            fmu.set_inputs(u)
+            fmu.do_step(0.0, 0.05)
+        np.testing.assert_array_equal(b.outputs(), a.outputs())
     with CoSimFmu(exported("plant", fmi="3"), start_values={"delta": -3.0}) as fmu:
         with pytest.raises(FmuError, match="fmi3ExitInitializationMode failed.*the FMU logged: "
                            r"parameter delta must be in \(-1, inf\), got -3"):  # fmt: skip
@@ -391,3 +400,52 @@ def test_a_discarded_step_ends_the_cosimulation_with_what_it_computed(exported):
         response = cosimulate([fmu], 1.0, 0.1)
     assert not response.success and "discarded the step from t = 0.3 s" in response.message
     assert response.time[-1] == pytest.approx(0.3) and np.all(np.isfinite(response.outputs))
+
+
+def _rezip(source, target, edit):
+    with zipfile.ZipFile(source) as src, zipfile.ZipFile(target, "w") as dst:
+        for item in src.infolist():
+            data = src.read(item.filename)
+            dst.writestr(item, edit(data) if item.filename == "modelDescription.xml" else data)
+    return target
+
+
+def test_a_discrete_input_is_refused_as_a_continuous_block(exported, tmp_path):
+    from fismc.fmu import fmu_block
+
+    def discrete_tau0(xml):
+        head = b'name="tau[0]" valueReference="0" description="joint torques tau = M0 U_omega"'
+        return xml.replace(head + b' causality="input" variability="continuous"',
+                           head + b' causality="input" variability="discrete"')  # fmt: skip
+
+    edited = _rezip(exported("plant"), tmp_path / "discrete.fmu", discrete_tau0)
+    assert b'variability="discrete"' in zipfile.ZipFile(edited).read("modelDescription.xml")
+    with pytest.raises(FmuError, match=r"discrete inputs \(tau\[0\]\).*kind='cs'"):
+        fmu_block(edited, kind="me")
+
+
+def test_signals_that_are_not_real_are_listed_in_a_warning(exported, tmp_path):
+    from fismc.fmu import fmu_block
+
+    def integer_output(xml):
+        row = (b'<ScalarVariable name="mode" valueReference="9999" causality="output" '
+               b'variability="discrete" initial="exact">'
+               b'<Integer start="1"/></ScalarVariable>')  # fmt: skip
+        return xml.replace(b"</ModelVariables>", row + b"</ModelVariables>")
+
+    edited = _rezip(exported("plant"), tmp_path / "integer.fmu", integer_output)
+    with pytest.warns(RuntimeWarning, match=r"only Real signals come in; left out: mode"):
+        block = fmu_block(edited, kind="me")
+    assert "mode" not in block.output_labels
+
+
+def test_the_command_line_exports_fmi_3_co_simulation(tmp_path):
+    from fismc.cli import main
+
+    out = tmp_path / "pd.fmu"
+    assert main(["fmu", "export", "pd", "-o", str(out), "--fmi", "3", "--kind", "cs",
+                 "--param", "C1=3"]) == 0  # fmt: skip
+    md = fmpy.read_model_description(str(out))
+    assert md.fmiVersion == "3.0" and md.coSimulation and md.modelExchange is None
+    assert float(next(v for v in md.modelVariables if v.name == "C1[0]").start) == 3.0
+    assert validate_fmu(str(out)) == []
