@@ -7,11 +7,13 @@ from fismc.analysis.report import markdown_table3, table3_rows
 from fismc.analysis.reproduction import case_run
 from fismc.blocks.controller_io import (
     ERRORS_AND_ESTIMATE,
+    compiled_controller,
     controller_system,
     gains,
     nominal,
     split_inputs,
 )
+from fismc.model.controllers import controller_model
 from fismc.systems import CASES, CONTROLLERS, CaseSpec, ControllerSpec, case, simulate
 
 
@@ -56,3 +58,40 @@ def test_a_controller_of_ones_own_runs_as_a_case_and_in_the_tables():
     stiffer = CaseSpec(6, ControllerSpec("toy", "DO-P", proportional_block, {6: {"k": 12.0}}),
                        "B", 0.1, horizon=5.0)  # fmt: skip
     assert case_run(stiffer, simulate(case(stiffer))).table3.E_t < run.table3.E_t
+
+
+def compiled_proportional_block(arm, k=5.0, name="controller"):
+    """The same toy law as CasADi expressions: it compiles, fuses and leaves as an FMU."""
+
+    def law(x, e, p, F):
+        return None, -p["C1"] * (e["theta_e"] + e["omega_e"]) - e["d_hat"] - F, ()
+
+    model = controller_model("toy_p", arm, [("C1", arm.m)], 0, law)
+    reads = {"Fu": ERRORS_AND_ESTIMATE}
+    return compiled_controller(model, arm.m, name, (), (), gains(arm.m, C1=k), reads)
+
+
+def test_a_compiled_controller_of_ones_own_runs_fused_and_leaves_as_an_fmu(tmp_path):
+    import fmpy
+    from fmpy.validation import validate_fmu
+
+    from fismc.fmu import export_fmu
+    from fismc.systems import fused_loop
+    from fismc.systems.fused import FusedLoop
+
+    spec = CaseSpec(6, ControllerSpec("toy", "DO-P", compiled_proportional_block, {6: {"k": 3.0}}),
+                    "B", 0.1, horizon=2.0)  # fmt: skip
+    c = case(spec)
+    assert isinstance(fused_loop(c.system), FusedLoop)
+    python = case(CaseSpec(6, TOY, "B", 0.1, horizon=2.0))
+    fused = simulate(c)
+    # the same law in Python (numpy's solve) and in C (Cholesky): equal to round-off
+    np.testing.assert_allclose(fused.outputs, simulate(python).outputs, rtol=1e-9, atol=1e-9)
+    path = export_fmu(c.system, tmp_path / "toy.fmu", x0=c.x0, step=0.05)  # simulate's dt
+    assert validate_fmu(str(path)) == []
+    result = fmpy.simulate_fmu(str(path), stop_time=2.0, step_size=0.05, output_interval=0.1,
+                               output=["p[0]", "tau[1]"])  # fmt: skip
+    for label in ("p[0]", "tau[1]"):
+        row = fused.output_labels.index(label)
+        scale = np.abs(fused.outputs[row]).max()
+        np.testing.assert_allclose(result[label], fused.outputs[row], rtol=0, atol=1e-12 * scale)

@@ -10,6 +10,7 @@ RK4 substeps of the parameter ``step``.
 
 import html
 import inspect
+import re
 import shutil
 import subprocess
 import tempfile
@@ -17,8 +18,10 @@ import uuid
 import zipfile
 from pathlib import Path
 
+import numpy as np
+
 from ..native.build import compiler
-from .blocks import build_block
+from .blocks import EXPORTABLE, build_block
 from .description import build_description, model_description, source_files
 from .sources import C_SOURCES, fmu_model, model_source
 
@@ -57,11 +60,7 @@ def compile_sources(sources, target, fmi="2"):
         raise RuntimeError(f"{' '.join(command)} failed ({done.returncode}):\n{tail}")
 
 
-def _documentation(model, block, kwargs):
-    from .blocks import EXPORTABLE
-
-    factory = EXPORTABLE[block][0]
-    doc = inspect.getdoc(getattr(factory, "__wrapped__", factory)) or ""
+def _documentation(model, doc, kwargs):
     rows = "\n".join(
         f"<tr><td>{html.escape(v.name)}</td><td>{v.causality}</td><td>{v.variability}</td>"
         f"<td>{html.escape(v.unit)}</td><td>{'' if v.start is None else f'{v.start:g}'}</td>"
@@ -89,19 +88,24 @@ initialization: a value outside its range is an error whose message names it.</p
 """
 
 
-def export_fmu(block, path, kwargs=None, step=0.01, stop_time=300.0, fmi="2", kind="both"):
-    """Write a block (or a case's closed loop) as an FMU that runs without Python.
+def export_fmu(block, path, kwargs=None, step=0.01, stop_time=300.0, fmi="2", kind="both",
+               x0=None):  # fmt: skip
+    """Write a block (or a closed loop) as an FMU that runs without Python.
 
     Parameters
     ----------
-    block : str
+    block : str or control.InputOutputSystem
         One of `fismc.fmu.blocks.EXPORTABLE`: ``"plant"``, ``"observer"``,
-        ``"fismc"``, ``"pd"``, ``"pid_smc"`` or ``"case1"`` ... ``"case5"``.
+        ``"fismc"``, ``"pd"``, ``"pid_smc"`` or ``"case1"`` ... ``"case5"``; or
+        any fismc block or loop of fismc blocks (a controller of your own made
+        with `fismc.model.controllers.controller_model`, a `case` of your own),
+        whose only function of time is a reference on a circle path.
     path : str or Path
         The ``.fmu`` file to write.
     kwargs : dict, optional
         Arguments of the block factory, e.g. ``{"delta": 0.1}`` for the plant
-        or ``{"Kp": 10.0}`` for the FISMC (checked as the block checks them).
+        or ``{"Kp": 10.0}`` for the FISMC (checked as the block checks them);
+        only with a block's name.
     step : float
         Default of the FMU's internal RK4 step (parameter ``step``), s.
     stop_time : float
@@ -110,10 +114,22 @@ def export_fmu(block, path, kwargs=None, step=0.01, stop_time=300.0, fmi="2", ki
         FMI version.
     kind : {"both", "me", "cs"}
         Model Exchange, Co-Simulation, or both in one FMU.
+    x0 : array_like, optional
+        Initial state of a system (zeros by default; `initial_state` of a case);
+        a named block brings its own.
 
     Returns
     -------
     Path
+
+    Examples
+    --------
+    >>> import tempfile, fmpy
+    >>> folder = tempfile.mkdtemp()
+    >>> fmu = export_fmu("pd", f"{folder}/pd.fmu", {"C1": 3.0}, fmi="3", kind="cs")
+    >>> description = fmpy.read_model_description(str(fmu))
+    >>> description.fmiVersion, description.modelExchange is None
+    ('3.0', True)
     """
     path = Path(path)
     if path.suffix != ".fmu":
@@ -125,8 +141,21 @@ def export_fmu(block, path, kwargs=None, step=0.01, stop_time=300.0, fmi="2", ki
         raise ValueError(f"fmi must be '2' or '3', got {fmi!r}")
     if kind not in KINDS:
         raise ValueError(f"kind must be one of {sorted(KINDS)}, got {kind!r}")
-    sys, x0, description = build_block(block, kwargs)  # bad arguments fail here, clearly
-    identifier = f"fismc_{block}"
+    if isinstance(block, str):
+        sys, x0, description = build_block(block, kwargs)  # bad arguments fail here, clearly
+        identifier = f"fismc_{block}"
+        factory = EXPORTABLE[block][0]
+        doc = inspect.getdoc(factory) or ""
+    else:
+        if kwargs:
+            raise ValueError("kwargs go with a block's name; set a system's params instead")
+        sys = block
+        x0 = np.zeros(sys.nstates) if x0 is None else np.asarray(x0, dtype=float).reshape(-1)
+        if x0.shape != (sys.nstates,):
+            raise ValueError(f"x0 must have {sys.nstates} entries, got shape {x0.shape}")
+        identifier = "fismc_" + re.sub(r"\W", "_", sys.name)
+        description = f"fismc system {sys.name}"
+        doc = ""
     model = fmu_model(sys, x0, identifier, description, step)
     token = "{" + str(uuid.uuid4()) + "}"
     with tempfile.TemporaryDirectory(prefix="fismc_fmu_") as tmp:
@@ -144,7 +173,7 @@ def export_fmu(block, path, kwargs=None, step=0.01, stop_time=300.0, fmi="2", ki
         binaries.mkdir(parents=True)
         compile_sources(sources, binaries / f"{identifier}.so", fmi)
         (root / "documentation").mkdir()
-        (root / "documentation" / "index.html").write_text(_documentation(model, block, kwargs))
+        (root / "documentation" / "index.html").write_text(_documentation(model, doc, kwargs))
         (root / "modelDescription.xml").write_bytes(
             model_description(model, token, KINDS[kind], stop_time, fmi)
         )

@@ -14,11 +14,32 @@ from .layout import arm_layout
 from .linalg import spd_solve
 from .switching import sat, sat_power
 
-__all__ = ["fismc_model", "pd_model", "pid_smc_model", "surface_rate"]
+__all__ = ["controller_model", "fismc_model", "pd_model", "pid_smc_model", "surface_rate"]
 
 
-def _controller(kind, arm, params, nx, law):
-    """A controller `BlockModel`; ``law(x, inputs, p, F) -> (dx, U, extra outputs)``."""
+def controller_model(kind, arm, params, nx, law):
+    """A controller `BlockModel` from its law, e.g. a controller of your own.
+
+    Parameters
+    ----------
+    kind : str
+        A name of the law (with the arm's structure, it names the compiled library).
+    arm : Manipulator
+        The nominal model ``M0, H0`` of eq. (6).
+    params : list of (str, int)
+        The law's params and their sizes, in the order ``p`` packs them.
+    nx : int
+        States of the law.
+    law : callable
+        ``law(x, e, p, F) -> (dx or None, U, extra outputs)`` on CasADi SX: ``e``
+        has ``theta_d, dtheta_d, ddtheta_d, theta, dtheta, d_hat, theta_e,
+        omega_e``; ``p`` the params by name; ``F = F_omega`` of eq. (6). The
+        block outputs ``tau = M0 U``, ``Fu = F + U`` and the extra outputs.
+
+    Returns
+    -------
+    fismc.model.block.BlockModel
+    """
     layout, vector = arm_layout(arm)
     m = layout.m
 
@@ -63,7 +84,7 @@ def fismc_model(arm):
         return dx, U, (s, w, integral)
 
     params = [(n, m) for n in names] + [("continuous_sat", 1)]
-    return _controller("fismc", arm, params, 2 * m, law)
+    return controller_model("fismc", arm, params, 2 * m, law)
 
 
 def pd_model(arm):
@@ -72,7 +93,7 @@ def pd_model(arm):
     def law(x, e, p, F):
         return None, -p["C2"] * e["omega_e"] - p["C1"] * e["theta_e"] - e["d_hat"] - F, ()
 
-    return _controller("pd", arm, [("C1", arm.m), ("C2", arm.m)], 0, law)
+    return controller_model("pd", arm, [("C1", arm.m), ("C2", arm.m)], 0, law)
 
 
 def pid_smc_model(arm):
@@ -85,4 +106,4 @@ def pid_smc_model(arm):
         return e["theta_e"], U, (s, x)
 
     params = [(n, arm.m) for n in ("C1", "C2", "sigma", "eps")] + [("continuous_sat", 1)]
-    return _controller("pid_smc", arm, params, arm.m, law)
+    return controller_model("pid_smc", arm, params, arm.m, law)
