@@ -1,9 +1,11 @@
-"""Every public callable documents every parameter, numpydoc style (as python-control checks).
+"""Every public callable documents every parameter, numpydoc style (as python-control checks),
+and shows itself in an example.
 
 A public callable is one listed in the ``__all__`` of a fismc package or module;
 its docstring needs a ``Parameters`` section naming each parameter of its
 signature (``*args`` and ``**kwargs`` by their own names); a dataclass may
-document its fields as ``Attributes`` instead.
+document its fields as ``Attributes`` instead. Every one needs an ``Examples``
+section, which the doctests run.
 """
 
 import importlib
@@ -74,3 +76,10 @@ def test_every_public_parameter_is_documented(name, obj):
         return  # a dataclass documents its fields as Attributes
     missing = [n for n in wanted if n not in documented(doc)]
     assert not missing, f"{name}: undocumented parameters {missing}"
+
+
+@pytest.mark.parametrize(("name", "obj"), CALLABLES, ids=[n for n, _ in CALLABLES])
+def test_every_public_callable_has_an_example(name, obj):
+    doc = inspect.getdoc(obj) or ""
+    section = re.search(r"^Examples\n-+\n", doc, re.M)
+    assert section and ">>> " in doc[section.end() :], f"{name} has no Examples section"

@@ -39,6 +39,14 @@ def arm_segments(arm, theta):
     -------
     ndarray, shape (n, 2, 3)
         ``[k, 0]`` is where tube ``k`` starts, ``[k, 1]`` where it ends, m.
+
+    Examples
+    --------
+    >>> from fismc.manipulator import Manipulator, paper_arm, THETA0_PAPER
+    >>> arm = Manipulator(paper_arm())
+    >>> ends = arm_segments(arm, THETA0_PAPER)
+    >>> len(ends), np.shape(ends[0])
+    (7, (2, 3))
     """
     R, o = arm.frames(theta)
     tubes = [(np.zeros(3), o[0])]  # the fixed base column, up to frame 1
@@ -135,6 +143,11 @@ def check_writer(path):
     -------
     str
         The writer's name (`WRITERS`).
+
+    Examples
+    --------
+    >>> check_writer('arm.gif')
+    'pillow'
     """
     path = Path(path)
     if path.suffix not in WRITERS:
@@ -169,6 +182,17 @@ def save_animation(anim, path, fps=12):
     ------
     ValueError
         For another suffix, or ``.mp4`` without the ``ffmpeg`` program.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from fismc.systems import case, simulate
+    >>> from fismc.manipulator import Manipulator, paper_arm
+    >>> run = simulate(case(5, T=0.5))
+    >>> anim = animate(run, Manipulator(paper_arm()), frames=3)
+    >>> path = save_animation(anim, tempfile.mkdtemp() + '/arm.html')
+    >>> path.suffix
+    '.html'
     """
     path = Path(path)
     writer = check_writer(path)

@@ -89,6 +89,12 @@ class Claim:
     direction, size : str
         "holds", "does not hold" or "not checked"; ``size`` may also be
         "not stated" (the paper gives no amount).
+
+    Examples
+    --------
+    >>> row = claims({})[0]
+    >>> isinstance(row, Claim), bool(row.quote)
+    (True, True)
     """
 
     key: str
@@ -127,6 +133,12 @@ def final_phase(time):
     Returns
     -------
     ndarray of bool
+
+    Examples
+    --------
+    >>> t = np.arange(0.0, 300.01, 0.1)
+    >>> int(final_phase(t).sum())  # the last 100 s
+    1001
     """
     return time >= time[-1] - FINAL_PHASE - 1e-9
 
@@ -142,6 +154,12 @@ def start_phase(time):
     Returns
     -------
     ndarray of bool
+
+    Examples
+    --------
+    >>> t = np.arange(0.0, 300.01, 0.1)
+    >>> int(start_phase(t).sum())  # the first 50 s
+    500
     """
     return time < time[0] + START_PHASE - 1e-9
 
@@ -159,6 +177,11 @@ def window(time, start, stop):
     Returns
     -------
     ndarray of bool
+
+    Examples
+    --------
+    >>> window(np.array([0.0, 1.0, 2.0, 3.0]), 1.0, 2.0)
+    array([False,  True,  True, False])
     """
     return (time >= start - 1e-9) & (time <= stop + 1e-9)
 
@@ -180,6 +203,18 @@ def peak_error(response, mask):
     Returns
     -------
     float
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> t = np.arange(0, 1.01, 0.5)
+    >>> y = np.zeros((6, 3))
+    >>> y[0] = [1.0, 1.2, 1.0]
+    >>> y[3] = 1.0
+    >>> labels = [f'p[{i}]' for i in range(3)] + [f'p_d[{i}]' for i in range(3)]
+    >>> r = ct.TimeResponseData(t, y, output_labels=labels, issiso=False)
+    >>> round(peak_error(r, t >= 0), 6)
+    0.2
     """
     return float(np.abs(_error(response)[:, mask]).max())
 
@@ -273,6 +308,15 @@ def estimation_error(response, mask):
     Returns
     -------
     float
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> t = np.arange(0, 1.01, 0.1)
+    >>> y = np.vstack([np.full(t.size, 0.3), np.full(t.size, 0.1)])
+    >>> r = ct.TimeResponseData(t, y, output_labels=['d_hat[0]', 'd[0]'], issiso=False)
+    >>> round(estimation_error(r, t >= 0), 6)
+    0.2
     """
     err = signal(response, "d_hat")[:, mask] - signal(response, "d")[:, mask]
     return float(np.sqrt(np.mean(np.sum(err**2, axis=0))))
@@ -291,6 +335,12 @@ def steady_mask(number, time):
     Returns
     -------
     ndarray of bool
+
+    Examples
+    --------
+    >>> t = np.arange(0.0, 300.01, 0.1)
+    >>> bool(steady_mask(5, t)[0]), bool(steady_mask(5, t)[-1])
+    (False, True)
     """
     keep = time >= SETTLED
     disturbance = CASES[number].disturbance if number in CASES else None
@@ -374,6 +424,12 @@ def claims(runs):
     -------
     list of Claim
         In the paper's order, then our stricter band (``key = "ours_band"``).
+
+    Examples
+    --------
+    >>> rows = claims({})  # no runs: every claim is listed, none is judged
+    >>> len(rows) >= 9, {r.direction for r in rows}
+    (True, {'holds', 'not checked'})
     """
     c = _Checker(runs)
     p1 = "Sec. 4, 1st paragraph after Table 3 (Figs. 4-6)"

@@ -60,6 +60,12 @@ def is_complete(folder):
     Returns
     -------
     bool
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> is_complete(tempfile.mkdtemp())  # an empty folder has no manifest
+    False
     """
     folder = Path(folder)
     data = _manifest(folder)
@@ -171,6 +177,12 @@ def check_output_file(path, suffixes, force=False):
     Returns
     -------
     Path
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> check_output_file(tempfile.mkdtemp() + '/run.csv', ('.csv', '.npz')).suffix
+    '.csv'
     """
     path = Path(path)
     if path.is_dir():
@@ -192,6 +204,15 @@ def write_file(path, write):
         The file to write; its folder is made if needed.
     write : callable
         ``write(temporary_path)`` writes the content.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> target = Path(tempfile.mkdtemp()) / 'note.txt'
+    >>> written = write_file(target, lambda tmp: Path(tmp).write_text('done'))
+    >>> target.read_text()
+    'done'
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -42,6 +42,14 @@ def signal(response, name):
     ------
     ValueError
         If the response has no such output.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> y = [[1, 2], [3, 4]]
+    >>> r = ct.TimeResponseData([0.0, 1.0], y, output_labels=['p[0]', 'p[1]'], issiso=False)
+    >>> signal(r, 'p').tolist()
+    [[1, 2], [3, 4]]
     """
     rows = [i for i, lbl in enumerate(response.output_labels) if lbl.partition("[")[0] == name]
     if not rows:
@@ -69,6 +77,11 @@ def sample_indices(time, n=3000, period=0.1):
     ------
     ValueError
         If the response does not reach or does not hold one of those times.
+
+    Examples
+    --------
+    >>> sample_indices(np.arange(0.0, 1.01, 0.05), n=3)
+    array([0, 2, 4])
     """
     targets = np.arange(n) * period
     if time[-1] < targets[-1] - 1e-9:
@@ -91,6 +104,12 @@ class Table3Row:
         Averaged position errors along x, y, z and in total, m.
     E_d : float or None
         Averaged disturbance-estimation error, rad/s² (None without an observer).
+
+    Examples
+    --------
+    >>> row = Table3Row(0.001, 0.002, 0.002, 0.003, None)
+    >>> row.as_dict()['E_t'], row.E_d is None
+    (0.003, True)
     """
 
     E_x: float
@@ -197,6 +216,13 @@ class ControlMetrics:
     chattering : ndarray, shape (m,)
         Total variation of each torque per second, N m/s: large values mean
         the torque switches fast (chattering).
+
+    Examples
+    --------
+    >>> from fismc.systems import case, simulate
+    >>> m = control_metrics(simulate(case(5, T=2.0)))
+    >>> isinstance(m, ControlMetrics), m.torque_rms.shape
+    (True, (6,))
     """
 
     peak_error: float

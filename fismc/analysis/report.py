@@ -43,6 +43,13 @@ def table3_rows(runs):
     list of dict
         ``case``, our ``E_x ... E_d`` and the paper's ``paper_E_x ...`` (None
         where the paper has no such case or value).
+
+    Examples
+    --------
+    >>> from fismc.analysis.reproduction import run_case
+    >>> row = table3_rows({5: run_case(5, T=1.0)})[0]
+    >>> row['case'], row['paper_E_t']
+    (5, 0.027)
     """
     rows = []
     for n, run in runs.items():
@@ -65,6 +72,12 @@ def markdown_table3(runs):
     Returns
     -------
     str
+
+    Examples
+    --------
+    >>> from fismc.analysis.reproduction import run_case
+    >>> markdown_table3({5: run_case(5, T=1.0)}).splitlines()[0].split(' | ')[:3]
+    ['| case', 'E_x ours', 'E_y ours']
     """
     header = ["case"] + [f"{k} ours" for k in KEYS] + [f"{k} paper" for k in KEYS]
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
@@ -87,6 +100,13 @@ def write_tables(runs, out_dir):
     Returns
     -------
     list of Path
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from fismc.analysis.reproduction import run_case
+    >>> sorted(p.name for p in write_tables({5: run_case(5, T=1.0)}, tempfile.mkdtemp()))
+    ['table3.csv', 'table3.json', 'table3.md']
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -265,6 +285,15 @@ def write_report(runs, out_dir, options, figures, wall_total=None):
     Returns
     -------
     list of Path
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from fismc.analysis.reproduction import run_case
+    >>> from fismc.systems import SolverOptions
+    >>> paths = write_report({5: run_case(5, T=1.0)}, tempfile.mkdtemp(), SolverOptions(), [])
+    >>> sorted(p.name for p in paths)
+    ['report.html', 'report.md']
     """
     out_dir = Path(out_dir)
     doc = Document("fismc: reproduction of Han et al., FISMC with a disturbance observer")

@@ -46,6 +46,12 @@ class CaseRun:
     control : ControlMetrics
     trace, summary : LyapunovTrace, LyapunovSummary or None
         The controller's Lyapunov function along the run, where its proof has one.
+
+    Examples
+    --------
+    >>> run = run_case(5, T=1.0)
+    >>> isinstance(run, CaseRun), run.number, run.table3.E_t > 0
+    (True, 5, True)
     """
 
     number: int
@@ -85,6 +91,13 @@ def case_run(number, response, wall=float("nan")):
     Returns
     -------
     CaseRun
+
+    Examples
+    --------
+    >>> from fismc.systems import case, simulate
+    >>> run = case_run(5, simulate(case(5, T=1.0)))
+    >>> run.title
+    'Case 5: FISMC with DO, delta = 0.1, disturbance set B'
     """
     spec = number if isinstance(number, CaseSpec) else CASES[number]
     trace = summary = None
@@ -124,6 +137,12 @@ def run_case(number, options=None, T=300.0, show_progress=False, reference=None)
     Returns
     -------
     CaseRun
+
+    Examples
+    --------
+    >>> run = run_case(3, T=1.0)
+    >>> run.number, run.trace is None  # DO-PD has no Lyapunov function of its own
+    (3, True)
     """
     c = case(number, T=T, reference=reference)
     start = time.perf_counter()
@@ -159,6 +178,12 @@ def run_cases(numbers, options=None, T=300.0, jobs=None, show_progress=True):
     -------
     dict
         case number -> `CaseRun`, in the order of ``numbers``.
+
+    Examples
+    --------
+    >>> runs = run_cases([3, 5], T=1.0, show_progress=False)
+    >>> sorted(runs)
+    [3, 5]
     """
     for n in numbers:
         if n not in CASES:
@@ -194,6 +219,12 @@ def gap_hypotheses(runs):
     Returns
     -------
     list of tuple
+
+    Examples
+    --------
+    >>> rows = gap_hypotheses({5: run_case(5, T=30.0)})
+    >>> rows[0][:2]
+    ('as run', 5)
     """
     rows = []
     for n, run in runs.items():

@@ -64,6 +64,13 @@ def split_inputs(u, m):
     Returns
     -------
     ControllerInputs
+
+    Examples
+    --------
+    >>> u = np.arange(6 * 2 + 6, dtype=float)  # m = 2: six joint signals, then the current
+    >>> inp = split_inputs(u, 2)
+    >>> inp.theta, inp.omega_e, inp.u_f
+    (array([6., 7.]), array([6., 6.]), array([12., 13., 14.]))
     """
     k = 6 * m
     return ControllerInputs(
@@ -91,6 +98,16 @@ def nominal(arm, inp):
     -------
     M0 : ndarray, shape (m, m)
     F : ndarray, shape (m,)
+
+    Examples
+    --------
+    >>> from fismc.manipulator import Manipulator, paper_arm, THETA0_PAPER
+    >>> arm = Manipulator(paper_arm())
+    >>> q, zeros = THETA0_PAPER, np.zeros(12)
+    >>> u = np.r_[q, zeros, q, zeros, 0.1, 0, 0, 0.01, 0, 0]
+    >>> M0, F = nominal(arm, split_inputs(u, 6))
+    >>> M0.shape, F.shape
+    ((6, 6), (6,))
     """
     M0, H0 = arm.mass_and_bias(inp.theta, inp.dtheta, inp.u_f, inp.a_f)
     return M0, -np.linalg.solve(M0, H0) - inp.ddtheta_d

@@ -41,6 +41,11 @@ def set_a(t):
     Returns
     -------
     ndarray, shape (6,)
+
+    Examples
+    --------
+    >>> set_a(0.0).round(3)
+    array([0.03, 0.1 , 0.01, 0.1 , 0.02, 0.1 ])
     """
     return np.array(_SET_FUNCTIONS["A"](t)).reshape(-1)
 
@@ -56,6 +61,11 @@ def set_b(t):
     Returns
     -------
     ndarray, shape (6,)
+
+    Examples
+    --------
+    >>> set_b(0.0).round(3)
+    array([0. , 0.1, 0. , 0.5, 0. , 1. ])
     """
     return np.array(_SET_FUNCTIONS["B"](t)).reshape(-1)
 
@@ -73,6 +83,12 @@ def windowed(fn, start, stop):
     Returns
     -------
     callable
+
+    Examples
+    --------
+    >>> f = windowed(lambda t: np.ones(2), 1.0, 2.0)
+    >>> f(0.5), f(1.5)
+    (array([0., 0.]), array([1., 1.]))
     """
 
     def windowed_fn(t):
@@ -165,6 +181,12 @@ def current_block(velocity=CURRENT_VELOCITY, acceleration=CURRENT_ACCELERATION, 
     as printed (SPEC §3), although the two are not each other's derivative.
     A constant current is the block params ``current_velocity`` and
     ``current_acceleration``, which a run can change.
+
+    Examples
+    --------
+    >>> blk = current_block([0.2, 0.0, 0.0], [0.0, 0.0, 0.0])
+    >>> blk.output(0.0, [], []), sorted(blk.params)
+    (array([0.2, 0. , 0. , 0. , 0. , 0. ]), ['current_acceleration', 'current_velocity'])
     """
 
     outputs = labels("u_f", 3) + labels("a_f", 3)

@@ -103,5 +103,10 @@ def observer_initial_state(observer):
     Returns
     -------
     ndarray, shape (3 m,)
+
+    Examples
+    --------
+    >>> observer_initial_state(observer_block(m=1, z_init=[0.0, 0.2, 0.0]))
+    array([0. , 0.2, 0. ])
     """
     return np.array(observer.params["z_init"], dtype=float)

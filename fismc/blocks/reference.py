@@ -76,6 +76,12 @@ class PathPoint:
         Desired end-effector orientation (identity: the base frame).
     angular_velocity, angular_acceleration : ndarray, shape (3,)
         rad/s, rad/s² in the base frame.
+
+    Examples
+    --------
+    >>> pt = PathPoint(np.zeros(3), np.array([1.0, 0, 0]), np.zeros(3))
+    >>> pt.rotation.shape, pt.angular_velocity
+    ((3, 3), array([0., 0., 0.]))
     """
 
     position: np.ndarray
@@ -207,6 +213,12 @@ def circle_path(radius=10.0, centre=(0.72, 0.0, 1.0), omega=np.pi / 160, rotatio
     -------
     CirclePath
         ``path(t) -> PathPoint``.
+
+    Examples
+    --------
+    >>> path = circle_path()  # the paper's
+    >>> path(0.0).position, path(80.0).position.round(6)
+    (array([10.72,  0.  ,  1.  ]), array([ 0.72, 10.  ,  1.  ]))
     """
     return CirclePath(radius, centre, omega, np.eye(3) if rotation is None else rotation)
 
@@ -229,6 +241,15 @@ def start_path(arm, radius=0.05, period=32.0):
     -------
     callable
         ``path(t) -> PathPoint``.
+
+    Examples
+    --------
+    >>> from fismc.manipulator import Manipulator, paper_arm, puma560_arm
+    >>> start_path(Manipulator(paper_arm()))(0.0).position  # the paper's circle
+    array([10.72,  0.  ,  1.  ])
+    >>> pt = start_path(Manipulator(puma560_arm()))(0.0)
+    >>> pt.position.shape
+    (3,)
     """
     q = arm.params.q_start
     if q is None:

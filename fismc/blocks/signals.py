@@ -62,5 +62,10 @@ def labels(name, m):
     Returns
     -------
     list of str
+
+    Examples
+    --------
+    >>> labels('tau', 3), labels('p', 6)
+    (['tau[0]', 'tau[1]', 'tau[2]'], ['p[0]', 'p[1]', 'p[2]'])
     """
     return [f"{name}[{i}]" for i in range(SIGNALS[name].length(m))]

@@ -21,6 +21,11 @@ def sig(x, p):
     Returns
     -------
     ndarray
+
+    Examples
+    --------
+    >>> sig(np.array([-8.0, 0.0, 8.0]), 1 / 3).round(6)
+    array([-2.,  0.,  2.])
     """
     return np.sign(x) * np.abs(x) ** p
 
@@ -64,5 +69,10 @@ def sat_power(s, p, eps, continuous=False):
     Returns
     -------
     ndarray
+
+    Examples
+    --------
+    >>> sat_power(np.array([-1.0, 0.1, 2.0]), 0.5, 0.3).round(4)
+    array([-1.    ,  0.0315,  1.4142])
     """
     return np.abs(s) ** p * sat(s, eps, continuous)

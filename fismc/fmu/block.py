@@ -35,7 +35,20 @@ __all__ = ["FmuError", "FmuSystem", "fmu_block", "CoSimFmu", "read_fmu"]
 
 
 class FmuError(RuntimeError):
-    """An FMU could not be read, instantiated or stepped; the message names file and call."""
+    """An FMU could not be read, instantiated or stepped; the message names file and call.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> bad = tempfile.mkdtemp() + '/bad.fmu'
+    >>> _ = open(bad, 'w').write('not a zip')
+    >>> try:
+    ...     read_fmu(bad)
+    ... except FmuError as exc:
+    ...     print(str(exc).endswith('is not an FMU: not a zip archive'))
+    ...
+    True
+    """
 
 
 #: The FMI versions that come in, with the folder of their Linux binary.
@@ -56,6 +69,14 @@ def read_fmu(path):
     Raises
     ------
     FileNotFoundError, FmuError
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from fismc.fmu import export_fmu
+    >>> md = read_fmu(export_fmu('observer', tempfile.mkdtemp() + '/observer.fmu'))
+    >>> md.fmiVersion, md.modelName
+    ('2.0', 'fismc_observer')
     """
     path = Path(path)
     if not path.is_file():
@@ -286,6 +307,14 @@ def fmu_block(path, kind="auto", name=None, start_values=None):
     FileNotFoundError, FmuError
         For a missing or corrupt file, another FMI version, a kind the FMU does
         not offer, a variable it does not have, or a failing FMI call.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from fismc.fmu import export_fmu
+    >>> plant = fmu_block(export_fmu('plant', tempfile.mkdtemp() + '/plant.fmu'))
+    >>> plant.nstates, plant.input_labels[0], plant.x0[:2].round(4)
+    (12, 'tau[0]', array([ 0.    , -0.3113]))
     """
     md = read_fmu(path)
     if kind not in ("auto", "me", "cs"):
@@ -420,6 +449,17 @@ class CoSimFmu:
     name : str, optional
     start_values : dict, optional
         Variable name -> value, applied at every `reset`.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from fismc.fmu import export_fmu
+    >>> path = export_fmu('pd', tempfile.mkdtemp() + '/pd.fmu', kind='cs')
+    >>> fmu = CoSimFmu(path)
+    >>> fmu.reset()
+    >>> len(fmu.input_labels), len(fmu.output_labels)
+    (42, 12)
+    >>> fmu.close()
     """
 
     def __init__(self, path, name=None, start_values=None):

@@ -94,6 +94,12 @@ def build_block(name, kwargs=None):
     ValueError
         For an unknown block, or an argument the block does not take (the
         message lists the ones it does).
+
+    Examples
+    --------
+    >>> block, x0, description = build_block('plant', {'delta': 0.1})
+    >>> block.params['delta'], x0.shape, description[:30]
+    (0.1, (12,), 'underwater manipulator plant o')
     """
     if name not in EXPORTABLE:
         raise ValueError(f"block must be one of {sorted(EXPORTABLE)}, got {name!r}")

@@ -34,6 +34,17 @@ class BlockComponent:
     step : float
         Largest RK4 substep, s.
     params : dict, optional
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> lag = ct.ss(-1, 1, 1, 0, inputs='u', outputs='y', name='lag')
+    >>> lag = BlockComponent(lag, step=0.01)
+    >>> lag.reset()
+    >>> lag.set_inputs([1.0])
+    >>> lag.do_step(0.0, 1.0)
+    >>> lag.outputs().round(4)  # 1 - exp(-1)
+    array([0.6321])
     """
 
     def __init__(self, sys, x0=None, step=0.05, params=None):
@@ -90,6 +101,15 @@ def group(blocks, name="group"):
     Returns
     -------
     control.InterconnectedSystem
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> a = ct.nlsys(None, lambda t, x, u, p: 2 * u, inputs='u', outputs='v', name='a')
+    >>> b = ct.nlsys(None, lambda t, x, u, p: u + 1, inputs='v', outputs='y', name='b')
+    >>> g = group([a, b])
+    >>> g.input_labels, g.output_labels
+    (['u'], ['v', 'y'])
     """
     produced = {lbl for b in blocks for lbl in b.output_labels}
     inputs = list(
@@ -119,6 +139,14 @@ def split(loop, x0, name):
     -------
     block, block_x0, rest, rest_x0
         The block and its initial state; the `group` of the other blocks and theirs.
+
+    Examples
+    --------
+    >>> from fismc.systems import case
+    >>> c = case(5, T=1.0)
+    >>> plant, plant_x0, rest, rest_x0 = split(c.system, c.x0, 'plant')
+    >>> plant.name, plant_x0.size + rest_x0.size == c.x0.size
+    ('plant', True)
     """
     names = [s.name for s in loop.syslist]
     if name not in names:
@@ -183,6 +211,15 @@ def cosimulate(components, T, h, t_out=None, progress=None):
     SimulationError
         If a component fails: the time, the component (``signal``) and the
         response up to the last communication point are on the exception.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> lag = ct.ss(-1, 1, 1, 0, inputs='u', outputs='y', name='lag')
+    >>> one = ct.nlsys(None, lambda t, x, u, p: [1.0], inputs=0, outputs='u', name='one')
+    >>> r = cosimulate([BlockComponent(lag, step=0.01), BlockComponent(one)], 1.0, 0.1)
+    >>> round(float(r.outputs[0, -1]), 2)  # 1 - exp(-1): u = 1 is there from t = 0
+    0.63
     """
     for what, value in (("T", T), ("h", h)):
         if not (np.isfinite(value) and value > 0):

@@ -44,6 +44,13 @@ def link_segments(params):
     -------
     list of Segment
         Segments of non-zero length, in link order.
+
+    Examples
+    --------
+    >>> from fismc.manipulator import paper_arm
+    >>> segs = link_segments(paper_arm())
+    >>> len(segs), segs[0].link
+    (6, 1)
     """
     m = params.m
     segments = []
@@ -92,6 +99,13 @@ class LinkBodies:
     pt_s : ndarray, shape (P,)
         Distance of each point from its segment's start along the axis, m
         (``pt_r = seg_start + pt_s seg_axis``).
+
+    Examples
+    --------
+    >>> from fismc.manipulator import paper_arm
+    >>> b = link_bodies(paper_arm())
+    >>> isinstance(b, LinkBodies), b.mass.shape, b.pt_w.size
+    (True, (6,), 48)
     """
 
     mass: np.ndarray
@@ -138,6 +152,13 @@ def link_bodies(params):
     Returns
     -------
     LinkBodies
+
+    Examples
+    --------
+    >>> from fismc.manipulator import paper_arm
+    >>> b = link_bodies(paper_arm())
+    >>> b.buoyancy.shape, b.spatial_am.shape
+    ((6,), (6, 6, 6))
     """
     m = params.m
     r_out, r_in = params.radius, params.radius - params.wall

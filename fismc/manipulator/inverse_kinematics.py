@@ -14,7 +14,20 @@ __all__ = ["ik", "ik_path", "joint_reference", "IKError"]
 
 
 class IKError(RuntimeError):
-    """Inverse kinematics did not reach the requested tolerance."""
+    """Inverse kinematics did not reach the requested tolerance.
+
+    Examples
+    --------
+    >>> from fismc.manipulator import paper_arm
+    >>> far = np.eye(4)
+    >>> far[:3, 3] = [100.0, 0.0, 0.0]  # out of reach
+    >>> try:
+    ...     ik(paper_arm(), far, np.zeros(6))
+    ... except IKError as exc:
+    ...     print(type(exc).__name__)
+    ...
+    IKError
+    """
 
 
 def _newton(params, q0, p_des, R_des, weights, tol, max_iter, damping):
@@ -65,6 +78,14 @@ def ik(params, T_des, q0, tol=1e-12, max_iter=50, damping=1e-4, position_only=Fa
     ------
     IKError
         If the pose error does not fall below ``tol``.
+
+    Examples
+    --------
+    >>> from fismc.manipulator import paper_arm, end_effector_pose, THETA0_PAPER
+    >>> T = end_effector_pose(paper_arm(), THETA0_PAPER)
+    >>> q = ik(paper_arm(), T, THETA0_PAPER + 0.05)
+    >>> bool(np.allclose(q, THETA0_PAPER, atol=1e-9))
+    True
     """
     T_des = np.asarray(T_des, dtype=float)
     if T_des.shape != (4, 4):
@@ -94,6 +115,15 @@ def ik_path(params, poses, q0, **options):
     Returns
     -------
     ndarray, shape (N, m)
+
+    Examples
+    --------
+    >>> from fismc.manipulator import paper_arm, end_effector_pose, THETA0_PAPER
+    >>> T = end_effector_pose(paper_arm(), THETA0_PAPER)
+    >>> T2 = T.copy()
+    >>> T2[0, 3] -= 0.01
+    >>> ik_path(paper_arm(), [T, T2], THETA0_PAPER).shape
+    (2, 6)
     """
     out = []
     q = np.asarray(q0, dtype=float)

@@ -60,6 +60,13 @@ def frames(params, q):
     -------
     R : ndarray, shape (m, 3, 3)
     o : ndarray, shape (m, 3)
+
+    Examples
+    --------
+    >>> from fismc.manipulator import paper_arm, THETA0_PAPER
+    >>> R, o = frames(paper_arm(), THETA0_PAPER)
+    >>> R.shape, o[-1].round(6) + 0.0
+    ((6, 3, 3), array([10.72,  0.  ,  1.  ]))
     """
     q = _as_joints(q, params.m)
     R, o = compiled_kinematics(params.m)["frames"](q, dh_vector(params))
@@ -106,6 +113,13 @@ def jacobian(params, q):
     Returns
     -------
     ndarray, shape (6, m)
+
+    Examples
+    --------
+    >>> from fismc.manipulator import paper_arm, THETA0_PAPER
+    >>> J = jacobian(paper_arm(), THETA0_PAPER)
+    >>> J.shape, J[3:, 0].round(6) + 0.0  # joint 1 turns about the base z axis
+    ((6, 6), array([0., 0., 1.]))
     """
     return _kinematics(params, _as_joints(q, params.m), np.zeros(params.m))[2]
 
@@ -124,6 +138,12 @@ def jacobian_dot(params, q, dq):
     Returns
     -------
     ndarray, shape (6, m)
+
+    Examples
+    --------
+    >>> from fismc.manipulator import paper_arm, THETA0_PAPER
+    >>> bool(np.allclose(jacobian_dot(paper_arm(), THETA0_PAPER, np.zeros(6)), 0))  # at rest
+    True
     """
     q, dq = _as_joints(q, params.m), _as_joints(dq, params.m, "dtheta")
     return _kinematics(params, q, dq)[3]

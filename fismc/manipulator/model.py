@@ -35,6 +35,13 @@ class DynamicsTerms:
     Cdq, G, B, tau_h : ndarray, shape (m,)
         Coriolis/centrifugal ``C(theta, dtheta) dtheta``, gravity, buoyancy and
         hydrodynamic torques; ``H = Cdq + G + B + tau_h``.
+
+    Examples
+    --------
+    >>> from fismc.manipulator import paper_arm, THETA0_PAPER
+    >>> t = Manipulator(paper_arm()).terms(THETA0_PAPER, np.zeros(6))
+    >>> isinstance(t, DynamicsTerms), bool(np.allclose(t.M, t.M.T))
+    (True, True)
     """
 
     M_rb: np.ndarray

@@ -76,6 +76,12 @@ class ArmParameters:
     q_start : array_like or str, optional
         The configuration a reference starts its inverse kinematics from (on
         the wanted branch): m angles, or a name in ``configurations``.
+
+    Examples
+    --------
+    >>> p = ArmParameters(alpha=[0.0, 1.2], a=[0.0, 0.7], d=[0.3, 0.1], tool_length=0.3)
+    >>> p.m, p.radius
+    (2, 0.1)
     """
 
     alpha: np.ndarray

@@ -40,6 +40,12 @@ class ControllerSpec:
     lyapunov : str, optional
         The Lyapunov function of its proof, a name `fismc.analysis.lyapunov`
         knows (``"fismc"``, ``"pid_smc"``), or None.
+
+    Examples
+    --------
+    >>> spec = CONTROLLERS['pid_smc']
+    >>> isinstance(spec, ControllerSpec), spec.title, spec.lyapunov
+    (True, 'DO-PID-SMC', 'pid_smc')
     """
 
     name: str
@@ -66,6 +72,12 @@ class CaseSpec:
         With the disturbance observer (else ``d_hat = 0``).
     horizon : float
         Default length of a run, s.
+
+    Examples
+    --------
+    >>> spec = CaseSpec(7, CONTROLLERS['fismc'], 'B', 0.2, horizon=10.0)
+    >>> spec.title
+    'Case 7: FISMC with DO, delta = 0.2, disturbance set B'
     """
 
     number: int
@@ -132,6 +144,12 @@ class Case:
         Horizon, s.
     title : str
     spec : CaseSpec
+
+    Examples
+    --------
+    >>> c = case(3, T=2.0)
+    >>> isinstance(c, Case), c.T, c.x0.shape == (c.system.nstates,)
+    (True, 2.0, True)
     """
 
     number: int
@@ -161,6 +179,11 @@ def controller_gains(number):
     Returns
     -------
     dict
+
+    Examples
+    --------
+    >>> controller_gains(4)
+    {'C1': 4.0, 'C2': 4.0, 'sigma': 0.5, 'eps': 0.3}
     """
     return _spec(number).gains
 
@@ -232,6 +255,11 @@ def case_title(number):
     Returns
     -------
     str
+
+    Examples
+    --------
+    >>> case_title(2)
+    'Case 2: FISMC without DO, delta = 0, disturbance set A'
     """
     return _spec(number).title
 

@@ -35,6 +35,12 @@ def no_observer_block(m, name="observer"):
     Returns
     -------
     control.NonlinearIOSystem
+
+    Examples
+    --------
+    >>> blk = no_observer_block(3)
+    >>> blk.output(0.0, [], []), blk.output_labels
+    (array([0., 0., 0.]), ['d_hat[0]', 'd_hat[1]', 'd_hat[2]'])
     """
     return compiled_system(zero_model(m), name, {}, None, [], labels("d_hat", m), False)
 

@@ -164,6 +164,16 @@ class Evaluator:
     ----------
     period : float or None
         Sample period of the discrete blocks of a sampled-data loop.
+
+    Examples
+    --------
+    >>> from fismc.systems import case
+    >>> c = case(5, T=1.0)
+    >>> with Evaluator(c.system) as ev:
+    ...     dx, y = ev.evaluate(0.0, c.x0, np.zeros(0), with_outputs=True)
+    ...
+    >>> dx.shape, y.shape
+    ((42,), (102,))
     """
 
     def __init__(self, sys, params=None):

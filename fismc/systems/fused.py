@@ -250,6 +250,15 @@ def fused_loop(sys):
     Returns
     -------
     FusedLoop or str
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> from fismc.systems import case
+    >>> type(fused_loop(case(5, T=1.0).system)).__name__
+    'FusedLoop'
+    >>> fused_loop(ct.ss(-1, 1, 1, 0))
+    'it is not an interconnected system'
     """
     reason = _reason(sys)
     if reason is None and sys.ninputs:

@@ -20,6 +20,15 @@ class SampledDataSystem(ct.InterconnectedSystem):
     python-control would integrate its discrete blocks' difference equations
     as if they were derivatives, so its own evaluation refuses to run;
     simulate it with `fismc.systems.simulate`.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> plant = ct.nlsys(lambda t, x, u, p: -x + u, None, inputs='u', outputs='y', states=1)
+    >>> ctrl = ct.nlsys(None, lambda t, x, u, p: 2 - 2 * u, inputs='y', outputs='u', dt=0.1)
+    >>> loop = interconnect([plant, ctrl], inputs=0, outputs='y')
+    >>> isinstance(loop, SampledDataSystem), loop.nstates
+    (True, 1)
     """
 
     def _refuse(self, *args, **kwargs):

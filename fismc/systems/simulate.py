@@ -73,6 +73,12 @@ class SolverOptions:
         None where it can (``"rk4"``, ``"euler"``), True to insist (an error
         says why a loop cannot be), False for the generic path. Both give the
         same numbers.
+
+    Examples
+    --------
+    >>> opts = SolverOptions(method='euler', dt=0.01)
+    >>> opts.t_out, opts.fused
+    (0.1, None)
     """
 
     method: str = "rk4"
@@ -116,6 +122,17 @@ class SimulationError(RuntimeError):
         The state that diverged, if that was the cause.
     response : control.TimeResponseData
         Samples up to the last good one.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> unstable = ct.nlsys(lambda t, x, u, p: x, None, states=1, outputs=1, inputs=0)
+    >>> try:
+    ...     simulate(unstable, 10.0, x0=[1.0], bound=100.0)
+    ... except SimulationError as exc:
+    ...     print(round(exc.time, 1), exc.signal, exc.response.time[-1] < exc.time)
+    ...
+    4.7 x[0] True
     """
 
     def __init__(self, message, time, signal, response):
