@@ -1,6 +1,7 @@
 """Command line: ``fismc reproduce``, ``fismc build``, ``fismc simulate``, ``fismc fmu ...``."""
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -93,9 +94,8 @@ def _reproduce(args):
     with folder as partial:  # renamed to out/ only once everything is written
         written = write_tables(runs, partial)
         print("  drawing figures", file=sys.stderr)
-        figures = paper_figures(
-            responses, partial / "figures", svg=args.svg, traces=traces, summaries=summaries
-        )
+        figures = paper_figures(responses, partial / "figures", svg=args.svg, traces=traces,
+                                summaries=summaries, jobs=os.cpu_count() or 1)  # fmt: skip
         wall = time.perf_counter() - start
         written += write_report(runs, partial, options, figures, wall_total=wall)
     print(markdown_table3(runs))
@@ -175,6 +175,43 @@ def _fmu_export(args):
     return 0
 
 
+def _range_pair(text):
+    try:
+        lo, hi = (float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be LO,HI, got {text!r}") from None
+    if not (np.isfinite(lo) and np.isfinite(hi) and lo <= hi):
+        raise argparse.ArgumentTypeError(f"must be LO,HI with LO <= HI, got {text!r}")
+    return lo, hi
+
+
+def _study(args):
+    from tqdm import tqdm
+
+    from .analysis.folder import OutputFolder
+    from .analysis.montecarlo import montecarlo, write_study
+
+    settings = {k: v for k, v in vars(args).items() if k not in ("run", "command")}
+    folder = OutputFolder(Path(args.out), "study", settings, force=args.force)
+    bar = tqdm(total=args.runs if args.only is None else 1, unit="run", file=sys.stderr)
+
+    def progress(done, total):
+        bar.update(done - bar.n)
+
+    result = montecarlo(args.runs, args.horizon, args.case, args.delta, args.current,
+                        args.amplitude, args.initial_error, args.seed, args.scheduler,
+                        args.address, progress=progress,
+                        only=None if args.only is None else [args.only])  # fmt: skip
+    bar.close()
+    command = ["fismc", *sys.argv[1:]] if sys.argv[1:2] == ["study"] else ["fismc", "study"]
+    with folder as partial:
+        write_study(result, partial, command)
+    state = "stopped by Ctrl-C: wrote the finished runs" if result.interrupted else "wrote"
+    print(f"{state}: {len(result.rows)} runs into {args.out}/ (results.csv, figures.png, "
+          "summary.md)")  # fmt: skip
+    return 130 if result.interrupted else 0
+
+
 def _build(args):
     from .native.build import cache_folder
     from .systems.prebuild import prebuild
@@ -243,6 +280,38 @@ def build_parser():
     )
     _add_cases_argument(bld)
     bld.set_defaults(run=_build)
+
+    study = sub.add_parser(
+        "study",
+        help="robustness studies beyond the paper",
+        description="Studies beyond the paper's five runs.",
+    )
+    studies = study.add_subparsers(dest="study", required=True)
+    mc = studies.add_parser(
+        "montecarlo",
+        help="one case over many drawn plants, currents and starts",
+        description="Run one case N times with delta, the current's speed (random heading), "
+        "the disturbance scale and the start's joint angles drawn per run from the seed; "
+        "write results.csv (one row per run), figures.png and summary.md. The same seed "
+        "gives the same results.csv whatever the scheduler.",
+    )
+    mc.add_argument("--runs", type=_count, required=True)
+    mc.add_argument("--horizon", type=_positive, default=60.0, help="s (default 60)")
+    mc.add_argument("--case", type=int, choices=range(1, 6), default=5)
+    mc.add_argument("--delta", type=_range_pair, default=(0.0, 0.2), help="LO,HI (0,0.2)")
+    mc.add_argument("--current", type=_range_pair, default=(0.0, 0.2),
+                    help="speed LO,HI in m/s (0,0.2)")  # fmt: skip
+    mc.add_argument("--amplitude", type=_range_pair, default=(1.0, 1.0),
+                    help="disturbance scale LO,HI (1,1: the paper's)")  # fmt: skip
+    mc.add_argument("--initial-error", type=float, default=0.0,
+                    help="start offsets up to SCALE x 0.05 rad per joint (default 0)")  # fmt: skip
+    mc.add_argument("--seed", type=int, default=0)
+    mc.add_argument("--scheduler", choices=("local", "dask"), default="local")
+    mc.add_argument("--address", default=None, help="a Dask scheduler, tcp://HOST:PORT")
+    mc.add_argument("--only", type=int, default=None, help="rerun just this run index")
+    mc.add_argument("--out", required=True, metavar="DIR")
+    mc.add_argument("--force", action="store_true", help="replace DIR")
+    mc.set_defaults(run=_study)
 
     sim = sub.add_parser(
         "simulate",

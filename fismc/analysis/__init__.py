@@ -8,8 +8,12 @@ from .metrics import (
     signal,
     table3_metrics,
 )
+from .montecarlo import MonteCarloResult, montecarlo, write_study
 
 __all__ = [
+    "montecarlo",
+    "MonteCarloResult",
+    "write_study",
     "signal",
     "table3_metrics",
     "control_metrics",

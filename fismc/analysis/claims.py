@@ -428,8 +428,8 @@ def claims(runs):
     Examples
     --------
     >>> rows = claims({})  # no runs: every claim is listed, none is judged
-    >>> len(rows) >= 9, {r.direction for r in rows}
-    (True, {'holds', 'not checked'})
+    >>> len(rows) >= 9, sorted({r.direction for r in rows})
+    (True, ['holds', 'not checked'])
     """
     c = _Checker(runs)
     p1 = "Sec. 4, 1st paragraph after Table 3 (Figs. 4-6)"

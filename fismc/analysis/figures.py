@@ -193,23 +193,61 @@ def _pick(responses, *numbers):
     return {n: responses[n] for n in numbers if n in responses}
 
 
-def paper_figures(responses, out_dir, svg=False, traces=None, summaries=None):
+def _save(fig, out_dir, stem, svg):
+    paths = []
+    for ext in ("png", "svg") if svg else ("png",):
+        path = Path(out_dir) / f"{stem}.{ext}"
+        fig.savefig(path, dpi=130)
+        paths.append(path)
+    plt.close(fig)
+    return paths
+
+
+_RESPONSES = {}
+
+
+def _keep(responses):
+    """Process-pool initializer: the responses, sent once per worker."""
+    _RESPONSES.update(responses)
+
+
+def _draw(stem, out_dir, svg):
+    return _save(FIGURES[stem][0](_RESPONSES), out_dir, stem, svg)
+
+
+def paper_figures(responses, out_dir, svg=False, traces=None, summaries=None, jobs=1):
     """Write every figure whose cases were run; return the written paths.
 
     A figure of several cases (e.g. Figs. 11-13) is drawn with those of its
     cases that are present; one whose cases are all missing is skipped.
+
+    Parameters
+    ----------
+    responses : dict
+        Case number -> `control.TimeResponseData`.
+    out_dir : str or Path
+    svg : bool
+        Also write SVG.
+    traces, summaries : dict, optional
+        Lyapunov traces and their summaries, for the Lyapunov figure.
+    jobs : int
+        Processes that draw at once (the figures are independent).
+
+    Returns
+    -------
+    list of Path
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    written = []
-    jobs = [(stem, fn) for stem, (fn, need) in FIGURES.items() if any(n in responses for n in need)]
+    stems = [stem for stem, (_, need) in FIGURES.items() if any(n in responses for n in need)]
+    if jobs > 1 and len(stems) > 1:
+        from concurrent.futures import ProcessPoolExecutor
+
+        with ProcessPoolExecutor(jobs, initializer=_keep, initargs=(responses,)) as pool:
+            drawn = list(pool.map(_draw, stems, [out_dir] * len(stems), [svg] * len(stems)))
+    else:
+        drawn = [_save(FIGURES[stem][0](responses), out_dir, stem, svg) for stem in stems]
+    written = [path for paths in drawn for path in paths]
     if traces:
-        jobs.append(("lyapunov_traces", lambda r: lyapunov_figure(traces, summaries)))
-    for stem, fn in jobs:
-        fig = fn(responses)
-        for ext in ("png", "svg") if svg else ("png",):
-            path = out_dir / f"{stem}.{ext}"
-            fig.savefig(path, dpi=130)
-            written.append(path)
-        plt.close(fig)
+        written += _save(lyapunov_figure(traces, summaries), out_dir, "lyapunov_traces", svg)
     return written

@@ -1,0 +1,320 @@
+"""Monte Carlo robustness study: one case over many drawn plants, currents and starts.
+
+Each run ``k`` draws its inputs from its own generator, ``default_rng([seed, k])``, so a
+run's inputs, and the whole ``results.csv``, depend only on the seed: not on the order
+the runs finish in, the chunking, the scheduler or the number of workers. Runs go to
+`fismc.systems.simulate_batch` in chunks, in this process (``"local"``) or on Dask
+distributed workers (``"dask"``, a ``LocalCluster`` or the cluster at ``address``).
+"""
+
+import csv
+import functools
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..systems import case as make_case
+from ..systems import simulate_batch
+from .metrics import control_metrics, table3_metrics
+
+__all__ = ["MonteCarloResult", "montecarlo", "draw", "write_study", "COLUMNS"]
+
+#: The columns of ``results.csv``, in order.
+COLUMNS = ("run", "delta", "current_speed", "current_heading", "amplitude", "initial_error",
+           "E_x", "E_y", "E_z", "E_t", "E_d", "peak_error", "settling_time", "peak_torque",
+           "success")  # fmt: skip
+
+
+def _range(name, value):
+    lo, hi = (float(v) for v in value)
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
+        raise ValueError(f"{name} must be a range LO,HI with LO <= HI, got {value!r}")
+    return lo, hi
+
+
+def draw(k, seed, delta, current, amplitude, initial_error, m=6):
+    """The drawn inputs of run ``k``: params for `simulate_batch` and the joint-angle offset.
+
+    The current's speed is uniform in ``current`` (m/s), its heading uniform in the
+    horizontal plane, its acceleration a tenth of its speed along it (the paper's
+    ratio); the start's joint angles are offset uniformly by up to
+    ``initial_error * 0.05`` rad.
+
+    Parameters
+    ----------
+    k, seed : int
+    delta, current, amplitude : (float, float)
+    initial_error : float
+    m : int
+
+    Returns
+    -------
+    row : dict
+        The drawn values (the first columns of ``results.csv``).
+    params : dict
+    offset : ndarray, shape (m,)
+
+    Examples
+    --------
+    >>> row, params, offset = draw(3, 7, (0.0, 0.2), (0.0, 0.2), (1.0, 1.0), 0.0)
+    >>> row["run"], 0.0 <= row["delta"] <= 0.2, params["amplitude"], float(abs(offset).max())
+    (3, True, 1.0, 0.0)
+    """
+    rng = np.random.default_rng([seed, k])
+    d = rng.uniform(*delta)
+    speed, heading = rng.uniform(*current), rng.uniform(0.0, 2 * np.pi)
+    scale = rng.uniform(*amplitude)
+    offset = initial_error * 0.05 * rng.uniform(-1.0, 1.0, m)
+    direction = np.array([np.cos(heading), np.sin(heading), 0.0])
+    params = {"delta": d, "current_velocity": (speed * direction).tolist(),
+              "current_acceleration": (0.1 * speed * direction).tolist(),
+              "amplitude": scale}  # fmt: skip
+    row = {"run": k, "delta": d, "current_speed": speed, "current_heading": heading,
+           "amplitude": scale, "initial_error": float(np.abs(offset).max())}  # fmt: skip
+    return row, params, offset
+
+
+@functools.lru_cache(maxsize=4)
+def _case(number, horizon):
+    """One case per process and horizon: its reference is tabulated once for all chunks."""
+    return make_case(number, T=horizon)
+
+
+def _run_chunk(number, horizon, indices, seed, ranges, initial_error):
+    """Runs ``indices`` of the study: their rows with the metrics (a Dask task, too)."""
+    c = _case(number, horizon)
+    drawn = [draw(k, seed, *ranges, initial_error, m=6) for k in indices]
+    plant = [i for i, lbl in enumerate(c.system.state_labels) if lbl.startswith("plant_theta[")]
+    starts = np.array([c.x0] * len(drawn))
+    for row, (_, _, offset) in zip(starts, drawn, strict=True):
+        row[plant] += offset
+    runs = simulate_batch(c, params=[p for _, p, _ in drawn], x0=starts)
+    rows = []
+    for (row, _, _), response in zip(drawn, runs, strict=True):
+        row = dict(row)
+        if response.success:
+            t3, cm = table3_metrics(response), control_metrics(response)
+            row.update(t3.as_dict(), peak_error=cm.peak_error, settling_time=cm.settling_time,
+                       peak_torque=float(cm.torque_peak.max()), success=True)  # fmt: skip
+        else:
+            row.update({k: math.nan for k in COLUMNS[6:-1]}, success=False)
+        rows.append(row)
+    return rows
+
+
+@dataclass(frozen=True)
+class MonteCarloResult:
+    """The rows of a study, one per run, sorted by run index.
+
+    Attributes
+    ----------
+    rows : list of dict
+        The `COLUMNS` of each run.
+    settings : dict
+        What was drawn from, the case, the horizon and the seed.
+    interrupted : bool
+        Whether the study was stopped before its last run (the rows are the finished ones).
+
+    Examples
+    --------
+    >>> result = montecarlo(2, horizon=1.0, seed=2)
+    >>> result.worst()["run"] in (0, 1), result.column("E_t").shape, result.interrupted
+    (True, (2,), False)
+    """
+
+    rows: list
+    settings: dict = field(default_factory=dict)
+    interrupted: bool = False
+
+    def column(self, name):
+        """One column as a float array."""
+        return np.array([float(r[name]) for r in self.rows])
+
+    def worst(self):
+        """The row of the largest ``E_t`` (failed runs first)."""
+        failed = [r for r in self.rows if not r["success"]]
+        return failed[0] if failed else max(self.rows, key=lambda r: r["E_t"])
+
+    def write_csv(self, path):
+        """``results.csv``: a header and a row per run, fixed formatting (byte-identical)."""
+        with open(path, "w", newline="") as f:
+            out = csv.writer(f, lineterminator="\n")
+            out.writerow(COLUMNS)
+            for r in self.rows:
+                out.writerow([r[c] if c in ("run", "success") else f"{float(r[c]):.10g}"
+                              for c in COLUMNS])  # fmt: skip
+
+
+def montecarlo(runs, horizon=60.0, case=5, delta=(0.0, 0.2), current=(0.0, 0.2),
+               amplitude=(1.0, 1.0), initial_error=0.0, seed=0, scheduler="local", address=None,
+               chunk=50, progress=None, only=None):  # fmt: skip
+    """Run case ``case`` ``runs`` times with drawn δ, current, disturbance scale and start.
+
+    Parameters
+    ----------
+    runs : int
+        Number of runs, >= 1.
+    horizon : float
+        Of each run, s.
+    case : int
+        One of the paper's cases.
+    delta, current, amplitude : (float, float)
+        Ranges of the plant's uncertainty, the current's speed (m/s) and the
+        disturbance scale (1: the paper's).
+    initial_error : float
+        Scale of the start's joint-angle offsets (0: the paper's start, 1: up to 0.05 rad).
+    seed : int
+    scheduler : {"local", "dask"}
+        This process, or Dask distributed workers.
+    address : str, optional
+        A Dask scheduler (``tcp://HOST:PORT``); a ``LocalCluster`` is started without one.
+    chunk : int
+        Runs per `simulate_batch` call (per Dask task).
+    progress : callable, optional
+        ``progress(done, runs)`` after each chunk.
+    only : list of int, optional
+        Run just these indices (their draws are those of the full study).
+
+    Returns
+    -------
+    MonteCarloResult
+        Ctrl-C stops it cleanly: the result holds the finished runs and says so.
+
+    Examples
+    --------
+    >>> result = montecarlo(3, horizon=2.0, seed=1)
+    >>> [r["run"] for r in result.rows], all(r["success"] for r in result.rows)
+    ([0, 1, 2], True)
+    """
+    if isinstance(runs, bool) or not (isinstance(runs, int) and runs >= 1):
+        raise ValueError(f"runs must be an integer >= 1, got {runs!r}")
+    if not (math.isfinite(horizon) and horizon > 0):
+        raise ValueError(f"horizon must be a finite time > 0 in s, got {horizon!r}")
+    if scheduler not in ("local", "dask"):
+        raise ValueError(f"scheduler must be 'local' or 'dask', got {scheduler!r}")
+    if not (math.isfinite(initial_error) and initial_error >= 0):
+        raise ValueError(f"initial_error must be >= 0, got {initial_error!r}")
+    ranges = (_range("delta", delta), _range("current", current), _range("amplitude", amplitude))
+    if ranges[0][0] <= -1:
+        raise ValueError(f"delta must be > -1 (the plant's mass stays positive), got {delta}")
+    indices = list(range(runs)) if only is None else sorted({int(k) for k in only})
+    if any(not 0 <= k < runs for k in indices):
+        raise ValueError(f"only must hold run indices in [0, {runs}), got {only!r}")
+    chunks = [indices[k : k + chunk] for k in range(0, len(indices), chunk)]
+    settings = {"runs": runs, "horizon": horizon, "case": case, "delta": ranges[0],
+                "current": ranges[1], "amplitude": ranges[2], "initial_error": initial_error,
+                "seed": seed}  # fmt: skip
+    rows, interrupted = [], False
+    args = (case, horizon)
+    try:
+        if scheduler == "local":
+            for indices in chunks:
+                rows += _run_chunk(*args, indices, seed, ranges, initial_error)
+                if progress is not None:
+                    progress(len(rows), len(indices))
+        else:
+            _on_dask(rows, chunks, args, seed, ranges, initial_error, address, progress,
+                     len(indices))  # fmt: skip
+    except KeyboardInterrupt:
+        interrupted = True
+    rows.sort(key=lambda r: r["run"])
+    return MonteCarloResult(rows, settings, interrupted)
+
+
+def _on_dask(rows, chunks, args, seed, ranges, initial_error, address, progress, runs):
+    """The chunks as Dask tasks; their rows are appended to ``rows`` as they finish."""
+    try:
+        from dask.distributed import Client, LocalCluster, as_completed
+    except ImportError:
+        raise RuntimeError('scheduler "dask" needs dask.distributed: pip install '
+                           '"fismc[cluster]"') from None  # fmt: skip
+    cluster = None if address else LocalCluster(processes=True, threads_per_worker=1)
+    with Client(address or cluster) as client:
+        futures = [client.submit(_run_chunk, *args, indices, seed, ranges, initial_error,
+                                 pure=False) for indices in chunks]  # fmt: skip
+        try:
+            for future in as_completed(futures):
+                rows += future.result()
+                if progress is not None:
+                    progress(len(rows), runs)
+        except KeyboardInterrupt:
+            client.cancel(futures)
+            raise
+    if cluster is not None:
+        cluster.close()
+
+
+def _quantiles(values):
+    v = values[np.isfinite(values)]
+    if not v.size:
+        return "—", "—", "—"
+    return tuple(f"{q:.4g}" for q in np.quantile(v, [0.05, 0.5, 0.95]))
+
+
+def write_study(result, out_dir, command):
+    """``results.csv``, ``figures.png`` and ``summary.md`` of a study into ``out_dir``.
+
+    Parameters
+    ----------
+    result : MonteCarloResult
+    out_dir : str or Path
+    command : list of str
+        The command line that ran the study; the summary gives the one that reruns
+        its worst run alone.
+
+    Returns
+    -------
+    list of Path
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> paths = write_study(montecarlo(2, horizon=1.0), tempfile.mkdtemp(), ["fismc", "study"])
+    >>> [p.name for p in paths]
+    ['results.csv', 'figures.png', 'summary.md']
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from pathlib import Path
+
+    import matplotlib.pyplot as plt
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    result.write_csv(out / "results.csv")
+    fig, axes = plt.subplots(2, 2, figsize=(10, 7.5))
+    ok = np.array([bool(r["success"]) for r in result.rows])
+    for ax, name, unit in ((axes[0, 0], "E_t", "m"), (axes[0, 1], "E_d", "rad/s²")):
+        ax.hist(result.column(name)[ok], bins=30, color="tab:blue", alpha=0.8)
+        ax.set_xlabel(f"{name} of eq. (19), {unit}")
+        ax.set_ylabel("runs")
+    for ax, name, unit in ((axes[1, 0], "delta", "1"), (axes[1, 1], "current_speed", "m/s")):
+        ax.scatter(result.column(name)[ok], result.column("E_t")[ok], s=8, color="tab:red")
+        ax.set_xlabel(f"{name}, {unit}")
+        ax.set_ylabel("E_t, m")
+    s = result.settings
+    fig.suptitle(f"Case {s.get('case')}: {len(result.rows)} runs of {s.get('horizon'):g} s, "
+                 f"seed {s.get('seed')}")  # fmt: skip
+    fig.tight_layout()
+    fig.savefig(out / "figures.png", dpi=110)
+    plt.close(fig)
+    worst = result.worst()
+    rerun = [*command, "--only", str(worst["run"])]
+    if "--out" in rerun:
+        rerun[rerun.index("--out") + 1] += f"_run{worst['run']}"
+    lines = [f"# Monte Carlo study of case {s.get('case')}", "",
+             f"{len(result.rows)} of {s.get('runs')} runs"
+             + (" (stopped early: the finished runs)" if result.interrupted else "")
+             + f", {s.get('horizon'):g} s each, seed {s.get('seed')}; "
+             f"{int((~ok).sum())} failed.", "",
+             "| metric | 5 % | median | 95 % |", "|---|---|---|---|"]  # fmt: skip
+    for name in ("E_x", "E_y", "E_z", "E_t", "E_d", "peak_error", "settling_time", "peak_torque"):
+        lines.append(f"| {name} | " + " | ".join(_quantiles(result.column(name))) + " |")
+    lines += ["", f"Worst run: {worst['run']} (E_t = {float(worst['E_t']):.4g} m, "
+              f"delta = {worst['delta']:.4g}, current {worst['current_speed']:.4g} m/s). "
+              "Rerun it alone:", "", "```", " ".join(rerun), "```", "",
+              "![histograms and scatter plots](figures.png)", ""]  # fmt: skip
+    (out / "summary.md").write_text("\n".join(lines))
+    return [out / "results.csv", out / "figures.png", out / "summary.md"]

@@ -1,0 +1,75 @@
+"""The Monte Carlo study: draws by seed, the same rows whatever the chunking or scheduler."""
+
+import numpy as np
+import pytest
+
+from fismc.analysis.montecarlo import COLUMNS, draw, montecarlo, write_study
+from fismc.systems import case, simulate
+
+
+def test_a_run_is_its_own_simulate_with_its_drawn_inputs():
+    result = montecarlo(3, horizon=3.0, seed=11, initial_error=1.0)
+    row = result.rows[2]
+    drawn, params, offset = draw(2, 11, (0.0, 0.2), (0.0, 0.2), (1.0, 1.0), 1.0)
+    assert {k: row[k] for k in drawn} == drawn
+    c = case(5, T=3.0)
+    x0 = c.x0.copy()
+    x0[[i for i, lbl in enumerate(c.system.state_labels) if lbl.startswith("plant_theta[")]] += (
+        offset
+    )
+    from fismc.analysis import table3_metrics
+
+    alone = table3_metrics(simulate(c, params=params, x0=x0))
+    assert row["E_t"] == alone.E_t and row["E_d"] == alone.E_d  # the same C, bit for bit
+    assert 0 < np.abs(offset).max() <= 0.05
+
+
+def csv_lines(result, tmp_path, name):
+    result.write_csv(tmp_path / name)
+    return (tmp_path / name).read_text().splitlines()
+
+
+def test_the_same_seed_gives_the_same_csv_whatever_the_chunks_and_with_only(tmp_path):
+    a = montecarlo(7, horizon=2.0, seed=3, chunk=50)
+    b = montecarlo(7, horizon=2.0, seed=3, chunk=2)
+    assert csv_lines(a, tmp_path, "a.csv") == csv_lines(b, tmp_path, "b.csv")
+    assert (tmp_path / "a.csv").read_bytes() == (tmp_path / "b.csv").read_bytes()
+    assert csv_lines(a, tmp_path, "a.csv")[0] == ",".join(COLUMNS)
+    alone = montecarlo(7, horizon=2.0, seed=3, only=[5])
+    assert csv_lines(alone, tmp_path, "c.csv")[1] == csv_lines(a, tmp_path, "a.csv")[6]
+    other = montecarlo(7, horizon=2.0, seed=4)
+    assert other.rows[0]["delta"] != a.rows[0]["delta"]
+
+
+def test_dask_workers_give_the_same_csv(tmp_path):
+    pytest.importorskip("dask.distributed")
+    local = montecarlo(4, horizon=2.0, seed=9, chunk=2)
+    on_dask = montecarlo(4, horizon=2.0, seed=9, chunk=2, scheduler="dask")
+    local.write_csv(tmp_path / "local.csv")
+    on_dask.write_csv(tmp_path / "dask.csv")
+    assert (tmp_path / "local.csv").read_bytes() == (tmp_path / "dask.csv").read_bytes()
+
+
+def test_ctrl_c_keeps_the_finished_runs(tmp_path):
+    def stop(done, total):
+        if done >= 2:
+            raise KeyboardInterrupt
+
+    result = montecarlo(6, horizon=1.0, chunk=2, progress=stop)
+    assert result.interrupted and [r["run"] for r in result.rows] == [0, 1]
+    paths = write_study(result, tmp_path, ["fismc", "study", "montecarlo", "--out", "x"])
+    summary = paths[-1].read_text()
+    assert "stopped early" in summary and "--only" in summary and "--out x_run" in summary
+
+
+def test_bad_study_arguments_name_what_is_wrong():
+    with pytest.raises(ValueError, match="runs must be an integer >= 1"):
+        montecarlo(0)
+    with pytest.raises(ValueError, match="delta must be a range LO,HI with LO <= HI"):
+        montecarlo(1, delta=(0.3, 0.1))
+    with pytest.raises(ValueError, match="delta must be > -1"):
+        montecarlo(1, delta=(-1.5, 0.0))
+    with pytest.raises(ValueError, match="only must hold run indices in \\[0, 3\\)"):
+        montecarlo(3, only=[3])
+    with pytest.raises(ValueError, match="scheduler must be 'local' or 'dask'"):
+        montecarlo(1, scheduler="slurm")
