@@ -81,15 +81,16 @@ def _case(number, horizon):
     return make_case(number, T=horizon)
 
 
-def _run_chunk(number, horizon, indices, seed, ranges, initial_error):
-    """Runs ``indices`` of the study: their rows with the metrics (a Dask task, too)."""
+def _run_chunk(number, horizon, indices, seed, ranges, initial_error, workers=None):
+    """Runs ``indices`` of the study: their rows with the metrics (a Dask task, too, on one
+    thread: the cluster's workers are the parallelism there)."""
     c = _case(number, horizon)
     drawn = [draw(k, seed, *ranges, initial_error, m=6) for k in indices]
     plant = [i for i, lbl in enumerate(c.system.state_labels) if lbl.startswith("plant_theta[")]
     starts = np.array([c.x0] * len(drawn))
     for row, (_, _, offset) in zip(starts, drawn, strict=True):
         row[plant] += offset
-    runs = simulate_batch(c, params=[p for _, p, _ in drawn], x0=starts)
+    runs = simulate_batch(c, params=[p for _, p, _ in drawn], x0=starts, workers=workers)
     rows = []
     for (row, _, _), response in zip(drawn, runs, strict=True):
         row = dict(row)
@@ -231,7 +232,7 @@ def _on_dask(rows, chunks, args, seed, ranges, initial_error, address, progress,
                            '"fismc[cluster]"') from None  # fmt: skip
     cluster = None if address else LocalCluster(processes=True, threads_per_worker=1)
     with Client(address or cluster) as client:
-        futures = [client.submit(_run_chunk, *args, indices, seed, ranges, initial_error,
+        futures = [client.submit(_run_chunk, *args, indices, seed, ranges, initial_error, 1,
                                  pure=False) for indices in chunks]  # fmt: skip
         try:
             for future in as_completed(futures):
