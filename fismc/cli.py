@@ -1,4 +1,4 @@
-"""Command line: ``fismc reproduce``, ``fismc build``, ``fismc simulate``, ``fismc fmu ...``."""
+"""Command line: ``fismc reproduce``, ``build``, ``simulate``, ``animate``, ``study``, ``fmu``."""
 
 import argparse
 import os
@@ -238,14 +238,14 @@ def build_parser():
     parser = argparse.ArgumentParser(
         prog="fismc",
         description="Fractional integral sliding mode control (FISMC) with a disturbance "
-        "observer for an underwater manipulator: reproduce the paper, simulate a case, "
-        "export or import FMUs.",
+        "observer for an underwater manipulator: reproduce the paper, simulate a case, run "
+        "robustness studies, export FMUs.",
     )
     sub = parser.add_subparsers(dest="command", required=True)
     rep = sub.add_parser(
         "reproduce",
         help="run the paper's cases and write Table 3, figures and a report",
-        description="Run the paper's cases (in parallel), print Table 3 beside the paper's "
+        description="Run the paper's cases, print Table 3 beside the paper's "
         "and write it as Markdown, CSV and JSON, Figs. 3-19, the Lyapunov traces and a "
         "report (Markdown and HTML) into DIR.",
     )
