@@ -1,0 +1,117 @@
+"""Mutation score of the fast test suite, on a list of hand-made mutants (Python and C).
+
+Each mutant changes one sign, exponent, constant or swapped gain of the model, the control
+laws or the C integrators. For each, the package is copied to a temporary folder, the
+mutant applied, and ``pytest -x -m "not slow"`` run against the copy (it shadows the
+installed package through PYTHONPATH). A mutant is killed when a test fails. Prints one
+line per mutant and the score (issue 11's target: >= 90 % with the fast suite).
+Run: ``python benchmarks/mutation.py [--jobs 2]``; it takes minutes per surviving mutant.
+"""
+
+import argparse
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: (file, original text, mutated text, what it breaks)
+MUTANTS = [
+    ("fismc/model/observer.py", "L ** (1 / 3)", "L ** (1 / 2)", "observer: L^(1/3) -> L^(1/2)"),
+    ("fismc/model/observer.py", "cs.sign(z2 - v1)", "cs.sign(v1 - z2)", "observer: sign flipped"),
+    ("fismc/model/controllers.py", "alpha2 / (2.0 - alpha2)", "alpha2 / (2.0 + alpha2)",
+     "FISMC: alpha1 of eq. (4)"),
+    ("fismc/model/controllers.py", "sat_power(s, 2 / 3, p", "sat_power(s, 1 / 3, p",
+     "FISMC: [s^(2/3)] -> [s^(1/3)]"),
+    ("fismc/model/controllers.py", '-p["Kw"] * sat_power', 'p["Kw"] * sat_power',
+     "FISMC: sign of dw/dt"),
+    ("fismc/model/controllers.py", 'p["C2"] * e["theta_e"] + p["C1"] * x',
+     'p["C1"] * e["theta_e"] + p["C2"] * x', "PID-SMC: C1 <-> C2 in s"),
+    ("fismc/model/controllers.py", 'None, -p["C2"] * e["omega_e"] - p["C1"] * e["theta_e"]',
+     'None, -p["C1"] * e["omega_e"] - p["C2"] * e["theta_e"]', "PD: C1 <-> C2"),
+    ("fismc/model/controllers.py", "C2 * cs.sign(w) * (cs.fabs(w) ** alpha2",
+     "C1 * cs.sign(w) * (cs.fabs(w) ** alpha2", "FISMC: C2 -> C1 on omega_e"),
+    ("fismc/model/plant.py", "/ (1.0 + delta) - H0", "/ (1.0 - delta) - H0",
+     "plant: (1 + delta) -> (1 - delta)"),
+    ("fismc/model/plant.py", "d = (d_tau - delta *", "d = (d_tau + delta *",
+     "plant: sign in the felt disturbance d"),
+    ("fismc/model/dynamics.py", "- c_am * _normal(e, A0)", "+ c_am * _normal(e, A0)",
+     "fluid: added-mass sign"),
+    ("fismc/model/dynamics.py", "c_drag, c_fk, c_am = 0.5 *", "c_drag, c_fk, c_am = 1.0 *",
+     "fluid: drag coefficient 1/2 -> 1"),
+    ("fismc/model/dynamics.py", 'cs.vertcat(0, 0, -p["buoyancy"][i])',
+     'cs.vertcat(0, 0, p["buoyancy"][i])', "buoyancy sign"),
+    ("fismc/model/disturbances.py", "0.8 * cs.sin(0.15 * t),", "0.8 * cs.sin(0.2 * t),",
+     "set B: a frequency"),
+    ("fismc/model/switching.py", "inner = cs.tanh(s) /", "inner = s /", "sat: tanh(s) -> s"),
+    ("fismc/model/linalg.py", "acc = acc - L[k][i] * x[k]", "acc = acc - L[i][k] * x[k]",
+     "Cholesky back substitution: L^T -> L"),
+    ("fismc/model/kinematics.py", "cs.vertcat(a[i], -sa * d[i], ca * d[i])",
+     "cs.vertcat(a[i], sa * d[i], ca * d[i])", "D-H origin: sign of -sin(alpha) d"),
+    ("fismc/native/c/stepper.c", "2.0 * k3v[i] + k4v[i]", "1.0 * k3v[i] + k4v[i]",
+     "fused RK4 (C): a stage weight"),
+    ("fismc/fmu/c/fismc_core.c", "2.0 * k3[i] + k4[i]", "1.0 * k3[i] + k4[i]",
+     "FMU RK4 (C): a stage weight"),
+    ("fismc/fmu/c/fismc_core.c", "h10 = s * s * s - 2 * s * s + s",
+     "h10 = s * s * s - 2 * s * s - s", "FMU reference (C): a Hermite seed weight"),
+    ("fismc/blocks/reference.py", "s**3 - 2 * s**2 + s,", "s**3 - 2 * s**2 - s,",
+     "reference: a Hermite seed weight"),
+]  # fmt: skip
+
+
+def run(mutant, timeout):
+    path, old, new, what = mutant
+    with tempfile.TemporaryDirectory(prefix="fismc_mutant_") as tmp:
+        copy = Path(tmp)
+        shutil.copytree(
+            ROOT / "fismc", copy / "fismc", ignore=shutil.ignore_patterns("__pycache__")
+        )
+        shutil.copytree(
+            ROOT / "tests", copy / "tests", ignore=shutil.ignore_patterns("__pycache__")
+        )
+        for name in ("pyproject.toml", "README.md"):
+            shutil.copy(ROOT / name, copy / name)
+        shutil.copytree(ROOT / "examples", copy / "examples")
+        target = copy / path
+        text = target.read_text()
+        if text.count(old) != 1:
+            return what, "not applied (the text is not there once)", 0.0
+        target.write_text(text.replace(old, new))
+        env = {**os.environ, "PYTHONPATH": str(copy),
+               "FISMC_CACHE": os.environ.get("FISMC_CACHE", str(Path(tmp) / "cache"))}  # fmt: skip
+        start = time.perf_counter()
+        try:
+            done = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-m", "not slow",
+                                   "-p", "no:cacheprovider", "tests", "fismc"], cwd=copy, env=env,
+                                  capture_output=True, text=True, timeout=timeout)  # fmt: skip
+        except subprocess.TimeoutExpired:
+            return what, "killed (timeout)", time.perf_counter() - start
+        wall = time.perf_counter() - start
+        if done.returncode == 0:
+            return what, "SURVIVED", wall
+        failed = [ln for ln in done.stdout.splitlines() if ln.startswith("FAILED")]
+        return what, f"killed by {failed[0][7:].split(' - ')[0] if failed else 'an error'}", wall
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--timeout", type=float, default=900.0)
+    args = parser.parse_args()
+    with ThreadPoolExecutor(args.jobs) as pool:
+        results = list(pool.map(lambda m: run(m, args.timeout), MUTANTS))
+    for what, verdict, wall in results:
+        print(f"{wall:7.1f} s  {what:45s}  {verdict}")
+    applied = [r for r in results if not r[1].startswith("not applied")]
+    killed = sum(r[1].startswith("killed") for r in applied)
+    print(f"mutation score of the fast suite: {killed} of {len(applied)} killed "
+          f"({100 * killed / max(1, len(applied)):.0f} %)")  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()
