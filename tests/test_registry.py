@@ -85,6 +85,8 @@ def test_a_compiled_controller_of_ones_own_runs_fused_and_leaves_as_an_fmu(tmp_p
     assert isinstance(fused_loop(c.system), FusedLoop)
     python = case(CaseSpec(6, TOY, "B", 0.1, horizon=2.0))
     fused = simulate(c)
+    run = case_run(spec, fused)
+    assert table3_rows({6: run})[0]["case"] == 6 and "| 6 |" in markdown_table3({6: run})
     # the same law in Python (numpy's solve) and in C (Cholesky): equal to round-off
     np.testing.assert_allclose(fused.outputs, simulate(python).outputs, rtol=1e-9, atol=1e-9)
     path = export_fmu(c.system, tmp_path / "toy.fmu", x0=c.x0, step=0.05)  # simulate's dt
