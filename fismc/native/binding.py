@@ -67,6 +67,11 @@ class NativeFunction:
         for i, value in self._fixed.items():
             self._inputs[i][:] = value
         self._outputs = [np.zeros(int(np.prod(shape))) for shape in self.out_shapes]
+        # per free input, its buffer and whether it is a matrix (copied in column order);
+        # per output, a view of its CasADi shape
+        self._targets = [(self._inputs[i], self.in_shapes[i][1] > 1) for i in self._free]
+        self._views = [o.reshape(shape, order="F") for o, shape in
+                       zip(self._outputs, self.out_shapes, strict=True)]  # fmt: skip
         self._iw = np.zeros(max(n_iw, 1), dtype=np.int64)
         self._w = np.zeros(max(n_w, 1))
         self._arg = (_DOUBLE_P * max(n_arg, 1))(
@@ -101,12 +106,13 @@ class NativeFunction:
             out = out if isinstance(out, tuple) else (out,)
             return tuple(np.array(cs.DM(o)).reshape(shape, order="F")
                          for o, shape in zip(out, self.out_shapes, strict=True))  # fmt: skip
-        for i, value in zip(self._free, args, strict=True):
-            self._inputs[i][:] = np.ravel(value, order="F") if np.ndim(value) > 1 else value
+        if len(args) != len(self._targets):
+            raise TypeError(f"{self.name} takes {len(self._targets)} inputs, got {len(args)}")
+        for (buffer, matrix), value in zip(self._targets, args):  # noqa: B905 - checked above
+            buffer[:] = np.ravel(value, order="F") if matrix else value
         if self._c(*self._pointers, 0) != 0:
             raise RuntimeError(f"{self.name} failed")
-        return tuple(o.reshape(shape, order="F").copy()
-                     for o, shape in zip(self._outputs, self.out_shapes, strict=True))  # fmt: skip
+        return tuple([view.copy() for view in self._views])
 
 
 @functools.cache
