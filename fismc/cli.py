@@ -212,6 +212,22 @@ def _study(args):
     return 130 if result.interrupted else 0
 
 
+def _sensitivity(args):
+    from .analysis.folder import OutputFolder
+    from .analysis.sensitivity import sensitivity, write_sensitivity
+
+    settings = {k: v for k, v in vars(args).items() if k not in ("run", "command")}
+    folder = OutputFolder(Path(args.out), "study", settings, force=args.force)
+    result = sensitivity(args.case, args.horizon)
+    with folder as partial:
+        write_sensitivity(result, partial)
+    reach = [n for n in result.ranking() if result.reaches(n)]
+    print(f"E_z {result.base['E_z']:.4g} m (the paper's {result.target:.4g} m); ranked by E_z: "
+          f"{', '.join(result.ranking())}; reaching the paper's E_z: {', '.join(reach) or 'none'}"
+          f"; wrote {args.out}/ (derivatives.csv, tornado.png, summary.md)")  # fmt: skip
+    return 0
+
+
 def _build(args):
     from .native.build import cache_folder
     from .systems.prebuild import prebuild
@@ -312,6 +328,19 @@ def build_parser():
     mc.add_argument("--out", required=True, metavar="DIR")
     mc.add_argument("--force", action="store_true", help="replace DIR")
     mc.set_defaults(run=_study)
+    sens = studies.add_parser(
+        "sensitivity",
+        help="Table 3's sensitivity to the settings the paper does not publish",
+        description="Derivatives of E_x, E_y, E_z, E_t with respect to the tube radius and "
+        "wall, C_D, C_M, an initial joint velocity, the solver step and a lag of the target, "
+        "a tornado chart, and a scan of each that tests whether it could bring our E_z to "
+        "the paper's.",
+    )
+    sens.add_argument("--case", type=int, choices=range(1, 6), default=5)
+    sens.add_argument("--horizon", type=_positive, default=300.0, help="s (default 300)")
+    sens.add_argument("--out", required=True, metavar="DIR")
+    sens.add_argument("--force", action="store_true", help="replace DIR")
+    sens.set_defaults(run=_sensitivity)
 
     sim = sub.add_parser(
         "simulate",

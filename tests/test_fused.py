@@ -231,3 +231,17 @@ def test_linearize_refuses_what_it_cannot_differentiate():
         linearize(c, c.x0)  # zero errors: the fractional powers' slopes are infinite
     with pytest.raises(ValueError, match="x0 must have 42 entries"):
         linearize(c, np.zeros(3))
+
+
+def test_loops_of_one_structure_run_fused_with_their_own_arms():
+    """One compiled loop serves both; each run reads its own arm's numbers."""
+    import dataclasses
+
+    from fismc.manipulator import Manipulator, paper_arm
+
+    wide = Manipulator(dataclasses.replace(paper_arm(), radius=0.2, C_D=2.0))
+    plain, other = case(5, T=5.0), case(5, arm=wide, T=5.0)
+    assert fused_loop(plain.system) is fused_loop(other.system)
+    a, b = simulate(plain), simulate(other)
+    assert_same_response(b, simulate(other, fused=False))
+    assert relative_difference(a.outputs, b.outputs) > 1e-4

@@ -9,8 +9,12 @@ from .metrics import (
     table3_metrics,
 )
 from .montecarlo import MonteCarloResult, montecarlo, write_study
+from .sensitivity import SensitivityResult, sensitivity, write_sensitivity
 
 __all__ = [
+    "sensitivity",
+    "SensitivityResult",
+    "write_sensitivity",
     "montecarlo",
     "MonteCarloResult",
     "write_study",

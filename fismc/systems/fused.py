@@ -55,11 +55,13 @@ class LoopModel:
         return self.rhs.size1_in(3)
 
     def pack(self, sys, params=None):
-        """``p`` of the loop: every block's params merged with ``params``, then the blocks'
-        distinct fixed numbers (one arm's, shared by the blocks of that arm)."""
+        """``p`` of the loop ``sys`` (of this structure): every block's params merged with
+        ``params``, then the blocks' distinct fixed numbers (one arm's, shared by the
+        blocks of that arm), all from ``sys``'s own blocks."""
+        models = [(i, model_of(sys.syslist[i])) for i, _ in self.models]
         parts = [model.pack({**sys.syslist[i].params, **(params or {})})[: -model.fixed.size
-                 or None] for i, model in self.models]  # fmt: skip
-        return np.concatenate(parts + _distinct_fixed(self.models))
+                 or None] for i, model in models]  # fmt: skip
+        return np.concatenate(parts + _distinct_fixed(models))
 
     def table(self, sys, times):
         """The time blocks' outputs at ``times`` (1-D), one row per time.
