@@ -7,7 +7,7 @@ import numpy as np
 
 from .fused import FusedLoop, fused_loop
 from .run_params import check_run_params
-from .simulate import SimulationError, _initial, _setup, _simulate_fused, _step_times, simulate
+from .simulate import SimulationError, _fused_table, _initial, _setup, _simulate_fused, simulate
 
 __all__ = ["simulate_batch"]
 
@@ -68,17 +68,14 @@ def simulate_batch(sys, T=None, params=None, x0=None, options=None, workers=None
         if options.fused:
             raise ValueError(f"fused=True, but {sys.name} cannot run fused: {loop}")
         return _each(n, progress, lambda k: simulate(sys, T, starts[k], params[k], options=options))
-    loop.model.table(sys, _step_times(t0, options.dt, *_table_steps(t0, t_end, options)))  # once
+    table = _fused_table(sys, loop, t0, t_end, t_out, options)  # one, read by every run
 
     def one(k):
-        return _simulate_fused(sys, loop, t0, t_end, t_out, starts[k], params[k], options, None)
+        return _simulate_fused(sys, loop, t0, t_end, t_out, starts[k], params[k], options, None,
+                               table)  # fmt: skip
 
     with ThreadPoolExecutor(max_workers=workers) as pool:
         return _each(n, progress, one, pool)
-
-
-def _table_steps(t0, t_end, options):
-    return int(round((t_end - t0) / options.dt)), options.method == "rk4"
 
 
 def _starts(sys, x0, n):

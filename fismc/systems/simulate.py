@@ -564,13 +564,22 @@ def _step_times(t0, h, n_steps, rk4):
     return np.append(np.stack((tk, tk + 0.5 * h, tk + h), axis=1)[:-1].reshape(-1), tk[-1])
 
 
-def _simulate_fused(sys, loop, t0, t_end, t_out, x0, params, options, progress):
-    """`simulate` of a loop compiled whole: the steps and the sampling run in C."""
+def _fused_table(sys, loop, t0, t_end, t_out, options):
+    """The time blocks' table for the steps of this run, and where it failed."""
+    n_steps, _ = _steps(t0, t_end, t_out, options.dt)
+    return loop.model.table(sys, _step_times(t0, options.dt, n_steps, options.method == "rk4"))
+
+
+def _simulate_fused(sys, loop, t0, t_end, t_out, x0, params, options, progress, table=None):
+    """`simulate` of a loop compiled whole: the steps and the sampling run in C.
+
+    ``table`` is `_fused_table`'s, where the caller has it already (a batch).
+    """
     h = options.dt
     n_steps, every = _steps(t0, t_end, t_out, h)
     rk4 = options.method == "rk4"
     stages = 3 if rk4 else 1
-    table, failed = loop.model.table(sys, _step_times(t0, h, n_steps, rk4))
+    table, failed = table or _fused_table(sys, loop, t0, t_end, t_out, options)
     stop = n_steps if failed is None else failed[0] // stages
     p = loop.model.pack(sys, params)
     x = np.array(x0, dtype=float)
