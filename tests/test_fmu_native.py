@@ -91,8 +91,8 @@ def test_fmpy_runs_both_kinds_of_the_plant_as_the_block_runs(kind, exported):
     reference = simulate(plant, 2.0, x0=x0, dt=1e-3)
     for label in ("theta[1]", "dtheta[2]"):
         row = reference.output_labels.index(label)
-        # CS: RK4 at 0.01 s against 1e-3 s, measured 2e-9; ME: CVode at rtol 1e-10, 5e-8
-        np.testing.assert_allclose(result[label], reference.outputs[row], rtol=0, atol=2e-6)
+        # CS: RK4 at 0.01 s against 1e-3 s, measured 2.8e-9; ME: CVode at rtol 1e-10, 1.8e-10
+        np.testing.assert_allclose(result[label], reference.outputs[row], rtol=0, atol=1e-8)
 
 
 def test_a_case_fmu_runs_as_model_exchange_too(exported):
