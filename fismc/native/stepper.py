@@ -31,8 +31,9 @@ class FusedStepper:
     name : str
         The library's name (unique per loop structure).
     rhs, out : casadi.Function
-        ``(t, x, r, p) -> dx`` and ``-> y``, dense; compiled as ``rhs`` and as one
-        function of both (for the sampled steps, where they share their work).
+        ``(t, x, r, p) -> dx`` and ``-> y``, dense; compiled, common subexpressions
+        merged, as ``rhs`` and as one function of both (for the sampled steps, where
+        they share their work).
 
     Attributes
     ----------

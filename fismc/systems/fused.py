@@ -233,8 +233,8 @@ def _compiled(key, sys):
     model = loop_model(sys)
     t, x, u, r, p = model.rhs.sx_in()
     no_u = [t, x, r, p]  # the fused stepper runs loops without external inputs
-    rhs = cs.Function("rhs", no_u, [cs.cse(model.rhs(t, x, cs.SX(0, 1), r, p))])
-    out = cs.Function("out", no_u, [cs.cse(model.out(t, x, cs.SX(0, 1), r, p))])
+    rhs = cs.Function("rhs", no_u, [model.rhs(t, x, cs.SX(0, 1), r, p)])
+    out = cs.Function("out", no_u, [model.out(t, x, cs.SX(0, 1), r, p)])  # the stepper CSEs
     stepper = FusedStepper(f"fismc_loop_{key}", rhs, out)
     return FusedLoop(model, stepper) if stepper.available else None
 
