@@ -145,9 +145,10 @@ def _structure_key(sys):
     models = [m for m in map(model_of, sys.syslist) if m is not None]
     fixed = [f.tobytes() for f in _distinct_fixed([(None, m) for m in models])]
     parts.append(repr([fixed.index(m.fixed.tobytes()) for m in models]))  # who shares an arm
+    digest = hashlib.sha1("|".join(parts).encode())
     for matrix in (sys.connect_map, sys.input_map, sys.output_map):
-        parts.append(np.asarray(matrix, dtype=float).tobytes().hex())
-    return hashlib.sha1("|".join(parts).encode()).hexdigest()[:16]
+        digest.update(np.ascontiguousarray(matrix, dtype=float).tobytes())
+    return digest.hexdigest()[:16]
 
 
 def _apply(wiring, y):
