@@ -241,6 +241,15 @@ def _build(args):
     return 0
 
 
+def _add_study_arguments(parser, horizon):
+    """What every study takes: the case, the horizon of a run, the output folder."""
+    parser.add_argument("--case", type=int, choices=range(1, 6), default=5)
+    parser.add_argument("--horizon", type=_positive, default=horizon,
+                        help=f"s (default {horizon:g})")  # fmt: skip
+    parser.add_argument("--out", required=True, metavar="DIR")
+    parser.add_argument("--force", action="store_true", help="replace DIR")
+
+
 def _add_cases_argument(parser):
     parser.add_argument(
         "--cases",
@@ -312,8 +321,7 @@ def build_parser():
         "gives the same results.csv whatever the scheduler.",
     )
     mc.add_argument("--runs", type=_count, required=True)
-    mc.add_argument("--horizon", type=_positive, default=60.0, help="s (default 60)")
-    mc.add_argument("--case", type=int, choices=range(1, 6), default=5)
+    _add_study_arguments(mc, horizon=60.0)
     mc.add_argument("--delta", type=_range_pair, default=(0.0, 0.2), help="LO,HI (0,0.2)")
     mc.add_argument("--current", type=_range_pair, default=(0.0, 0.2),
                     help="speed LO,HI in m/s (0,0.2)")  # fmt: skip
@@ -325,8 +333,6 @@ def build_parser():
     mc.add_argument("--scheduler", choices=("local", "dask"), default="local")
     mc.add_argument("--address", default=None, help="a Dask scheduler, tcp://HOST:PORT")
     mc.add_argument("--only", type=int, default=None, help="rerun just this run index")
-    mc.add_argument("--out", required=True, metavar="DIR")
-    mc.add_argument("--force", action="store_true", help="replace DIR")
     mc.set_defaults(run=_study)
     sens = studies.add_parser(
         "sensitivity",
@@ -336,10 +342,7 @@ def build_parser():
         "a tornado chart, and a scan of each that tests whether it could bring our E_z to "
         "the paper's.",
     )
-    sens.add_argument("--case", type=int, choices=range(1, 6), default=5)
-    sens.add_argument("--horizon", type=_positive, default=300.0, help="s (default 300)")
-    sens.add_argument("--out", required=True, metavar="DIR")
-    sens.add_argument("--force", action="store_true", help="replace DIR")
+    _add_study_arguments(sens, horizon=300.0)
     sens.set_defaults(run=_sensitivity)
 
     sim = sub.add_parser(
