@@ -3,6 +3,7 @@
 import control as ct
 import numpy as np
 
+from ..blocks.declaration import declare_feedthrough, feedthrough
 from .evaluation import Evaluator
 from .stepping import advance
 
@@ -53,7 +54,7 @@ def discretize(sys, dt, method="rk4"):
         ev.set_params(params)
         return ev.outputs(t, np.asarray(x, float), np.asarray(u, float))
 
-    return ct.nlsys(
+    discrete = ct.nlsys(
         update,
         output,
         dt=dt,
@@ -63,3 +64,5 @@ def discretize(sys, dt, method="rk4"):
         outputs=sys.output_labels,
         states=sys.state_labels,
     )
+    # the output map is the system's own, so is its direct feedthrough
+    return declare_feedthrough(discrete, feedthrough(sys))
