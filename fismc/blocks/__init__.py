@@ -10,6 +10,7 @@ from .pd_controller import pd_block
 from .pid_smc_controller import pid_smc_block
 from .plant import plant_block
 from .reference import PathPoint, circle_path, reference_block, start_path
+from .sensor import sensor_block
 from .signals import SIGNALS, labels
 from .switching import sat, sat_power, sig
 
@@ -19,6 +20,7 @@ __all__ = [
     "start_path",
     "PathPoint",
     "plant_block",
+    "sensor_block",
     "end_effector_block",
     "disturbance_block",
     "current_block",

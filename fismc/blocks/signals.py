@@ -29,6 +29,8 @@ _TABLE = [
     Signal("p_d", "m", "desired end-effector position", "3"),
     Signal("theta", "rad", "joint angles"),
     Signal("dtheta", "rad/s", "joint velocities"),
+    Signal("theta_m", "rad", "measured joint angles (sensor block, with noise)"),
+    Signal("dtheta_m", "rad/s", "measured joint velocities (sensor block, with noise)"),
     Signal("tau", "N.m", "joint torques tau = M0 U_omega"),
     Signal("Fu", "rad/s2", "F_omega + U_omega, the model part of eq. (6) for the observer"),
     Signal("d_hat", "rad/s2", "estimate of the lumped disturbance (z1 of eq. 8)"),

@@ -13,6 +13,7 @@ from .cases import (
     initial_state,
 )
 from .closed_loop import PAPER_BLOCKS, closed_loop, no_observer_block, rename
+from .digital import digital_case
 from .discretize import discretize
 from .evaluation import PRIVATE_API, Evaluator
 from .fused import fused_loop
@@ -42,6 +43,7 @@ __all__ = [
     "SimulationError",
     "METHODS",
     "discretize",
+    "digital_case",
     "Evaluator",
     "PRIVATE_API",
     "interconnect",
