@@ -1,0 +1,501 @@
+"""Fixed-time settling: the bound of Lemma 1 and Theorem 1, and the settling times measured.
+
+The bound
+---------
+Theorem 1 splits a FISMC run into three phases.
+
+1. *The observer* (eq. 9) converges in a finite time ``T_1`` (Shtessel et al.
+   2007). The paper gives no bound on ``T_1``, which depends on the initial
+   estimation error; the bound below starts where ``e_1 = 0`` (the proof
+   assumes it from ``T_1`` on).
+2. *Reaching* (eq. 14): with ``e_1 = 0``, ``s' = -k_p [s^(2/3)] + w``,
+   ``w' = -k_w [s^(1/3)]``. This field is homogeneous of degree -1 with
+   weights (3, 2) for (s, w): ``(s, w, t) -> (l^3 s, l^2 w, l t)`` maps
+   solutions to solutions. From ``w(0) = 0`` (eq. 10's ``w`` starts at 0) the
+   time to ``s = w = 0`` is therefore exactly ``T_r(s_0) = tau_r |s_0|^(1/3)``,
+   with ``tau_r`` the time from ``(1, 0)``. It grows without bound in ``s_0``:
+   the reaching phase is finite-time, not fixed-time. Since eq. (4)'s integral
+   starts at 0, ``s(0) = omega_e(0)`` whatever ``theta_e(0)``: an initial
+   *position* error adds no reaching time.
+3. *Sliding* (eq. 5): ``theta_e'' = -c_2([w^a_2] + [w^v_2]) - c_1([th^a_1] +
+   [th^v_1])`` with ``a_1 = a_2/(2 - a_2)``, ``v_1 = v_2/(2 - v_2)`` is Lemma 1
+   with n = 2 (its Hurwitz conditions hold for ``c_1, c_2 > 0``). It is
+   homogeneous of degree ``a_2 - 1 < 0`` near the origin (weights ``2 - a_2``,
+   1 for ``theta_e``, ``omega_e``) and of degree ``v_2 - 1 > 0`` at infinity
+   (weights ``2 - v_2``, 1): trajectories come from infinity in a finite time
+   and reach the origin in a finite time, so the settling time is bounded over
+   all initial states (fixed time). Lemma 1 states the bound exists but not
+   its value; `sliding_bound` computes ``T_s = sup T(theta_e, omega_e)``
+   from the gains, integrating eq. (5) from the sphere at infinity and from
+   the unit spheres in the homogeneous polar coordinates of each limit.
+
+So ``T_max = max_i [tau_r,i |s_0,i|^(1/3) + T_s,i]`` bounds the time ``theta_e``
+takes to reach 0 once the observer has converged, with ``sign`` in eq. (10);
+with ``sat`` (eq. 15) the reaching bound holds until ``|s| < eps``, inside
+which ``s`` decays only asymptotically.
+
+The measurement
+---------------
+`settling` starts cases 5 (FISMC), 3 (DO-PD) and 4 (DO-PID-SMC) with joint
+errors ``theta_e(0) = k E_0 (1, -1, 1, ...)`` (``E_0 = 0.05`` rad, the unit of
+the Monte Carlo study's ``--initial-error``; the paper itself starts on the
+reference, ``theta_e(0) = 0``, ``omega_e(0) = -theta_d'(0)``, which every run
+keeps) for scales ``k`` over four decades, and measures when ``|s_i| < eps``
+for good and when ``||p - p_d||`` stays below 1 cm.
+"""
+
+import csv
+import functools
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from ..blocks import reference_block
+from ..manipulator import Manipulator, paper_arm
+from ..systems import CONTROLLERS, case, simulate_batch
+from .metrics import signal
+
+__all__ = [
+    "E0",
+    "reaching_time",
+    "sliding_bound",
+    "settling_bound",
+    "SettlingResult",
+    "settling",
+    "write_settling",
+]
+
+#: The unit of the initial joint error, rad (the Monte Carlo study's).
+E0 = 0.05
+#: The controller of each case the study compares.
+CASE_OF = {"fismc": 5, "pd": 3, "pid_smc": 4}
+_STOP = 200.0  # integrate to log(rho) = -200: what remains is below e^-25 of the time
+
+
+def _polar(x, y, r1, r2):
+    """``(log rho, phi)`` with ``x = rho^r1 cos phi``, ``y = rho^r2 sin phi``."""
+
+    def h(log_rho):
+        return (x * math.exp(-r1 * log_rho)) ** 2 + (y * math.exp(-r2 * log_rho)) ** 2 - 1.0
+
+    lo, hi = -150.0, 150.0
+    for _ in range(100):  # h decreases in l: bisection on the log of the radius
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if h(mid) > 0 else (lo, mid)
+    rho = math.exp(lo)
+    return lo, math.atan2(y / rho**r2, x / rho**r1)
+
+
+def _time_in(field, start, r1, r2, degree, until):
+    """Time along ``(x, y)' = field(x, y)`` from polar ``start`` until ``log rho = until``.
+
+    The field is written in the homogeneous polar coordinates of weights
+    ``(r1, r2)`` and run in the time ``ds = rho^degree dt``, in which a field
+    homogeneous of ``degree`` moves at a rate independent of ``rho``: the
+    integration stays well scaled from ``rho = e^200`` to ``e^-200``.
+    """
+
+    def rhs(_, z):
+        log_rho, phi, _t = z
+        rho, c, s = math.exp(log_rho), math.cos(phi), math.sin(phi)
+        a, b = field(rho**r1 * c, rho**r2 * s)
+        A, B = a / rho**r1, b / rho**r2
+        det = r1 * c * c + r2 * s * s
+        g = rho**-degree
+        return [g * (A * c + B * s) / det, g * (r1 * c * B - r2 * s * A) / det, g]
+
+    def reached(_, z):
+        return z[0] - until
+
+    reached.terminal = True
+    sol = solve_ivp(rhs, (0.0, 1e6), [*start, 0.0], events=reached, rtol=1e-9, atol=1e-12,
+                    method="LSODA")  # fmt: skip
+    if sol.status != 1:
+        raise RuntimeError(f"the settling-time integration did not converge: {sol.message}")
+    log_rho, phi, t = sol.y[:, -1]
+    rho = math.exp(log_rho)
+    return float(t), (rho**r1 * math.cos(phi), rho**r2 * math.sin(phi))
+
+
+def _sig(x, p):
+    return math.copysign(abs(x) ** p, x)
+
+
+@functools.lru_cache(maxsize=64)
+def reaching_time(Kp, Kw, s0=1.0):
+    """Time of eq. (14) from ``(s, w) = (s0, 0)`` to the origin, s.
+
+    Exactly ``reaching_time(Kp, Kw) * |s0|^(1/3)`` by homogeneity (module docstring).
+
+    Parameters
+    ----------
+    Kp, Kw : float
+        One joint's gains of eq. (10), > 0.
+    s0 : float
+
+    Examples
+    --------
+    >>> t1, t8 = reaching_time(10.0, 0.05), reaching_time(10.0, 0.05, 8.0)
+    >>> round(t8 / t1, 6)
+    2.0
+    """
+    if not (Kp > 0 and Kw > 0):
+        raise ValueError(f"Kp and Kw must be > 0, got Kp = {Kp!r}, Kw = {Kw!r}")
+    if s0 == 0:
+        return 0.0
+
+    def field(s, w):
+        return -Kp * _sig(s, 2 / 3) + w, -Kw * _sig(s, 1 / 3)
+
+    return _time_in(field, _polar(s0, 0.0, 3.0, 2.0), 3.0, 2.0, -1.0, -_STOP)[0]
+
+
+def _sliding_time(gains, theta, omega, at_infinity=False, phi=0.0):
+    """Time of eq. (5) from ``(theta, omega)`` (or from the direction ``phi`` at infinity)."""
+    C1, C2, a2, v2 = gains
+    a1, v1 = a2 / (2 - a2), v2 / (2 - v2)
+
+    def field(th, w):
+        return w, -C2 * (_sig(w, a2) + _sig(w, v2)) - C1 * (_sig(th, a1) + _sig(th, v1))
+
+    near, far = (2 - a2, 1.0, a2 - 1), (2 - v2, 1.0, v2 - 1)
+    t = 0.0
+    if at_infinity:
+        t, (theta, omega) = _time_in(field, (_STOP, phi), *far, until=0.0)
+    elif _polar(theta, omega, *far[:2])[0] > 0:
+        t, (theta, omega) = _time_in(field, _polar(theta, omega, *far[:2]), *far, until=0.0)
+    return t + _time_in(field, _polar(theta, omega, *near[:2]), *near, until=-_STOP)[0]
+
+
+@functools.lru_cache(maxsize=64)
+def sliding_bound(C1, C2, alpha2, varpi2, directions=8):
+    """``T_s``: the supremum over all initial states of eq. (5)'s settling time, s.
+
+    The settling time from a direction at infinity bounds the time from any
+    state on that ray far enough out; the supremum is taken over ``directions``
+    rays at infinity and as many states on the circles of radius 1 and 100. (For
+    the Table 2 gains every ray from infinity takes the same time, to 1e-8 s: at
+    infinity the flow collapses onto one trajectory.)
+
+    Parameters
+    ----------
+    C1, C2 : float
+        One joint's gains of eq. (4), > 0.
+    alpha2, varpi2 : float
+        Its exponents, ``0 < alpha2 < 1 < varpi2 < 2``.
+    directions : int
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    As for ``theta'' + C2 theta' + C1 theta = 0``, doubling the roots' speed
+    (C1 x 4, C2 x 2) settles sooner, while doubling both gains does not (a slow
+    root); the bound holds from any state:
+
+    >>> b = sliding_bound(4.0, 4.0, 7 / 8, 9 / 8)
+    >>> bool(sliding_bound(16.0, 8.0, 7 / 8, 9 / 8) < b < sliding_bound(8.0, 8.0, 7 / 8, 9 / 8))
+    True
+    >>> bool(_sliding_time((4.0, 4.0, 7 / 8, 9 / 8), 1e3, -1e2) <= b)
+    True
+    """
+    if not (C1 > 0 and C2 > 0):
+        raise ValueError(f"C1 and C2 must be > 0, got C1 = {C1!r}, C2 = {C2!r}")
+    if not (0 < alpha2 < 1 < varpi2 < 2):
+        raise ValueError(f"need 0 < alpha2 < 1 < varpi2 < 2, got {alpha2!r}, {varpi2!r}")
+    gains = (C1, C2, alpha2, varpi2)
+    phis = np.linspace(0.0, np.pi, directions, endpoint=False)  # odd field: half the circle
+    far = [_sliding_time(gains, 0, 0, True, p) for p in phis]
+    finite = [_sliding_time(gains, r * np.cos(p), r * np.sin(p)) for r in (1.0, 100.0)
+              for p in phis]  # fmt: skip
+    return float(max(*far, *finite))
+
+
+@dataclass(frozen=True)
+class Bound:
+    """``T_max`` of one start (module docstring): reaching, sliding and their sum, s."""
+
+    reaching: float
+    sliding: float
+    total: float
+
+
+def settling_bound(gains, s0):
+    """``T_max = max_i [tau_r,i |s_0,i|^(1/3) + T_s,i]`` from a FISMC's gains (eqs. 4, 10).
+
+    Parameters
+    ----------
+    gains : dict
+        ``C1, C2, alpha2, varpi2, Kp, Kw``, scalars or one value per joint
+        (``fismc_block`` params, Table 2).
+    s0 : array_like
+        ``s(0) = omega_e(0)``, one per joint.
+
+    Returns
+    -------
+    Bound
+        Of the joint with the largest sum.
+
+    Examples
+    --------
+    >>> from fismc.blocks import TABLE2
+    >>> b = settling_bound(TABLE2[5], [0.0, 0.01])
+    >>> bool(b.total == b.reaching + b.sliding), bool(b.reaching > 0)
+    (True, True)
+    """
+    s0 = np.atleast_1d(np.asarray(s0, float))
+    names = ("C1", "C2", "alpha2", "varpi2", "Kp", "Kw")
+    per_joint = {n: np.broadcast_to(np.asarray(gains[n], float), s0.shape) for n in names}
+    best = None
+    for i, s in enumerate(s0):
+        g = {n: float(v[i]) for n, v in per_joint.items()}
+        reach = reaching_time(g["Kp"], g["Kw"]) * float(abs(s)) ** (1 / 3)
+        slide = sliding_bound(g["C1"], g["C2"], g["alpha2"], g["varpi2"])
+        if best is None or reach + slide > best.total:
+            best = Bound(reach, slide, reach + slide)
+    return best
+
+
+def _last_time_above(time, values, level):
+    """The time after which ``values <= level`` for good: 0 if always, inf if never."""
+    above = np.flatnonzero(values > level)
+    if not above.size:
+        return 0.0
+    return float(time[above[-1] + 1]) if above[-1] + 1 < time.size else float("inf")
+
+
+def _surface(response, controller, gains):
+    """The sliding variable of a run: the controller's own ``s`` (eqs. 4, 18), or for
+    DO-PD, which has none, eq. (18)'s ``s`` computed from the run with its C1, C2."""
+    if controller != "pd":
+        return signal(response, "s")
+    from scipy.integrate import cumulative_trapezoid
+
+    theta_e = signal(response, "theta") - signal(response, "theta_d")
+    omega_e = signal(response, "dtheta") - signal(response, "dtheta_d")
+    integral = cumulative_trapezoid(theta_e, np.asarray(response.time), axis=1, initial=0.0)
+    C1, C2 = (np.asarray(gains[n], float).reshape(-1, 1) for n in ("C1", "C2"))
+    return omega_e + C2 * theta_e + C1 * integral
+
+
+COLUMNS = ("controller", "scale", "initial_error", "success", "layer_time", "settle_time",
+           "peak_error", "T_max")  # fmt: skip
+
+
+@dataclass(frozen=True)
+class SettlingResult:
+    """The settling times measured against the scale of the initial error, and the bound.
+
+    Attributes
+    ----------
+    rows : list of dict
+        One per controller and scale (`COLUMNS`): ``initial_error`` in rad,
+        ``layer_time`` when ``|s_i| < eps_i`` for good, ``settle_time`` when
+        ``||p - p_d|| < band`` for good, s (inf: never), ``peak_error`` in m,
+        ``T_max`` the FISMC's bound (NaN for the comparators).
+    bound : Bound
+        ``T_max`` of the FISMC's start.
+    band : float
+        m.
+    horizon : float
+        s.
+
+    Examples
+    --------
+    >>> r = settling(scales=[1e-3, 1.0], horizon=8.0)
+    >>> [row["controller"] for row in r.rows][::2], r.band
+    (['fismc', 'pd', 'pid_smc'], 0.01)
+    """
+
+    rows: list
+    bound: Bound
+    band: float
+    horizon: float
+
+    def times(self, controller, column="settle_time"):
+        """``column`` of ``controller``'s runs, by scale."""
+        return np.array([r[column] for r in self.rows if r["controller"] == controller])
+
+    def verdict(self):
+        """Whether the FISMC's settling time stays below ``T_max`` at every scale, and
+        how each controller's grows with the initial error, with the numbers."""
+        scales = np.array([r["scale"] for r in self.rows if r["controller"] == "fismc"])
+        fismc = self.times("fismc")
+        bounded = bool(np.all(fismc <= self.bound.total))
+        spread = _growth(fismc)
+        parts = [f"Over initial errors of {scales.min():g} to {scales.max():g} x {E0:g} rad, "
+                 f"the FISMC settles (‖e‖ < {self.band * 100:g} cm for good) in "
+                 f"{_span(fismc, self.horizon)}, "
+                 + ("below" if bounded else "NOT always below")
+                 + f" its bound T_max = {self.bound.total:.2f} s."]  # fmt: skip
+        more, less = [], []
+        for name in ("pd", "pid_smc"):
+            t = self.times(name)
+            title = CONTROLLERS[name].title
+            if t.size:
+                (more if _growth(t) > spread else less).append(title)
+                parts.append(f"{title}: {_span(t, self.horizon)}.")
+        stays = "stays" if bounded else "does not stay"
+        growth = [f"{' and '.join(more)} grows more" if more else "",
+                  f"{' and '.join(less)} grows less (a linear error dynamics settles in a time "
+                  "that grows with the log of the initial error)" if less else ""]  # fmt: skip
+        parts.append(f"Verdict: the FISMC's settling time {stays} bounded; "
+                     + "; ".join(g for g in growth if g)
+                     + ". At small scales every time is that of the start itself (omega_e(0) = "
+                     "-dtheta_d(0), the observer from z = 0), the same for every k.")  # fmt: skip
+        return " ".join(parts)
+
+
+def _growth(times):
+    """How much longer the slowest start settles than the fastest (inf: one never does)."""
+    return float(times.max() - times.min()) if np.isfinite(times).all() else math.inf
+
+
+def _span(times, horizon):
+    """``"a-b s (+c s)"``, or where a run never settles, says so."""
+    if np.isinf(times.max()):
+        return f"from {times.min():.2f} s to not within the {horizon:g}-s run"
+    return f"{times.min():.2f}-{times.max():.2f} s (+{times.max() - times.min():.2f} s)"
+
+
+def _runs(controller, scales, horizon, reference):
+    c = case(CASE_OF[controller], T=horizon, reference=reference)
+    rows = [i for i, lbl in enumerate(c.system.state_labels) if lbl.startswith("plant_theta[")]
+    pattern = np.resize([1.0, -1.0], len(rows))
+    starts = []
+    for k in scales:
+        x0 = c.x0.copy()
+        x0[rows] += k * E0 * pattern
+        starts.append(x0)
+    return c, simulate_batch(c, params=[{}] * len(scales), x0=starts)
+
+
+def settling(scales=None, horizon=60.0, band=0.01, progress=None):
+    """Settling times of FISMC, DO-PD and DO-PID-SMC against the initial error, and T_max.
+
+    Parameters
+    ----------
+    scales : sequence of float, optional
+        ``k`` of ``theta_e(0) = k E0 (1, -1, ...)`` (module docstring); by
+        default 9 values from 1e-3 to 10, two per decade.
+    horizon : float
+        Of each run, s.
+    band : float
+        The end-effector error that counts as settled, m.
+    progress : callable, optional
+        ``progress(done, total)`` after each controller.
+
+    Returns
+    -------
+    SettlingResult
+
+    Examples
+    --------
+    >>> r = settling(scales=[1e-3, 1.0], horizon=8.0)
+    >>> bool(np.all(r.times("fismc") <= r.bound.total)), len(r.rows)
+    (True, 6)
+    """
+    scales = np.logspace(-3, 1, 9) if scales is None else np.asarray(scales, float)
+    if scales.ndim != 1 or not scales.size or not np.all(np.isfinite(scales) & (scales >= 0)):
+        raise ValueError(f"scales must be finite values >= 0, got {scales!r}")
+    if not (math.isfinite(band) and band > 0):
+        raise ValueError(f"band must be > 0 in m, got {band!r}")
+    reference = reference_block(Manipulator(paper_arm()), horizon=horizon)
+    rows, bound = [], None
+    for done, name in enumerate(CASE_OF, 1):
+        c, responses = _runs(name, scales, horizon, reference)
+        gains = c.spec.gains
+        if name == "fismc":
+            start = dict(zip(reference.output_labels, reference.output(0.0, [], []), strict=True))
+            omega_e0 = [-v for lbl, v in start.items() if lbl.startswith("dtheta_d[")]
+            bound = settling_bound(gains, omega_e0)  # dtheta(0) = 0 in every run
+        for k, r in zip(scales, responses, strict=True):
+            time = np.asarray(r.time)
+            e = np.linalg.norm(signal(r, "p") - signal(r, "p_d"), axis=0)
+            eps = np.asarray(gains.get("eps", CONTROLLERS["pid_smc"].gains[4]["eps"]), float)
+            s = np.abs(_surface(r, name, gains)) / np.reshape(eps, (-1, 1))
+            rows.append({"controller": name, "scale": float(k), "initial_error": float(k * E0),
+                         "success": bool(getattr(r, "success", True)),
+                         "layer_time": _last_time_above(time, s.max(axis=0), 1.0),
+                         "settle_time": _last_time_above(time, e, band),
+                         "peak_error": float(e.max()),
+                         "T_max": bound.total if name == "fismc" else float("nan")})  # fmt: skip
+        if progress is not None:
+            progress(done, len(CASE_OF))
+    return SettlingResult(rows, bound, float(band), float(horizon))
+
+
+def write_settling(result, out_dir):
+    """``results.csv``, ``settling.png`` and ``summary.md`` into ``out_dir``.
+
+    Parameters
+    ----------
+    result : SettlingResult
+    out_dir : str or Path
+
+    Returns
+    -------
+    list of Path
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> r = settling(scales=[1e-3, 1.0], horizon=8.0)
+    >>> [p.name for p in write_settling(r, tempfile.mkdtemp())]
+    ['results.csv', 'settling.png', 'summary.md']
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    with open(out / "results.csv", "w", newline="") as f:
+        w = csv.writer(f, lineterminator="\n")
+        w.writerow(COLUMNS)
+        for row in result.rows:
+            w.writerow([f"{v:.6g}" if isinstance(v, float) else v for v in
+                        (row[c] for c in COLUMNS)])  # fmt: skip
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), sharex=True)
+    colors = {"fismc": "tab:red", "pd": "tab:blue", "pid_smc": "tab:green"}
+    for ax, column, label in ((axes[0], "settle_time", f"‖p - p_d‖ < {result.band * 100:g} cm"),
+                              (axes[1], "layer_time", "|s| < eps (boundary layer)")):  # fmt: skip
+        for name in CASE_OF:
+            scales = [r["scale"] for r in result.rows if r["controller"] == name]
+            ax.plot(scales, result.times(name, column), "o-", color=colors[name],
+                    label=CONTROLLERS[name].title)  # fmt: skip
+        ax.set_xscale("log")
+        ax.set_xlabel(f"initial joint error, x {E0:g} rad")
+        ax.set_ylabel("time, s")
+        ax.set_title(f"time after which {label}")
+        ax.grid(alpha=0.3)
+    axes[0].axhline(result.bound.total, color="tab:red", ls="--",
+                    label=f"FISMC T_max = {result.bound.total:.1f} s")  # fmt: skip
+    axes[0].legend()
+    fig.tight_layout()
+    fig.savefig(out / "settling.png", dpi=110)
+    plt.close(fig)
+    b = result.bound
+    lines = ["# Fixed-time settling", "",
+             f"Bound (Lemma 1, Theorem 1; computed from the Table 2 gains of case 5): reaching "
+             f"(eq. 14) {b.reaching:.3f} s from s(0) = omega_e(0), sliding (eq. 5, sup over all "
+             f"initial states) {b.sliding:.3f} s, T_max = {b.total:.3f} s, once the observer "
+             "has converged.", "",
+             "| controller | scale | theta_e(0), rad | \\|s\\| < eps after, s | "
+             f"‖e‖ < {result.band * 100:g} cm after, s | peak ‖e‖, m |",
+             "|---|---|---|---|---|---|"]  # fmt: skip
+    for r in result.rows:
+        lines.append(f"| {CONTROLLERS[r['controller']].title} | {r['scale']:g} | "
+                     f"{r['initial_error']:.3g} | {r['layer_time']:.2f} | {r['settle_time']:.2f} "
+                     f"| {r['peak_error']:.3g} |")  # fmt: skip
+    lines += ["", "DO-PD has no sliding surface: its column is eq. (18)'s s evaluated on its run, "
+              "which nothing drives to 0 (inf: never for good).", "", result.verdict(), "",
+              "![settling times](settling.png)", ""]  # fmt: skip
+    (out / "summary.md").write_text("\n".join(lines))
+    return [out / "results.csv", out / "settling.png", out / "summary.md"]
