@@ -1,0 +1,256 @@
+"""Sampled-data control: the controllers and the observer run digitally, every ``Ts``.
+
+Cases 5 (FISMC), 3 (DO-PD) and 4 (DO-PID-SMC) with their controller and
+observer sampled at ``Ts`` behind a zero-order hold (`fismc.systems.digital_case`),
+optionally reading ``theta``, ``dtheta`` with Gaussian noise, against the
+continuous loop. For each ``Ts`` from 1 ms to 100 ms: E_x ... E_t of eq. (19)
+over the run, the largest position error after the start (``|e_h|``, h = x, y,
+z, from ``settle`` s on) and whether it stays within the paper's ±0.01 m band
+(SPEC §6).
+"""
+
+import csv
+import functools
+import math
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..blocks import reference_block
+from ..manipulator import Manipulator, paper_arm
+from ..systems import CONTROLLERS, SimulationError, case, digital_case, simulate
+from .metrics import signal, table3_metrics
+
+__all__ = ["PERIODS", "SampledDataResult", "sampled_data", "write_sampled_data"]
+
+#: The sample periods of the study, s.
+PERIODS = (0.001, 0.002, 0.005, 0.01, 0.02, 0.05, 0.1)
+CASE_OF = {"fismc": 5, "pd": 3, "pid_smc": 4}
+COLUMNS = ("controller", "Ts", "dt", "success", "E_x", "E_y", "E_z", "E_t", "band_error",
+           "in_band", "failed_at")  # fmt: skip
+_MAX_STEP = 0.05  # the default step; a longer sample period is cut into steps of at most this
+
+
+@functools.lru_cache(maxsize=2)
+def _reference(horizon):
+    return reference_block(Manipulator(paper_arm()), horizon=horizon)
+
+
+def _step(Ts):
+    """The longest step of at most ``_MAX_STEP`` that divides ``Ts``."""
+    return Ts / math.ceil(Ts / _MAX_STEP - 1e-9)
+
+
+def _run(controller, Ts, horizon, noise, seed, settle, band, finest):
+    """One row: ``Ts = 0`` is the continuous loop, at the finest step of the sampled ones."""
+    reference = _reference(horizon)
+    number = CASE_OF[controller]
+    if Ts == 0:
+        c, dt = case(number, T=horizon, reference=reference), finest
+    else:
+        c = digital_case(number, Ts, *noise, seed=seed, T=horizon, reference=reference)
+        dt = _step(Ts)
+    row = {"controller": controller, "Ts": float(Ts), "dt": dt, "success": True, "failed_at": ""}
+    try:
+        r = simulate(c, dt=dt, t_out=max(dt, 0.1))
+    except SimulationError as exc:
+        r, row["success"], row["failed_at"] = exc.response, False, f"{exc.time:.4g}"
+    time = np.asarray(r.time)
+    e = np.abs(signal(r, "p") - signal(r, "p_d"))[:, time >= settle]
+    row["band_error"] = float(e.max()) if row["success"] and e.size else float("nan")
+    row["in_band"] = bool(row["success"] and row["band_error"] <= band)
+    metrics = table3_metrics(r) if row["success"] else None
+    for k in ("E_x", "E_y", "E_z", "E_t"):
+        row[k] = float(getattr(metrics, k)) if metrics else float("nan")
+    return row
+
+
+@dataclass(frozen=True)
+class SampledDataResult:
+    """One row per controller and sample period (`COLUMNS`; ``Ts = 0``: continuous).
+
+    Attributes
+    ----------
+    rows : list of dict
+        ``E_*`` in m (NaN if the run failed), ``band_error`` the largest
+        ``|e_h|`` from ``settle`` on, ``failed_at`` the time a run diverged.
+    settings : dict
+    interrupted : bool
+        Whether Ctrl-C stopped the study (``rows`` has the finished runs).
+
+    Examples
+    --------
+    >>> r = sampled_data(periods=[0.05], horizon=2.0, settle=1.0)
+    >>> [(row["controller"], row["Ts"]) for row in r.rows][:2]
+    [('fismc', 0.0), ('fismc', 0.05)]
+    """
+
+    rows: list
+    settings: dict
+    interrupted: bool = False
+
+    def limit(self, controller):
+        """The shortest sample period at which ``controller`` leaves the band, or None."""
+        lost = [r["Ts"] for r in self.rows
+                if r["controller"] == controller and r["Ts"] > 0 and not r["in_band"]]  # fmt: skip
+        return min(lost) if lost else None
+
+    def column(self, controller, name):
+        """``name`` of ``controller``'s sampled runs, by ``Ts``, and the periods."""
+        rows = [r for r in self.rows if r["controller"] == controller and r["Ts"] > 0]
+        return np.array([r["Ts"] for r in rows]), np.array([r[name] for r in rows], float)
+
+
+def sampled_data(periods=PERIODS, horizon=60.0, sigma_theta=0.0, sigma_dtheta=0.0, seed=0,
+                 settle=10.0, band=0.01, jobs=1, progress=None):  # fmt: skip
+    """E_t and the ±0.01 m band against the sample period, for each controller.
+
+    Parameters
+    ----------
+    periods : sequence of float
+        Sample periods, s (> 0); the continuous loop is run as well.
+    horizon : float
+        Of each run, s.
+    sigma_theta, sigma_dtheta : float
+        Measurement noise, rad and rad/s (standard deviations).
+    seed : int
+        Of the noise.
+    settle : float
+        The band is checked from this time on, s (the start's own transient
+        reaches 5 cm).
+    band : float
+        m.
+    jobs : int
+        Processes (1: in this one).
+    progress : callable, optional
+        ``progress(done, total)`` after each run.
+
+    Returns
+    -------
+    SampledDataResult
+
+    Examples
+    --------
+    Over 8 s, from 5 s on, only the FISMC has settled into the band:
+
+    >>> r = sampled_data(periods=[0.05], horizon=8.0, settle=5.0)
+    >>> r.limit("fismc") is None, r.limit("pd"), len(r.rows)
+    (True, 0.05, 6)
+    """
+    periods = sorted(float(Ts) for Ts in periods)
+    if not periods or not all(math.isfinite(Ts) and Ts > 0 for Ts in periods):
+        raise ValueError(f"periods must be sample periods > 0 in s, got {periods!r}")
+    for pname, value in (("sigma_theta", sigma_theta), ("sigma_dtheta", sigma_dtheta)):
+        if not (math.isfinite(value) and value >= 0):
+            raise ValueError(f"{pname} must be a standard deviation >= 0, got {value!r}")
+    if not 0 <= settle < horizon:
+        raise ValueError(f"settle must be in [0, horizon = {horizon:g}) s, got {settle!r}")
+    settings = {"periods": periods, "horizon": horizon, "sigma_theta": sigma_theta,
+                "sigma_dtheta": sigma_dtheta, "seed": seed, "settle": settle,
+                "band": band}  # fmt: skip
+    tasks = [(c, Ts) for c in CASE_OF for Ts in [0.0, *periods]]
+    order = {task: k for k, task in enumerate(tasks)}
+    finest = min(_step(Ts) for Ts in periods)
+    rest = (horizon, (sigma_theta, sigma_dtheta), seed, settle, band, finest)
+    rows, interrupted = [], False
+    slowest_first = sorted(tasks, key=lambda task: task[1] or np.inf)
+    try:
+        if jobs == 1:
+            for task in slowest_first:
+                rows.append(_run(*task, *rest))
+                if progress is not None:
+                    progress(len(rows), len(tasks))
+        else:
+            with ProcessPoolExecutor(jobs) as pool:
+                futures = [pool.submit(_run, *task, *rest) for task in slowest_first]
+                for future in as_completed(futures):
+                    rows.append(future.result())
+                    if progress is not None:
+                        progress(len(rows), len(tasks))
+    except KeyboardInterrupt:
+        interrupted = True
+    rows.sort(key=lambda r: order[(r["controller"], r["Ts"])])
+    return SampledDataResult(rows, settings, interrupted)
+
+
+def write_sampled_data(result, out_dir):
+    """``results.csv``, ``sampled.png`` and ``summary.md`` into ``out_dir``.
+
+    Parameters
+    ----------
+    result : SampledDataResult
+    out_dir : str or Path
+
+    Returns
+    -------
+    list of Path
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> r = sampled_data(periods=[0.05], horizon=2.0, settle=1.0)
+    >>> [p.name for p in write_sampled_data(r, tempfile.mkdtemp())]
+    ['results.csv', 'sampled.png', 'summary.md']
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    with open(out / "results.csv", "w", newline="") as f:
+        w = csv.writer(f, lineterminator="\n")
+        w.writerow(COLUMNS)
+        for row in result.rows:
+            w.writerow([f"{v:.6g}" if isinstance(v, float) else v for v in
+                        (row[c] for c in COLUMNS)])  # fmt: skip
+    s = result.settings
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), sharex=True)
+    colors = {"fismc": "tab:red", "pd": "tab:blue", "pid_smc": "tab:green"}
+    for name in CASE_OF:
+        for ax, column in ((axes[0], "E_t"), (axes[1], "band_error")):
+            Ts, values = result.column(name, column)
+            ax.plot(Ts * 1e3, values, "o-", color=colors[name], label=CONTROLLERS[name].title)
+            cont = [r[column] for r in result.rows if r["controller"] == name and r["Ts"] == 0]
+            if cont:
+                ax.axhline(cont[0], color=colors[name], ls=":", lw=1)
+    axes[1].axhline(s["band"], color="k", ls="--", label=f"±{s['band']:g} m band")
+    axes[0].set_ylabel("E_t of eq. (19), m")
+    axes[1].set_ylabel(f"largest |e_x|, |e_y|, |e_z| after {s['settle']:g} s, m")
+    for ax in axes:
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("sample period Ts, ms")
+        ax.grid(alpha=0.3, which="both")
+        ax.legend()
+    noise = f"noise {s['sigma_theta']:g} rad, {s['sigma_dtheta']:g} rad/s"
+    fig.suptitle(f"Digital controller and observer (zero-order hold), {s['horizon']:g}-s runs, "
+                 f"{noise}; dotted: continuous")  # fmt: skip
+    fig.tight_layout()
+    fig.savefig(out / "sampled.png", dpi=110)
+    plt.close(fig)
+    lines = ["# Sampled-data control", "",
+             f"Controller and observer sampled every Ts behind a zero-order hold, {noise}, "
+             f"{s['horizon']:g}-s runs of cases 5, 3, 4; the band is checked from "
+             f"{s['settle']:g} s on." + (" Stopped early: the finished runs." if
+                                          result.interrupted else ""), "",
+             "| controller | Ts, ms | E_t, m | largest error, m | within ±"
+             f"{s['band']:g} m |", "|---|---|---|---|---|"]  # fmt: skip
+    for r in result.rows:
+        ts = "continuous" if r["Ts"] == 0 else f"{r['Ts'] * 1e3:g}"
+        state = "yes" if r["in_band"] else (f"diverged at {r['failed_at']} s" if not r["success"]
+                                            else "no")  # fmt: skip
+        lines.append(f"| {CONTROLLERS[r['controller']].title} | {ts} | {r['E_t']:.4g} | "
+                     f"{r['band_error']:.3g} | {state} |")  # fmt: skip
+    lines.append("")
+    for name in CASE_OF:
+        Ts = result.limit(name)
+        lines.append(f"- {CONTROLLERS[name].title}: " + (
+            f"leaves the band at Ts = {Ts * 1e3:g} ms" if Ts is not None else
+            f"within the band at every Ts up to {max(s['periods']) * 1e3:g} ms"))  # fmt: skip
+    lines += ["", "![E_t and the band against Ts](sampled.png)", ""]
+    (out / "summary.md").write_text("\n".join(lines))
+    return [out / "results.csv", out / "sampled.png", out / "summary.md"]
