@@ -96,8 +96,15 @@ def _reproduce(args):
         print("  drawing figures", file=sys.stderr)
         figures = paper_figures(responses, partial / "figures", svg=args.svg, traces=traces,
                                 summaries=summaries, jobs=os.cpu_count() or 1)  # fmt: skip
+        studies = []
+        if args.studies:
+            from .analysis.studies import run_studies
+
+            studies = run_studies(partial, jobs=os.cpu_count() or 1,
+                                  progress=lambda title: print(f"  study: {title}",
+                                                               file=sys.stderr))  # fmt: skip
         wall = time.perf_counter() - start
-        written += write_report(runs, partial, options, figures, wall_total=wall)
+        written += write_report(runs, partial, options, figures, wall_total=wall, studies=studies)
     print(markdown_table3(runs))
     print(
         f"\nwrote {len(written)} files and {len(figures)} figures into {out}/ "
@@ -228,6 +235,65 @@ def _sensitivity(args):
     return 0
 
 
+def _numbers(text, count=None, low=0.0, strict=True):
+    """A comma-separated list of finite numbers above ``low`` (or at least, not ``strict``)."""
+    try:
+        values = [float(part) for part in text.split(",") if part.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be comma-separated numbers, got {text!r}") from None
+    ok = all(np.isfinite(v) and (v > low if strict else v >= low) for v in values)
+    if not values or not ok or (count is not None and len(values) != count):
+        what = f"{count} numbers" if count else "numbers"
+        raise argparse.ArgumentTypeError(
+            f"must be {what} {'>' if strict else '>='} {low:g}, comma-separated, got {text!r}"
+        )
+    return values
+
+
+def _settling(args):
+    from .analysis.folder import OutputFolder
+    from .analysis.settling import settling, write_settling
+
+    settings = {k: v for k, v in vars(args).items() if k not in ("run", "command")}
+    folder = OutputFolder(Path(args.out), "study", settings, force=args.force)
+    lo, hi = args.scales
+    scales = np.logspace(np.log10(lo), np.log10(hi), args.points)
+    print(f"fismc study settling: {args.points} scales x 3 controllers, {args.horizon:g} s each",
+          file=sys.stderr)  # fmt: skip
+    result = settling(scales, args.horizon, args.band)
+    with folder as partial:
+        write_settling(result, partial)
+    print(f"{result.verdict()}\nwrote {args.out}/ (results.csv, settling.png, summary.md)")
+    return 0
+
+
+def _sampled(args):
+    from tqdm import tqdm
+
+    from .analysis.folder import OutputFolder
+    from .analysis.sampled_data import PERIODS, sampled_data, write_sampled_data
+
+    periods = args.periods or list(PERIODS)
+    settings = {k: v for k, v in vars(args).items() if k not in ("run", "command")}
+    folder = OutputFolder(Path(args.out), "study", settings, force=args.force)
+    bar = tqdm(total=3 * (len(periods) + 1), unit="run", file=sys.stderr)
+    result = sampled_data(periods, args.horizon, *args.noise, seed=args.seed,
+                          settle=args.settle, jobs=args.jobs or os.cpu_count() or 1,
+                          progress=lambda done, total: bar.update(done - bar.n))  # fmt: skip
+    bar.close()
+    with folder as partial:
+        write_sampled_data(result, partial)
+    limits = ", ".join(
+        f"{name} {'>' if result.limit(name) is None else ''}"
+        f"{(result.limit(name) or max(periods)) * 1e3:g} ms"
+        for name in ("fismc", "pd", "pid_smc")
+    )
+    state = "stopped by Ctrl-C: wrote the finished runs" if result.interrupted else "wrote"
+    print(f"the band is lost at Ts: {limits}\n{state} {args.out}/ (results.csv, sampled.png, "
+          "summary.md)")  # fmt: skip
+    return 130 if result.interrupted else 0
+
+
 def _build(args):
     from .native.build import cache_folder
     from .systems.prebuild import prebuild
@@ -241,9 +307,11 @@ def _build(args):
     return 0
 
 
-def _add_study_arguments(parser, horizon):
-    """What every study takes: the case, the horizon of a run, the output folder."""
-    parser.add_argument("--case", type=int, choices=range(1, 6), default=5)
+def _add_study_arguments(parser, horizon, case=True):
+    """What every study takes: the case (if it runs one), the horizon of a run, the output
+    folder."""
+    if case:
+        parser.add_argument("--case", type=int, choices=range(1, 6), default=5)
     parser.add_argument("--horizon", type=_positive, default=horizon,
                         help=f"s (default {horizon:g})")  # fmt: skip
     parser.add_argument("--out", required=True, metavar="DIR")
@@ -294,6 +362,12 @@ def build_parser():
         help="replace DIR even if it is a non-empty folder that fismc did not write",
     )
     rep.add_argument("--svg", action="store_true", help="also write SVG figures")
+    rep.add_argument(
+        "--studies",
+        action="store_true",
+        help="also run the robustness studies (Monte Carlo, sensitivity, settling, "
+        "sampled-data; a few minutes) into DIR/studies/ and report them",
+    )
     _add_solver_arguments(rep)
     rep.set_defaults(run=_reproduce)
 
@@ -344,6 +418,43 @@ def build_parser():
     )
     _add_study_arguments(sens, horizon=300.0)
     sens.set_defaults(run=_sensitivity)
+    sett = studies.add_parser(
+        "settling",
+        help="fixed-time settling: the bound of Lemma 1 / Theorem 1 against the initial error",
+        description="Compute the FISMC's settling-time bound T_max from its gains (Lemma 1, "
+        "Theorem 1), then start FISMC (case 5), DO-PD (case 3) and DO-PID-SMC (case 4) with "
+        "joint errors scaled over decades and measure when |s| stays in the boundary layer "
+        "and when the end-effector error stays below the band; write results.csv, "
+        "settling.png and summary.md with the verdict.",
+    )
+    _add_study_arguments(sett, horizon=60.0, case=False)
+    sett.add_argument("--scales", type=lambda t: _numbers(t, count=2), default=(1e-3, 10.0),
+                      metavar="LO,HI",
+                      help="initial joint errors, x 0.05 rad (1e-3,10)")  # fmt: skip
+    sett.add_argument("--points", type=_count, default=9, help="scales, log-spaced (default 9)")
+    sett.add_argument("--band", type=_positive, default=0.01, help="settled error, m (0.01)")
+    sett.set_defaults(run=_settling)
+    samp = studies.add_parser(
+        "sampled",
+        help="the controllers and the observer run digitally, every Ts",
+        description="Run FISMC (case 5), DO-PD (case 3) and DO-PID-SMC (case 4) with the "
+        "controller and the observer sampled every Ts behind a zero-order hold, optionally "
+        "with Gaussian noise on theta and dtheta, and the continuous loop; write E_t and the "
+        "largest error after the start against Ts (results.csv, sampled.png, summary.md) and "
+        "the Ts at which each leaves the +-0.01 m band.",
+    )
+    _add_study_arguments(samp, horizon=60.0, case=False)
+    samp.add_argument("--periods", type=_numbers, default=None, metavar="TS,...",
+                      help="sample periods, s (default 1, 2, 5, 10, 20, 50, 100 ms)")  # fmt: skip
+    samp.add_argument("--noise", type=lambda t: _numbers(t, count=2, strict=False),
+                      default=(0.0, 0.0), metavar="SIGMA_THETA,SIGMA_DTHETA",
+                      help="measurement noise, rad and rad/s (default 0,0)")  # fmt: skip
+    samp.add_argument("--seed", type=int, default=0, help="of the noise")
+    samp.add_argument("--settle", type=float, default=10.0,
+                      help="check the band from this time on, s (default 10)")  # fmt: skip
+    samp.add_argument("--jobs", type=_count, default=None,
+                      help="processes (default: one per core)")  # fmt: skip
+    samp.set_defaults(run=_sampled)
 
     sim = sub.add_parser(
         "simulate",

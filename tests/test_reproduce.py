@@ -2,6 +2,7 @@
 
 import csv
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -101,3 +102,41 @@ def test_claims_on_a_run_before_any_disturbance_say_not_checked():
     assert "d = 0" in found["small_ed_1"].ours
     assert found["lower_et_5"].direction == "not checked"
     assert found["band_1_2"].ours == "needs cases 1, 2"
+
+
+def test_reproduce_studies_give_the_report_a_section_each(tmp_path, monkeypatch):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from fismc.analysis import studies
+
+    seen = {}
+
+    def fake_studies(out_dir, jobs=1, progress=None, runs=200):
+        folder = Path(out_dir) / "studies" / "settling"
+        folder.mkdir(parents=True)
+        fig, ax = plt.subplots()
+        ax.plot([0, 1], [1, 0])
+        fig.savefig(folder / "settling.png")
+        plt.close(fig)
+        (folder / "summary.md").write_text("# Fixed-time settling\n")
+        seen["out_dir"] = Path(out_dir)
+        return [studies.StudySection("Fixed-time settling", "T_max = 16.34 s.",
+                                     folder / "settling.png", folder / "summary.md")]  # fmt: skip
+
+    monkeypatch.setattr(studies, "run_studies", fake_studies)
+    out = tmp_path / "out"
+    assert (
+        main(["reproduce", "--cases", "5", "--horizon", "2", "--studies", "--out", str(out)]) == 0
+    )
+    assert seen["out_dir"] != out  # written into the partial folder, renamed at the end
+    report = (out / "report.md").read_text()
+    assert "## Robustness studies beyond the paper" in report
+    assert "### Fixed-time settling\n\nT_max = 16.34 s." in report
+    assert "![Fixed-time settling](studies/settling/settling.png)" in report
+    assert "Details: studies/settling/summary.md." in report
+    assert (out / "studies" / "settling" / "summary.md").exists()
+    figures = len(list((out / "figures").glob("*.png")))
+    assert (out / "report.html").read_text().count("data:image/png;base64,") == figures + 1

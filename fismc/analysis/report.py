@@ -267,7 +267,7 @@ def _gap_section(doc, runs):
     )
 
 
-def write_report(runs, out_dir, options, figures, wall_total=None):
+def write_report(runs, out_dir, options, figures, wall_total=None, studies=()):
     """Write ``report.md`` and ``report.html`` into ``out_dir``; return both paths.
 
     Parameters
@@ -281,6 +281,8 @@ def write_report(runs, out_dir, options, figures, wall_total=None):
         The figures to embed (PNG ones are shown).
     wall_total : float, optional
         Wall time of the whole reproduction, s.
+    studies : sequence of fismc.analysis.studies.StudySection
+        Sections of the robustness studies (``fismc reproduce --studies``).
 
     Returns
     -------
@@ -355,6 +357,14 @@ def write_report(runs, out_dir, options, figures, wall_total=None):
     for path in figures:
         if path.suffix == ".png":
             doc.image(path, path.stem.replace("_", " "))
+
+    if studies:
+        doc.heading("Robustness studies beyond the paper")
+        for section in studies:
+            doc.heading(section.title, level=3)
+            doc.paragraph(section.text)
+            doc.image(section.figure, section.title)
+            doc.paragraph(f"Details: {section.summary.relative_to(out_dir).as_posix()}.")
 
     doc.heading("Settings and modelling assumptions")
     doc.bullets(_assumptions(options))

@@ -1,0 +1,122 @@
+"""The robustness studies as sections of the reproduction report (``fismc reproduce --studies``).
+
+Each study writes its own folder under ``studies/`` (CSV, figures, ``summary.md``,
+as its ``fismc study`` command does) and gives the report a section: its
+finding in numbers, its figure and a pointer to its summary.
+"""
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..systems import CONTROLLERS
+from .montecarlo import montecarlo, write_study
+from .sampled_data import sampled_data, write_sampled_data
+from .sensitivity import sensitivity, write_sensitivity
+from .settling import settling, write_settling
+
+__all__ = ["StudySection", "run_studies"]
+
+
+@dataclass(frozen=True)
+class StudySection:
+    """A study's section of the report.
+
+    Attributes
+    ----------
+    title : str
+    text : str
+        Its finding, with the numbers.
+    figure : Path
+    summary : Path
+        Its ``summary.md``.
+    """
+
+    title: str
+    text: str
+    figure: Path
+    summary: Path
+
+
+def _montecarlo(folder, runs):
+    result = montecarlo(runs, horizon=60.0, case=5)
+    paths = write_study(result, folder, ["fismc", "study", "montecarlo", "--runs", str(runs),
+                                         "--out", str(folder)])  # fmt: skip
+    e_t = result.column("E_t")
+    worst = result.worst()
+    text = (f"Case 5 over {runs} runs of 60 s, delta in [0, 0.2] and a current of up to 0.2 m/s "
+            f"in a random heading: E_t 5 %/median/95 % = "
+            + "/".join(f"{q:.4g}" for q in np.nanquantile(e_t, [0.05, 0.5, 0.95]))
+            + f" m; worst run {worst['run']} (E_t = {float(worst['E_t']):.4g} m).")  # fmt: skip
+    return StudySection("Monte Carlo over plants and currents", text, paths[1], paths[2])
+
+
+def _sensitivity(folder):
+    result = sensitivity(5, horizon=300.0)
+    paths = write_sensitivity(result, folder)
+    ranking = result.ranking()
+    reach = [n for n in ranking if result.reaches(n)]
+    text = (f"Case 5, E_z = {result.base['E_z']:.4g} m against the paper's {result.target:.4g} m. "
+            f"Settings by their effect on E_z: {', '.join(ranking)}. Within the scanned ranges, "
+            + (f"{', '.join(reach)} bring E_z to the paper's." if reach else
+               "none brings E_z to the paper's."))  # fmt: skip
+    return StudySection("Sensitivity to the unpublished settings", text, paths[1], paths[2])
+
+
+def _settling(folder):
+    result = settling()
+    paths = write_settling(result, folder)
+    return StudySection("Fixed-time settling", result.verdict(), paths[1], paths[2])
+
+
+def _sampled(folder, jobs):
+    result = sampled_data(jobs=jobs)
+    paths = write_sampled_data(result, folder)
+    parts, longest = [], max(result.settings["periods"]) * 1e3
+    for name in ("fismc", "pd", "pid_smc"):
+        Ts = result.limit(name)
+        parts.append(f"{CONTROLLERS[name].title} "
+                     + (f"leaves it at Ts = {Ts * 1e3:g} ms" if Ts is not None else
+                        f"stays within it up to {longest:g} ms"))  # fmt: skip
+    text = ("Controller and observer sampled behind a zero-order hold (60-s runs, no noise): "
+            "against the ±0.01 m band after 10 s, " + "; ".join(parts) + ".")  # fmt: skip
+    return StudySection("Sampled-data control", text, paths[1], paths[2])
+
+
+def run_studies(out_dir, runs=200, jobs=1, progress=None):
+    """Run the four studies into ``out_dir/studies/`` and return their report sections.
+
+    Parameters
+    ----------
+    out_dir : str or Path
+    runs : int
+        Of the Monte Carlo study.
+    jobs : int
+        Processes of the sampled-data study.
+    progress : callable, optional
+        ``progress(title)`` as each study starts.
+
+    Returns
+    -------
+    list of StudySection
+
+    Examples
+    --------
+    A full run takes minutes (the sampled-data study's 1-ms runs); see
+    ``fismc reproduce --studies``. Its sections read:
+
+    >>> StudySection("A study", "It found 1.", Path("a.png"), Path("summary.md")).title
+    'A study'
+    """
+    base = Path(out_dir) / "studies"
+    steps = [("Monte Carlo", lambda: _montecarlo(base / "montecarlo", runs)),
+             ("sensitivity", lambda: _sensitivity(base / "sensitivity")),
+             ("settling", lambda: _settling(base / "settling")),
+             ("sampled-data", lambda: _sampled(base / "sampled", jobs))]  # fmt: skip
+    sections = []
+    for title, step in steps:
+        if progress is not None:
+            progress(title)
+        sections.append(step())
+    return sections
