@@ -10,6 +10,7 @@ distributed workers (``"dask"``, a ``LocalCluster`` or the cluster at ``address`
 import csv
 import functools
 import math
+import sys
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -230,7 +231,16 @@ def _on_dask(rows, chunks, args, seed, ranges, initial_error, address, progress,
     except ImportError:
         raise RuntimeError('scheduler "dask" needs dask.distributed: pip install '
                            '"fismc[cluster]"') from None  # fmt: skip
-    cluster = None if address else LocalCluster(processes=True, threads_per_worker=1)
+    cluster = None
+    if not address:
+        import dask
+
+        # On Linux the local workers are forked from this process, which has fismc
+        # imported and its compiled loop loaded: they start in 0.1 s instead of 2 s
+        # (spawned workers import everything anew). Elsewhere fork is not safe.
+        method = "fork" if sys.platform.startswith("linux") else "spawn"
+        with dask.config.set({"distributed.worker.multiprocessing-method": method}):
+            cluster = LocalCluster(processes=True, threads_per_worker=1)
     with Client(address or cluster) as client:
         futures = [client.submit(_run_chunk, *args, indices, seed, ranges, initial_error, 1,
                                  pure=False) for indices in chunks]  # fmt: skip
