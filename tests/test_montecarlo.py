@@ -1,5 +1,7 @@
 """The Monte Carlo study: draws by seed, the same rows whatever the chunking or scheduler."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -73,3 +75,29 @@ def test_bad_study_arguments_name_what_is_wrong():
         montecarlo(3, only=[3])
     with pytest.raises(ValueError, match="scheduler must be 'local' or 'dask'"):
         montecarlo(1, scheduler="slurm")
+
+
+def test_the_worst_run_command_of_the_summary_reproduces_its_row(tmp_path, monkeypatch):
+    import shlex
+    import sys
+
+    from fismc.cli import main
+
+    out = tmp_path / "mc"
+    argv = ["study", "montecarlo", "--runs", "5", "--horizon", "2", "--seed", "6",
+            "--initial-error", "1", "--out", str(out)]  # fmt: skip
+    monkeypatch.setattr(sys, "argv", ["fismc", *argv])
+    assert main(argv) == 0
+    summary = (out / "summary.md").read_text()
+    command = shlex.split(summary.split("```")[1].strip())
+    assert command[:3] == ["fismc", "study", "montecarlo"] and "--only" in command
+    monkeypatch.setattr(sys, "argv", command)
+    assert main(command[1:]) == 0
+    rerun_out = Path(command[command.index("--out") + 1])
+    original = (out / "results.csv").read_text().splitlines()
+    alone = rerun_out.joinpath("results.csv").read_text().splitlines()
+    k = int(command[command.index("--only") + 1])
+    assert len(alone) == 2 and alone[1] == original[1 + k]
+    # it is the worst: the largest E_t of the study
+    e_t = [float(line.split(",")[COLUMNS.index("E_t")]) for line in original[1:]]
+    assert k == int(np.argmax(e_t))

@@ -9,9 +9,21 @@ from .metrics import (
     table3_metrics,
 )
 from .montecarlo import MonteCarloResult, montecarlo, write_study
+from .sampled_data import SampledDataResult, sampled_data, write_sampled_data
 from .sensitivity import SensitivityResult, sensitivity, write_sensitivity
+from .settling import SettlingResult, settling, settling_bound, write_settling
+from .studies import StudySection, run_studies
 
 __all__ = [
+    "settling",
+    "settling_bound",
+    "SettlingResult",
+    "write_settling",
+    "sampled_data",
+    "SampledDataResult",
+    "write_sampled_data",
+    "run_studies",
+    "StudySection",
     "sensitivity",
     "SensitivityResult",
     "write_sensitivity",
