@@ -16,7 +16,7 @@ from .sampled_data import sampled_data, write_sampled_data
 from .sensitivity import sensitivity, write_sensitivity
 from .settling import settling, write_settling
 
-__all__ = ["StudySection", "run_studies"]
+__all__ = ["STUDIES", "StudySection", "run_studies"]
 
 
 @dataclass(frozen=True)
@@ -31,6 +31,11 @@ class StudySection:
     figure : Path
     summary : Path
         Its ``summary.md``.
+
+    Examples
+    --------
+    >>> StudySection("Fixed-time settling", "T_max = 16.34 s.", Path("s.png"), Path("s.md")).text
+    'T_max = 16.34 s.'
     """
 
     title: str
@@ -84,8 +89,12 @@ def _sampled(folder, jobs):
     return StudySection("Sampled-data control", text, paths[1], paths[2])
 
 
-def run_studies(out_dir, runs=200, jobs=1, progress=None):
-    """Run the four studies into ``out_dir/studies/`` and return their report sections.
+#: The studies `run_studies` runs, in order.
+STUDIES = ("montecarlo", "sensitivity", "settling", "sampled")
+
+
+def run_studies(out_dir, runs=200, jobs=1, progress=None, only=None):
+    """Run the studies into ``out_dir/studies/`` and return their report sections.
 
     Parameters
     ----------
@@ -95,7 +104,10 @@ def run_studies(out_dir, runs=200, jobs=1, progress=None):
     jobs : int
         Processes of the sampled-data study.
     progress : callable, optional
-        ``progress(title)`` as each study starts.
+        ``progress(name)`` as each study starts.
+    only : sequence of str, optional
+        Names of `STUDIES` to run (all by default; together they take minutes,
+        most of it the sampled-data study's 1-ms runs).
 
     Returns
     -------
@@ -103,20 +115,23 @@ def run_studies(out_dir, runs=200, jobs=1, progress=None):
 
     Examples
     --------
-    A full run takes minutes (the sampled-data study's 1-ms runs); see
-    ``fismc reproduce --studies``. Its sections read:
-
-    >>> StudySection("A study", "It found 1.", Path("a.png"), Path("summary.md")).title
-    'A study'
+    >>> import tempfile
+    >>> [section] = run_studies(tempfile.mkdtemp(), runs=4, only=["montecarlo"])
+    >>> section.title, section.figure.name, section.text.startswith("Case 5 over 4 runs")
+    ('Monte Carlo over plants and currents', 'figures.png', True)
     """
+    names = list(STUDIES) if only is None else list(only)
+    unknown = [n for n in names if n not in STUDIES]
+    if unknown:
+        raise ValueError(f"only must name studies among {list(STUDIES)}, got {unknown}")
     base = Path(out_dir) / "studies"
-    steps = [("Monte Carlo", lambda: _montecarlo(base / "montecarlo", runs)),
-             ("sensitivity", lambda: _sensitivity(base / "sensitivity")),
-             ("settling", lambda: _settling(base / "settling")),
-             ("sampled-data", lambda: _sampled(base / "sampled", jobs))]  # fmt: skip
+    steps = {"montecarlo": lambda: _montecarlo(base / "montecarlo", runs),
+             "sensitivity": lambda: _sensitivity(base / "sensitivity"),
+             "settling": lambda: _settling(base / "settling"),
+             "sampled": lambda: _sampled(base / "sampled", jobs)}  # fmt: skip
     sections = []
-    for title, step in steps:
+    for name in names:
         if progress is not None:
-            progress(title)
-        sections.append(step())
+            progress(name)
+        sections.append(steps[name]())
     return sections
