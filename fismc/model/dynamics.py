@@ -104,7 +104,10 @@ def _bias(layout, p, Rs, os, dq, u_f, a_f):
             wrenches[name][1].append(n)
 
     # strip theory, segment by segment: a point at r0 + s e moves with V0 + s V1 and
-    # accelerates with A0 + s A1, so the per-point work is the drag alone
+    # accelerates with A0 + s A1; its normal relative flow is u_n = N0 - s N1, so
+    # |u_n|^2 = |N0|^2 - 2 s N0.N1 + s^2 |N1|^2 and the sums over the points of
+    # w |u_n| u_n and s w |u_n| u_n are N0, N1 times sums of scalars: the per-point
+    # work is one speed
     f_fluid = [cs.SX.zeros(3, 1) for _ in range(m)]
     n_fluid = [cs.SX.zeros(3, 1) for _ in range(m)]
     c_drag, c_fk, c_am = 0.5 * rho_w * c_d * 2 * r_out, rho_w * area * (1 + c_m), rho_w * c_m * area
@@ -115,20 +118,20 @@ def _bias(layout, p, Rs, os, dq, u_f, a_f):
         V0, V1 = vel[i] + cs.cross(wi, r0), cs.cross(wi, e)
         A0 = acc[i] + cs.cross(ali, r0) + cs.cross(wi, cs.cross(wi, r0))
         A1 = cs.cross(ali, e) + cs.cross(wi, cs.cross(wi, e))
-        N0, N1 = _normal(e, u_f - V0), _normal(e, V1)  # u_n = N0 - s N1
+        N0, N1 = _normal(e, u_f - V0), _normal(e, V1)
+        nn0, n01, nn1 = cs.dot(N0, N0), 2 * cs.dot(N0, N1), cs.dot(N1, N1)
         # f(s) = w (c_drag |u_n| u_n + G - s H1): Froude-Krylov and added mass
         G, H1 = c_fk * _normal(e, a_f) - c_am * _normal(e, A0), c_am * _normal(e, A1)
-        drag, drag_s = cs.SX.zeros(3, 1), cs.SX.zeros(3, 1)
-        w0 = w1 = w2 = 0
+        a0 = a1 = a2 = w0 = w1 = w2 = 0  # sums of w |u_n| s^j and of w s^j, j = 0, 1, 2
         for _ in range(count):
             s, w = p["pt_s"][k], p["pt_w"][k]
-            u_n = N0 - s * N1
-            s2 = cs.dot(u_n, u_n)
+            s2 = nn0 - s * (n01 - s * nn1)
             speed = cs.if_else(s2 > 0, cs.sqrt(s2), 0)  # finite Jacobians at zero relative flow
-            term = (w * speed) * u_n
-            drag, drag_s = drag + term, drag_s + s * term
-            w0, w1, w2 = w0 + w, w1 + w * s, w2 + w * s * s
+            a, ws = w * speed, w * s
+            a0, a1, a2 = a0 + a, a1 + a * s, a2 + a * s * s
+            w0, w1, w2 = w0 + w, w1 + ws, w2 + ws * s
             k += 1
+        drag, drag_s = a0 * N0 - a1 * N1, a1 * N0 - a2 * N1
         force = c_drag * drag + w0 * G - w1 * H1  # sum of f(s)
         force_s = c_drag * drag_s + w1 * G - w2 * H1  # sum of s f(s)
         f_fluid[i] = f_fluid[i] - force
