@@ -8,7 +8,6 @@ work), in this process, and the ratios (issue 8 targets: <= 2x Pinocchio, the
 compiled call <= 1.5 us). Run: ``python benchmarks/plant.py``.
 """
 
-import ctypes
 import sys
 import timeit
 from pathlib import Path
@@ -41,21 +40,22 @@ def best_of(fn, states, repeat=7):
 
 
 def raw_call(native, states, u_f, a_f, repeat=7):
-    """Time of the C function alone through ctypes: each state's inputs sit in buffers of
-    their own, so a call only passes pointers."""
+    """Time of the C function alone through its cffi pointer: each state's inputs sit in
+    buffers of their own, so a call only passes pointers."""
+    from fismc.native.binding import _FFI, _address
+
     c = native._c
     res, iw, w = native._pointers[1:]
     args = []
     for q, dq in states:
         inputs = [np.ascontiguousarray(v, dtype=float) for v in (q, dq, u_f, a_f)]
         inputs.append(native._inputs[4])  # the arm's numbers
-        ptrs = (ctypes.POINTER(ctypes.c_double) * 5)(
-            *(v.ctypes.data_as(ctypes.POINTER(ctypes.c_double)) for v in inputs)
-        )
-        args.append((ctypes.cast(ptrs, ctypes.c_void_p), inputs, ptrs))
+        spare = len(native._arg) - len(inputs)
+        ptrs = _FFI.new("double*[]", [_address(v) for v in inputs] + [_FFI.NULL] * spare)
+        args.append((ptrs, inputs))
 
     def one_pass():
-        for arg, _, _ in args:
+        for arg, _ in args:
             c(arg, res, iw, w, 0)
 
     return min(timeit.repeat(one_pass, number=1, repeat=repeat)) / len(states)
@@ -84,8 +84,8 @@ def main():
         f"fismc M, H (rigid + buoyancy + hydro, {arm.bodies.pt_w.size} strip points): "
         f"{ours * 1e6:7.2f} us  (Manipulator.mass_and_bias)"
     )
-    print(f"  of which the compiled function through ctypes:        {call * 1e6:7.2f} us")
-    print(f"  the bare ctypes call, inputs already in its buffers:  {raw * 1e6:7.2f} us"
+    print(f"  of which the compiled function through cffi:          {call * 1e6:7.2f} us")
+    print(f"  the bare cffi call, inputs already in its buffers:    {raw * 1e6:7.2f} us"
           "  (target <= 1.5)")  # fmt: skip
     print(f"pinocchio crba + nonLinearEffects (rigid only):        {pino * 1e6:7.2f} us")
     print(f"ratio fismc / pinocchio: {ours / pino:.2f}  (target <= 2)")

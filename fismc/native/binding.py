@@ -1,10 +1,13 @@
-"""Call a compiled CasADi function from Python through ctypes, on flat float64 buffers.
+"""Call a compiled CasADi function from Python through cffi, on flat float64 buffers.
 
 CasADi's own Python call costs 40-50 µs of overhead (DESIGN.md); a generated C
 function takes ``const double** arg, double** res, long long* iw, double* w``.
 `NativeFunction` allocates every buffer once and keeps the pointer arrays, so
 a call copies the inputs in, calls the C function and returns the outputs.
-Where no library could be built, the same object calls the CasADi function.
+The library is loaded by ctypes (`fismc.native.build`); the functions are
+called through cffi pointers to them, which cost about 0.3 µs less per call
+than ctypes. Where no library could be built, the same object calls the
+CasADi function.
 """
 
 import ctypes
@@ -13,12 +16,19 @@ import threading
 
 import casadi as cs
 import numpy as np
+from cffi import FFI
 
 from .build import library
 
 __all__ = ["NativeFunction", "block_functions"]
 
-_DOUBLE_P = ctypes.POINTER(ctypes.c_double)
+_FFI = FFI()
+_FUNCTION = "int(*)(const double**, double**, long long*, double*, int)"
+
+
+def _address(array, kind="double*"):
+    """A cffi pointer to the data of a numpy array (the array must outlive it)."""
+    return _FFI.cast(kind, array.ctypes.data)
 
 
 class NativeFunction:
@@ -57,12 +67,10 @@ class NativeFunction:
 
     def _bind(self, lib):
         c = getattr(lib, self.name)
-        c.restype = ctypes.c_int
-        c.argtypes = [ctypes.c_void_p] * 4 + [ctypes.c_int]
         work = getattr(lib, f"{self.name}_work")
         sizes = [ctypes.c_longlong() for _ in range(4)]
         work(*(ctypes.byref(s) for s in sizes))
-        n_arg, n_res, n_iw, n_w = (s.value for s in sizes)
+        n_arg, n_res, n_iw, n_w = (int(s.value) for s in sizes)
         self._inputs = [np.zeros(r * k) for r, k in self.in_shapes]
         for i, value in self._fixed.items():
             self._inputs[i][:] = value
@@ -74,19 +82,14 @@ class NativeFunction:
                        zip(self._outputs, self.out_shapes, strict=True)]  # fmt: skip
         self._iw = np.zeros(max(n_iw, 1), dtype=np.int64)
         self._w = np.zeros(max(n_w, 1))
-        self._arg = (_DOUBLE_P * max(n_arg, 1))(
-            *(a.ctypes.data_as(_DOUBLE_P) for a in self._inputs)
-        )
-        self._res = (_DOUBLE_P * max(n_res, 1))(
-            *(o.ctypes.data_as(_DOUBLE_P) for o in self._outputs)
-        )
-        self._pointers = (
-            ctypes.cast(self._arg, ctypes.c_void_p),
-            ctypes.cast(self._res, ctypes.c_void_p),
-            self._iw.ctypes.data_as(ctypes.c_void_p),
-            self._w.ctypes.data_as(ctypes.c_void_p),
-        )
-        return c
+        # CasADi may use the pointer slots past the inputs and outputs as work space
+        args = [_address(a) for a in self._inputs]
+        results = [_address(o) for o in self._outputs]
+        self._arg = _FFI.new("double*[]", args + [_FFI.NULL] * max(n_arg - len(args), 1))
+        self._res = _FFI.new("double*[]", results + [_FFI.NULL] * max(n_res - len(results), 1))
+        self._pointers = (self._arg, self._res, _address(self._iw, "long long*"),
+                          _address(self._w))  # fmt: skip
+        return _FFI.cast(_FUNCTION, ctypes.cast(c, ctypes.c_void_p).value)
 
     @property
     def compiled(self):
