@@ -179,3 +179,32 @@ def test_without_a_compiler_a_case_runs_on_the_generic_path_with_the_same_number
     assert compiled["fused"] and not vm["fused"]
     assert len(vm["warnings"]) == 1 and "no C compiler found" in vm["warnings"][0]
     np.testing.assert_allclose(vm["y"], compiled["y"], rtol=1e-12, atol=1e-12)
+
+
+def test_a_fast_library_is_its_own_cache_file_and_gives_the_same_numbers(tmp_path, monkeypatch):
+    import casadi as cs
+
+    from fismc.native import build
+    from fismc.native.binding import NativeFunction
+
+    monkeypatch.setenv("FISMC_CACHE", str(tmp_path))
+    x = cs.SX.sym("x", 3)
+    fn = cs.Function("fast_probe", [x], [cs.sin(x[0]) * x[1] + x[2] * x[0] - cs.sqrt(x[1])])
+    plain, fast = build.library("fast_probe", [fn]), build.library("fast_probe", [fn], fast=True)
+    assert plain is not None and fast is not None
+    files = sorted(p.name for p in tmp_path.glob("fast_probe-*.so"))
+    assert len(files) == (2 if build._flags(True) != build._flags(False) else 1)
+    v = np.array([0.3, 2.0, -1.5])
+    a, b = NativeFunction(fn, plain)(v)[0], NativeFunction(fn, fast)(v)[0]
+    assert b == pytest.approx(a, rel=1e-14)  # contracted multiply-adds: the last bits only
+
+
+def test_fast_builds_only_where_the_cpu_has_x86_64_v3(monkeypatch):
+    from fismc.native import build
+
+    assert build._flags(False) == ("-O1",)
+    monkeypatch.setattr(build.platform, "machine", lambda: "arm64")
+    assert build._flags.__wrapped__(True) == ("-O1",)
+    monkeypatch.setattr(build.platform, "machine", lambda: "x86_64")
+    monkeypatch.setattr(build.Path, "read_text", lambda self: "flags : sse sse2 avx")
+    assert build._flags.__wrapped__(True) == ("-O1",)

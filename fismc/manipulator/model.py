@@ -76,7 +76,8 @@ def _finite(value, name):
 def _compiled(layout):
     """The CasADi functions of eq. (1) for a structure, and their library (or None)."""
     functions = build_dynamics(layout)
-    return functions, library(f"fismc_dynamics_{layout.key}", list(functions.values()))
+    lib = library(f"fismc_dynamics_{layout.key}", list(functions.values()), fast=True)
+    return functions, lib
 
 
 class Manipulator:

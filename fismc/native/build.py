@@ -10,12 +10,22 @@ carry the expected key (corrupt or foreign) is rebuilt, not trusted. Without
 a C compiler the CasADi virtual machine runs the same functions, with one
 warning; a compiler that fails raises `BuildError` naming the command and the
 end of its error output.
+
+Libraries are compiled with ``-O1``, IEEE arithmetic as written: the fused loop
+and the blocks it fuses then give the same bits. A library asked for ``fast``
+(the public M, H of `fismc.manipulator.Manipulator`, for users' own hot loops)
+is compiled for the host's x86-64-v3 level (AVX2, FMA) where the CPU and the
+compiler have it, with contracted multiply-adds (round-off differs at the last
+bits); its flags are part of its cache key, so a cache shared by machines of
+other levels holds one library per level.
 """
 
 import ctypes
+import functools
 import hashlib
 import itertools
 import os
+import platform
 import shutil
 import subprocess
 import sys
@@ -69,7 +79,32 @@ def _source(name, functions, key, extra):
     return code + extra + f'\nconst char* {name}_key(void) {{ return "{key}"; }}\n'
 
 
-def _compile(code, target):
+#: The x86-64-v3 features (/proc/cpuinfo names) a ``fast`` library needs.
+_V3 = {"avx", "avx2", "fma", "bmi1", "bmi2", "movbe", "f16c", "xsave"}
+
+
+@functools.cache
+def _flags(fast):
+    """The optimisation flags of a library: ``-O1``, or for ``fast`` the host's
+    x86-64-v3 build where the CPU has every feature and the compiler takes it."""
+    if not fast or platform.machine().lower() not in ("x86_64", "amd64"):
+        return ("-O1",)
+    try:
+        cpu = set(Path("/proc/cpuinfo").read_text().split())
+    except OSError:
+        return ("-O1",)
+    flags = ("-O2", "-march=x86-64-v3")
+    if not (_V3 <= cpu and ({"abm", "lzcnt"} & cpu)) or compiler() is None:
+        return ("-O1",)
+    with tempfile.TemporaryDirectory() as tmp:
+        probe = Path(tmp, "probe.c")
+        probe.write_text("int probe(void) { return 0; }\n")
+        done = subprocess.run([compiler(), *flags, "-c", "-o", str(probe.with_suffix(".o")),
+                               str(probe)], capture_output=True)  # fmt: skip
+    return flags if done.returncode == 0 else ("-O1",)
+
+
+def _compile(code, target, flags=("-O1",)):
     """Compile ``code`` into ``target`` through a temporary file renamed into place."""
     cc = compiler()
     target.parent.mkdir(parents=True, exist_ok=True)
@@ -77,7 +112,7 @@ def _compile(code, target):
         source = Path(tmp, target.stem + ".c")
         source.write_text(code)
         out = Path(tmp, target.name)
-        command = [cc, "-O1", "-shared", "-fPIC", "-o", str(out), str(source), "-lm"]
+        command = [cc, *flags, "-shared", "-fPIC", "-o", str(out), str(source), "-lm"]
         done = subprocess.run(command, capture_output=True, text=True)
         if done.returncode != 0:
             tail = "\n".join(done.stderr.strip().splitlines()[-12:])
@@ -112,7 +147,7 @@ _WARNED = []
 _COUNTER = itertools.count()
 
 
-def library(name, functions, extra=""):
+def library(name, functions, extra="", fast=False):
     """A loaded shared library of ``functions`` (CasADi), built once and cached.
 
     Parameters
@@ -122,6 +157,8 @@ def library(name, functions, extra=""):
     functions : list of casadi.Function
     extra : str
         C code appended to the generated code (it may call the functions).
+    fast : bool
+        Compile for the host's x86-64-v3 level where it has one (module docstring).
 
     Returns
     -------
@@ -129,7 +166,8 @@ def library(name, functions, extra=""):
         None where no C compiler exists: call the CasADi functions instead
         (a warning says so, once).
     """
-    text = _versions() + "\n".join(f.serialize() for f in functions) + extra
+    flags = _flags(fast)
+    text = _versions() + " ".join(flags) + "\n".join(f.serialize() for f in functions) + extra
     key = hashlib.sha256(text.encode())
     key = key.hexdigest()[:20]
     path = cache_folder() / f"{name}-{key}.so"
@@ -147,7 +185,7 @@ def library(name, functions, extra=""):
             _WARNED.append(True)
         return None
     print(f"fismc: compiling {name} (once, into {cache_folder()})", file=sys.stderr)
-    _compile(_source(name, functions, key, extra), path)
+    _compile(_source(name, functions, key, extra), path, flags)
     lib = _load(path, name, key)
     if lib is None:
         raise BuildError(f"{path} was built but does not load or carries another key")
