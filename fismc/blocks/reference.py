@@ -353,7 +353,9 @@ def reference_block(
             raise IKError(f"reference: path not reachable at t = {t:.3f} s (error {err:.2e})")
         seeds[k] = q
 
-    @functools.lru_cache(maxsize=8)
+    # every time asked is kept (2^16 of them, 8 MB: 300 s of RK4 at dt = 0.01 s), so that
+    # runs of one reference block on the same grid compute its IK once
+    @functools.lru_cache(maxsize=1 << 16)
     def at(t):
         if not times[0] <= t <= horizon + 1e-9:
             raise IKError(
