@@ -9,7 +9,6 @@ z, from ``settle`` s on) and whether it stays within the paper's ±0.01 m band
 (SPEC §6).
 """
 
-import csv
 import functools
 import math
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -20,14 +19,15 @@ import numpy as np
 
 from ..blocks import reference_block
 from ..manipulator import Manipulator, paper_arm
-from ..systems import CONTROLLERS, SimulationError, case, digital_case, simulate
+from ..systems import COMPARED, CONTROLLERS, SimulationError, case, digital_case, simulate
+from .csvfile import write_rows
+from .figures import COLOURS
 from .metrics import signal, table3_metrics
 
 __all__ = ["PERIODS", "SampledDataResult", "sampled_data", "write_sampled_data"]
 
 #: The sample periods of the study, s.
 PERIODS = (0.001, 0.002, 0.005, 0.01, 0.02, 0.05, 0.1)
-CASE_OF = {"fismc": 5, "pd": 3, "pid_smc": 4}
 COLUMNS = ("controller", "Ts", "dt", "success", "E_x", "E_y", "E_z", "E_t", "band_error",
            "in_band", "failed_at")  # fmt: skip
 _MAX_STEP = 0.05  # the default step; a longer sample period is cut into steps of at most this
@@ -46,7 +46,7 @@ def _step(Ts):
 def _run(controller, Ts, horizon, noise, seed, settle, band, finest):
     """One row: ``Ts = 0`` is the continuous loop, at the finest step of the sampled ones."""
     reference = _reference(horizon)
-    number = CASE_OF[controller]
+    number = COMPARED[controller]
     if Ts == 0:
         c, dt = case(number, T=horizon, reference=reference), finest
     else:
@@ -150,7 +150,7 @@ def sampled_data(periods=PERIODS, horizon=60.0, sigma_theta=0.0, sigma_dtheta=0.
     settings = {"periods": periods, "horizon": horizon, "sigma_theta": sigma_theta,
                 "sigma_dtheta": sigma_dtheta, "seed": seed, "settle": settle,
                 "band": band}  # fmt: skip
-    tasks = [(c, Ts) for c in CASE_OF for Ts in [0.0, *periods]]
+    tasks = [(c, Ts) for c in COMPARED for Ts in [0.0, *periods]]
     order = {task: k for k, task in enumerate(tasks)}
     finest = min(_step(Ts) for Ts in periods)
     rest = (horizon, (sigma_theta, sigma_dtheta), seed, settle, band, finest)
@@ -201,22 +201,17 @@ def write_sampled_data(result, out_dir):
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    with open(out / "results.csv", "w", newline="") as f:
-        w = csv.writer(f, lineterminator="\n")
-        w.writerow(COLUMNS)
-        for row in result.rows:
-            w.writerow([f"{v:.6g}" if isinstance(v, float) else v for v in
-                        (row[c] for c in COLUMNS)])  # fmt: skip
+    write_rows(out / "results.csv", COLUMNS, result.rows)
     s = result.settings
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), sharex=True)
-    colors = {"fismc": "tab:red", "pd": "tab:blue", "pid_smc": "tab:green"}
-    for name in CASE_OF:
+    for name in COMPARED:
+        colour = COLOURS[COMPARED[name]]
         for ax, column in ((axes[0], "E_t"), (axes[1], "band_error")):
             Ts, values = result.column(name, column)
-            ax.plot(Ts * 1e3, values, "o-", color=colors[name], label=CONTROLLERS[name].title)
+            ax.plot(Ts * 1e3, values, "o-", color=colour, label=CONTROLLERS[name].title)
             cont = [r[column] for r in result.rows if r["controller"] == name and r["Ts"] == 0]
             if cont:
-                ax.axhline(cont[0], color=colors[name], ls=":", lw=1)
+                ax.axhline(cont[0], color=colour, ls=":", lw=1)
     axes[1].axhline(s["band"], color="k", ls="--", label=f"±{s['band']:g} m band")
     axes[0].set_ylabel("E_t of eq. (19), m")
     axes[1].set_ylabel(f"largest |e_x|, |e_y|, |e_z| after {s['settle']:g} s, m")
@@ -246,7 +241,7 @@ def write_sampled_data(result, out_dir):
         lines.append(f"| {CONTROLLERS[r['controller']].title} | {ts} | {r['E_t']:.4g} | "
                      f"{r['band_error']:.3g} | {state} |")  # fmt: skip
     lines.append("")
-    for name in CASE_OF:
+    for name in COMPARED:
         Ts = result.limit(name)
         lines.append(f"- {CONTROLLERS[name].title}: " + (
             f"leaves the band at Ts = {Ts * 1e3:g} ms" if Ts is not None else

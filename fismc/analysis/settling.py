@@ -44,7 +44,6 @@ keeps) for scales ``k`` over four decades, and measures when ``|s_i| < eps``
 for good and when ``||p - p_d||`` stays below 1 cm.
 """
 
-import csv
 import functools
 import math
 from dataclasses import dataclass
@@ -55,7 +54,9 @@ from scipy.integrate import solve_ivp
 
 from ..blocks import reference_block
 from ..manipulator import Manipulator, paper_arm
-from ..systems import CONTROLLERS, case, simulate_batch
+from ..systems import COMPARED, CONTROLLERS, case, simulate_batch
+from .csvfile import write_rows
+from .figures import COLOURS
 from .metrics import signal
 
 __all__ = [
@@ -70,8 +71,6 @@ __all__ = [
 
 #: The unit of the initial joint error, rad (the Monte Carlo study's).
 E0 = 0.05
-#: The controller of each case the study compares.
-CASE_OF = {"fismc": 5, "pd": 3, "pid_smc": 4}
 _STOP = 200.0  # integrate to log(rho) = -200: what remains is below e^-25 of the time
 
 
@@ -364,7 +363,7 @@ def _span(times, horizon):
 
 
 def _runs(controller, scales, horizon, reference):
-    c = case(CASE_OF[controller], T=horizon, reference=reference)
+    c = case(COMPARED[controller], T=horizon, reference=reference)
     rows = [i for i, lbl in enumerate(c.system.state_labels) if lbl.startswith("plant_theta[")]
     pattern = np.resize([1.0, -1.0], len(rows))
     starts = []
@@ -407,7 +406,7 @@ def settling(scales=None, horizon=60.0, band=0.01, progress=None):
         raise ValueError(f"band must be > 0 in m, got {band!r}")
     reference = reference_block(Manipulator(paper_arm()), horizon=horizon)
     rows, bound = [], None
-    for done, name in enumerate(CASE_OF, 1):
+    for done, name in enumerate(COMPARED, 1):
         c, responses = _runs(name, scales, horizon, reference)
         gains = c.spec.gains
         if name == "fismc":
@@ -426,7 +425,7 @@ def settling(scales=None, horizon=60.0, band=0.01, progress=None):
                          "peak_error": float(e.max()),
                          "T_max": bound.total if name == "fismc" else float("nan")})  # fmt: skip
         if progress is not None:
-            progress(done, len(CASE_OF))
+            progress(done, len(COMPARED))
     return SettlingResult(rows, bound, float(band), float(horizon))
 
 
@@ -456,19 +455,13 @@ def write_settling(result, out_dir):
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    with open(out / "results.csv", "w", newline="") as f:
-        w = csv.writer(f, lineterminator="\n")
-        w.writerow(COLUMNS)
-        for row in result.rows:
-            w.writerow([f"{v:.6g}" if isinstance(v, float) else v for v in
-                        (row[c] for c in COLUMNS)])  # fmt: skip
+    write_rows(out / "results.csv", COLUMNS, result.rows)
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), sharex=True)
-    colors = {"fismc": "tab:red", "pd": "tab:blue", "pid_smc": "tab:green"}
     for ax, column, label in ((axes[0], "settle_time", f"‖p - p_d‖ < {result.band * 100:g} cm"),
                               (axes[1], "layer_time", "|s| < eps (boundary layer)")):  # fmt: skip
-        for name in CASE_OF:
+        for name in COMPARED:
             scales = [r["scale"] for r in result.rows if r["controller"] == name]
-            ax.plot(scales, result.times(name, column), "o-", color=colors[name],
+            ax.plot(scales, result.times(name, column), "o-", color=COLOURS[COMPARED[name]],
                     label=CONTROLLERS[name].title)  # fmt: skip
         ax.set_xscale("log")
         ax.set_xlabel(f"initial joint error, x {E0:g} rad")

@@ -3,6 +3,7 @@
 from .batch import simulate_batch
 from .cases import (
     CASES,
+    COMPARED,
     CONTROLLERS,
     Case,
     CaseSpec,
@@ -37,6 +38,7 @@ __all__ = [
     "CaseSpec",
     "ControllerSpec",
     "CONTROLLERS",
+    "COMPARED",
     "initial_state",
     "simulate",
     "SolverOptions",

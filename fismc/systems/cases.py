@@ -14,6 +14,7 @@ __all__ = [
     "CaseSpec",
     "ControllerSpec",
     "CONTROLLERS",
+    "COMPARED",
     "CASES",
     "case",
     "case_title",
@@ -118,6 +119,10 @@ CONTROLLERS = {
     "pid_smc": ControllerSpec("pid_smc", "DO-PID-SMC", blocks.pid_smc_block, {4: _PID_SMC_GAINS},
                               lyapunov="pid_smc"),
 }  # fmt: skip
+
+#: The case that runs each controller on the same plant (delta = 0.1) and disturbance
+#: (set B): the comparison of the paper's Figs. 11-19.
+COMPARED = {"fismc": 5, "pd": 3, "pid_smc": 4}
 
 #: The paper's five cases (SPEC §5).
 CASES = {
