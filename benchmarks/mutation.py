@@ -1,11 +1,21 @@
-"""Mutation score of the fast test suite, on a list of hand-made mutants (Python and C).
+"""Mutation score of the fast test suite: hand-made mutants (model, C) and mutmut's (Python).
 
-Each mutant changes one sign, exponent, constant or swapped gain of the model, the control
-laws or the C integrators. For each, the package is copied to a temporary folder, the
-mutant applied, and ``pytest -x -m "not slow"`` run against the copy (it shadows the
-installed package through PYTHONPATH). A mutant is killed when a test fails. Prints one
-line per mutant and the score (issue 11's target: >= 90 % with the fast suite).
-Run: ``python benchmarks/mutation.py [--jobs 2]``; it takes minutes per surviving mutant.
+Hand-made: each mutant changes one sign, exponent, constant or swapped gain of the model,
+the control laws or the C integrators (mutmut cannot mutate the generated C, and a
+mutant of the symbolic model recompiles it). For each, the package is copied to a
+temporary folder, the mutant applied, and ``pytest -x -m "not slow"`` run against the
+copy (it shadows the installed package through PYTHONPATH).
+
+mutmut: every mutant mutmut makes of `MUTMUT_MODULES` (pure-Python numerics that feed the
+model its numbers or read its results: eq. (19), the link bodies), in a copy of the
+repository, each run against the fast tests that reach the mutated function. Lines
+that only raise (error messages) are not mutated: the tests check a message's
+parameter name and range, not its every word.
+
+A mutant is killed when a test fails. Prints one line per hand mutant, mutmut's
+survivors, and last ``killed K of N (P %)`` (issue 11's target: >= 90 % with the fast
+suite). Run: ``python benchmarks/mutation.py [--jobs 2] [--only hand|mutmut]`` (needs
+``pip install mutmut``); it takes an hour or more.
 """
 
 import argparse
@@ -98,19 +108,64 @@ def run(mutant, timeout):
         return what, f"killed by {failed[0][7:].split(' - ')[0] if failed else 'an error'}", wall
 
 
+#: The modules mutmut mutates.
+MUTMUT_MODULES = ("fismc/analysis/metrics.py", "fismc/manipulator/bodies.py")
+
+_MUTMUT_CONFIG = rf"""
+[tool.mutmut]
+source_paths = ["fismc/"]
+only_mutate = {list(MUTMUT_MODULES)!r}
+also_copy = ["fismc/native/c/", "fismc/fmu/c/", "examples/", "docs/", "README.md"]
+do_not_mutate_patterns = ['^\s*raise ', '^\s*f?"[^"]*"\)?$']
+pytest_add_cli_args = ["-m", "not slow", "-p", "no:cacheprovider", "-x", "-q"]
+pytest_add_cli_args_test_selection = ["tests/"]
+"""
+
+
+def run_mutmut(jobs):
+    """mutmut's mutants of `MUTMUT_MODULES`: ``{name: status}``."""
+    with tempfile.TemporaryDirectory(prefix="fismc_mutmut_") as tmp:
+        copy = Path(tmp)
+        for name in ("fismc", "tests", "examples", "docs"):
+            shutil.copytree(ROOT / name, copy / name,
+                            ignore=shutil.ignore_patterns("__pycache__"))  # fmt: skip
+        for name in ("pyproject.toml", "README.md"):
+            shutil.copy(ROOT / name, copy / name)
+        with open(copy / "pyproject.toml", "a") as f:
+            f.write(_MUTMUT_CONFIG)
+        subprocess.run(["mutmut", "run", "--max-children", str(jobs)], cwd=copy,
+                       capture_output=True, text=True)  # fmt: skip
+        listed = subprocess.run(["mutmut", "results", "--all", "true"], cwd=copy,
+                                capture_output=True, text=True).stdout  # fmt: skip
+    found = (line.strip().rpartition(": ") for line in listed.splitlines() if ": " in line)
+    return {name: status for name, _, status in found}
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--timeout", type=float, default=900.0)
+    parser.add_argument("--only", choices=("hand", "mutmut"), default=None)
     args = parser.parse_args()
-    with ThreadPoolExecutor(args.jobs) as pool:
-        results = list(pool.map(lambda m: run(m, args.timeout), MUTANTS))
-    for what, verdict, wall in results:
-        print(f"{wall:7.1f} s  {what:45s}  {verdict}")
-    applied = [r for r in results if not r[1].startswith("not applied")]
-    killed = sum(r[1].startswith("killed") for r in applied)
-    print(f"mutation score of the fast suite: {killed} of {len(applied)} killed "
-          f"({100 * killed / max(1, len(applied)):.0f} %)")  # fmt: skip
+    killed = total = 0
+    if args.only != "mutmut":
+        with ThreadPoolExecutor(args.jobs) as pool:
+            results = list(pool.map(lambda m: run(m, args.timeout), MUTANTS))
+        for what, verdict, wall in results:
+            print(f"{wall:7.1f} s  {what:45s}  {verdict}")
+        applied = [r for r in results if not r[1].startswith("not applied")]
+        killed += sum(r[1].startswith("killed") for r in applied)
+        total += len(applied)
+        print(f"hand-made: {killed} of {total} killed")
+    if args.only != "hand":
+        statuses = run_mutmut(args.jobs)
+        caught = [n for n, s in statuses.items() if s in ("killed", "timeout", "segfault")]
+        for name, status in sorted(statuses.items()):
+            if name not in caught:
+                print(f"  mutmut {status:10s} {name}")
+        print(f"mutmut ({', '.join(MUTMUT_MODULES)}): {len(caught)} of {len(statuses)} killed")
+        killed, total = killed + len(caught), total + len(statuses)
+    print(f"killed {killed} of {total} ({100 * killed / max(1, total):.0f} %)")
 
 
 if __name__ == "__main__":

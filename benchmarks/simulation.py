@@ -2,8 +2,8 @@
 
 Prints, measured in this process on this machine:
 - case 5 over 300 s at the default setting (RK4, dt = 0.05 s) on the fused path, cold
-  (its reference tabulated) and warm (the table kept), and on the generic path
-  (issue 8 targets: <= 0.1 s fused, <= 1.0 s generic);
+  (its reference tabulated) and warm (the table kept), and on the generic path, cold
+  and warm likewise (issue 8 targets: <= 0.1 s fused, <= 1.0 s generic);
 - ``simulate_batch`` of ``--runs`` runs of 60 s of case 5 with delta drawn in [0, 0.2]
   and a random current, on all CPUs and on one thread (target: 1,000 runs <= 10 s).
 
@@ -32,11 +32,14 @@ def main():
     c = case(5)
     cold, _ = timed(lambda: simulate(c))
     warm = min(timed(lambda: simulate(c))[0] for _ in range(3))
-    generic, _ = timed(lambda: simulate(c, fused=False))
+    fresh = case(5)  # a reference of its own: its IK is solved in the run
+    generic_cold, _ = timed(lambda: simulate(fresh, fused=False))
+    generic = min(timed(lambda: simulate(fresh, fused=False))[0] for _ in range(2))
     print("case 5, 300 s, RK4 dt = 0.05 s:")
     print(f"  fused, reference tabulated in the run: {cold:7.3f} s")
     print(f"  fused, table kept (warm):              {warm:7.3f} s   (target <= 0.1 s)")
-    print(f"  generic path (python-control blocks):  {generic:7.3f} s   (target <= 1.0 s)")
+    print(f"  generic path, reference solved in the run: {generic_cold:7.3f} s")
+    print(f"  generic path, reference kept (warm):   {generic:7.3f} s   (target <= 1.0 s)")
     print(f"  generic / fused warm: {generic / warm:.1f}x")
 
     rng = np.random.default_rng(12)
