@@ -13,6 +13,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .claims import steady_mask  # noqa: E402
+from .colours import COLOURS  # noqa: E402
 from .metrics import signal  # noqa: E402
 
 __all__ = [
@@ -28,7 +29,6 @@ __all__ = [
 AXES = "XYZ"
 ERROR_FLOOR = 1e-6  # rad/s², the lowest observer error the Lyapunov figure draws
 STYLE = {1: "-", 2: "--", 3: ":", 4: "-.", 5: "-"}
-COLOURS = {1: "tab:blue", 2: "tab:orange", 3: "tab:green", 4: "tab:purple", 5: "tab:red"}
 LABELS = {
     1: "case 1 (FISMC + DO)",
     2: "case 2 (FISMC, no DO)",

@@ -20,8 +20,8 @@ import numpy as np
 from ..blocks import reference_block
 from ..manipulator import Manipulator, paper_arm
 from ..systems import COMPARED, CONTROLLERS, SimulationError, case, digital_case, simulate
+from .colours import COLOURS
 from .csvfile import write_rows
-from .figures import COLOURS
 from .metrics import signal, table3_metrics
 
 __all__ = ["PERIODS", "SampledDataResult", "sampled_data", "write_sampled_data"]

@@ -55,8 +55,8 @@ from scipy.integrate import solve_ivp
 from ..blocks import reference_block
 from ..manipulator import Manipulator, paper_arm
 from ..systems import COMPARED, CONTROLLERS, case, simulate_batch
+from .colours import COLOURS
 from .csvfile import write_rows
-from .figures import COLOURS
 from .metrics import signal
 
 __all__ = [
