@@ -72,3 +72,13 @@ def test_settling_and_peak_of_a_decaying_error():
     cm = control_metrics(response(p_err), band=0.01)
     assert cm.peak_error == pytest.approx(0.1) and cm.peak_error_time == 0.0
     assert cm.settling_time == pytest.approx(5 * np.log(10), abs=0.1)
+
+
+def test_settling_time_is_the_first_time_after_which_a_signal_stays_inside():
+    from fismc.analysis.metrics import settling_time
+
+    t = np.arange(6.0) + 10.0
+    assert settling_time(t, np.array([5, 3, 0.5, 2, 0.1, 0.1]), 1.0) == 14.0
+    assert settling_time(t, np.array([5, 3, 0.5, 1.0, 0.1, 0.1]), 1.0) == 14.0  # on the band
+    assert settling_time(t, np.zeros(6), 1.0) == 10.0
+    assert np.isnan(settling_time(t, np.array([0, 0, 0, 0, 0, 2.0]), 1.0))

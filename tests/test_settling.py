@@ -1,7 +1,5 @@
 """The fixed-time settling study: the bound from the gains, checked by plain time integration."""
 
-import math
-
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
@@ -9,7 +7,6 @@ from scipy.integrate import solve_ivp
 from fismc.analysis.settling import (
     E0,
     SettlingResult,
-    _last_time_above,
     _sliding_time,
     _surface,
     reaching_time,
@@ -103,13 +100,6 @@ def test_settling_bound_takes_the_worst_joint_of_per_joint_gains():
     joint0 = reaching_time(10.0, 0.05) * 0.01 ** (1 / 3) + sliding_bound(4.0, 4.0, 0.875, 1.125)
     assert b.total == pytest.approx(max(joint0, joint1), rel=1e-12)
     assert b.total == pytest.approx(b.reaching + b.sliding, rel=1e-12)
-
-
-def test_last_time_above_reads_the_time_a_signal_stays_below():
-    t = np.arange(6.0)
-    assert _last_time_above(t, np.array([5, 3, 0.5, 2, 0.1, 0.1]), 1.0) == 4.0
-    assert _last_time_above(t, np.zeros(6), 1.0) == 0.0
-    assert _last_time_above(t, np.array([0, 0, 0, 0, 0, 2.0]), 1.0) == math.inf
 
 
 class _Response:

@@ -22,6 +22,7 @@ __all__ = [
     "table3_metrics",
     "control_metrics",
     "sample_indices",
+    "settling_time",
 ]
 
 
@@ -197,6 +198,38 @@ def _finite_samples(response, name, idx):
         )
 
 
+def settling_time(time, values, band):
+    """The first time after which ``values < band`` for good.
+
+    Parameters
+    ----------
+    time : ndarray
+        Sample times, s.
+    values : ndarray
+        One value per sample.
+    band : float
+
+    Returns
+    -------
+    float
+        ``time[0]`` if every value is inside, NaN if the last one is not.
+
+    Examples
+    --------
+    >>> t = np.arange(6.0)
+    >>> settling_time(t, np.array([5, 3, 0.5, 2, 0.1, 0.1]), 1.0)
+    4.0
+    >>> settling_time(t, np.zeros(6), 1.0), settling_time(t, np.ones(6), 1.0)
+    (0.0, nan)
+    """
+    outside = np.flatnonzero(np.asarray(values) >= band)
+    if outside.size == 0:
+        return float(time[0])
+    if outside[-1] == len(time) - 1:
+        return float("nan")
+    return float(time[outside[-1] + 1])
+
+
 @dataclass(frozen=True)
 class ControlMetrics:
     """Engineering figures of a run (SI units).
@@ -259,13 +292,7 @@ def control_metrics(response, band=0.01):
     t = response.time
     err = np.linalg.norm(signal(response, "p") - signal(response, "p_d"), axis=0)
     k = int(np.argmax(err))
-    outside = np.flatnonzero(err >= band)
-    if outside.size == 0:
-        settling = float(t[0])
-    elif outside[-1] == t.size - 1:
-        settling = float("nan")
-    else:
-        settling = float(t[outside[-1] + 1])
+    settling = settling_time(t, err, band)
     tau = signal(response, "tau")
     duration = t[-1] - t[0]
     return ControlMetrics(

@@ -57,7 +57,7 @@ from ..manipulator import Manipulator, paper_arm
 from ..systems import COMPARED, CONTROLLERS, case, simulate_batch
 from .colours import COLOURS
 from .csvfile import write_rows
-from .metrics import signal
+from .metrics import settling_time, signal
 
 __all__ = [
     "E0",
@@ -260,14 +260,6 @@ def settling_bound(gains, s0):
     return best
 
 
-def _last_time_above(time, values, level):
-    """The time after which ``values <= level`` for good: 0 if always, inf if never."""
-    above = np.flatnonzero(values > level)
-    if not above.size:
-        return 0.0
-    return float(time[above[-1] + 1]) if above[-1] + 1 < time.size else float("inf")
-
-
 def _surface(response, controller, gains):
     """The sliding variable of a run: the controller's own ``s`` (eqs. 4, 18), or for
     DO-PD, which has none, eq. (18)'s ``s`` computed from the run with its C1, C2."""
@@ -295,7 +287,7 @@ class SettlingResult:
     rows : list of dict
         One per controller and scale (`COLUMNS`): ``initial_error`` in rad,
         ``layer_time`` when ``|s_i| < eps_i`` for good, ``settle_time`` when
-        ``||p - p_d|| < band`` for good, s (inf: never), ``peak_error`` in m,
+        ``||p - p_d|| < band`` for good, s (NaN: never), ``peak_error`` in m,
         ``T_max`` the FISMC's bound (NaN for the comparators).
     bound : Bound
         ``T_max`` of the FISMC's start.
@@ -355,10 +347,16 @@ def _growth(times):
     return float(times.max() - times.min()) if np.isfinite(times).all() else math.inf
 
 
+def _time(value):
+    return "never" if math.isnan(value) else f"{value:.2f}"
+
+
 def _span(times, horizon):
     """``"a-b s (+c s)"``, or where a run never settles, says so."""
-    if np.isinf(times.max()):
-        return f"from {times.min():.2f} s to not within the {horizon:g}-s run"
+    if np.isnan(times).all():
+        return f"not within the {horizon:g}-s run at any scale"
+    if np.isnan(times).any():
+        return f"from {np.nanmin(times):.2f} s to not within the {horizon:g}-s run"
     return f"{times.min():.2f}-{times.max():.2f} s (+{times.max() - times.min():.2f} s)"
 
 
@@ -420,8 +418,8 @@ def settling(scales=None, horizon=60.0, band=0.01, progress=None):
             s = np.abs(_surface(r, name, gains)) / np.reshape(eps, (-1, 1))
             rows.append({"controller": name, "scale": float(k), "initial_error": float(k * E0),
                          "success": bool(getattr(r, "success", True)),
-                         "layer_time": _last_time_above(time, s.max(axis=0), 1.0),
-                         "settle_time": _last_time_above(time, e, band),
+                         "layer_time": settling_time(time, s.max(axis=0), 1.0),
+                         "settle_time": settling_time(time, e, band),
                          "peak_error": float(e.max()),
                          "T_max": bound.total if name == "fismc" else float("nan")})  # fmt: skip
         if progress is not None:
@@ -485,10 +483,11 @@ def write_settling(result, out_dir):
              "|---|---|---|---|---|---|"]  # fmt: skip
     for r in result.rows:
         lines.append(f"| {CONTROLLERS[r['controller']].title} | {r['scale']:g} | "
-                     f"{r['initial_error']:.3g} | {r['layer_time']:.2f} | {r['settle_time']:.2f} "
-                     f"| {r['peak_error']:.3g} |")  # fmt: skip
+                     f"{r['initial_error']:.3g} | {_time(r['layer_time'])} | "
+                     f"{_time(r['settle_time'])} | {r['peak_error']:.3g} |")  # fmt: skip
     lines += ["", "DO-PD has no sliding surface: its column is eq. (18)'s s evaluated on its run, "
-              "which nothing drives to 0 (inf: never for good).", "", result.verdict(), "",
+              "which nothing drives to 0 (never: not for good within the run).", "",
+              result.verdict(), "",
               "![settling times](settling.png)", ""]  # fmt: skip
     (out / "summary.md").write_text("\n".join(lines))
     return [out / "results.csv", out / "settling.png", out / "summary.md"]
