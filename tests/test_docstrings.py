@@ -85,11 +85,13 @@ def test_every_public_callable_has_an_example(name, obj):
     assert section and ">>> " in doc[section.end() :], f"{name} has no Examples section"
 
 
-def test_importing_the_package_leaves_the_matplotlib_backend_alone():
+def test_importing_the_package_or_writing_a_study_leaves_the_matplotlib_backend_alone():
     import subprocess
     import sys
 
-    code = ("import matplotlib; matplotlib.use('svg'); import fismc, fismc.analysis, "
-            "fismc.systems, fismc.fmu; print(matplotlib.get_backend())")  # fmt: skip
+    code = ("import matplotlib, tempfile; matplotlib.use('svg'); import fismc, fismc.analysis, "
+            "fismc.systems, fismc.fmu; from fismc.analysis import montecarlo, write_study; "
+            "write_study(montecarlo(2, horizon=1.0), tempfile.mkdtemp(), ['fismc']); "
+            "print(matplotlib.get_backend())")  # fmt: skip
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "svg"  # a notebook keeps its inline backend

@@ -285,17 +285,15 @@ def write_study(result, out_dir, command):
     >>> [p.name for p in paths]
     ['results.csv', 'figures.png', 'summary.md']
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
     from pathlib import Path
 
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     result.write_csv(out / "results.csv")
-    fig, axes = plt.subplots(2, 2, figsize=(10, 7.5))
+    fig = Figure(figsize=(10, 7.5))
+    axes = fig.subplots(2, 2)
     ok = np.array([bool(r["success"]) for r in result.rows])
     for ax, name, unit in ((axes[0, 0], "E_t", "m"), (axes[0, 1], "E_d", "rad/s²")):
         ax.hist(result.column(name)[ok], bins=30, color="tab:blue", alpha=0.8)
@@ -310,7 +308,6 @@ def write_study(result, out_dir, command):
                  f"seed {s.get('seed')}")  # fmt: skip
     fig.tight_layout()
     fig.savefig(out / "figures.png", dpi=110)
-    plt.close(fig)
     worst = result.worst()
     rerun = [*command, "--only", str(worst["run"])]
     if "--out" in rerun:

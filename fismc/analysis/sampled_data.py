@@ -194,16 +194,14 @@ def write_sampled_data(result, out_dir):
     >>> [p.name for p in write_sampled_data(r, tempfile.mkdtemp())]
     ['results.csv', 'sampled.png', 'summary.md']
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     write_rows(out / "results.csv", COLUMNS, result.rows)
     s = result.settings
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), sharex=True)
+    fig = Figure(figsize=(11, 4.2))
+    axes = fig.subplots(1, 2, sharex=True)
     for name in COMPARED:
         colour = COLOURS[COMPARED[name]]
         for ax, column in ((axes[0], "E_t"), (axes[1], "band_error")):
@@ -226,7 +224,6 @@ def write_sampled_data(result, out_dir):
                  f"{noise}; dotted: continuous")  # fmt: skip
     fig.tight_layout()
     fig.savefig(out / "sampled.png", dpi=110)
-    plt.close(fig)
     lines = ["# Sampled-data control", "",
              f"Controller and observer sampled every Ts behind a zero-order hold, {noise}, "
              f"{s['horizon']:g}-s runs of cases 5, 3, 4; the band is checked from "

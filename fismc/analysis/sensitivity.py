@@ -173,10 +173,7 @@ def write_sensitivity(result, out_dir):
     >>> [p.name for p in write_sensitivity(r, tempfile.mkdtemp())]
     ['derivatives.csv', 'tornado.png', 'summary.md']
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -187,7 +184,8 @@ def write_sensitivity(result, out_dir):
         for n in names:
             d = [f"{result.derivatives[n][k]:.6g}" for k in KEYS]
             w.writerow([n, SETTINGS[n][1], SETTINGS[n][2], *d, result.reaches(n)])
-    fig, ax = plt.subplots(figsize=(8, 0.6 * len(names) + 1.5))
+    fig = Figure(figsize=(8, 0.6 * len(names) + 1.5))
+    ax = fig.subplots()
     base = result.base["E_z"]
     for k, n in enumerate(reversed(names)):
         lo, hi = result.low[n]["E_z"] - base, result.high[n]["E_z"] - base
@@ -199,7 +197,6 @@ def write_sensitivity(result, out_dir):
     ax.set_title(f"Sensitivity of E_z (ours {base:.4g} m; the paper's {result.target:.3g} m)")
     fig.tight_layout()
     fig.savefig(out / "tornado.png", dpi=110)
-    plt.close(fig)
     lines = ["# Sensitivity of Table 3 to the unpublished settings", "",
              f"E_z at our settings: {base:.4g} m; the paper's: {result.target:.4g} m.", "",
              "| setting | ours | dE_x | dE_y | dE_z | dE_t | largest E_z of the scan | "

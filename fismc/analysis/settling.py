@@ -446,15 +446,13 @@ def write_settling(result, out_dir):
     >>> [p.name for p in write_settling(r, tempfile.mkdtemp())]
     ['results.csv', 'settling.png', 'summary.md']
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     write_rows(out / "results.csv", COLUMNS, result.rows)
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), sharex=True)
+    fig = Figure(figsize=(11, 4.2))
+    axes = fig.subplots(1, 2, sharex=True)
     for ax, column, label in ((axes[0], "settle_time", f"‖p - p_d‖ < {result.band * 100:g} cm"),
                               (axes[1], "layer_time", "|s| < eps (boundary layer)")):  # fmt: skip
         for name in COMPARED:
@@ -471,7 +469,6 @@ def write_settling(result, out_dir):
     axes[0].legend()
     fig.tight_layout()
     fig.savefig(out / "settling.png", dpi=110)
-    plt.close(fig)
     b = result.bound
     lines = ["# Fixed-time settling", "",
              f"Bound (Lemma 1, Theorem 1; computed from the Table 2 gains of case 5): reaching "
