@@ -74,24 +74,31 @@ MUTANTS = [
 ]  # fmt: skip
 
 
+#: What a copy of the repository needs for the fast suite to pass in it.
+COPIED = ("fismc", "tests", "examples", "docs", "benchmarks", ".ci", "pyproject.toml", "README.md")
+
+
+def _copy(to):
+    for name in COPIED:
+        if (ROOT / name).is_dir():
+            shutil.copytree(ROOT / name, to / name, ignore=shutil.ignore_patterns("__pycache__"))
+        else:
+            shutil.copy(ROOT / name, to / name)
+
+
 def run(mutant, timeout):
-    path, old, new, what = mutant
+    """``(what, verdict, wall)`` of the fast suite on a copy with ``mutant`` applied
+    (``None``: the copy as it is, which must pass)."""
+    path, old, new, what = mutant or (None, None, None, "no mutant (the copy must pass)")
     with tempfile.TemporaryDirectory(prefix="fismc_mutant_") as tmp:
         copy = Path(tmp)
-        shutil.copytree(
-            ROOT / "fismc", copy / "fismc", ignore=shutil.ignore_patterns("__pycache__")
-        )
-        shutil.copytree(
-            ROOT / "tests", copy / "tests", ignore=shutil.ignore_patterns("__pycache__")
-        )
-        for name in ("pyproject.toml", "README.md"):
-            shutil.copy(ROOT / name, copy / name)
-        shutil.copytree(ROOT / "examples", copy / "examples")
-        target = copy / path
-        text = target.read_text()
-        if text.count(old) != 1:
-            return what, "not applied (the text is not there once)", 0.0
-        target.write_text(text.replace(old, new))
+        _copy(copy)
+        if path is not None:
+            target = copy / path
+            text = target.read_text()
+            if text.count(old) != 1:
+                return what, "not applied (the text is not there once)", 0.0
+            target.write_text(text.replace(old, new))
         env = {**os.environ, "PYTHONPATH": str(copy),
                "FISMC_CACHE": os.environ.get("FISMC_CACHE", str(Path(tmp) / "cache"))}  # fmt: skip
         start = time.perf_counter()
@@ -115,7 +122,8 @@ _MUTMUT_CONFIG = rf"""
 [tool.mutmut]
 source_paths = ["fismc/"]
 only_mutate = {list(MUTMUT_MODULES)!r}
-also_copy = ["fismc/native/c/", "fismc/fmu/c/", "examples/", "docs/", "README.md"]
+also_copy = ["fismc/native/c/", "fismc/fmu/c/", "examples/", "docs/", "benchmarks/", ".ci/",
+             "README.md"]
 do_not_mutate_patterns = ['^\s*raise ', '^\s*f?"[^"]*"\)?$']
 pytest_add_cli_args = ["-m", "not slow", "-p", "no:cacheprovider", "-x", "-q"]
 pytest_add_cli_args_test_selection = ["tests/"]
@@ -126,11 +134,7 @@ def run_mutmut(jobs):
     """mutmut's mutants of `MUTMUT_MODULES`: ``{name: status}``."""
     with tempfile.TemporaryDirectory(prefix="fismc_mutmut_") as tmp:
         copy = Path(tmp)
-        for name in ("fismc", "tests", "examples", "docs"):
-            shutil.copytree(ROOT / name, copy / name,
-                            ignore=shutil.ignore_patterns("__pycache__"))  # fmt: skip
-        for name in ("pyproject.toml", "README.md"):
-            shutil.copy(ROOT / name, copy / name)
+        _copy(copy)
         with open(copy / "pyproject.toml", "a") as f:
             f.write(_MUTMUT_CONFIG)
         subprocess.run(["mutmut", "run", "--max-children", str(jobs)], cwd=copy,
@@ -149,6 +153,9 @@ def main():
     args = parser.parse_args()
     killed = total = 0
     if args.only != "mutmut":
+        clean = run(None, args.timeout)
+        if clean[1] != "SURVIVED":
+            sys.exit(f"the fast suite fails on an unmutated copy ({clean[1]}): fix that first")
         with ThreadPoolExecutor(args.jobs) as pool:
             results = list(pool.map(lambda m: run(m, args.timeout), MUTANTS))
         for what, verdict, wall in results:
