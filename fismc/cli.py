@@ -200,6 +200,7 @@ def _study(args):
 
     settings = {k: v for k, v in vars(args).items() if k not in ("run", "command")}
     folder = OutputFolder(Path(args.out), "study", settings, force=args.force)
+    tqdm.monitor_interval = 0  # no monitor thread: local Dask workers can then be forked
     bar = tqdm(total=args.runs if args.only is None else 1, unit="run", file=sys.stderr)
 
     def progress(done, total):

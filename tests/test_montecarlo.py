@@ -101,3 +101,27 @@ def test_the_worst_run_command_of_the_summary_reproduces_its_row(tmp_path, monke
     # it is the worst: the largest E_t of the study
     e_t = [float(line.split(",")[COLUMNS.index("E_t")]) for line in original[1:]]
     assert k == int(np.argmax(e_t))
+
+
+def test_local_dask_workers_are_forked_only_from_a_single_thread_outside_jupyter(monkeypatch):
+    import sys
+    import threading
+
+    from fismc.analysis.montecarlo import _start_method
+
+    monkeypatch.setattr(sys, "platform", "linux")
+    monkeypatch.delitem(sys.modules, "ipykernel", raising=False)
+    assert _start_method() == ("fork" if threading.active_count() == 1 else "spawn")
+    stop = threading.Event()
+    helper = threading.Thread(target=stop.wait)
+    helper.start()
+    try:
+        assert _start_method() == "spawn"  # a second thread may hold a lock across the fork
+    finally:
+        stop.set()
+        helper.join()
+    monkeypatch.setitem(sys.modules, "ipykernel", object())
+    assert _start_method() == "spawn"
+    monkeypatch.delitem(sys.modules, "ipykernel")
+    monkeypatch.setattr(sys, "platform", "darwin")
+    assert _start_method() == "spawn"

@@ -11,6 +11,7 @@ import csv
 import functools
 import math
 import sys
+import threading
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -224,6 +225,19 @@ def montecarlo(runs, horizon=60.0, case=5, delta=(0.0, 0.2), current=(0.0, 0.2),
     return MonteCarloResult(rows, settings, interrupted)
 
 
+def _start_method():
+    """How to start local Dask workers: ``"fork"`` where it is safe, else ``"spawn"``.
+
+    Forked workers start with fismc imported and its compiled loop loaded (0.1 s
+    instead of 2 s: spawned workers import everything anew). Fork is safe only from
+    a process with one thread, on Linux, and not from a Jupyter kernel (whose
+    sockets a child must not inherit); anywhere else the workers are spawned.
+    """
+    if not sys.platform.startswith("linux") or threading.active_count() > 1:
+        return "spawn"
+    return "spawn" if "ipykernel" in sys.modules else "fork"
+
+
 def _on_dask(rows, chunks, args, seed, ranges, initial_error, address, progress, runs):
     """The chunks as Dask tasks; their rows are appended to ``rows`` as they finish."""
     try:
@@ -235,11 +249,7 @@ def _on_dask(rows, chunks, args, seed, ranges, initial_error, address, progress,
     if not address:
         import dask
 
-        # On Linux the local workers are forked from this process, which has fismc
-        # imported and its compiled loop loaded: they start in 0.1 s instead of 2 s
-        # (spawned workers import everything anew). Elsewhere fork is not safe.
-        method = "fork" if sys.platform.startswith("linux") else "spawn"
-        with dask.config.set({"distributed.worker.multiprocessing-method": method}):
+        with dask.config.set({"distributed.worker.multiprocessing-method": _start_method()}):
             cluster = LocalCluster(processes=True, threads_per_worker=1)
     with Client(address or cluster) as client:
         futures = [client.submit(_run_chunk, *args, indices, seed, ranges, initial_error, 1,
