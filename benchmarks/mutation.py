@@ -8,9 +8,10 @@ copy (it shadows the installed package through PYTHONPATH).
 
 mutmut: every mutant mutmut makes of `MUTMUT_MODULES` (pure-Python numerics that feed the
 model its numbers or read its results: eq. (19), the link bodies), in a copy of the
-repository, each run against the fast tests that reach the mutated function. Lines
-that only raise (error messages) are not mutated: the tests check a message's
-parameter name and range, not its every word.
+repository, each run against the fast tests that reach the mutated function (but the
+one that starts a Dask cluster: under mutmut's forked runners it hangs until mutmut's
+timeout). Lines that only raise (error messages) are not mutated: the tests check a
+message's parameter name and range, not its every word.
 
 A mutant is killed when a test fails. Prints one line per hand mutant, mutmut's
 survivors, and last ``killed K of N (P %)`` (issue 11's target: >= 90 % with the fast
@@ -125,7 +126,8 @@ only_mutate = {list(MUTMUT_MODULES)!r}
 also_copy = ["fismc/native/c/", "fismc/fmu/c/", "examples/", "docs/", "benchmarks/", ".ci/",
              "README.md"]
 do_not_mutate_patterns = ['^\s*raise ', '^\s*f?"[^"]*"\)?$']
-pytest_add_cli_args = ["-m", "not slow", "-p", "no:cacheprovider", "-x", "-q"]
+pytest_add_cli_args = ["-m", "not slow", "-p", "no:cacheprovider", "-x", "-q", "--deselect",
+                       "tests/test_montecarlo.py::test_dask_workers_give_the_same_csv"]
 pytest_add_cli_args_test_selection = ["tests/"]
 """
 
