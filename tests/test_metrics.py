@@ -82,3 +82,20 @@ def test_settling_time_is_the_first_time_after_which_a_signal_stays_inside():
     assert settling_time(t, np.array([5, 3, 0.5, 1.0, 0.1, 0.1]), 1.0) == 14.0  # on the band
     assert settling_time(t, np.zeros(6), 1.0) == 10.0
     assert np.isnan(settling_time(t, np.array([0, 0, 0, 0, 0, 2.0]), 1.0))
+
+
+def test_control_metrics_of_a_run_that_starts_late_and_peaks_in_the_middle():
+    t = np.linspace(5.0, 15.0, 1001)
+    bump = 0.5 * np.exp(-((t - 8.0) ** 2))  # peaks at t = 8 s, 0.5 m; below 1 cm from ~10 s
+    tau = np.vstack([np.sin(np.pi * t), 2.0 * t])  # chattering 20 N m / 10 s and 2 N m/s
+    rows = np.vstack([bump, 0 * t, 0 * t, 0 * t, 0 * t, 0 * t, tau])
+    labels = ["p[0]", "p[1]", "p[2]", "p_d[0]", "p_d[1]", "p_d[2]", "tau[0]", "tau[1]"]
+    resp = ct.TimeResponseData(t, rows, output_labels=labels, issiso=False)
+    cm = control_metrics(resp)  # the default band: 1 cm
+    assert cm.band == 0.01
+    assert (cm.peak_error, cm.peak_error_time) == (pytest.approx(0.5), pytest.approx(8.0))
+    # |bump| < 0.01 once (t - 8)^2 > ln 50: t > 8 + 1.978 s, on the 0.01-s grid
+    assert cm.settling_time == pytest.approx(8.0 + np.sqrt(np.log(50.0)), abs=0.011)
+    assert cm.chattering == pytest.approx([20.0 / 10.0, 2.0], rel=2e-3)
+    assert control_metrics(resp, band=0.6).settling_time == 5.0  # inside from the start
+    assert control_metrics(resp, band=0.6).band == 0.6
