@@ -99,3 +99,28 @@ def test_control_metrics_of_a_run_that_starts_late_and_peaks_in_the_middle():
     assert cm.chattering == pytest.approx([20.0 / 10.0, 2.0], rel=2e-3)
     assert control_metrics(resp, band=0.6).settling_time == 5.0  # inside from the start
     assert control_metrics(resp, band=0.6).band == 0.6
+
+
+def _short(times):
+    t = np.asarray(times, dtype=float)
+    rows = np.vstack([0.003 + 0 * t, 0 * t, 0 * t, 0 * t, 0 * t, 0 * t])
+    labels = ["p[0]", "p[1]", "p[2]", "p_d[0]", "p_d[1]", "p_d[2]"]
+    return ct.TimeResponseData(t, rows, output_labels=labels, issiso=False)
+
+
+def test_eq19_edges_one_sample_period_none_and_a_late_start():
+    one = table3_metrics(_short([0.0, 0.1]), observer=False)  # exactly one period: N = 1
+    assert one.E_x == pytest.approx(0.003) and one.E_t == pytest.approx(0.003)
+    with pytest.raises(ValueError, match="it spans 0.05 s; at least one sample period"):
+        table3_metrics(_short([0.0, 0.05]), observer=False)
+    with pytest.raises(ValueError, match="it spans no samples"):
+        table3_metrics(_short([]), observer=False)
+    with pytest.raises(ValueError, match="no sample at t = 0 s"):  # eq. (19) samples from t = 0
+        table3_metrics(_short(np.arange(50, 151) * 0.1), observer=False)
+
+
+def test_eq19_reads_only_its_signals_a_nan_elsewhere_is_not_its_business():
+    resp = response(np.zeros((3, T.size)), np.zeros((6, T.size)))
+    resp.outputs[resp.output_labels.index("tau[2]"), 7] = np.nan
+    assert np.isnan(resp.outputs).sum() == 1
+    assert table3_metrics(resp).E_t == 0.0
