@@ -124,3 +124,25 @@ def test_eq19_reads_only_its_signals_a_nan_elsewhere_is_not_its_business():
     resp.outputs[resp.output_labels.index("tau[2]"), 7] = np.nan
     assert np.isnan(resp.outputs).sum() == 1
     assert table3_metrics(resp).E_t == 0.0
+
+
+@pytest.mark.parametrize("label", ["p_d[2]", "d_hat[3]", "d[5]"])
+def test_eq19_names_a_nan_in_any_signal_it_reads(label):
+    resp = response(np.zeros((3, T.size)), np.zeros((6, T.size)))
+    resp.outputs[resp.output_labels.index(label), 12] = np.nan  # t = 1.2 s
+    with pytest.raises(ValueError, match=rf"{label.replace('[', '.').replace(']', '.')} is nan "
+                                         r"at t = 1.2 s"):  # fmt: skip
+        table3_metrics(resp)
+
+
+def test_eq19_samples_at_the_period_it_is_given():
+    p_err = np.zeros((3, T.size))
+    p_err[0, 1::2] = 1.0  # an error at t = 0.1, 0.3, ...: none at multiples of 0.2 s
+    resp = response(p_err, np.zeros((6, T.size)))
+    assert table3_metrics(resp, period=0.2).E_x == 0.0
+    assert table3_metrics(resp).E_x == pytest.approx(np.sqrt(0.5))
+
+
+def test_a_short_late_response_says_how_long_it_spans():
+    with pytest.raises(ValueError, match="it spans 0.05 s"):
+        table3_metrics(_short([0.2, 0.25]), observer=False)
