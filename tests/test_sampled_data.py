@@ -109,3 +109,12 @@ def test_cli_runs_the_sampled_study(tmp_path, capsys):
                  "--jobs", "1", "--noise", "1e-4,0", "--out", str(out)])  # fmt: skip
     assert code == 0 and (out / "results.csv").exists()
     assert "the band is lost at Ts" in capsys.readouterr().out
+
+
+def test_ctrl_c_keeps_the_finished_runs_of_the_sampled_study():
+    def stop(done, total):
+        if done >= 2:
+            raise KeyboardInterrupt
+
+    r = sampled_data(periods=[0.1], horizon=2.0, settle=1.0, progress=stop)
+    assert r.interrupted and len(r.rows) == 2

@@ -165,10 +165,15 @@ def sampled_data(periods=PERIODS, horizon=60.0, sigma_theta=0.0, sigma_dtheta=0.
         else:
             with ProcessPoolExecutor(jobs) as pool:
                 futures = [pool.submit(_run, *task, *rest) for task in slowest_first]
-                for future in as_completed(futures):
-                    rows.append(future.result())
-                    if progress is not None:
-                        progress(len(rows), len(tasks))
+                try:
+                    for future in as_completed(futures):
+                        rows.append(future.result())
+                        if progress is not None:
+                            progress(len(rows), len(tasks))
+                except KeyboardInterrupt:
+                    for future in futures:  # the runs not started yet never start
+                        future.cancel()
+                    raise
     except KeyboardInterrupt:
         interrupted = True
     rows.sort(key=lambda r: order[(r["controller"], r["Ts"])])
