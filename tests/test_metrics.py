@@ -146,3 +146,13 @@ def test_eq19_samples_at_the_period_it_is_given():
 def test_a_short_late_response_says_how_long_it_spans():
     with pytest.raises(ValueError, match="it spans 0.05 s"):
         table3_metrics(_short([0.2, 0.25]), observer=False)
+
+
+def test_without_an_observer_eq19_ignores_d_but_still_checks_p():
+    resp = response(np.zeros((3, T.size)), np.zeros((6, T.size)))
+    resp.outputs[resp.output_labels.index("d_hat[0]"), 3] = np.nan
+    resp.outputs[resp.output_labels.index("d[1]"), 4] = np.nan
+    assert table3_metrics(resp, observer=False).E_d is None
+    resp.outputs[resp.output_labels.index("p[0]"), 5] = np.nan
+    with pytest.raises(ValueError, match=r"p\[0\] is nan at t = 0.5 s"):
+        table3_metrics(resp, observer=False)
