@@ -120,3 +120,12 @@ def test_the_fast_paths_agree_with_the_terms(paper, rng):
         np.testing.assert_array_equal(M, M.T)
         np.testing.assert_allclose(H, t.H, rtol=0, atol=1e-13 * np.abs(t.H).max())
         np.testing.assert_array_equal(paper.mass_only(state[0]), M)
+
+
+def test_a_link_without_a_tube_has_no_mass_and_its_centre_of_mass_at_its_origin():
+    from fismc.manipulator.bodies import link_bodies
+
+    for _ in range(3):  # fresh arrays each time: uninitialised memory would show
+        b = link_bodies(paper_arm())
+        assert b.mass[0] == 0.0 and b.mass[1:].min() > 4.0  # link 1 carries no tube
+        assert np.array_equal(b.com[0], np.zeros(3)) and np.array_equal(b.cob[0], np.zeros(3))
