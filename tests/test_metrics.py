@@ -4,7 +4,7 @@ import control as ct
 import numpy as np
 import pytest
 
-from fismc.analysis import control_metrics, table3_metrics
+from fismc.analysis import control_metrics, sample_indices, table3_metrics
 
 T = np.arange(3001) * 0.1
 
@@ -156,3 +156,8 @@ def test_without_an_observer_eq19_ignores_d_but_still_checks_p():
     resp.outputs[resp.output_labels.index("p[0]"), 5] = np.nan
     with pytest.raises(ValueError, match=r"p\[0\] is nan at t = 0.5 s"):
         table3_metrics(resp, observer=False)
+
+
+def test_sample_indices_takes_the_papers_3000_samples_by_default():
+    idx = sample_indices(np.arange(3001) * 0.1)  # 0 ... 300 s: t = 300 s is not one of them
+    assert idx.size == 3000 and idx[-1] == 2999
