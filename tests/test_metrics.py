@@ -161,3 +161,14 @@ def test_without_an_observer_eq19_ignores_d_but_still_checks_p():
 def test_sample_indices_takes_the_papers_3000_samples_by_default():
     idx = sample_indices(np.arange(3001) * 0.1)  # 0 ... 300 s: t = 300 s is not one of them
     assert idx.size == 3000 and idx[-1] == 2999
+
+
+def test_sample_indices_at_its_edges():
+    exact = np.array([0.0, 0.1, 0.2])  # ends on the last sample wanted
+    assert sample_indices(exact, n=3).tolist() == [0, 1, 2]
+    with pytest.raises(ValueError, match=r"ends at t = 0.1 s, before 0.2 s"):
+        sample_indices(np.array([0.0, 0.1]), n=3)
+    with pytest.raises(ValueError, match=r"has no sample at t = 0.1 s"):
+        sample_indices(np.array([0.0, 0.15, 0.2]), n=3)
+    # within 1e-6 s of a sample time counts as that sample
+    assert sample_indices(np.array([0.0, 0.1 + 5e-7, 0.2]), n=3).tolist() == [0, 1, 2]
