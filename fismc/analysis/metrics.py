@@ -87,7 +87,7 @@ def sample_indices(time, n=3000, period=0.1):
     targets = np.arange(n) * period
     if time[-1] < targets[-1] - 1e-9:
         raise ValueError(f"the response ends at t = {time[-1]:g} s, before {targets[-1]:g} s")
-    idx = np.clip(np.searchsorted(time, targets - 1e-9), 0, time.size - 1)
+    idx = np.searchsorted(time, targets - 1e-9)  # <= time.size - 1: the response reaches them
     off = np.abs(time[idx] - targets)
     if off.max() > 1e-6:
         k = int(np.argmax(off))
