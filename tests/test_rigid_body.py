@@ -129,3 +129,16 @@ def test_a_link_without_a_tube_has_no_mass_and_its_centre_of_mass_at_its_origin(
         b = link_bodies(paper_arm())
         assert b.mass[0] == 0.0 and b.mass[1:].min() > 4.0  # link 1 carries no tube
         assert np.array_equal(b.com[0], np.zeros(3)) and np.array_equal(b.cob[0], np.zeros(3))
+
+
+def test_centres_of_mass_do_not_depend_on_the_density_even_for_light_links():
+    import dataclasses
+
+    from fismc.manipulator.bodies import link_bodies
+
+    paper = paper_arm()
+    light = dataclasses.replace(paper, density=paper.density / 200)  # links of 0.02-0.5 kg
+    heavy, thin = link_bodies(paper), link_bodies(light)
+    assert 0 < thin.mass[1:].max() < 1.0
+    np.testing.assert_allclose(thin.com, heavy.com, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(thin.mass, heavy.mass / 200, rtol=1e-12)
