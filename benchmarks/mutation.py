@@ -16,7 +16,7 @@ message's parameter name and range, not its every word.
 A mutant is killed when a test fails. Prints one line per hand mutant, mutmut's
 survivors, and last ``killed K of N (P %)`` (issue 11's target: >= 90 % with the fast
 suite). Run: ``python benchmarks/mutation.py [--jobs 2] [--only hand|mutmut]`` (needs
-``pip install mutmut``); it takes an hour or more.
+``pip install -e ".[mutation]"``); it takes an hour or more.
 """
 
 import argparse
