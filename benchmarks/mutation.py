@@ -104,9 +104,10 @@ def run(mutant, timeout):
                "FISMC_CACHE": os.environ.get("FISMC_CACHE", str(Path(tmp) / "cache"))}  # fmt: skip
         start = time.perf_counter()
         try:
-            done = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-m", "not slow",
-                                   "-p", "no:cacheprovider", "tests", "fismc"], cwd=copy, env=env,
-                                  capture_output=True, text=True, timeout=timeout)  # fmt: skip
+            done = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-n", "0", "-m",
+                                   "not slow", "-p", "no:cacheprovider", "tests", "fismc"],
+                                  cwd=copy, env=env, capture_output=True, text=True,
+                                  timeout=timeout)  # fmt: skip
         except subprocess.TimeoutExpired:
             return what, "killed (timeout)", time.perf_counter() - start
         wall = time.perf_counter() - start
@@ -126,7 +127,8 @@ only_mutate = {list(MUTMUT_MODULES)!r}
 also_copy = ["fismc/native/c/", "fismc/fmu/c/", "examples/", "docs/", "benchmarks/", ".ci/",
              "README.md"]
 do_not_mutate_patterns = ['^\s*raise ', '^\s*f?"[^"]*"\)?$']
-pytest_add_cli_args = ["-m", "not slow", "-p", "no:cacheprovider", "-x", "-q", "--deselect",
+pytest_add_cli_args = ["-m", "not slow", "-p", "no:cacheprovider", "-x", "-q", "-n", "0",
+                       "--deselect",
                        "tests/test_montecarlo.py::test_dask_workers_give_the_same_csv"]
 pytest_add_cli_args_test_selection = ["tests/"]
 """
