@@ -16,8 +16,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..systems import JOINT_ERROR_UNIT, offset_start, simulate_batch
 from ..systems import case as make_case
-from ..systems import simulate_batch
 from .metrics import control_metrics, table3_metrics
 
 __all__ = ["MonteCarloResult", "montecarlo", "draw", "write_study", "COLUMNS"]
@@ -67,7 +67,7 @@ def draw(k, seed, delta, current, amplitude, initial_error, m=6):
     d = rng.uniform(*delta)
     speed, heading = rng.uniform(*current), rng.uniform(0.0, 2 * np.pi)
     scale = rng.uniform(*amplitude)
-    offset = initial_error * 0.05 * rng.uniform(-1.0, 1.0, m)
+    offset = initial_error * JOINT_ERROR_UNIT * rng.uniform(-1.0, 1.0, m)
     direction = np.array([np.cos(heading), np.sin(heading), 0.0])
     params = {"delta": d, "current_velocity": (speed * direction).tolist(),
               "current_acceleration": (0.1 * speed * direction).tolist(),
@@ -88,10 +88,7 @@ def _run_chunk(number, horizon, indices, seed, ranges, initial_error, workers=No
     thread: the cluster's workers are the parallelism there)."""
     c = _case(number, horizon)
     drawn = [draw(k, seed, *ranges, initial_error, m=6) for k in indices]
-    plant = [i for i, lbl in enumerate(c.system.state_labels) if lbl.startswith("plant_theta[")]
-    starts = np.array([c.x0] * len(drawn))
-    for row, (_, _, offset) in zip(starts, drawn, strict=True):
-        row[plant] += offset
+    starts = np.array([offset_start(c, offset) for _, _, offset in drawn])
     runs = simulate_batch(c, params=[p for _, p, _ in drawn], x0=starts, workers=workers)
     rows = []
     for (row, _, _), response in zip(drawn, runs, strict=True):

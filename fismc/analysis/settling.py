@@ -54,7 +54,7 @@ from scipy.integrate import solve_ivp
 
 from ..blocks import reference_block
 from ..manipulator import Manipulator, paper_arm
-from ..systems import COMPARED, CONTROLLERS, case, simulate_batch
+from ..systems import COMPARED, CONTROLLERS, JOINT_ERROR_UNIT, case, offset_start, simulate_batch
 from .colours import COLOURS
 from .csvfile import write_rows
 from .metrics import settling_time, signal
@@ -70,7 +70,7 @@ __all__ = [
 ]
 
 #: The unit of the initial joint error, rad (the Monte Carlo study's).
-E0 = 0.05
+E0 = JOINT_ERROR_UNIT
 _STOP = 200.0  # integrate to log(rho) = -200: what remains is below e^-25 of the time
 
 
@@ -362,13 +362,9 @@ def _span(times, horizon):
 
 def _runs(controller, scales, horizon, reference):
     c = case(COMPARED[controller], T=horizon, reference=reference)
-    rows = [i for i, lbl in enumerate(c.system.state_labels) if lbl.startswith("plant_theta[")]
-    pattern = np.resize([1.0, -1.0], len(rows))
-    starts = []
-    for k in scales:
-        x0 = c.x0.copy()
-        x0[rows] += k * E0 * pattern
-        starts.append(x0)
+    m = next(sub for sub in c.system.syslist if sub.name == "plant").nstates // 2
+    pattern = np.resize([1.0, -1.0], m)
+    starts = [offset_start(c, k * E0 * pattern) for k in scales]
     return c, simulate_batch(c, params=[{}] * len(scales), x0=starts)
 
 

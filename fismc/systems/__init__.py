@@ -5,6 +5,7 @@ from .cases import (
     CASES,
     COMPARED,
     CONTROLLERS,
+    JOINT_ERROR_UNIT,
     Case,
     CaseSpec,
     ControllerSpec,
@@ -12,6 +13,7 @@ from .cases import (
     case_title,
     controller_gains,
     initial_state,
+    offset_start,
 )
 from .closed_loop import PAPER_BLOCKS, closed_loop, no_observer_block, rename
 from .digital import digital_case
@@ -40,6 +42,8 @@ __all__ = [
     "CONTROLLERS",
     "COMPARED",
     "initial_state",
+    "offset_start",
+    "JOINT_ERROR_UNIT",
     "simulate",
     "SolverOptions",
     "SimulationError",

@@ -20,6 +20,8 @@ __all__ = [
     "case_title",
     "controller_gains",
     "initial_state",
+    "offset_start",
+    "JOINT_ERROR_UNIT",
 ]
 
 
@@ -267,6 +269,39 @@ def case_title(number):
     'Case 2: FISMC without DO, delta = 0, disturbance set A'
     """
     return _spec(number).title
+
+
+#: The unit of the studies' initial joint error, rad (``--initial-error 1`` of the Monte
+#: Carlo study, scale 1 of the settling study).
+JOINT_ERROR_UNIT = 0.05
+
+
+def offset_start(c, offset):
+    """``c.x0`` with the plant's joint angles moved by ``offset``.
+
+    Parameters
+    ----------
+    c : Case
+    offset : array_like, shape (m,)
+        Joint-angle offsets, rad.
+
+    Returns
+    -------
+    ndarray
+        A new initial state.
+
+    Examples
+    --------
+    >>> c = case(5, T=1.0)
+    >>> x0 = offset_start(c, [0.1, 0, 0, 0, 0, -0.1])
+    >>> rows = [i for i, lbl in enumerate(c.system.state_labels) if lbl.startswith("plant_")]
+    >>> (x0 - c.x0)[rows][:6].round(3).tolist()
+    [0.1, 0.0, 0.0, 0.0, 0.0, -0.1]
+    """
+    rows = [i for i, lbl in enumerate(c.system.state_labels) if lbl.startswith("plant_theta[")]
+    x0 = np.array(c.x0, dtype=float)
+    x0[rows] += np.asarray(offset, dtype=float)
+    return x0
 
 
 def initial_state(system, reference=None):
