@@ -95,8 +95,13 @@ def test_sampled_data_study_runs_every_controller_and_writes(tmp_path):
         (c, Ts) for c in ("fismc", "pd", "pid_smc") for Ts in (0.0, 0.05, 0.1)]  # fmt: skip
     assert all(row["success"] for row in r.rows)
     assert [row["dt"] for row in r.rows[:3]] == [0.05, 0.05, 0.05]
-    paths = write_sampled_data(r, tmp_path)
-    assert "leaves the band" in paths[2].read_text() or "within the band" in paths[2].read_text()
+    summary = write_sampled_data(r, tmp_path)[2].read_text()
+    for name, title in (("fismc", "FISMC"), ("pd", "DO-PD"), ("pid_smc", "DO-PID-SMC")):
+        Ts = r.limit(name)  # each controller's line says what its rows say
+        said = (f"- {title}: leaves the band at Ts = {Ts * 1e3:g} ms" if Ts is not None
+                else f"- {title}: within the band at every Ts up to 100 ms")  # fmt: skip
+        assert said in summary
+    assert summary.count("| DO-PD |") == 3  # continuous, 50 ms, 100 ms
     with pytest.raises(ValueError, match="periods"):
         sampled_data(periods=[0.0])
     with pytest.raises(ValueError, match="settle"):
