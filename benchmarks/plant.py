@@ -25,6 +25,8 @@ from fismc.manipulator import (  # noqa: E402
     Manipulator,
     paper_arm,
 )
+from fismc.native.binding import NativeFunction  # noqa: E402
+from fismc.native.build import _flags, library  # noqa: E402
 
 STATES = 2000
 
@@ -75,6 +77,10 @@ def main():
     ours = best_of(lambda q, dq: arm.mass_and_bias(q, dq, u_f, a_f), states)
     call = best_of(lambda q, dq: compiled(q, dq, u_f, a_f), states)
     raw = raw_call(compiled, states, u_f, a_f) if compiled.compiled else float("nan")
+    # the same function built as the simulation libraries are (-O1, no x86-64-v3)
+    plain_lib = library("fismc_dynamics_bench_plain", [compiled.fn])
+    plain = NativeFunction(compiled.fn, plain_lib, {"arm": compiled._inputs[4]})
+    raw_plain = raw_call(plain, states, u_f, a_f) if plain.compiled else float("nan")
     pino = best_of(
         lambda q, dq: (pin.crba(model, data, q), pin.nonLinearEffects(model, data, q, dq)), states
     )
@@ -86,7 +92,8 @@ def main():
     )
     print(f"  of which the compiled function through cffi:          {call * 1e6:7.2f} us")
     print(f"  the bare cffi call, inputs already in its buffers:    {raw * 1e6:7.2f} us"
-          "  (target <= 1.5)")  # fmt: skip
+          f"  (target <= 1.5; flags {' '.join(_flags(True))})")  # fmt: skip
+    print(f"  the same, built -O1 as the simulation libraries:      {raw_plain * 1e6:7.2f} us")
     print(f"pinocchio crba + nonLinearEffects (rigid only):        {pino * 1e6:7.2f} us")
     print(f"ratio fismc / pinocchio: {ours / pino:.2f}  (target <= 2)")
 
