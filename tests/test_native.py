@@ -84,8 +84,9 @@ def test_a_new_structure_is_built_once_with_a_message_and_then_loaded(built, tmp
     cache, first, stderr = built
     assert first["compiled"] and first["warnings"] == []
     assert stderr.count("fismc: compiling fismc_dynamics_") == 1
-    libraries = list(cache.glob("*.so"))
-    assert len(libraries) == 1 and not list(cache.glob(".build-*"))
+    assert stderr.count("fismc: compiling fismc_kernel") == 1
+    assert len(list(cache.glob("fismc_dynamics_*.so"))) == 1
+    assert len(list(cache.glob("fismc_kernel-*.so"))) == 1 and not list(cache.glob(".build-*"))
     again = run_two_links(cache)
     assert "compiling" not in again.stderr and result(again)["M"] == first["M"]
 
@@ -116,23 +117,56 @@ def test_two_processes_building_at_once_leave_one_good_library(tmp_path):
 
     first, second = (json.loads(out.strip().splitlines()[-1]) for out, _ in outputs)
     assert first["M"] == second["M"] and first["compiled"] and second["compiled"]
-    assert len(list(cache.glob("*.so"))) == 1 and not list(cache.glob(".build-*"))
+    assert len(list(cache.glob("fismc_dynamics_*.so"))) == 1
+    assert len(list(cache.glob("fismc_kernel-*.so"))) == 1 and not list(cache.glob(".build-*"))
 
 
 def test_a_corrupt_or_foreign_library_is_rebuilt_not_trusted(built, tmp_path):
     cache, first, _ = built
     copy = tmp_path / "cache"
     copy.mkdir()
-    (library,) = cache.glob("*.so")
-    (copy / library.name).write_bytes(b"\x7fELF not a library")
+    (library,) = cache.glob("fismc_dynamics_*.so")
+    (kernel,) = cache.glob("fismc_kernel-*.so")
+    for path in (library, kernel):
+        (copy / path.name).write_bytes(b"\x7fELF not a library")
     done = run_two_links(copy)
-    assert "compiling" in done.stderr and result(done)["M"] == first["M"]
+    assert "compiling fismc_dynamics" in done.stderr and "compiling fismc_kernel" in done.stderr
+    assert result(done)["M"] == first["M"]
     # a library that loads but carries another key is not trusted either
     other = copy / library.name
     subprocess.run(["cc", "-shared", "-fPIC", "-o", str(other), "-x", "c", "-"],
                    input="int unrelated(void) { return 1; }\n", text=True, check=True)  # fmt: skip
     done = run_two_links(copy)
     assert "compiling" in done.stderr and result(done)["M"] == first["M"]
+    # the same for the extension: a good module that carries another key
+    import sysconfig
+
+    from fismc.native.build import _KERNEL_SOURCE
+
+    (kernel,) = copy.glob("fismc_kernel-*.so")
+    subprocess.run(["cc", "-shared", "-fPIC", f"-I{sysconfig.get_paths()['include']}",
+                    '-DFISMC_KERNEL_KEY="foreign"', "-o", str(kernel), str(_KERNEL_SOURCE)],
+                   check=True)  # fmt: skip
+    done = run_two_links(copy)
+    assert "compiling fismc_kernel" in done.stderr and result(done)["M"] == first["M"]
+
+
+def test_without_python_headers_the_virtual_machine_gives_the_same_numbers_and_warns_once(
+    built, tmp_path
+):
+    _, compiled, _ = built
+    script = (
+        "import sysconfig\n"
+        "paths = sysconfig.get_paths\n"
+        "sysconfig.get_paths = lambda *a, **k: {**paths(*a, **k), 'include': '/nowhere'}\n"
+    ) + TWO_LINKS
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          env={**os.environ, "FISMC_CACHE": str(tmp_path)})  # fmt: skip
+    vm = result(done)
+    assert not vm["compiled"] and len(vm["warnings"]) == 1
+    assert "no Python.h in /nowhere" in vm["warnings"][0]
+    np.testing.assert_allclose(vm["M"], compiled["M"], rtol=1e-14, atol=1e-12)
+    np.testing.assert_allclose(vm["H"], compiled["H"], rtol=1e-14, atol=1e-12)
 
 
 def test_a_failing_compiler_is_named_with_the_end_of_its_output(tmp_path):
@@ -208,3 +242,72 @@ def test_fast_builds_only_where_the_cpu_has_x86_64_v3(monkeypatch):
     monkeypatch.setattr(build.platform, "machine", lambda: "x86_64")
     monkeypatch.setattr(build.Path, "read_text", lambda self: "flags : sse sse2 avx")
     assert build._flags.__wrapped__(True) == ("-O1",)
+
+
+# --- the call: inputs read in place, or converted ------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def product():
+    """``(A x + b, A^T)`` for a 2 x 3 matrix ``A``, compiled, and the same in CasADi's VM."""
+    import casadi as cs
+
+    from fismc.native.binding import NativeFunction
+    from fismc.native.build import library
+
+    A, x, b = cs.SX.sym("A", 2, 3), cs.SX.sym("x", 3), cs.SX.sym("b")
+    fn = cs.Function("probe_product", [A, x, b], [A @ x + b, A.T])
+    return NativeFunction(fn, library("probe_product", [fn])), NativeFunction(fn)
+
+
+def test_a_call_reads_rows_columns_lists_and_other_dtypes_alike(product):
+    compiled, vm = product
+    assert compiled.compiled and not vm.compiled
+    A = np.array([[1.0, 2.0, 3.0], [4.0, 5.0, 7.0]])
+    x = np.array([0.5, -1.0, 2.0])
+    expect = (A @ x + 0.25).reshape(2, 1)
+    for f in (compiled, vm):
+        for args in ((A, x, 0.25), (np.asfortranarray(A), x, np.float32(0.25)),
+                     (A.tolist(), x.astype(np.float32), np.array([0.25])),
+                     (A.astype(int) + 0.0, x[::1], 0.25)):  # fmt: skip
+            y, At = f(*args)
+            np.testing.assert_array_equal(y, expect)
+            np.testing.assert_array_equal(At, A.T)
+        np.testing.assert_array_equal(f.vector(A, x, 0.25), expect.ravel())
+    # a strided view is converted, not read with the wrong stride
+    wide = np.zeros(6)
+    wide[::2] = x
+    np.testing.assert_array_equal(compiled(A, wide[::2], 0.25)[0], expect)
+    # the input is read, not written
+    before = x.copy()
+    compiled(A, x, 0.25)
+    np.testing.assert_array_equal(x, before)
+
+
+def test_a_call_with_the_wrong_inputs_says_which(product):
+    compiled, _ = product
+    A, x = np.ones((2, 3)), np.ones(3)
+    with pytest.raises(ValueError, match="input 1 must have 3 values, got 4"):
+        compiled(A, np.ones(4), 0.0)
+    with pytest.raises(TypeError, match="probe_product takes 3 inputs, got 2"):
+        compiled(A, x)
+    with pytest.raises(ValueError, match="could not convert|must be"):
+        compiled(A, ["a", "b", "c"], 0.0)
+
+
+def test_calls_from_several_threads_take_turns(product):
+    from concurrent.futures import ThreadPoolExecutor
+
+    compiled, _ = product
+    rng = np.random.default_rng(3)
+    inputs = [(rng.normal(size=(2, 3)), rng.normal(size=3), float(rng.normal())) for _ in range(64)]
+
+    def work(args):
+        A, x, b = args
+        return [compiled(A, x, b)[0] for _ in range(200)]
+
+    alone = [compiled(*args)[0] for args in inputs]
+    with ThreadPoolExecutor(4) as pool:
+        for expect, outs in zip(alone, pool.map(work, inputs), strict=True):
+            for y in outs:
+                np.testing.assert_array_equal(y, expect)

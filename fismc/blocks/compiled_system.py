@@ -34,10 +34,10 @@ def compiled_system(model, name, params, states, inputs, outputs, depends):
         return memo[1]
 
     def dynamics(t, x, u, values):
-        return rhs(t, x, u, packed(values))[0].reshape(-1)
+        return rhs.vector(t, x, u, packed(values))
 
     def output(t, x, u, values):
-        return out(t, x, u, packed(values))[0].reshape(-1)
+        return out.vector(t, x, u, packed(values))
 
     system = ct.nlsys(
         dynamics if rhs is not None else None,

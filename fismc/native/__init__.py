@@ -1,1 +1,1 @@
-"""Code generation, compilation, the on-disk cache and the cffi binding of the model."""
+"""Code generation, compilation, the on-disk cache and the call kernel of the model."""

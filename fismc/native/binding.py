@@ -1,13 +1,12 @@
-"""Call a compiled CasADi function from Python through cffi, on flat float64 buffers.
+"""Call a compiled CasADi function from Python on the caller's float64 buffers.
 
 CasADi's own Python call costs 40-50 µs of overhead (DESIGN.md); a generated C
 function takes ``const double** arg, double** res, long long* iw, double* w``.
-`NativeFunction` allocates every buffer once and keeps the pointer arrays, so
-a call copies the inputs in, calls the C function and returns the outputs.
-The library is loaded by ctypes (`fismc.native.build`); the functions are
-called through cffi pointers to them, which cost about 0.3 µs less per call
-than ctypes. Where no library could be built, the same object calls the
-CasADi function.
+The library is loaded by ctypes (`fismc.native.build`); each function is called
+through a ``Kernel`` of the small extension ``c/kernel.c``, which hands the
+function pointers to the caller's own arrays, so that nothing is copied on the
+way in. Where nothing could be compiled, the same object calls the CasADi
+function.
 """
 
 import ctypes
@@ -16,19 +15,10 @@ import threading
 
 import casadi as cs
 import numpy as np
-from cffi import FFI
 
-from .build import library
+from .build import kernel_module, library
 
 __all__ = ["NativeFunction", "block_functions"]
-
-_FFI = FFI()
-_FUNCTION = "int(*)(const double**, double**, long long*, double*, int)"
-
-
-def _address(array, kind="double*"):
-    """A cffi pointer to the data of a numpy array (the array must outlive it)."""
-    return _FFI.cast(kind, array.ctypes.data)
 
 
 class NativeFunction:
@@ -44,9 +34,19 @@ class NativeFunction:
         Input name -> value set once (e.g. the arm's parameter vector); calls
         then take the other inputs, in order.
 
-    Calling it returns the outputs as 2-D float arrays of their CasADi shapes
-    (a vector is a column), new each call. Calls from several threads take
-    turns on its buffers.
+    Calling it returns the outputs as new float arrays of their CasADi shapes
+    (a vector is a column; a matrix is in column order, as CasADi writes it).
+    `vector` returns the first output alone, flat. An input is a number or an
+    array; one that is already a contiguous float64 array is read in place.
+    Calls from several threads take turns.
+
+    Examples
+    --------
+    >>> import casadi as cs
+    >>> x = cs.SX.sym("x", 2)
+    >>> f = NativeFunction(cs.Function("f", [x], [2 * x]))
+    >>> f([1.0, 2.0])[0].ravel().tolist(), f.vector([1.0, 2.0]).tolist()
+    ([2.0, 4.0], [2.0, 4.0])
     """
 
     def __init__(self, fn, lib=None, fixed=None):
@@ -62,60 +62,74 @@ class NativeFunction:
         self._fixed = {names.index(k): np.ravel(np.asarray(v, dtype=float), order="F")
                        for k, v in fixed.items()}  # fmt: skip
         self._free = [i for i in range(fn.n_in()) if i not in self._fixed]
-        self._c = None if lib is None else self._bind(lib)
+        self._size = int(np.prod(self.out_shapes[0]))
+        module = None if lib is None else kernel_module()
+        self._kernel = None if module is None else self._bind(lib, module)
         self._lock = threading.Lock()
 
-    def _bind(self, lib):
+    def _bind(self, lib, module):
         c = getattr(lib, self.name)
         work = getattr(lib, f"{self.name}_work")
         sizes = [ctypes.c_longlong() for _ in range(4)]
         work(*(ctypes.byref(s) for s in sizes))
         n_arg, n_res, n_iw, n_w = (int(s.value) for s in sizes)
-        self._inputs = [np.zeros(r * k) for r, k in self.in_shapes]
-        for i, value in self._fixed.items():
-            self._inputs[i][:] = value
-        self._outputs = [np.zeros(int(np.prod(shape))) for shape in self.out_shapes]
-        # per free input, its buffer and whether it is a matrix (copied in column order);
-        # per output, a view of its CasADi shape
-        self._targets = [(self._inputs[i], self.in_shapes[i][1] > 1) for i in self._free]
-        self._views = [o.reshape(shape, order="F") for o, shape in
-                       zip(self._outputs, self.out_shapes, strict=True)]  # fmt: skip
-        self._iw = np.zeros(max(n_iw, 1), dtype=np.int64)
-        self._w = np.zeros(max(n_w, 1))
-        # CasADi may use the pointer slots past the inputs and outputs as work space
-        args = [_address(a) for a in self._inputs]
-        results = [_address(o) for o in self._outputs]
-        self._arg = _FFI.new("double*[]", args + [_FFI.NULL] * max(n_arg - len(args), 1))
-        self._res = _FFI.new("double*[]", results + [_FFI.NULL] * max(n_res - len(results), 1))
-        self._pointers = (self._arg, self._res, _address(self._iw, "long long*"),
-                          _address(self._w))  # fmt: skip
-        return _FFI.cast(_FUNCTION, ctypes.cast(c, ctypes.c_void_p).value)
+        return module.Kernel(
+            ctypes.cast(c, ctypes.c_void_p).value,
+            self._free,
+            [r * k for r, k in (self.in_shapes[i] for i in self._free)],
+            [r * k for r, k in self.out_shapes],
+            max(n_arg, len(self.in_shapes)),
+            max(n_res, len(self.out_shapes)),
+            n_iw,
+            n_w,
+            tuple(self._fixed.items()),
+        )
 
     @property
     def compiled(self):
         """Whether calls run in the compiled library (else in CasADi's virtual machine)."""
-        return self._c is not None
+        return self._kernel is not None
 
     def __call__(self, *args):
-        with self._lock:
-            return self._call(args)
+        if self._kernel is None:
+            return self._virtual(args)
+        out = [np.empty(shape, order="F") for shape in self.out_shapes]
+        try:
+            self._kernel(*args, *out)
+        except TypeError:
+            self._kernel(*self._converted(args), *out)
+        return tuple(out)
 
-    def _call(self, args):
-        if self._c is None:
-            full = list(self._fixed.get(i) for i in range(self.fn.n_in()))
-            for i, value in zip(self._free, args, strict=True):
-                full[i] = value
+    def vector(self, *args):
+        """The first output alone, as a new flat array (in column order)."""
+        if self._kernel is None:
+            return self._virtual(args)[0].reshape(-1, order="F")
+        out = np.empty(self._size)
+        rest = [np.empty(shape, order="F") for shape in self.out_shapes[1:]]
+        try:
+            self._kernel(*args, out, *rest)
+        except TypeError:
+            self._kernel(*self._converted(args), out, *rest)
+        return out
+
+    def _converted(self, args):
+        """``args`` as Fortran-ordered float64 arrays (a list, another dtype, a matrix in
+        row order), after the kernel refused one of them."""
+        if len(args) != len(self._free):
+            raise TypeError(f"{self.name} takes {len(self._free)} inputs, got {len(args)}")
+        return [np.asfortranarray(v, dtype=float) for v in args]
+
+    def _virtual(self, args):
+        if len(args) != len(self._free):
+            raise TypeError(f"{self.name} takes {len(self._free)} inputs, got {len(args)}")
+        full = [self._fixed.get(i) for i in range(self.fn.n_in())]
+        for i, value in zip(self._free, args, strict=True):
+            full[i] = np.asarray(value, dtype=float)
+        with self._lock:
             out = self.fn(*full)
-            out = out if isinstance(out, tuple) else (out,)
-            return tuple(np.array(cs.DM(o)).reshape(shape, order="F")
-                         for o, shape in zip(out, self.out_shapes, strict=True))  # fmt: skip
-        if len(args) != len(self._targets):
-            raise TypeError(f"{self.name} takes {len(self._targets)} inputs, got {len(args)}")
-        for (buffer, matrix), value in zip(self._targets, args):  # noqa: B905 - checked above
-            buffer[:] = np.ravel(value, order="F") if matrix else value
-        if self._c(*self._pointers, 0) != 0:
-            raise RuntimeError(f"{self.name} failed")
-        return tuple([view.copy() for view in self._views])
+        out = out if isinstance(out, tuple) else (out,)
+        return tuple(np.array(cs.DM(o)).reshape(shape, order="F")
+                     for o, shape in zip(out, self.out_shapes, strict=True))  # fmt: skip
 
 
 @functools.cache

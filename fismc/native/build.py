@@ -18,17 +18,25 @@ is compiled for the host's x86-64-v3 level (AVX2, FMA) where the CPU and the
 compiler have it, with contracted multiply-adds (round-off differs at the last
 bits); its flags are part of its cache key, so a cache shared by machines of
 other levels holds one library per level.
+
+`kernel_module()` builds, the same way, the small CPython extension of
+``c/kernel.c`` that calls those functions on the caller's buffers
+(`fismc.native.binding`), once per Python version.
 """
 
+import contextlib
 import ctypes
 import functools
 import hashlib
+import importlib.machinery
+import importlib.util
 import itertools
 import os
 import platform
 import shutil
 import subprocess
 import sys
+import sysconfig
 import tempfile
 import warnings
 from importlib.metadata import PackageNotFoundError, version
@@ -36,7 +44,7 @@ from pathlib import Path
 
 import casadi as cs
 
-__all__ = ["BuildError", "library", "cache_folder", "compiler"]
+__all__ = ["BuildError", "library", "kernel_module", "cache_folder", "compiler"]
 
 
 class BuildError(RuntimeError):
@@ -105,7 +113,8 @@ def _flags(fast):
 
 
 def _compile(code, target, flags=("-O1",)):
-    """Compile ``code`` into ``target`` through a temporary file renamed into place."""
+    """Compile ``code`` into ``target`` through a temporary file renamed into place
+    (``flags``: optimisation, include folders, definitions)."""
     cc = compiler()
     target.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=target.parent, prefix=".build-") as tmp:
@@ -113,6 +122,8 @@ def _compile(code, target, flags=("-O1",)):
         source.write_text(code)
         out = Path(tmp, target.name)
         command = [cc, *flags, "-shared", "-fPIC", "-o", str(out), str(source), "-lm"]
+        if sys.platform == "darwin":
+            command.insert(-1, "-undefined dynamic_lookup")
         done = subprocess.run(command, capture_output=True, text=True)
         if done.returncode != 0:
             tail = "\n".join(done.stderr.strip().splitlines()[-12:])
@@ -120,25 +131,32 @@ def _compile(code, target, flags=("-O1",)):
         os.replace(out, target)
 
 
-def _load(path, name, key):
-    """The loaded library at ``path`` if it carries ``key``, else None.
+@contextlib.contextmanager
+def _own_name(path):
+    """``path`` under a hard link of a name of its own, removed afterwards.
 
-    It is opened through a hard link of a name of its own, removed once open:
     ``dlopen`` hands back a library it has already opened by the same name, so
     a library rebuilt in place after a bad one would otherwise never be seen.
     """
-    link = path.with_name(f".{path.stem}.{os.getpid()}.{next(_COUNTER)}.so")
+    link = path.with_name(f".{path.name}.{os.getpid()}.{next(_COUNTER)}{path.suffix}")
     try:
         os.link(path, link)
     except OSError:
         shutil.copyfile(path, link)
     try:
-        lib = ctypes.CDLL(str(link))
-        get = getattr(lib, f"{name}_key")
-    except (OSError, AttributeError):
-        return None
+        yield link
     finally:
         link.unlink(missing_ok=True)
+
+
+def _load(path, name, key):
+    """The loaded library at ``path`` if it carries ``key``, else None."""
+    with _own_name(path) as link:
+        try:
+            lib = ctypes.CDLL(str(link))
+            get = getattr(lib, f"{name}_key")
+        except (OSError, AttributeError):
+            return None
     get.restype = ctypes.c_char_p
     return lib if get() == key.encode() else None
 
@@ -175,14 +193,7 @@ def library(name, functions, extra="", fast=False):
     if lib is not None:
         return lib
     if compiler() is None:
-        if not _WARNED:
-            warnings.warn(
-                "no C compiler found (cc, gcc or $CC): the model runs in CasADi's virtual "
-                "machine, with the same results, more slowly",
-                RuntimeWarning,
-                stacklevel=3,
-            )
-            _WARNED.append(True)
+        _no_compiled_code("no C compiler found (cc, gcc or $CC)")
         return None
     print(f"fismc: compiling {name} (once, into {cache_folder()})", file=sys.stderr)
     _compile(_source(name, functions, key, extra), path, flags)
@@ -190,3 +201,64 @@ def library(name, functions, extra="", fast=False):
     if lib is None:
         raise BuildError(f"{path} was built but does not load or carries another key")
     return lib
+
+
+_KERNEL_SOURCE = Path(__file__).parent / "c" / "kernel.c"
+
+
+def _no_compiled_code(why):
+    """Warn, once, that the model runs in CasADi's virtual machine, and why."""
+    if not _WARNED:
+        warnings.warn(
+            f"{why}: the model runs in CasADi's virtual machine, with the same results, "
+            "more slowly",
+            RuntimeWarning,
+            stacklevel=4,
+        )
+        _WARNED.append(True)
+
+
+@functools.cache
+def kernel_module():
+    """The ``fismc_kernel`` extension (``c/kernel.c``), built once per Python and cached.
+
+    Returns
+    -------
+    module or None
+        None where no C compiler or no ``Python.h`` exists (a warning says so, once):
+        the functions then run in CasADi's virtual machine.
+    """
+    code = _KERNEL_SOURCE.read_text()
+    suffix = importlib.machinery.EXTENSION_SUFFIXES[0]
+    text = _versions() + sys.version + suffix + code
+    key = hashlib.sha256(text.encode()).hexdigest()[:20]
+    path = cache_folder() / f"fismc_kernel-{key}{suffix}"
+    module = _import(path, key) if path.exists() else None
+    if module is not None:
+        return module
+    include = sysconfig.get_paths()["include"]
+    if compiler() is None:
+        _no_compiled_code("no C compiler found (cc, gcc or $CC)")
+        return None
+    if not Path(include, "Python.h").exists():
+        _no_compiled_code(f"no Python.h in {include} (install the Python development headers)")
+        return None
+    print(f"fismc: compiling fismc_kernel (once, into {cache_folder()})", file=sys.stderr)
+    flags = ("-O2", f"-I{include}", f'-DFISMC_KERNEL_KEY="{key}"')
+    _compile(code, path, flags)
+    module = _import(path, key)
+    if module is None:
+        raise BuildError(f"{path} was built but does not import or carries another key")
+    return module
+
+
+def _import(path, key):
+    """The extension module at ``path`` if it imports and carries ``key``, else None."""
+    with _own_name(path) as link:
+        spec = importlib.util.spec_from_file_location("fismc_kernel", link)
+        try:
+            module = importlib.util.module_from_spec(spec)
+            spec.loader.exec_module(module)
+        except ImportError:
+            return None
+    return module if getattr(module, "key", None) == key else None
