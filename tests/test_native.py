@@ -311,3 +311,25 @@ def test_calls_from_several_threads_take_turns(product):
         for expect, outs in zip(alone, pool.map(work, inputs), strict=True):
             for y in outs:
                 np.testing.assert_array_equal(y, expect)
+
+
+def test_a_preparation_runs_only_when_a_library_is_compiled(tmp_path, monkeypatch):
+    import casadi as cs
+
+    from fismc.native import build
+    from fismc.native.binding import NativeFunction
+
+    monkeypatch.setenv("FISMC_CACHE", str(tmp_path))
+    x = cs.SX.sym("x", 2)
+    fn = cs.Function("prepared_probe", [x], [cs.sin(x[0]) * x[1] + cs.sin(x[0])])
+    calls = []
+
+    def prepare(f):
+        calls.append(f.name())
+        args = f.sx_in()
+        return cs.Function(f.name(), args, cs.cse(f.call(args)))
+
+    first = build.library("prepared_probe", [fn], prepare=prepare)
+    again = build.library("prepared_probe", [fn], prepare=prepare)
+    assert calls == ["prepared_probe"] and first is not None and again is not None
+    assert NativeFunction(fn, again)([0.5, 2.0])[0] == pytest.approx(3 * np.sin(0.5), rel=1e-15)

@@ -165,7 +165,7 @@ _WARNED = []
 _COUNTER = itertools.count()
 
 
-def library(name, functions, extra="", fast=False):
+def library(name, functions, extra="", fast=False, prepare=None):
     """A loaded shared library of ``functions`` (CasADi), built once and cached.
 
     Parameters
@@ -177,6 +177,10 @@ def library(name, functions, extra="", fast=False):
         C code appended to the generated code (it may call the functions).
     fast : bool
         Compile for the host's x86-64-v3 level where it has one (module docstring).
+    prepare : callable, optional
+        ``casadi.Function -> casadi.Function``, applied to each function before its
+        code is generated (e.g. common-subexpression elimination). The cache key is
+        that of ``functions``, so a library found in the cache costs no preparation.
 
     Returns
     -------
@@ -196,6 +200,8 @@ def library(name, functions, extra="", fast=False):
         _no_compiled_code("no C compiler found (cc, gcc or $CC)")
         return None
     print(f"fismc: compiling {name} (once, into {cache_folder()})", file=sys.stderr)
+    if prepare is not None:
+        functions = [prepare(fn) for fn in functions]
     _compile(_source(name, functions, key, extra), path, flags)
     lib = _load(path, name, key)
     if lib is None:

@@ -44,13 +44,13 @@ class FusedStepper:
     def __init__(self, name, rhs, out):
         self.nx, self.ny, self.nr = rhs.size1_in(1), out.size1_out(0), rhs.size1_in(2)
         args = rhs.sx_in()
-        both = cs.Function(f"{name}_both", args, cs.cse([rhs(*args), out(*args)]))
-        rhs = cs.Function(f"{name}_rhs", args, [cs.cse(rhs(*args))])
+        both = cs.Function(f"{name}_both", args, [rhs(*args), out(*args)])
+        rhs = cs.Function(f"{name}_rhs", args, [rhs(*args)])
         extra = (f"\n#define fused_rhs {name}_rhs\n#define fused_rhs_work {name}_rhs_work\n"
                  f"#define fused_both {name}_both\n#define fused_both_work {name}_both_work\n"
                  f"#define NX {self.nx}\n#define NY {self.ny}\n#define NR {self.nr}\n"
                  + STEPPER_SOURCE)  # fmt: skip
-        lib = library(name, [rhs, both], extra)
+        lib = library(name, [rhs, both], extra, prepare=_common_subexpressions)
         self.available = lib is not None
         if lib is not None:
             self._run = lib.fismc_run
@@ -75,3 +75,9 @@ class FusedStepper:
         return self._run(int(rk4), k0, k1, n_steps, every, t0, h, bound,
                          *(a.ctypes.data_as(_D) for a in arrays),
                          info.ctypes.data_as(ctypes.POINTER(_LL)))  # fmt: skip
+
+
+def _common_subexpressions(fn):
+    """``fn`` with its common subexpressions computed once (CasADi's ``cse``)."""
+    args = fn.sx_in()
+    return cs.Function(fn.name(), args, cs.cse(fn.call(args)), fn.name_in(), fn.name_out())
