@@ -269,7 +269,7 @@ def _kernel(p, seed, pt, weights, tol):
         p,
         seed,
         np.asarray(pt.position, dtype=float),
-        np.asarray(pt.rotation, dtype=float),
+        np.asfortranarray(pt.rotation, dtype=float),  # CasADi's column order: read in place
         np.concatenate((pt.velocity, pt.angular_velocity), dtype=float),
         np.concatenate((pt.acceleration, pt.angular_acceleration), dtype=float),
         weights,
