@@ -72,7 +72,7 @@ def _add_solver_arguments(p):
 
 
 def _reproduce(args):
-    from .analysis.figures import paper_figures
+    from .analysis.figures import FigureWriter
     from .analysis.folder import OutputFolder
     from .analysis.report import markdown_table3, write_report, write_tables
     from .analysis.reproduction import run_cases
@@ -87,15 +87,17 @@ def _reproduce(args):
         file=sys.stderr,
     )
     start = time.perf_counter()
-    runs = run_cases(args.cases, options, T=args.horizon, jobs=args.jobs)
-    traces = {n: r.trace for n, r in runs.items() if r.trace is not None}
-    summaries = {n: r.summary for n, r in runs.items() if r.summary is not None}
-    responses = {n: r.response for n, r in runs.items()}
-    with folder as partial:  # renamed to out/ only once everything is written
+    with folder as partial, FigureWriter(partial / "figures", args.cases, svg=args.svg,
+                                         jobs=os.cpu_count() or 1) as drawer:  # fmt: skip
+        # renamed to out/ only once everything is written; each case's figures are drawn
+        # while the next cases run
+        def draw(run):
+            drawer.add(run.number, run.response, run.trace, run.summary)
+
+        runs = run_cases(args.cases, options, T=args.horizon, jobs=args.jobs, on_done=draw)
         written = write_tables(runs, partial)
         print("  drawing figures", file=sys.stderr)
-        figures = paper_figures(responses, partial / "figures", svg=args.svg, traces=traces,
-                                summaries=summaries, jobs=os.cpu_count() or 1)  # fmt: skip
+        figures = drawer.finish()
         studies = []
         if args.studies:
             from .analysis.studies import run_studies

@@ -140,3 +140,34 @@ def test_reproduce_studies_give_the_report_a_section_each(tmp_path, monkeypatch)
     assert (out / "studies" / "settling" / "summary.md").exists()
     figures = len(list((out / "figures").glob("*.png")))
     assert (out / "report.html").read_text().count("data:image/png;base64,") == figures + 1
+
+
+def test_figures_are_drawn_as_their_cases_come_in(tmp_path):
+    """A figure is drawn once all of its requested cases are in, the Lyapunov figure once
+    every case is, in the order of FIGURES whatever the order they came in."""
+    from fismc.analysis.figures import LYAPUNOV, FigureWriter, paper_figures
+    from fismc.analysis.reproduction import run_cases
+
+    seen = []
+    with FigureWriter(tmp_path / "live", [1, 3]) as writer:
+
+        def arrived(run):
+            seen.append(run.number)
+            writer.add(run.number, run.response, run.trace, run.summary)
+            drawn = {p.stem for p in (tmp_path / "live").glob("*.png")}
+            if run.number == 1:  # figures of case 1 alone are out; those that need 3 not yet
+                assert "fig07_d1-d3_case1" in drawn and "fig04_x_error_cases1-2" in drawn
+                assert not {"fig11_x_error_cases3-5", "fig14_d1-d3_case3", LYAPUNOV} & drawn
+
+        runs = run_cases([1, 3], T=2.0, show_progress=False, on_done=arrived)
+        live = writer.finish()
+    assert seen == [1, 3] and list(runs) == [1, 3]
+    names = [p.name for p in live]
+    assert names[-1] == f"{LYAPUNOV}.png" and len(names) == 14
+    # in two processes and all at once: the same files in the same order
+    responses = {n: r.response for n, r in runs.items()}
+    traces = {n: r.trace for n, r in runs.items() if r.trace is not None}
+    summaries = {n: r.summary for n, r in runs.items() if r.summary is not None}
+    pooled = paper_figures(responses, tmp_path / "pool", traces=traces, summaries=summaries,
+                           jobs=2)  # fmt: skip
+    assert [p.name for p in pooled] == names

@@ -23,6 +23,7 @@ __all__ = [
     "torque_figure",
     "lyapunov_figure",
     "paper_figures",
+    "FigureWriter",
     "FIGURES",
 ]
 
@@ -203,16 +204,99 @@ def _save(fig, out_dir, stem, svg):
     return paths
 
 
-_RESPONSES = {}
+#: The Lyapunov figure's file stem.
+LYAPUNOV = "lyapunov_traces"
 
 
-def _keep(responses):
-    """Process-pool initializer: the responses, sent once per worker."""
-    _RESPONSES.update(responses)
+def _figure(stem, responses, traces=None, summaries=None):
+    if stem == LYAPUNOV:
+        return lyapunov_figure(traces, summaries)
+    return FIGURES[stem][0](responses)
 
 
-def _draw(stem, out_dir, svg):
-    return _save(FIGURES[stem][0](_RESPONSES), out_dir, stem, svg)
+def _draw(stem, out_dir, svg, responses, traces=None, summaries=None):
+    return _save(_figure(stem, responses, traces, summaries), out_dir, stem, svg)
+
+
+class FigureWriter:
+    """Draws the paper's figures as their cases come in, in up to ``jobs`` processes.
+
+    A figure is drawn once every one of its cases among ``numbers`` has come in
+    (`add`), so that figures of early cases are drawn while later cases run; the
+    Lyapunov figure once every case has. A figure of several cases is drawn with
+    those of its cases in ``numbers``; one with none of them is skipped.
+
+    Parameters
+    ----------
+    out_dir : str or Path
+    numbers : list of int
+        The cases that will come in.
+    svg : bool
+        Also write SVG.
+    jobs : int
+        Processes that draw at once (1: each figure is drawn in `add`).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from fismc.analysis.reproduction import run_case
+    >>> run = run_case(3, T=2.0)
+    >>> with tempfile.TemporaryDirectory() as tmp, FigureWriter(tmp, [3]) as writer:
+    ...     writer.add(3, run.response)
+    ...     [path.name for path in writer.finish()][:2]
+    ['fig11_x_error_cases3-5.png', 'fig12_y_error_cases3-5.png']
+    """
+
+    def __init__(self, out_dir, numbers, svg=False, jobs=1):
+        self.out_dir, self.svg = Path(out_dir), svg
+        self.out_dir.mkdir(parents=True, exist_ok=True)
+        self.numbers = set(numbers)
+        self.stems = [stem for stem, (_, need) in FIGURES.items() if self.numbers & set(need)]
+        self.responses, self.traces, self.summaries = {}, {}, {}
+        self._pool = None
+        if jobs > 1 and len(self.stems) > 1:
+            from concurrent.futures import ProcessPoolExecutor
+
+            self._pool = ProcessPoolExecutor(jobs)
+        self._drawn = {}  # stem -> paths, or a future of them
+
+    def add(self, number, response, trace=None, summary=None):
+        """Case ``number`` has come in: draw each figure that now has all its cases."""
+        self.responses[number] = response
+        if trace is not None:
+            self.traces[number], self.summaries[number] = trace, summary
+        ready = [stem for stem in self.stems if stem not in self._drawn
+                 and self.numbers & set(FIGURES[stem][1]) <= set(self.responses)]  # fmt: skip
+        if set(self.responses) >= self.numbers and self.traces:
+            ready.insert(0, LYAPUNOV)  # the longest to draw goes first
+        for stem in ready:
+            need = FIGURES[stem][1] if stem != LYAPUNOV else ()
+            responses = {n: self.responses[n] for n in need if n in self.responses}
+            args = (stem, self.out_dir, self.svg, responses)
+            args += (self.traces, self.summaries) if stem == LYAPUNOV else ()
+            self._drawn[stem] = self._pool.submit(_draw, *args) if self._pool else _draw(*args)
+
+    def finish(self):
+        """Wait for every figure; return the written paths, in the order of `FIGURES`
+        and the Lyapunov figure last."""
+        try:
+            order = self.stems + ([LYAPUNOV] if LYAPUNOV in self._drawn else [])
+            drawn = [self._drawn[stem] for stem in order if stem in self._drawn]
+            return [path for paths in drawn
+                    for path in (paths.result() if self._pool else paths)]  # fmt: skip
+        finally:
+            self.close()
+
+    def close(self):
+        """Stop the drawing processes; figures not yet drawn are dropped."""
+        if self._pool is not None:
+            self._pool.shutdown(cancel_futures=True)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
 
 
 def paper_figures(responses, out_dir, svg=False, traces=None, summaries=None, jobs=1):
@@ -237,17 +321,8 @@ def paper_figures(responses, out_dir, svg=False, traces=None, summaries=None, jo
     -------
     list of Path
     """
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    stems = [stem for stem, (_, need) in FIGURES.items() if any(n in responses for n in need)]
-    if jobs > 1 and len(stems) > 1:
-        from concurrent.futures import ProcessPoolExecutor
-
-        with ProcessPoolExecutor(jobs, initializer=_keep, initargs=(responses,)) as pool:
-            drawn = list(pool.map(_draw, stems, [out_dir] * len(stems), [svg] * len(stems)))
-    else:
-        drawn = [_save(FIGURES[stem][0](responses), out_dir, stem, svg) for stem in stems]
-    written = [path for paths in drawn for path in paths]
-    if traces:
-        written += _save(lyapunov_figure(traces, summaries), out_dir, "lyapunov_traces", svg)
-    return written
+    traces, summaries = traces or {}, summaries or {}
+    with FigureWriter(out_dir, list(responses), svg, jobs) as writer:
+        for number, response in responses.items():
+            writer.add(number, response, traces.get(number), summaries.get(number))
+        return writer.finish()

@@ -157,7 +157,7 @@ def _run(args):
     return run_case(*args)
 
 
-def run_cases(numbers, options=None, T=300.0, jobs=None, show_progress=True):
+def run_cases(numbers, options=None, T=300.0, jobs=None, show_progress=True, on_done=None):
     """Run several cases, one after the other, or in up to ``jobs`` processes.
 
     A case on the fused path takes a fraction of a second in this process; processes
@@ -173,6 +173,9 @@ def run_cases(numbers, options=None, T=300.0, jobs=None, show_progress=True):
         Processes (default 1: in this process; at most one per case).
     show_progress : bool
         Print the progress on stderr.
+    on_done : callable, optional
+        ``on_done(run)`` with each `CaseRun` as it finishes, in the order of
+        ``numbers`` (e.g. to draw its figures while the next case runs).
 
     Returns
     -------
@@ -190,13 +193,19 @@ def run_cases(numbers, options=None, T=300.0, jobs=None, show_progress=True):
             raise ValueError(f"case numbers must be in {sorted(CASES)}, got {n}")
     jobs = min(len(numbers), jobs or 1)
     args = [(n, options, T, show_progress) for n in numbers]
+    done = on_done or (lambda run: None)
+    runs = {}
     if jobs <= 1:  # one reference for all: tabulated once
         shared = reference_block(Manipulator(paper_arm()), horizon=T)
-        runs = [run_case(*a, reference=shared) for a in args]
+        for a in args:
+            runs[a[0]] = run = run_case(*a, reference=shared)
+            done(run)
     else:
         with ProcessPoolExecutor(max_workers=jobs) as pool:
-            runs = list(pool.map(_run, args))
-    return {r.number: r for r in runs}
+            for run in pool.map(_run, args):
+                runs[run.number] = run
+                done(run)
+    return runs
 
 
 def gap_hypotheses(runs):
