@@ -8,6 +8,13 @@ bit-identical (tests/test_hostile.py); across the numba -> CasADi change of M, H
 (which now iterates past its 1e-12 tolerance to round-off): <= 8.5e-7 at 300 s (case 1),
 <= 7e-9 for the others, and 5.8e-6 on the 20-s E_x of case 1 (a 1.3e-5 m error, moved by
 7e-11 m), where the observer's sign amplifies round-off most.
+
+Why the pin cannot be tighter than the arithmetic: the observer of cases 1, 3, 4 and 5
+starts with its error at zero, where the sign terms of eq. (8) take the sign of
+round-off. A start moved by 1e-14 moves their Table 3 by up to 1e-2 relative, that of
+case 2 (no observer) by ~2e-12 (``benchmarks/roundoff.py``). So these numbers hold for
+this model's arithmetic only: a change of it (a sum associated otherwise, another
+compiler) may move them by as much, and the pin must then be renewed with its reason.
 """
 
 import json
