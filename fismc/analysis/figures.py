@@ -198,7 +198,10 @@ def _save(fig, out_dir, stem, svg):
     paths = []
     for ext in ("png", "svg") if svg else ("png",):
         path = Path(out_dir) / f"{stem}.{ext}"
-        fig.savefig(path, dpi=130)
+        # zlib level 3: the same pixels, files ~10 % larger, written ~20 % faster than at 6
+        fig.savefig(
+            path, dpi=130, **({"pil_kwargs": {"compress_level": 3}} if ext == "png" else {})
+        )
         paths.append(path)
     plt.close(fig)
     return paths
