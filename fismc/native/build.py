@@ -165,6 +165,19 @@ _WARNED = []
 _COUNTER = itertools.count()
 
 
+def _no_compiled_code(message):
+    """Warn, once, that (part of) the model runs in CasADi's virtual machine, and why."""
+    if not _WARNED:
+        warnings.warn(message, RuntimeWarning, stacklevel=4)
+        _WARNED.append(True)
+
+
+_NO_COMPILER = (
+    "no C compiler found (cc, gcc or $CC): the model runs in CasADi's virtual machine, "
+    "with the same results, more slowly"
+)
+
+
 def library(name, functions, extra="", fast=False, prepare=None):
     """A loaded shared library of ``functions`` (CasADi), built once and cached.
 
@@ -197,7 +210,7 @@ def library(name, functions, extra="", fast=False, prepare=None):
     if lib is not None:
         return lib
     if compiler() is None:
-        _no_compiled_code("no C compiler found (cc, gcc or $CC)")
+        _no_compiled_code(_NO_COMPILER)
         return None
     print(f"fismc: compiling {name} (once, into {cache_folder()})", file=sys.stderr)
     if prepare is not None:
@@ -210,18 +223,6 @@ def library(name, functions, extra="", fast=False, prepare=None):
 
 
 _KERNEL_SOURCE = Path(__file__).parent / "c" / "kernel.c"
-
-
-def _no_compiled_code(why):
-    """Warn, once, that the model runs in CasADi's virtual machine, and why."""
-    if not _WARNED:
-        warnings.warn(
-            f"{why}: the model runs in CasADi's virtual machine, with the same results, "
-            "more slowly",
-            RuntimeWarning,
-            stacklevel=4,
-        )
-        _WARNED.append(True)
 
 
 @functools.cache
@@ -244,10 +245,14 @@ def kernel_module():
         return module
     include = sysconfig.get_paths()["include"]
     if compiler() is None:
-        _no_compiled_code("no C compiler found (cc, gcc or $CC)")
+        _no_compiled_code(_NO_COMPILER)
         return None
     if not Path(include, "Python.h").exists():
-        _no_compiled_code(f"no Python.h in {include} (install the Python development headers)")
+        _no_compiled_code(
+            f"no Python.h in {include} (install the Python development headers): the blocks "
+            "and the arm's methods run in CasADi's virtual machine, with the same results, "
+            "more slowly (a fused loop stays compiled)"
+        )
         return None
     print(f"fismc: compiling fismc_kernel (once, into {cache_folder()})", file=sys.stderr)
     flags = ("-O2", f"-I{include}", f'-DFISMC_KERNEL_KEY="{key}"')

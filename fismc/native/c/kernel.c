@@ -203,7 +203,7 @@ static int kernel_init(PyObject* self, PyObject* args, PyObject* kwds) {
   Py_ssize_t sz_arg, sz_res, sz_iw, sz_w, n_sizes;
   static char* names[] = {"address", "slots", "in_sizes", "out_sizes", "sz_arg",
                           "sz_res",  "sz_iw", "sz_w",     "fixed",     NULL};
-  if (k->fn != NULL) {
+  if (k->slot != NULL) {
     PyErr_SetString(PyExc_RuntimeError, "a Kernel is initialised once");
     return -1;
   }
