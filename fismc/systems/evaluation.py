@@ -148,6 +148,29 @@ def _schedule(nodes, n_signals, hold):
     return sequence
 
 
+class _Plan:
+    """A schedule of `_schedule`, and for each of its evaluations whether the node's inputs
+    are final there (every signal it reads is known by then): those are gathered once, and
+    only the other nodes' inputs (``late``) are gathered after the pass.
+
+    ``held``: the held (discrete) blocks' outputs are known from the start.
+    """
+
+    def __init__(self, sequence, nodes, n_signals, held):
+        self.held = bool(held)
+        known = np.zeros(n_signals, dtype=bool)
+        for n in held:
+            known[n.ys] = True
+        done, self.steps = set(), []
+        for n, mask in sequence:
+            final = id(n) not in done and bool(known[n.reads.any(axis=0)].all())
+            if final:
+                done.add(id(n))
+            self.steps.append((n, mask, final))
+            known[n.ys] |= True if mask is None else mask
+        self.late = [n for n in nodes if id(n) not in done]
+
+
 class Evaluator:
     """Evaluate ``dx/dt`` and the outputs of a system with each block called once.
 
@@ -216,6 +239,8 @@ class Evaluator:
         if self.hold is None:
             self.generic = True  # a cycle by the declarations: python-control resolves it
         self.held_nodes = [n for n in nodes if n.held]
+        self._live = None if self.live is None else _Plan(self.live, nodes, yi, ())
+        self._hold = _Plan(self.hold, nodes, yi, self.held_nodes) if mixed else self._live
         self.held = np.zeros(yi)
         self.output_map = _Linear(sys.output_map)
         self.input_map = _Linear(sys.input_map)
@@ -245,7 +270,7 @@ class Evaluator:
         if self.generic:
             dx = sys._rhs(t, x, u) if sys.nstates else np.zeros(0)
             return (dx, sys._out(t, x, u)) if with_outputs else (dx, None)
-        y_sub, u_sub = self._signals(t, x, u, self.hold)
+        y_sub, u_sub = self._signals(t, x, u, self._hold)
         dx = np.zeros(sys.nstates)
         for n in self.nodes:
             if n.nstates and not n.held:
@@ -258,7 +283,7 @@ class Evaluator:
         """The system outputs at ``(t, x, u)``, without the derivatives."""
         if self.generic:
             return self.sys._out(t, x, u)
-        return self.output_map(np.concatenate(self._signals(t, x, u, self.hold)))
+        return self.output_map(np.concatenate(self._signals(t, x, u, self._hold)))
 
     def sample(self, t, x, u):
         """At a sampling instant: hold the discrete blocks' outputs, return their next states.
@@ -269,7 +294,7 @@ class Evaluator:
             ``x`` with the discrete blocks' states replaced by ``x[k+1]``.
         """
         if self.live is not None:
-            y_sub, u_sub = self._signals(t, x, u, self.live)
+            y_sub, u_sub = self._signals(t, x, u, self._live)
         else:
             y_sub, u_sub = self._settle(t, x, u)
         x_next = np.array(x, dtype=float)
@@ -284,7 +309,7 @@ class Evaluator:
         instant: pass over the loop until the discrete outputs stop changing, as
         python-control resolves its static signals."""
         for _ in range(len(self.nodes) + 1):
-            y_sub, u_sub = self._signals(t, x, u, self.hold)
+            y_sub, u_sub = self._signals(t, x, u, self._hold)
             new = self.held.copy()
             for n in self.held_nodes:
                 new[n.ys] = n.sys._out(t, x[n.xs], u_sub[n.us])
@@ -293,21 +318,24 @@ class Evaluator:
             self.held = new
         raise RuntimeError(f"algebraic loop through the discrete blocks at t = {t:g} s")
 
-    def _signals(self, t, x, u, sequence):
+    def _signals(self, t, x, u, plan):
         """Every block's outputs and final inputs, each block's output computed once."""
         base = self.input_map(u) if u.size else None
         y_sub = np.zeros(self.n_sub_outputs)
-        for n in self.held_nodes if sequence is self.hold else ():
+        for n in self.held_nodes if plan.held else ():
             y_sub[n.ys] = self.held[n.ys]
+        u_sub = np.empty(self.n_sub_inputs)
         # outputs in dependency order (an output is computed from known signals only) ...
-        for n, mask in sequence:
-            y = n.sys._out(t, x[n.xs], n.inputs(base, y_sub))
+        for n, mask, final in plan.steps:
+            u_n = n.inputs(base, y_sub)
+            if final:
+                u_sub[n.us] = u_n
+            y = n.sys._out(t, x[n.xs], u_n)
             if mask is None:
                 y_sub[n.ys] = y
             else:
                 y_sub[n.ys][mask] = y[mask]
         # ... then every input is final
-        u_sub = np.empty(self.n_sub_inputs)
-        for n in self.nodes:
+        for n in plan.late:
             u_sub[n.us] = n.inputs(base, y_sub)
         return y_sub, u_sub
