@@ -72,7 +72,7 @@ def best_of(fn, states, repeat=7):
     return min(timeit.repeat(one_pass, number=1, repeat=repeat)) / len(states)
 
 
-def c_loop(harness, lib, native, states, u_f, a_f, arm_vector, repeat=7):
+def c_loop(harness, lib, native, states, u_f, a_f, arm_vector, repeat=51):
     """Seconds per call of ``native``'s C function in the harness's loop over ``states``,
     and its ``M, H`` at the last state."""
     c = getattr(lib, native.name)
