@@ -278,10 +278,13 @@ def test_a_call_reads_rows_columns_lists_and_other_dtypes_alike(product):
     wide = np.zeros(6)
     wide[::2] = x
     np.testing.assert_array_equal(compiled(A, wide[::2], 0.25)[0], expect)
-    # the input is read, not written
+    # the input is read, not written; a read-only one is read in place
     before = x.copy()
     compiled(A, x, 0.25)
     np.testing.assert_array_equal(x, before)
+    frozen = x.copy()
+    frozen.flags.writeable = False
+    np.testing.assert_array_equal(compiled(A, frozen, 0.25)[0], expect)
 
 
 def test_a_call_with_the_wrong_inputs_says_which(product):
