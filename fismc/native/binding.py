@@ -5,7 +5,9 @@ function takes ``const double** arg, double** res, long long* iw, double* w``.
 The library is loaded by ctypes (`fismc.native.build`); each function is called
 through a ``Kernel`` of the small extension ``c/kernel.c``, which hands the
 function pointers to the caller's own arrays, so that nothing is copied on the
-way in. Where nothing could be compiled, the same object calls the CasADi
+way in. (Through cffi, a call copied its inputs into fixed buffers or paid a
+``from_buffer`` per array, about 0.3 µs each: 4.4 µs in all for M, H, against
+1.8 µs now.) Where nothing could be compiled, the same object calls the CasADi
 function.
 """
 
