@@ -72,6 +72,11 @@ MUTANTS = [
      "h10 = s * s * s - 2 * s * s - s", "FMU reference (C): a Hermite seed weight"),
     ("fismc/blocks/reference.py", "s**3 - 2 * s**2 + s,", "s**3 - 2 * s**2 - s,",
      "reference: a Hermite seed weight"),
+    ("fismc/native/c/kernel.c", "PyBUF_F_CONTIGUOUS | PyBUF_FORMAT | (output",
+     "PyBUF_ANY_CONTIGUOUS | PyBUF_FORMAT | (output",
+     "call kernel (C): a matrix in row order read as if in column order"),
+    ("fismc/native/c/kernel.c", "view->len != size * 8", "view->len < size * 8",
+     "call kernel (C): a longer array than the input accepted"),
 ]  # fmt: skip
 
 
