@@ -162,6 +162,10 @@ def test_figures_are_drawn_as_their_cases_come_in(tmp_path):
         runs = run_cases([1, 3], T=2.0, show_progress=False, on_done=arrived)
         live = writer.finish()
     assert seen == [1, 3] and list(runs) == [1, 3]
+    with pytest.raises(ValueError, match=r"one of the cases \[1, 3\], got 2"):
+        writer.add(2, runs[1].response)
+    with pytest.raises(ValueError, match="case 3 has already come in"):
+        writer.add(3, runs[3].response)
     names = [p.name for p in live]
     assert names[-1] == f"{LYAPUNOV}.png" and len(names) == 14
     # in two processes and all at once: the same files in the same order

@@ -265,6 +265,11 @@ class FigureWriter:
 
     def add(self, number, response, trace=None, summary=None):
         """Case ``number`` has come in: draw each figure that now has all its cases."""
+        if number not in self.numbers:
+            raise ValueError(f"number must be one of the cases {sorted(self.numbers)}, "
+                             f"got {number}")  # fmt: skip
+        if number in self.responses:
+            raise ValueError(f"case {number} has already come in")
         self.responses[number] = response
         if trace is not None:
             self.traces[number], self.summaries[number] = trace, summary
