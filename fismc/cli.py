@@ -19,6 +19,8 @@ def _cases(text):
     bad = [n for n in numbers if n not in range(1, 6)]
     if bad or not numbers:
         raise argparse.ArgumentTypeError(f"cases must be numbers 1-5, got {text!r}")
+    if len(set(numbers)) != len(numbers):
+        raise argparse.ArgumentTypeError(f"cases must each be named once, got {text!r}")
     return numbers
 
 

@@ -91,6 +91,10 @@ def test_cli_reports_bad_values_without_a_traceback(capsys):
         main(["simulate", "--case", "1", "--dt", "0.03", "--horizon", "1"])
     assert info.value.code == 2
     assert "fismc: error: t_out = 0.1 must be a multiple of dt = 0.03" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as info:
+        main(["reproduce", "--cases", "1,5,1"])
+    assert info.value.code == 2
+    assert "cases must each be named once, got '1,5,1'" in capsys.readouterr().err
 
 
 def test_claims_on_a_run_before_any_disturbance_say_not_checked():
