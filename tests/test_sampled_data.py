@@ -30,8 +30,16 @@ def test_sensor_noise_has_the_asked_deviation_per_signal_and_repeats_with_its_se
 
 
 def test_sensor_refuses_bad_settings_and_reads_past_its_horizon():
-    with pytest.raises(ValueError, match="sigma_theta"):
+    with pytest.raises(ValueError, match=r"sigma_theta must be >= 0, got \[-1.\]"):
         sensor_block(2, 0.01, 1.0, sigma_theta=-1.0)
+    with pytest.raises(ValueError, match="sigma_dtheta must be a number"):
+        sensor_block(2, 0.01, 1.0, sigma_dtheta="loud")
+    # a run-time value goes through the same rule, as for every fismc block
+    c = digital_case(3, 0.05, sigma_theta=1e-4, T=1.0)
+    with pytest.raises(ValueError, match=r"sigma_theta must be >= 0, got \[-0.1\]"):
+        simulate(c, dt=0.05, params={"sigma_theta": -0.1})
+    with pytest.raises(ValueError, match="sigma_dtheta must be >= 0"):
+        sampled_data(periods=[0.1], sigma_dtheta=-1.0)
     with pytest.raises(ValueError, match="Ts"):
         sensor_block(2, 0.0, 1.0)
     blk = sensor_block(2, 0.01, 1.0)

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..blocks import reference_block
+from ..blocks import check_params, reference_block
 from ..manipulator import Manipulator, paper_arm
 from ..systems import COMPARED, CONTROLLERS, SimulationError, case, digital_case, simulate
 from .colours import COLOURS
@@ -142,9 +142,7 @@ def sampled_data(periods=PERIODS, horizon=60.0, sigma_theta=0.0, sigma_dtheta=0.
     periods = sorted(float(Ts) for Ts in periods)
     if not periods or not all(math.isfinite(Ts) and Ts > 0 for Ts in periods):
         raise ValueError(f"periods must be sample periods > 0 in s, got {periods!r}")
-    for pname, value in (("sigma_theta", sigma_theta), ("sigma_dtheta", sigma_dtheta)):
-        if not (math.isfinite(value) and value >= 0):
-            raise ValueError(f"{pname} must be a standard deviation >= 0, got {value!r}")
+    check_params({"sigma_theta": sigma_theta, "sigma_dtheta": sigma_dtheta})
     if not 0 <= settle < horizon:
         raise ValueError(f"settle must be in [0, horizon = {horizon:g}) s, got {settle!r}")
     settings = {"periods": periods, "horizon": horizon, "sigma_theta": sigma_theta,

@@ -20,6 +20,8 @@ BOUNDS = {
     "varpi2": (1.0, 2.0, True, True),
     "delta": (-1.0, np.inf, True, True),
     "amplitude": (0.0, np.inf, False, True),
+    "sigma_theta": (0.0, np.inf, False, True),
+    "sigma_dtheta": (0.0, np.inf, False, True),
     "current_velocity": (-np.inf, np.inf, True, True),
     "current_acceleration": (-np.inf, np.inf, True, True),
 }  # fmt: skip
@@ -71,6 +73,8 @@ DESCRIPTIONS = {
     "delta": ("1", "relative model uncertainty of the plant (cases 3-5: 0.1)"),
     "z_init": ("1", "initial observer state z(0) = (z0, z1, z2)"),
     "amplitude": ("1", "scale of the paper's disturbance set (1 as printed)"),
+    "sigma_theta": ("rad", "standard deviation of the sensor's noise on theta"),
+    "sigma_dtheta": ("rad/s", "standard deviation of the sensor's noise on dtheta"),
     "current_velocity": ("m/s", "current velocity u_f in the base frame"),
     "current_acceleration": ("m/s2", "current acceleration a_f in the base frame"),
 }

@@ -10,7 +10,8 @@ import math
 import control as ct
 import numpy as np
 
-from .declaration import declare_feedthrough
+from .declaration import own
+from .parameters import check_params
 from .signals import labels
 
 __all__ = ["sensor_block"]
@@ -59,12 +60,12 @@ def sensor_block(m, Ts, horizon, sigma_theta=0.0, sigma_dtheta=0.0, seed=0, name
     for pname, value in (("Ts", Ts), ("horizon", horizon)):
         if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
             raise ValueError(f"{pname} must be a finite time > 0 in s, got {value!r}")
-    _check_sigmas({"sigma_theta": sigma_theta, "sigma_dtheta": sigma_dtheta})
+    check_params({"sigma_theta": sigma_theta, "sigma_dtheta": sigma_dtheta})
+    sigmas = {"sigma_theta": float(sigma_theta), "sigma_dtheta": float(sigma_dtheta)}
     n = int(math.ceil(horizon / Ts - 1e-9)) + 1
     unit = np.random.default_rng(seed).standard_normal((n, 2 * m))
 
     def output(t, x, u, params):
-        _check_sigmas(params)
         k = int(round(t / Ts))
         if not 0 <= k < n:
             raise ValueError(f"{name} read at t = {t:g} s, outside [0, {horizon:g}] s")
@@ -76,15 +77,8 @@ def sensor_block(m, Ts, horizon, sigma_theta=0.0, sigma_dtheta=0.0, seed=0, name
         output,
         inputs=labels("theta", m) + labels("dtheta", m),
         outputs=labels("theta_m", m) + labels("dtheta_m", m),
-        params={"sigma_theta": float(sigma_theta), "sigma_dtheta": float(sigma_dtheta)},
+        params=sigmas,
         dt=Ts,
         name=name,
     )
-    return declare_feedthrough(blk, {"theta_m": ["theta"], "dtheta_m": ["dtheta"]})
-
-
-def _check_sigmas(params):
-    for pname in ("sigma_theta", "sigma_dtheta"):
-        value = params[pname]
-        if not (isinstance(value, (int, float, np.number)) and math.isfinite(value) and value >= 0):
-            raise ValueError(f"{pname} must be a finite standard deviation >= 0, got {value!r}")
+    return own(blk, {"theta_m": ["theta"], "dtheta_m": ["dtheta"]})
