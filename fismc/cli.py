@@ -277,6 +277,7 @@ def _sampled(args):
 
     from .analysis.folder import OutputFolder
     from .analysis.sampled_data import PERIODS, sampled_data, write_sampled_data
+    from .systems import COMPARED
 
     periods = args.periods or list(PERIODS)
     settings = {k: v for k, v in vars(args).items() if k not in ("run", "command")}
@@ -288,14 +289,9 @@ def _sampled(args):
     bar.close()
     with folder as partial:
         write_sampled_data(result, partial)
-    limits = ", ".join(
-        f"{name} {'>' if result.limit(name) is None else ''}"
-        f"{(result.limit(name) or max(periods)) * 1e3:g} ms"
-        for name in ("fismc", "pd", "pid_smc")
-    )
     state = "stopped by Ctrl-C: wrote the finished runs" if result.interrupted else "wrote"
-    print(f"the band is lost at Ts: {limits}\n{state} {args.out}/ (results.csv, sampled.png, "
-          "summary.md)")  # fmt: skip
+    print("\n".join(result.finding(name) for name in COMPARED)
+          + f"\n{state} {args.out}/ (results.csv, sampled.png, summary.md)")  # fmt: skip
     return 130 if result.interrupted else 0
 
 

@@ -93,8 +93,11 @@ def test_digital_case_with_noise_reads_the_sensor_and_refuses_a_bad_period():
 def test_the_band_limit_is_the_shortest_period_that_leaves_it():
     runs = ((0.0, True), (0.01, True), (0.05, False), (0.1, False), (0.02, True))
     rows = [{"controller": "pd", "Ts": Ts, "in_band": ok} for Ts, ok in runs]
+    rows += [{"controller": "fismc", "Ts": Ts, "in_band": True} for Ts in (0.0, 0.02, 0.01)]
     r = SampledDataResult(rows, {})
     assert r.limit("pd") == 0.05 and r.limit("fismc") is None
+    assert r.finding("pd") == "DO-PD leaves the band at Ts = 50 ms"
+    assert r.finding("fismc") == "FISMC stays within the band up to Ts = 20 ms"
 
 
 def test_sampled_data_study_runs_every_controller_and_writes(tmp_path):
@@ -104,11 +107,8 @@ def test_sampled_data_study_runs_every_controller_and_writes(tmp_path):
     assert all(row["success"] for row in r.rows)
     assert [row["dt"] for row in r.rows[:3]] == [0.05, 0.05, 0.05]
     summary = write_sampled_data(r, tmp_path)[2].read_text()
-    for name, title in (("fismc", "FISMC"), ("pd", "DO-PD"), ("pid_smc", "DO-PID-SMC")):
-        Ts = r.limit(name)  # each controller's line says what its rows say
-        said = (f"- {title}: leaves the band at Ts = {Ts * 1e3:g} ms" if Ts is not None
-                else f"- {title}: within the band at every Ts up to 100 ms")  # fmt: skip
-        assert said in summary
+    for name in ("fismc", "pd", "pid_smc"):
+        assert f"- {r.finding(name)}." in summary  # each controller's line, from its rows
     assert summary.count("| DO-PD |") == 3  # continuous, 50 ms, 100 ms
     with pytest.raises(ValueError, match="periods"):
         sampled_data(periods=[0.0])
@@ -120,8 +120,16 @@ def test_cli_runs_the_sampled_study(tmp_path, capsys):
     out = tmp_path / "s"
     code = main(["study", "sampled", "--periods", "0.1", "--horizon", "2", "--settle", "1",
                  "--jobs", "1", "--noise", "1e-4,0", "--out", str(out)])  # fmt: skip
-    assert code == 0 and (out / "results.csv").exists()
-    assert "the band is lost at Ts" in capsys.readouterr().out
+    assert code == 0
+    printed = capsys.readouterr().out.splitlines()
+    # each controller's line says what its rows in results.csv say
+    import csv
+
+    rows = list(csv.DictReader((out / "results.csv").open()))
+    for title, name in (("FISMC", "fismc"), ("DO-PD", "pd"), ("DO-PID-SMC", "pid_smc")):
+        (sampled,) = [row for row in rows if row["controller"] == name and float(row["Ts"]) > 0]
+        line = next(text for text in printed if text.startswith(f"{title} "))
+        assert ("leaves the band at Ts = 100 ms" in line) == (sampled["in_band"] == "False")
 
 
 def test_ctrl_c_keeps_the_finished_runs_of_the_sampled_study():

@@ -97,6 +97,15 @@ class SampledDataResult:
                 if r["controller"] == controller and r["Ts"] > 0 and not r["in_band"]]  # fmt: skip
         return min(lost) if lost else None
 
+    def finding(self, controller):
+        """``controller``'s limit in words: the period at which it leaves the band, or
+        that it never does among the periods run."""
+        Ts, title = self.limit(controller), CONTROLLERS[controller].title
+        if Ts is not None:
+            return f"{title} leaves the band at Ts = {Ts * 1e3:g} ms"
+        longest = max(self.column(controller, "Ts")[0])
+        return f"{title} stays within the band up to Ts = {longest * 1e3:g} ms"
+
     def column(self, controller, name):
         """``name`` of ``controller``'s sampled runs, by ``Ts``, and the periods."""
         rows = [r for r in self.rows if r["controller"] == controller and r["Ts"] > 0]
@@ -241,11 +250,7 @@ def write_sampled_data(result, out_dir):
         lines.append(f"| {CONTROLLERS[r['controller']].title} | {ts} | {r['E_t']:.4g} | "
                      f"{r['band_error']:.3g} | {state} |")  # fmt: skip
     lines.append("")
-    for name in COMPARED:
-        Ts = result.limit(name)
-        lines.append(f"- {CONTROLLERS[name].title}: " + (
-            f"leaves the band at Ts = {Ts * 1e3:g} ms" if Ts is not None else
-            f"within the band at every Ts up to {max(s['periods']) * 1e3:g} ms"))  # fmt: skip
+    lines += [f"- {result.finding(name)}." for name in COMPARED]
     lines += ["", "![E_t and the band against Ts](sampled.png)", ""]
     (out / "summary.md").write_text("\n".join(lines))
     return [out / "results.csv", out / "sampled.png", out / "summary.md"]

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..systems import CONTROLLERS
+from ..systems import COMPARED
 from .montecarlo import montecarlo, write_study
 from .sampled_data import sampled_data, write_sampled_data
 from .sensitivity import sensitivity, write_sensitivity
@@ -78,14 +78,9 @@ def _settling(folder):
 def _sampled(folder, jobs):
     result = sampled_data(jobs=jobs)
     paths = write_sampled_data(result, folder)
-    parts, longest = [], max(result.settings["periods"]) * 1e3
-    for name in ("fismc", "pd", "pid_smc"):
-        Ts = result.limit(name)
-        parts.append(f"{CONTROLLERS[name].title} "
-                     + (f"leaves it at Ts = {Ts * 1e3:g} ms" if Ts is not None else
-                        f"stays within it up to {longest:g} ms"))  # fmt: skip
-    text = ("Controller and observer sampled behind a zero-order hold (60-s runs, no noise): "
-            "against the ±0.01 m band after 10 s, " + "; ".join(parts) + ".")  # fmt: skip
+    text = ("Controller and observer sampled behind a zero-order hold (60-s runs, no noise), "
+            "against the ±0.01 m band after 10 s: "
+            + "; ".join(result.finding(name) for name in COMPARED) + ".")  # fmt: skip
     return StudySection("Sampled-data control", text, paths[1], paths[2])
 
 
