@@ -20,7 +20,7 @@ from ..systems import JOINT_ERROR_UNIT, offset_start, simulate_batch
 from ..systems import case as make_case
 from .metrics import control_metrics, table3_metrics
 
-__all__ = ["MonteCarloResult", "montecarlo", "draw", "write_study", "COLUMNS"]
+__all__ = ["MonteCarloResult", "montecarlo", "draw", "quantiles", "write_study", "COLUMNS"]
 
 #: The columns of ``results.csv``, in order.
 COLUMNS = ("run", "delta", "current_speed", "current_heading", "amplitude", "initial_error",
@@ -263,7 +263,14 @@ def _on_dask(rows, chunks, args, seed, ranges, initial_error, address, progress,
         cluster.close()
 
 
-def _quantiles(values):
+def quantiles(values):
+    """The 5 %, median and 95 % of the finite ``values``, to 4 digits ("—" if none are).
+
+    Examples
+    --------
+    >>> quantiles(np.array([1.0, 2.0, np.nan, 3.0]))
+    ('1.1', '2', '2.9')
+    """
     v = values[np.isfinite(values)]
     if not v.size:
         return "—", "—", "—"
@@ -326,7 +333,7 @@ def write_study(result, out_dir, command):
              f"{int((~ok).sum())} failed.", "",
              "| metric | 5 % | median | 95 % |", "|---|---|---|---|"]  # fmt: skip
     for name in ("E_x", "E_y", "E_z", "E_t", "E_d", "peak_error", "settling_time", "peak_torque"):
-        lines.append(f"| {name} | " + " | ".join(_quantiles(result.column(name))) + " |")
+        lines.append(f"| {name} | " + " | ".join(quantiles(result.column(name))) + " |")
     lines += ["", f"Worst run: {worst['run']} (E_t = {float(worst['E_t']):.4g} m, "
               f"delta = {worst['delta']:.4g}, current {worst['current_speed']:.4g} m/s). "
               "Rerun it alone:", "", "```", " ".join(rerun), "```", "",

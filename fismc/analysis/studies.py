@@ -8,10 +8,8 @@ finding in numbers, its figure and a pointer to its summary.
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
 from ..systems import COMPARED
-from .montecarlo import montecarlo, write_study
+from .montecarlo import montecarlo, quantiles, write_study
 from .sampled_data import sampled_data, write_sampled_data
 from .sensitivity import sensitivity, write_sensitivity
 from .settling import settling, write_settling
@@ -48,12 +46,10 @@ def _montecarlo(folder, runs):
     result = montecarlo(runs, horizon=60.0, case=5)
     paths = write_study(result, folder, ["fismc", "study", "montecarlo", "--runs", str(runs),
                                          "--out", str(folder)])  # fmt: skip
-    e_t = result.column("E_t")
-    worst = result.worst()
+    worst, e_t = result.worst(), "/".join(quantiles(result.column("E_t")))
     text = (f"Case 5 over {runs} runs of 60 s, delta in [0, 0.2] and a current of up to 0.2 m/s "
-            f"in a random heading: E_t 5 %/median/95 % = "
-            + "/".join(f"{q:.4g}" for q in np.nanquantile(e_t, [0.05, 0.5, 0.95]))
-            + f" m; worst run {worst['run']} (E_t = {float(worst['E_t']):.4g} m).")  # fmt: skip
+            f"in a random heading: E_t 5 %/median/95 % = {e_t} m; worst run {worst['run']} "
+            f"(E_t = {float(worst['E_t']):.4g} m).")  # fmt: skip
     return StudySection("Monte Carlo over plants and currents", text, paths[1], paths[2])
 
 
