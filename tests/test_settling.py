@@ -5,7 +5,6 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from fismc.analysis.settling import (
-    E0,
     SettlingResult,
     _sliding_time,
     _surface,
@@ -119,7 +118,7 @@ def test_the_study_uses_the_bound_of_its_own_start_and_measures_each_controller(
     r = settling(scales=[1e-3, 2.0], horizon=10.0)
     assert isinstance(r, SettlingResult)
     assert [row["controller"] for row in r.rows] == ["fismc"] * 2 + ["pd"] * 2 + ["pid_smc"] * 2
-    assert [row["initial_error"] for row in r.rows[:2]] == pytest.approx([1e-3 * E0, 2 * E0])
+    assert [row["initial_error"] for row in r.rows[:2]] == pytest.approx([1e-3 * 0.05, 2 * 0.05])
     from fismc.blocks import reference_block
     from fismc.manipulator import Manipulator, paper_arm
 

@@ -60,7 +60,6 @@ from .csvfile import write_rows
 from .metrics import settling_time, signal
 
 __all__ = [
-    "E0",
     "reaching_time",
     "sliding_bound",
     "settling_bound",
@@ -69,8 +68,6 @@ __all__ = [
     "write_settling",
 ]
 
-#: The unit of the initial joint error, rad (the Monte Carlo study's).
-E0 = JOINT_ERROR_UNIT
 _STOP = 200.0  # integrate to log(rho) = -200: what remains is below e^-25 of the time
 
 
@@ -319,7 +316,8 @@ class SettlingResult:
         fismc = self.times("fismc")
         bounded = bool(np.all(fismc <= self.bound.total))
         spread = _growth(fismc)
-        parts = [f"Over initial errors of {scales.min():g} to {scales.max():g} x {E0:g} rad, "
+        unit = JOINT_ERROR_UNIT
+        parts = [f"Over initial errors of {scales.min():g} to {scales.max():g} x {unit:g} rad, "
                  f"the FISMC settles (‖e‖ < {self.band * 100:g} cm for good) in "
                  f"{_span(fismc, self.horizon)}, "
                  + ("below" if bounded else "NOT always below")
@@ -364,7 +362,7 @@ def _runs(controller, scales, horizon, reference):
     c = case(COMPARED[controller], T=horizon, reference=reference)
     m = next(sub for sub in c.system.syslist if sub.name == "plant").nstates // 2
     pattern = np.resize([1.0, -1.0], m)
-    starts = [offset_start(c, k * E0 * pattern) for k in scales]
+    starts = [offset_start(c, k * JOINT_ERROR_UNIT * pattern) for k in scales]
     return c, simulate_batch(c, params=[{}] * len(scales), x0=starts)
 
 
@@ -374,7 +372,7 @@ def settling(scales=None, horizon=60.0, band=0.01, progress=None):
     Parameters
     ----------
     scales : sequence of float, optional
-        ``k`` of ``theta_e(0) = k E0 (1, -1, ...)`` (module docstring); by
+        ``k`` of ``theta_e(0) = k E_0 (1, -1, ...)`` (module docstring); by
         default 9 values from 1e-3 to 10, two per decade.
     horizon : float
         Of each run, s.
@@ -407,13 +405,16 @@ def settling(scales=None, horizon=60.0, band=0.01, progress=None):
             start = dict(zip(reference.output_labels, reference.output(0.0, [], []), strict=True))
             omega_e0 = [-v for lbl, v in start.items() if lbl.startswith("dtheta_d[")]
             bound = settling_bound(gains, omega_e0)  # dtheta(0) = 0 in every run
+        # DO-PD has no boundary layer of its own: its s is measured against PID-SMC's
+        eps = np.asarray(gains.get("eps", CONTROLLERS["pid_smc"].gains[4]["eps"]), float)
+        eps = eps.reshape(-1, 1)
         for k, r in zip(scales, responses, strict=True):
             time = np.asarray(r.time)
             e = np.linalg.norm(signal(r, "p") - signal(r, "p_d"), axis=0)
-            eps = np.asarray(gains.get("eps", CONTROLLERS["pid_smc"].gains[4]["eps"]), float)
-            s = np.abs(_surface(r, name, gains)) / np.reshape(eps, (-1, 1))
-            rows.append({"controller": name, "scale": float(k), "initial_error": float(k * E0),
-                         "success": bool(getattr(r, "success", True)),
+            s = np.abs(_surface(r, name, gains)) / eps
+            rows.append({"controller": name, "scale": float(k),
+                         "initial_error": float(k * JOINT_ERROR_UNIT),
+                         "success": bool(r.success),
                          "layer_time": settling_time(time, s.max(axis=0), 1.0),
                          "settle_time": settling_time(time, e, band),
                          "peak_error": float(e.max()),
@@ -456,7 +457,7 @@ def write_settling(result, out_dir):
             ax.plot(scales, result.times(name, column), "o-", color=COLOURS[COMPARED[name]],
                     label=CONTROLLERS[name].title)  # fmt: skip
         ax.set_xscale("log")
-        ax.set_xlabel(f"initial joint error, x {E0:g} rad")
+        ax.set_xlabel(f"initial joint error, x {JOINT_ERROR_UNIT:g} rad")
         ax.set_ylabel("time, s")
         ax.set_title(f"time after which {label}")
         ax.grid(alpha=0.3)
