@@ -196,14 +196,21 @@ def _range_pair(text):
     return lo, hi
 
 
+def _study_folder(args):
+    """The `OutputFolder` of a study: ``--out``, checked before any work, its settings the
+    command's arguments."""
+    from .analysis.folder import OutputFolder
+
+    settings = {k: v for k, v in vars(args).items() if k not in ("run", "command")}
+    return OutputFolder(Path(args.out), "study", settings, force=args.force)
+
+
 def _study(args):
     from tqdm import tqdm
 
-    from .analysis.folder import OutputFolder
     from .analysis.montecarlo import montecarlo, write_study
 
-    settings = {k: v for k, v in vars(args).items() if k not in ("run", "command")}
-    folder = OutputFolder(Path(args.out), "study", settings, force=args.force)
+    folder = _study_folder(args)
     tqdm.monitor_interval = 0  # no monitor thread: local Dask workers can then be forked
     bar = tqdm(total=args.runs if args.only is None else 1, unit="run", file=sys.stderr)
 
@@ -225,11 +232,9 @@ def _study(args):
 
 
 def _sensitivity(args):
-    from .analysis.folder import OutputFolder
     from .analysis.sensitivity import sensitivity, write_sensitivity
 
-    settings = {k: v for k, v in vars(args).items() if k not in ("run", "command")}
-    folder = OutputFolder(Path(args.out), "study", settings, force=args.force)
+    folder = _study_folder(args)
     result = sensitivity(args.case, args.horizon)
     with folder as partial:
         write_sensitivity(result, partial)
@@ -256,11 +261,9 @@ def _numbers(text, count=None, low=0.0, strict=True):
 
 
 def _settling(args):
-    from .analysis.folder import OutputFolder
     from .analysis.settling import settling, write_settling
 
-    settings = {k: v for k, v in vars(args).items() if k not in ("run", "command")}
-    folder = OutputFolder(Path(args.out), "study", settings, force=args.force)
+    folder = _study_folder(args)
     lo, hi = args.scales
     scales = np.logspace(np.log10(lo), np.log10(hi), args.points)
     print(f"fismc study settling: {args.points} scales x 3 controllers, {args.horizon:g} s each",
@@ -275,13 +278,11 @@ def _settling(args):
 def _sampled(args):
     from tqdm import tqdm
 
-    from .analysis.folder import OutputFolder
     from .analysis.sampled_data import PERIODS, sampled_data, write_sampled_data
     from .systems import COMPARED
 
     periods = args.periods or list(PERIODS)
-    settings = {k: v for k, v in vars(args).items() if k not in ("run", "command")}
-    folder = OutputFolder(Path(args.out), "study", settings, force=args.force)
+    folder = _study_folder(args)
     bar = tqdm(total=3 * (len(periods) + 1), unit="run", file=sys.stderr)
     result = sampled_data(periods, args.horizon, *args.noise, seed=args.seed,
                           settle=args.settle, jobs=args.jobs or os.cpu_count() or 1,
