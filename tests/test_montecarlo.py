@@ -111,7 +111,9 @@ def test_local_dask_workers_are_forked_only_from_a_single_thread_outside_jupyter
 
     monkeypatch.setattr(sys, "platform", "linux")
     monkeypatch.delitem(sys.modules, "ipykernel", raising=False)
-    assert _start_method() == ("fork" if threading.active_count() == 1 else "spawn")
+    with monkeypatch.context() as alone:  # as the CLI is: one thread (pytest-xdist has more)
+        alone.setattr(threading, "active_count", lambda: 1)
+        assert _start_method() == "fork"
     stop = threading.Event()
     helper = threading.Thread(target=stop.wait)
     helper.start()
