@@ -1,0 +1,59 @@
+"""Wall time of ``fismc reproduce`` as a user runs it: after a fresh install, then warm.
+
+In a new, empty cache folder: ``fismc build`` (what an install runs once), then
+``fismc reproduce`` once (the first run) and ``--warm`` more times. Each is a process of
+its own, as from a shell; for each run it prints the time the command reports (its work)
+and the wall time of the whole process (its imports included). Issue 8's targets:
+warm <= 5 s, the first run <= 1.5x the warm one. Run: ``python benchmarks/reproduce.py``.
+"""
+
+import argparse
+import os
+import re
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+FISMC = [sys.executable, "-m", "fismc.cli"]
+
+
+def timed(args, env):
+    """``(wall s, stdout)`` of one ``fismc`` command in a process of its own."""
+    start = time.perf_counter()
+    done = subprocess.run([*FISMC, *args], capture_output=True, text=True, env=env, check=True)
+    return time.perf_counter() - start, done.stdout
+
+
+def reproduce(out, env):
+    """``(printed s, wall s)`` of one ``fismc reproduce`` into ``out``."""
+    wall, stdout = timed(["reproduce", "--out", str(out), "--force"], env)
+    printed = float(re.search(r"figures into .* in ([0-9.]+) s;", stdout).group(1))
+    return printed, wall
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--warm", type=int, default=3, help="warm runs after the first")
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        env = {**os.environ, "FISMC_CACHE": str(Path(tmp, "cache"))}
+        build, _ = timed(["build"], env)
+        first = reproduce(Path(tmp, "out"), env)
+        warm = [reproduce(Path(tmp, "out"), env) for _ in range(args.warm)]
+    best = (min(printed for printed, _ in warm), min(wall for _, wall in warm))
+    print(f"fismc build into an empty cache: {build:6.1f} s")
+    print("fismc reproduce:                    printed    wall")
+    for what, (printed, wall) in [
+        ("the first run after it", first),
+        *((f"warm run {k}", w) for k, w in enumerate(warm, 1)),
+    ]:
+        print(f"  {what:32s} {printed:6.2f} s {wall:6.2f} s")
+    print(f"warm (best): {best[0]:.2f} s printed, {best[1]:.2f} s wall (target <= 5 s)")
+    print(f"first / best warm: {first[0] / best[0]:.2f} printed, {first[1] / best[1]:.2f} wall "
+          "(target <= 1.5)")  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()
