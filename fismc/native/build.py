@@ -168,7 +168,7 @@ _COUNTER = itertools.count()
 def _no_compiled_code(message):
     """Warn, once, that (part of) the model runs in CasADi's virtual machine, and why."""
     if not _WARNED:
-        warnings.warn(message, RuntimeWarning, stacklevel=4)
+        warnings.warn(message, RuntimeWarning, stacklevel=5)
         _WARNED.append(True)
 
 
@@ -203,23 +203,41 @@ def library(name, functions, extra="", fast=False, prepare=None):
     """
     flags = _flags(fast)
     text = _versions() + " ".join(flags) + "\n".join(f.serialize() for f in functions) + extra
-    key = hashlib.sha256(text.encode())
-    key = key.hexdigest()[:20]
+    key = _key(text)
     path = cache_folder() / f"{name}-{key}.so"
-    lib = _load(path, name, key) if path.exists() else None
-    if lib is not None:
-        return lib
-    if compiler() is None:
-        _no_compiled_code(_NO_COMPILER)
+
+    def build():
+        prepared = functions if prepare is None else [prepare(fn) for fn in functions]
+        _compile(_source(name, prepared, key, extra), path, flags)
+
+    return _load_or_build(name, path, lambda: _load(path, name, key), build)
+
+
+def _key(text):
+    """The cache key of a file made from ``text``."""
+    return hashlib.sha256(text.encode()).hexdigest()[:20]
+
+
+def _load_or_build(name, path, load, build, missing=lambda: None):
+    """``load()`` of the cached file at ``path``, built by ``build()`` first where the cache
+    holds none that loads (a corrupt or foreign one is rebuilt, not trusted).
+
+    Returns None, with one warning, where it cannot be built: no C compiler, or what
+    ``missing()`` names (a message; None where nothing is missing).
+    """
+    found = load() if path.exists() else None
+    if found is not None:
+        return found
+    why = _NO_COMPILER if compiler() is None else missing()
+    if why is not None:
+        _no_compiled_code(why)
         return None
     print(f"fismc: compiling {name} (once, into {cache_folder()})", file=sys.stderr)
-    if prepare is not None:
-        functions = [prepare(fn) for fn in functions]
-    _compile(_source(name, functions, key, extra), path, flags)
-    lib = _load(path, name, key)
-    if lib is None:
+    build()
+    found = load()
+    if found is None:
         raise BuildError(f"{path} was built but does not load or carries another key")
-    return lib
+    return found
 
 
 _KERNEL_SOURCE = Path(__file__).parent / "c" / "kernel.c"
@@ -237,30 +255,20 @@ def kernel_module():
     """
     code = _KERNEL_SOURCE.read_text()
     suffix = importlib.machinery.EXTENSION_SUFFIXES[0]
-    text = _versions() + sys.version + suffix + code
-    key = hashlib.sha256(text.encode()).hexdigest()[:20]
+    key = _key(_versions() + sys.version + suffix + code)
     path = cache_folder() / f"fismc_kernel-{key}{suffix}"
-    module = _import(path, key) if path.exists() else None
-    if module is not None:
-        return module
     include = sysconfig.get_paths()["include"]
-    if compiler() is None:
-        _no_compiled_code(_NO_COMPILER)
-        return None
-    if not Path(include, "Python.h").exists():
-        _no_compiled_code(
-            f"no Python.h in {include} (install the Python development headers): the blocks "
-            "and the arm's methods run in CasADi's virtual machine, with the same results, "
-            "more slowly (a fused loop stays compiled)"
-        )
-        return None
-    print(f"fismc: compiling fismc_kernel (once, into {cache_folder()})", file=sys.stderr)
+
+    def missing():
+        if Path(include, "Python.h").exists():
+            return None
+        return (f"no Python.h in {include} (install the Python development headers): the "
+                "blocks and the arm's methods run in CasADi's virtual machine, with the same "
+                "results, more slowly (a fused loop stays compiled)")  # fmt: skip
+
     flags = ("-O2", f"-I{include}", f'-DFISMC_KERNEL_KEY="{key}"')
-    _compile(code, path, flags)
-    module = _import(path, key)
-    if module is None:
-        raise BuildError(f"{path} was built but does not import or carries another key")
-    return module
+    return _load_or_build("fismc_kernel", path, lambda: _import(path, key),
+                          lambda: _compile(code, path, flags), missing)  # fmt: skip
 
 
 def _import(path, key):
