@@ -65,6 +65,7 @@ class NativeFunction:
                        for k, v in fixed.items()}  # fmt: skip
         self._free = [i for i in range(fn.n_in()) if i not in self._fixed]
         self._size = int(np.prod(self.out_shapes[0]))
+        self._rest = self.out_shapes[1:]  # the outputs `vector` allocates but does not return
         module = None if lib is None else kernel_module()
         self._kernel = None if module is None else self._bind(lib, module)
         self._lock = threading.Lock()
@@ -107,7 +108,7 @@ class NativeFunction:
         if self._kernel is None:
             return self._virtual(args)[0].reshape(-1, order="F")
         out = np.empty(self._size)
-        rest = [np.empty(shape, order="F") for shape in self.out_shapes[1:]]
+        rest = [np.empty(shape, order="F") for shape in self._rest] if self._rest else ()
         try:
             self._kernel(*args, out, *rest)
         except TypeError:
