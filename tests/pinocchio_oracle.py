@@ -1,6 +1,6 @@
-"""An independent rigid-body model in Pinocchio, built from the D-H table and SPEC §3.
+"""An independent rigid-body model in Pinocchio, built from the D-H table and conventions §3.
 
-The link bodies are derived here from the SPEC text (segment ownership, hollow
+The link bodies are derived here from the text of docs/conventions.md (segment ownership, hollow
 tube formulas), not from fismc, so that a misread convention on either side shows.
 """
 

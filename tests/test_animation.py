@@ -22,7 +22,7 @@ def test_frame_count_and_the_tubes_of_frame_0_at_the_forward_kinematics(paper, s
     R, o = paper.frames(theta0)
     drawn = np.array([np.array(tube.get_data_3d()).T for tube in anim.tubes])  # (n, 2, 3)
     ends = drawn.reshape(-1, 3)
-    # every frame origin o_1 ... o_6 is an end of a drawn tube (SPEC §3 ownership)
+    # every frame origin o_1 ... o_6 is an end of a drawn tube (conventions §3 ownership)
     for i in range(6):
         assert np.min(np.linalg.norm(ends - o[i], axis=1)) < 1e-12, i
     # and the tool tube ends 0.3 m along z_6 from o_6

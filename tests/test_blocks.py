@@ -12,7 +12,7 @@ from fismc.systems import simulate
 CURRENT = np.array([0.1, 0.0, 0.0, 0.01, 0.0, 0.0])
 
 
-# -- switching functions (SPEC §1) -------------------------------------------------------
+# -- switching functions (conventions §1) -------------------------------------------------------
 def test_sig_on_edge_values():
     np.testing.assert_allclose(sig(np.array([-8.0, 0.0, 8.0]), 1 / 3), [-2.0, 0.0, 2.0])
     assert sig(0.0, 0.5) == 0.0

@@ -1,4 +1,4 @@
-"""The equations by hand: each expected value is computed here from SPEC's formulas.
+"""The equations by hand: each expected value is computed here from docs/conventions.md.
 
 Nothing of the package's own helpers (``sig``, ``sat``, the exponent rule) is used
 to build an expected value; the gains are unequal (C1 != C2, one per joint) and
@@ -18,12 +18,12 @@ CURRENT = np.array([0.1, 0.0, 0.0, 0.01, 0.0, 0.0])
 
 
 def sig(x, p):
-    """SPEC §1: sign(x) |x|^p."""
+    """conventions §1: sign(x) |x|^p."""
     return np.sign(x) * np.abs(x) ** p
 
 
 def sat(s, eps):
-    """SPEC §1, eq. (15): tanh(s) inside |s| < eps, sign(s) outside."""
+    """conventions §1, eq. (15): tanh(s) inside |s| < eps, sign(s) outside."""
     return np.where(np.abs(s) < eps, np.tanh(s), np.sign(s))
 
 
@@ -54,7 +54,7 @@ def controller_inputs(paper, rng):
 
 
 def test_fismc_by_hand_with_per_joint_gains_and_both_branches_of_sat(paper, rng):
-    # alpha2 = 0.8, varpi2 = 1.2: alpha1 = 0.8 / 1.2 = 2/3, varpi1 = 1.2 / 0.8 = 3/2 (SPEC §2)
+    # conventions §2, alpha2 = 0.8, varpi2 = 1.2: alpha1 = 0.8 / 1.2 = 2/3, varpi1 = 1.2 / 0.8 = 3/2
     ctrl = blocks.fismc_block(paper, C1=C1, C2=C2, alpha2=0.8, varpi2=1.2, Kp=KP, Kw=KW, eps=EPS)
     p, u, M0, F = controller_inputs(paper, rng)
     w = np.array([0.01, -0.02, 0.03, -0.04, 0.05, -0.06])
@@ -141,7 +141,7 @@ def reference(paper):
 @pytest.mark.parametrize("t", [0.0, 37.3, 80.0, 160.0, 251.7])
 def test_reference_follows_spec_circle(paper, reference, t):
     y = reference.output(t, [], [])
-    w = np.pi / 160  # SPEC §4
+    w = np.pi / 160  # conventions §4
     p_d = np.array([10 * np.cos(w * t) + 0.72, 10 * np.sin(w * t), 1.0])
     v_d = 10 * w * np.array([-np.sin(w * t), np.cos(w * t), 0.0])
     np.testing.assert_allclose(y[18:21], p_d, atol=1e-12)

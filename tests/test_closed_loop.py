@@ -1,4 +1,4 @@
-"""The closed loop of Fig. 2 for the paper's cases (SPEC §5), at the default solver."""
+"""The closed loop of Fig. 2 for the paper's cases (conventions §5), at the default solver."""
 
 import control as ct
 import numpy as np

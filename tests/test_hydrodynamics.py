@@ -1,4 +1,4 @@
-"""Strip-theory hydrodynamics and buoyancy (SPEC §3) on analytic one-link cases."""
+"""Strip-theory hydrodynamics and buoyancy (conventions §3) on analytic one-link cases."""
 
 import numpy as np
 import pytest
@@ -81,7 +81,7 @@ def test_total_inertia_with_added_mass_stays_positive_definite(paper, rng):
 def _dh_points(params, bodies, q):
     """Strip-point positions (n, 3) and axes (n, 3) from the D-H table, written here.
 
-    ``T_{i-1,i} = RotX(alpha_{i-1}) TransX(a_{i-1}) RotZ(theta_i) TransZ(d_i)`` (SPEC §3).
+    ``T_{i-1,i} = RotX(alpha_{i-1}) TransX(a_{i-1}) RotZ(theta_i) TransZ(d_i)`` (conventions §3).
     """
 
     def rot_x(t):
@@ -113,7 +113,7 @@ def _fluid_torque(arm, q, dq, ddq, u_f, a_f):
 
     Each strip point's velocity and acceleration along ``q(t) = q + dq t + ddq t²/2``
     and its Jacobian come from central differences of `_dh_points`; the forces of
-    SPEC §3 are summed with ``J^T`` here, independently of the model's recursion.
+    conventions §3 are summed with ``J^T`` here, independently of the model's recursion.
     """
     p, b = arm.params, arm.bodies
     rho, area, diam = p.rho_w, np.pi * p.radius**2, 2 * p.radius

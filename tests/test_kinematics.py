@@ -1,4 +1,4 @@
-"""Forward/inverse kinematics and Jacobians against SPEC §3 facts and finite differences."""
+"""Forward/inverse kinematics and Jacobians against conventions §3 facts and finite differences."""
 
 import numpy as np
 import pytest
@@ -9,7 +9,7 @@ T_PATH = np.arange(0.0, 300.0 + 1e-9, 0.5)
 
 
 def desired_pose(t):
-    """SPEC §4: circle of radius 10 m at z = 1 m, base orientation."""
+    """conventions §4: circle of radius 10 m at z = 1 m, base orientation."""
     T = np.eye(4)
     T[:3, 3] = [10 * np.cos(np.pi * t / 160) + 0.72, 10 * np.sin(np.pi * t / 160), 1.0]
     return T

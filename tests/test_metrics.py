@@ -30,7 +30,7 @@ def test_constant_errors_by_hand():
     row = table3_metrics(response(p_err, np.full((6, T.size), 0.1)))
     assert (row.E_x, row.E_y, row.E_z) == pytest.approx((0.01, 0.02, 0.02))
     assert row.E_t == pytest.approx(0.03)
-    assert row.E_d == pytest.approx(np.sqrt(6 * 0.01))  # over all joints (SPEC §2)
+    assert row.E_d == pytest.approx(np.sqrt(6 * 0.01))  # over all joints (conventions §2)
 
 
 def test_only_the_first_3000_samples_count():

@@ -1,4 +1,4 @@
-"""Arm parameters: SPEC §3 defaults, checked facts and clear errors for bad input."""
+"""Arm parameters: conventions §3 defaults, checked facts and clear errors for bad input."""
 
 import numpy as np
 import pytest
@@ -11,7 +11,7 @@ def test_paper_preset_is_registered():
 
 
 def test_link_masses_match_spec_checked_facts():
-    expected = [0.0, 91.8633, 103.1448, 11.2815, 16.0358, 4.8349]  # SPEC §3
+    expected = [0.0, 91.8633, 103.1448, 11.2815, 16.0358, 4.8349]  # conventions §3
     np.testing.assert_allclose(link_bodies(paper_arm()).mass, expected, atol=5e-5)
 
 

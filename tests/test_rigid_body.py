@@ -30,7 +30,7 @@ def test_rigid_terms_match_pinocchio(name, seed):
 
 def test_spec_checked_facts_at_the_initial_configuration(paper):
     t = paper.terms(THETA0_PAPER, np.zeros(6))
-    # SPEC §3; the last entry is printed as 0.0437564, the tube formula gives 0.04375595
+    # conventions §3; the last entry is printed as 0.0437564, the tube formula gives 0.04375595
     diag = [11098.7159, 11204.4101, 2678.4188, 19.8426, 8.8749, 0.0437564]
     np.testing.assert_allclose(np.diag(t.M_rb), diag, rtol=2e-5)
     np.testing.assert_allclose(t.G, [0, 13620.8715, 4895.3975, 169.5455, 0, 0], atol=1e-4)

@@ -1,6 +1,6 @@
 """A 3-D animation of the arm following its target: for classrooms and for checking a run.
 
-`animate` draws the links as tubes (the segments the model owns, SPEC §3, placed
+`animate` draws the links as tubes (the segments the model owns, conventions §3, placed
 by the forward kinematics of each frame's ``theta``), the target path, the
 end-effector trace, the time and the current's direction; `save_animation`
 writes it with matplotlib's standard writer for the file's format: Pillow for

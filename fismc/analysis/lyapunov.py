@@ -1,7 +1,7 @@
 """Lyapunov-function traces of the stability proofs (eq. 11 and eq. A2).
 
 FISMC (Theorem 1): eq. (13) differentiates ``sum ½ w_i²``, so the trace is
-(SPEC §2)
+(conventions §2)
 
 .. math:: V_1 = \\sum_i \\tfrac12 w_i^2 + \\sum_i \\tfrac34 k_{wi} |s_i|^{4/3}
 
@@ -31,7 +31,7 @@ __all__ = [
 
 
 def v1_fismc(s, w, Kw):
-    """``V1 = sum ½ w² + sum ¾ k_w |s|^{4/3}`` (eq. 11, SPEC §2) per sample.
+    """``V1 = sum ½ w² + sum ¾ k_w |s|^{4/3}`` (eq. 11, conventions §2) per sample.
 
     Parameters
     ----------

@@ -1,6 +1,6 @@
 """Tracking metrics: the paper's eq. (19) and what a control engineer also asks for.
 
-Eq. (19) with SPEC §2: over the N = 3000 samples t = 0, 0.1, ..., 299.9 s,
+Eq. (19) with conventions §2: over the N = 3000 samples t = 0, 0.1, ..., 299.9 s,
 
 .. math::
 

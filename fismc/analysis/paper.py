@@ -1,10 +1,10 @@
-"""The paper's published numbers that our runs are compared with (SPEC §6)."""
+"""The paper's published numbers that our runs are compared with (conventions §6)."""
 
 from .metrics import Table3Row
 
 __all__ = ["PAPER_TABLE3"]
 
-#: Table 3 of the paper (SPEC §6): metres, E_d in rad/s² (SPEC §2).
+#: Table 3 of the paper (conventions §6): metres, E_d in rad/s² (conventions §2).
 PAPER_TABLE3 = {
     1: Table3Row(0.0123, 0.0068, 0.0236, 0.0275, 0.0079),
     2: Table3Row(0.0124, 0.0069, 0.0237, 0.0276, None),

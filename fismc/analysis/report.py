@@ -133,6 +133,11 @@ def _versions():
     return out
 
 
+def _vector(values):
+    """``(0.1, 0, 0)``: a vector as a reader writes it, not as numpy prints its scalars."""
+    return f"({', '.join(f'{float(v):g}' for v in values)})"
+
+
 def _assumptions(options):
     arm = paper_arm()
     obs = observer_block(arm.m).params
@@ -145,7 +150,7 @@ def _assumptions(options):
         f"{arm.tool_length} m along +z6. Centre of buoyancy = centre of gravity.",
         f"Fluid: rho_w = {arm.rho_w} kg/m³, C_D = {arm.C_D}, C_M = {arm.C_M} (added-mass "
         f"coefficient), strip theory with {arm.n_gauss} Gauss points per segment; current "
-        f"u_f = {tuple(CURRENT_VELOCITY)} m/s, a_f = {tuple(CURRENT_ACCELERATION)} m/s² "
+        f"u_f = {_vector(CURRENT_VELOCITY)} m/s, a_f = {_vector(CURRENT_ACCELERATION)} m/s² "
         "(constant, as printed).",
         "Uncertainty of cases 3-5: (1 + delta)(M0 ddtheta + H0) = tau + M0 d_tau, delta = "
         f"{', '.join(sorted({f'{CASES[n].delta:g}' for n in (3, 4, 5)}))}.",
@@ -157,7 +162,7 @@ def _assumptions(options):
         "(discontinuous at |s| = eps); alpha1 = alpha2 / (2 - alpha2) = 7/9, "
         "varpi1 = varpi2 / (2 - varpi2) = 9/7.",
         "E_d = sqrt(sum_k ||z1(k) - d(k)||² / N) over all joints, d the disturbance the plant "
-        "feels (SPEC §2).",
+        "feels (fismc's docs/conventions.md §2).",
     ]
 
 
@@ -319,7 +324,7 @@ def write_report(runs, out_dir, options, figures, wall_total=None, studies=()):
             + [_fmt(ratio, 2)]
         )
     doc.table(header, rows)
-    doc.paragraph("Units: m; E_d in rad/s² (the paper prints 'N', SPEC §2).")
+    doc.paragraph("Units: m; E_d in rad/s² (the paper prints 'N'; fismc's docs/conventions.md §2).")
 
     _claims_section(doc, runs)
 
@@ -367,6 +372,11 @@ def write_report(runs, out_dir, options, figures, wall_total=None, studies=()):
             doc.paragraph(f"Details: {section.summary.relative_to(out_dir).as_posix()}.")
 
     doc.heading("Settings and modelling assumptions")
+    doc.paragraph(
+        "These follow fismc's modelling conventions (docs/conventions.md in its repository: "
+        "the link bodies, frames, the paper's errata as fismc reads them, and every assumption "
+        "the paper leaves open)."
+    )
     doc.bullets(_assumptions(options))
     if wall_total is not None:
         doc.paragraph(f"Wall time of the whole reproduction: {wall_total:.1f} s.")

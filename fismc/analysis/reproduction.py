@@ -209,7 +209,7 @@ def run_cases(numbers, options=None, T=300.0, jobs=None, show_progress=True, on_
 
 
 def gap_hypotheses(runs):
-    """Test explanations of the paper's near-constant E_x, E_z (SPEC §6) on our runs.
+    """Test explanations of the paper's near-constant E_x, E_z (conventions §6) on our runs.
 
     Returns rows ``(hypothesis, case, E_x, E_y, E_z, E_t)`` computed from the
     recorded responses:

@@ -6,7 +6,7 @@ optionally reading ``theta``, ``dtheta`` with Gaussian noise, against the
 continuous loop. For each ``Ts`` from 1 ms to 100 ms: E_x ... E_t of eq. (19)
 over the run, the largest position error after the start (``|e_h|``, h = x, y,
 z, from ``settle`` s on) and whether it stays within the paper's ±0.01 m band
-(SPEC §6).
+(conventions §6).
 """
 
 import functools

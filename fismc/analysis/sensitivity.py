@@ -1,4 +1,4 @@
-"""Sensitivity of Table 3 to the settings the paper does not publish (SPEC §3, §6).
+"""Sensitivity of Table 3 to the settings the paper does not publish (conventions §3, §6).
 
 The tube radius and wall, the drag and added-mass coefficients, an initial joint
 velocity, the solver step and a lag of the target in the metric are each moved about

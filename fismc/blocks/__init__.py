@@ -1,4 +1,4 @@
-"""The blocks of Fig. 2, each a `control.NonlinearIOSystem` with named signals (SPEC §7)."""
+"""The blocks of Fig. 2, each a `control.NonlinearIOSystem` with named signals (conventions §7)."""
 
 from .controller_io import nominal, split_inputs
 from .disturbance import DISTURBANCES, current_block, disturbance_block, set_a, set_b, windowed

@@ -1,6 +1,6 @@
 """Disturbance and current blocks of Fig. 2: ``d_tau(t)`` and ``u_f(t), a_f(t)``.
 
-The paper's external disturbances (Sec. 4, SPEC §5) are sets A and B, each
+The paper's external disturbances (Sec. 4, conventions §5) are sets A and B, each
 switched on over a time window. Any function of time can stand in for them.
 """
 
@@ -31,7 +31,7 @@ _SET_FUNCTIONS = {name: cs.Function(f"set_{name}", [_T], [fn(_T)]) for name, fn 
 
 
 def set_a(t):
-    """Disturbance set A of cases 1-2 (rad/s²), without its window (SPEC §5).
+    """Disturbance set A of cases 1-2 (rad/s²), without its window (conventions §5).
 
     Parameters
     ----------
@@ -51,7 +51,7 @@ def set_a(t):
 
 
 def set_b(t):
-    """Disturbance set B of cases 3-5 (rad/s²), without its window (SPEC §5).
+    """Disturbance set B of cases 3-5 (rad/s²), without its window (conventions §5).
 
     Parameters
     ----------
@@ -98,7 +98,7 @@ def windowed(fn, start, stop):
     return windowed_fn
 
 
-#: The paper's disturbances with their windows (SPEC §5).
+#: The paper's disturbances with their windows (conventions §5).
 DISTURBANCES = {
     "A": windowed(set_a, *WINDOWS["A"]),
     "B": windowed(set_b, *WINDOWS["B"]),
@@ -178,7 +178,7 @@ def current_block(velocity=CURRENT_VELOCITY, acceleration=CURRENT_ACCELERATION, 
     control.NonlinearIOSystem
 
     The paper's current is constant, (0.1, 0, 0) m/s and (0.01, 0, 0) m/s²,
-    as printed (SPEC §3), although the two are not each other's derivative.
+    as printed (conventions §3), although the two are not each other's derivative.
     A constant current is the block params ``current_velocity`` and
     ``current_acceleration``, which a run can change.
 

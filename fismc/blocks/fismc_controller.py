@@ -9,7 +9,7 @@
         - K_p [s^{2/3}] + w, \\qquad \\dot w = -K_w [s^{1/3}]
 
 with ``alpha1 = alpha2 / (2 - alpha2)``, ``varpi1 = varpi2 / (2 - varpi2)``
-(SPEC §2), ``sign`` replaced by ``sat`` of eq. (15) in ``[s^p]``, and the
+(conventions §2), ``sign`` replaced by ``sat`` of eq. (15) in ``[s^p]``, and the
 torque ``tau = M0 U_omega``.
 """
 
@@ -18,7 +18,7 @@ from .controller_io import ERRORS_AND_ESTIMATE, compiled_controller, gains
 
 __all__ = ["fismc_block", "TABLE2"]
 
-#: Table 2 of the paper (SPEC §5), by case.
+#: Table 2 of the paper (conventions §5), by case.
 TABLE2 = {
     1: dict(C1=4.0, C2=4.0, alpha2=7 / 8, varpi2=9 / 8, Kp=5.0, Kw=0.1, eps=0.3),
     5: dict(C1=4.0, C2=4.0, alpha2=7 / 8, varpi2=9 / 8, Kp=10.0, Kw=0.05, eps=0.3),
@@ -50,7 +50,7 @@ def fismc_block(
     eps : float or array_like
         Boundary layer of `sat` (eq. 15), > 0.
     continuous_sat : bool
-        Use the continuous variant of `sat` (SPEC §1) instead of eq. (15).
+        Use the continuous variant of `sat` (conventions §1) instead of eq. (15).
     name : str
 
     Returns

@@ -1,4 +1,4 @@
-"""Finite-time disturbance observer of eq. (8) (Shtessel et al. 2007; SPEC §2).
+"""Finite-time disturbance observer of eq. (8) (Shtessel et al. 2007; conventions §2).
 
 Per joint ``i``, with ``omega_e = dtheta - dtheta_d``:
 
@@ -41,7 +41,7 @@ def observer_block(m=6, lambda0=3.0, lambda1=1.5, lambda2=1.1, L=0.1, z_init=0.0
     m : int
         Number of joints.
     lambda0, lambda1, lambda2 : float or array_like of m
-        Observer coefficients (SPEC §2: 3, 1.5, 1.1), > 0; one for all joints
+        Observer coefficients (conventions §2: 3, 1.5, 1.1), > 0; one for all joints
         or one per joint.
     L : float or array_like of m
         Bound on ``|dd d/dt²|`` (paper: 0.1), > 0.

@@ -5,7 +5,7 @@
     s = \\omega_e + C_2 \\theta_e + C_1 \\int_0^t \\theta_e \\, dt, \\qquad
     U = -C_2 \\omega_e - C_1 \\theta_e - \\hat d - F_\\omega - \\sigma \\, \\mathrm{sat}(s)
 
-with ``sat`` of eq. (15) and ``sigma = max_i(k_wi k_pi) = 0.5`` (SPEC §2).
+with ``sat`` of eq. (15) and ``sigma = max_i(k_wi k_pi) = 0.5`` (conventions §2).
 """
 
 from ..model.controllers import pid_smc_model
@@ -27,7 +27,7 @@ def pid_smc_block(arm, C1=4.0, C2=4.0, sigma=0.5, eps=0.3, continuous_sat=False,
     eps : float or array_like
         Boundary layer of `sat`, > 0.
     continuous_sat : bool
-        Continuous variant of `sat` (SPEC §1).
+        Continuous variant of `sat` (conventions §1).
     name : str
         The block's name in a loop.
 

@@ -1,7 +1,7 @@
 """Plant block of Fig. 2: the true manipulator under uncertainty and disturbance.
 
 The true plant of eq. (2) with the uncertainty of the paper's cases 3-5
-(SPEC §3): ``(1 + delta) (M0 ddtheta + H0) = tau + M0 d_tau``, with ``M0, H0``
+(conventions §3): ``(1 + delta) (M0 ddtheta + H0) = tau + M0 d_tau``, with ``M0, H0``
 the nominal model of eq. (1) evaluated at the true state and current. It
 also outputs the lumped disturbance it actually feels (eq. 3),
 ``d = ddtheta - M0^-1 (tau - H0) = (d_tau - delta M0^-1 tau) / (1 + delta)``,

@@ -1,6 +1,6 @@
 """Reference block of Fig. 2: desired path ``p_d(t)`` -> inverse kinematics -> ``theta_d``.
 
-SPEC §4: ``theta_d`` solves the pose of the path on the branch of the start
+conventions §4: ``theta_d`` solves the pose of the path on the branch of the start
 configuration, ``dtheta_d = J^-1 [v_d; w_d]`` and
 ``ddtheta_d = J^-1 ([a_d; dw_d] - dJ dtheta_d)``. At construction the path is
 followed once by continuation on a coarse grid; each evaluation then starts a
@@ -198,7 +198,7 @@ class CirclePath:
 
 
 def circle_path(radius=10.0, centre=(0.72, 0.0, 1.0), omega=np.pi / 160, rotation=None):
-    """A horizontal circle at constant speed; by default the paper's (Sec. 4, SPEC §4).
+    """A horizontal circle at constant speed; by default the paper's (Sec. 4, conventions §4).
 
     ``p_d(t) = (r cos(omega t) + c_x, r sin(omega t) + c_y, c_z)``; the paper has
     r = 10 m, c = (0.72, 0, 1) m, omega = pi/160 rad/s, and the base orientation.

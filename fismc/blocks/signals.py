@@ -1,4 +1,4 @@
-"""The signals of Fig. 2, declared once (SPEC §7).
+"""The signals of Fig. 2, declared once (conventions §7).
 
 Every block, the closed loop and the FMU interfaces take their labels, units
 and descriptions from `SIGNALS`, so that a name means one thing everywhere.

@@ -1,4 +1,4 @@
-"""Power and switching functions of the control laws (SPEC §1, eq. 15), in numpy.
+"""Power and switching functions of the control laws (conventions §1, eq. 15), in numpy.
 
 The blocks run the CasADi forms of `fismc.model.switching`; these are for a
 controller written in Python, plots and checks.
@@ -40,7 +40,7 @@ def sat(s, eps, continuous=False):
     continuous : bool
         Use ``tanh(s) / tanh(eps)`` inside the layer instead, which is
         continuous at ``|s| = eps``. The paper's discontinuous form is the
-        default (SPEC §1).
+        default (conventions §1).
 
     Examples
     --------
@@ -55,7 +55,7 @@ def sat(s, eps, continuous=False):
 
 
 def sat_power(s, p, eps, continuous=False):
-    """``[s^p]`` with ``sign`` replaced by `sat`: ``|s|^p sat(s)`` (SPEC §1).
+    """``[s^p]`` with ``sign`` replaced by `sat`: ``|s|^p sat(s)`` (conventions §1).
 
     Parameters
     ----------

@@ -54,7 +54,7 @@ def _arguments(factory):
 EXPORTABLE = {
     "plant": (
         _plant,
-        "underwater manipulator plant of eq. (2) (paper's arm, SPEC §3)",
+        "underwater manipulator plant of eq. (2) (paper's arm, conventions §3)",
         _arguments(blocks.plant_block),
     ),
     "observer": (

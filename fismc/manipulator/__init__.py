@@ -6,7 +6,7 @@ from .kinematics import end_effector_pose, frames, jacobian, jacobian_dot
 from .model import CURRENT_ACCELERATION, CURRENT_VELOCITY, DynamicsTerms, Manipulator
 from .parameters import PRESETS, ArmParameters, paper_arm, puma560_arm
 
-#: Initial configuration of the paper's arm (SPEC §3): end effector at
+#: Initial configuration of the paper's arm (conventions §3): end effector at
 #: (10.72, 0, 1) m with the base orientation, on the elbow branch.
 THETA0_PAPER = paper_arm().configurations["theta0"]
 

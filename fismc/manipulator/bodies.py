@@ -1,4 +1,4 @@
-"""Link bodies of the manipulator: tube segments, inertias and strip points (SPEC §3).
+"""Link bodies of the manipulator: tube segments, inertias and strip points (conventions §3).
 
 Link ``k`` (0-based, frame ``k+1`` of Table 1) owns the segment ``a_{k+1}``
 along its ``x`` axis starting at its origin, then the segment ``d_{k+2}`` along
@@ -34,7 +34,7 @@ class Segment:
 
 
 def link_segments(params):
-    """The tube segments of every link, in link frames (SPEC §3 ownership).
+    """The tube segments of every link, in link frames (conventions §3 ownership).
 
     Parameters
     ----------
@@ -85,7 +85,7 @@ class LinkBodies:
         angular): ``[[m I, -m [c]x], [m [c]x, I_c - m [c]x [c]x]]``.
     spatial_am : ndarray, shape (m, 6, 6)
         Added-mass spatial inertia about the link origin: the sum over strip
-        points of ``rho_w C_M A w P`` placed at the point (SPEC §3).
+        points of ``rho_w C_M A w P`` placed at the point (conventions §3).
     buoyancy : ndarray, shape (m,)
         Buoyant force magnitude ``rho_w g pi r_o² l`` of each link, N.
     cob : ndarray, shape (m, 3)
@@ -143,7 +143,7 @@ def _point_spatial_inertia(K, r):
 
 
 def link_bodies(params):
-    """Mass, inertia, buoyancy and strip points of every link (SPEC §3).
+    """Mass, inertia, buoyancy and strip points of every link (conventions §3).
 
     Parameters
     ----------

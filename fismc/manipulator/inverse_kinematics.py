@@ -1,6 +1,6 @@
 """Inverse kinematics: damped least-squares Newton on the 6-D pose error.
 
-Used for the reference of Fig. 2 (``theta_d`` from ``p_d(t)``, SPEC §4). Started
+Used for the reference of Fig. 2 (``theta_d`` from ``p_d(t)``, conventions §4). Started
 from a nearby configuration, the iteration converges quadratically to the
 solution on the same branch, so a path is followed continuously by seeding each
 point with the previous solution (`ik_path`).
@@ -134,7 +134,7 @@ def ik_path(params, poses, q0, **options):
 
 
 def joint_reference(params, seed, p_des, R_des, twist, accel, weights, tol):
-    """``theta_d, dtheta_d, ddtheta_d`` of a pose and its derivatives (SPEC §4).
+    """``theta_d, dtheta_d, ddtheta_d`` of a pose and its derivatives (conventions §4).
 
     ``theta_d`` by Newton-DLS from ``seed``; ``dtheta_d = J^-1 twist`` and
     ``ddtheta_d = J^-1 (accel - dJ dtheta_d)``, rows weighted by ``weights``.

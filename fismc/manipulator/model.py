@@ -86,7 +86,7 @@ class Manipulator:
     Parameters
     ----------
     params : ArmParameters
-        Geometry, link bodies and fluid (SPEC §3); see `paper_arm`.
+        Geometry, link bodies and fluid (conventions §3); see `paper_arm`.
 
     Examples
     --------

@@ -2,7 +2,7 @@
 
 The kinematics follow the modified (Craig) Denavit-Hartenberg convention of the
 paper's Table 1 [1]_; the link bodies, fluid and hydrodynamic coefficients are
-those of SPEC §3 (the paper gives only the material density and the fluid data).
+those of conventions §3 (the paper gives only the material density and the fluid data).
 All quantities are SI: metres, radians, kilograms, seconds.
 
 References
@@ -40,7 +40,7 @@ def _scalar(name, value, low, low_open=True):
 
 @dataclass(frozen=True)
 class ArmParameters:
-    """Geometry, link bodies and fluid of an underwater manipulator (SPEC §3).
+    """Geometry, link bodies and fluid of an underwater manipulator (conventions §3).
 
     Parameters
     ----------
@@ -65,7 +65,7 @@ class ArmParameters:
     C_D : float
         Drag coefficient of the tube cross-section (paper: 1.05).
     C_M : float
-        Added-mass coefficient C_a (paper's "C_M = 0.8", SPEC §2).
+        Added-mass coefficient C_a (paper's "C_M = 0.8", conventions §2).
     g : float
         Gravitational acceleration along ``-z`` of the base frame, m/s².
     n_gauss : int
@@ -144,7 +144,7 @@ class ArmParameters:
 
 
 def paper_arm(**changes):
-    """The paper's 6-DOF arm: Table 1 with the link bodies and fluid of SPEC §3.
+    """The paper's 6-DOF arm: Table 1 with the link bodies and fluid of conventions §3.
 
     Parameters
     ----------
@@ -161,7 +161,7 @@ def paper_arm(**changes):
         alpha=np.deg2rad([0.0, 90.0, 0.0, 90.0, -90.0, -90.0]),
         a=[0.0, 0.0, 5.0, 0.0, 0.0, 0.0],
         d=[1.195, 0.0, 0.7, 6.4, -0.7, -0.995],
-        # SPEC §3: end effector at (10.72, 0, 1) m, base orientation, elbow branch
+        # conventions §3: end effector at (10.72, 0, 1) m, base orientation, elbow branch
         configurations={
             "theta0": np.deg2rad([0.0, -17.834459611, 129.197233960, 0.0, -111.362774350, 0.0])
         },  # fmt: skip
@@ -177,7 +177,7 @@ def puma560_arm(**changes):
     The kinematics are Craig's (Introduction to Robotics, 3rd ed., Table 3.4 and
     Fig. 3.21): ``a2 = d4 = 17.0 in = 0.4318 m``, ``a3 = 0.8 in = 0.02032 m``,
     ``d3 = 4.9 in = 0.12446 m``, twists ``(0, -90, 0, -90, 90, -90)`` degrees.
-    The bodies are aluminium tubes as SPEC §3's but thinner (outer radius
+    The bodies are aluminium tubes as conventions §3's but thinner (outer radius
     0.05 m, wall 0.005 m) with a 0.1 m tool along ``+z6``; the fluid is the
     paper's. Configurations: ``qz`` (all zero), ``qn`` (nominal, away from
     singularities, the start by default).

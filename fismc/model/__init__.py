@@ -1,2 +1,2 @@
-"""The model as CasADi expressions (DESIGN.md): one source for the blocks, the compiled
+"""The model as CasADi expressions: one source for the blocks, the compiled
 library and the FMUs."""

@@ -60,7 +60,7 @@ def controller_model(kind, arm, params, nx, law):
 
 def surface_rate(theta_e, omega_e, C1, C2, alpha2, varpi2):
     """``C2([w^a2] + [w^v2]) + C1([th^a1] + [th^v1])``, the integrand of eq. (4), with
-    ``a1 = a2 / (2 - a2)``, ``v1 = v2 / (2 - v2)`` (SPEC §2)."""
+    ``a1 = a2 / (2 - a2)``, ``v1 = v2 / (2 - v2)`` (conventions §2)."""
     a1, v1 = alpha2 / (2.0 - alpha2), varpi2 / (2.0 - varpi2)
     w, th = omega_e, theta_e
     return C2 * cs.sign(w) * (cs.fabs(w) ** alpha2 + cs.fabs(w) ** varpi2) + C1 * cs.sign(th) * (

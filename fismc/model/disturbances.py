@@ -1,5 +1,5 @@
 """The paper's disturbance sets A and B and the constant current, as CasADi expressions
-(Sec. 4, SPEC §5)."""
+(Sec. 4, conventions §5)."""
 
 import casadi as cs
 
@@ -7,7 +7,7 @@ from .block import block_model
 
 __all__ = ["SETS", "WINDOWS", "set_expression", "disturbance_model", "current_model"]
 
-#: Time windows of the paper's disturbance sets, s (SPEC §5).
+#: Time windows of the paper's disturbance sets, s (conventions §5).
 WINDOWS = {"A": (50.0, 150.0), "B": (0.0, 300.0)}
 
 

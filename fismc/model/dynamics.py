@@ -2,7 +2,7 @@
 
 ``M(theta) ddtheta + C(theta, dtheta) dtheta + G(theta) + B(theta) + tau_h = tau``
 (eq. 1 without ``tau_d``), every term on the left-hand side (the torques the
-joints must supply), with SPEC §3's model: modified D-H kinematics of Table 1;
+joints must supply), with conventions §3's model: modified D-H kinematics of Table 1;
 ``M`` the rigid-body plus added-mass inertia; ``tau_h`` the drag, the
 Froude-Krylov plus added-mass force of the current's acceleration and the
 velocity-product part of the added-mass reaction, ``tau_h = -sum_s J_v(s)^T f(s) w_s``.

@@ -100,7 +100,7 @@ def _newton_steps(m, q, p_des, R_des, weights, damping, dh, steps):
 
 def _rates(m, q, twist, accel, weights, dh):
     """``dq = J^-1 twist``, ``ddq = J^-1 (accel - dJ dq)`` on the weighted rows (least
-    squares where ``m < 6``), SPEC §4."""
+    squares where ``m < 6``), conventions §4."""
     _, _, J = end_effector(*_dh(dh, m), q)
     W = cs.diag(weights)
 
@@ -143,7 +143,7 @@ def build_joint_rates(m):
 
 
 def build_joint_reference(m, steps=2):
-    """``theta_d, dtheta_d, ddtheta_d`` of a pose from a close seed in one call (SPEC §4):
+    """``theta_d, dtheta_d, ddtheta_d`` of a pose from a close seed in one call (conventions §4):
     ``(q, p_des, R_des, twist, accel, weights, damping, dh) -> (q, dq, ddq, err)``, with
     ``steps`` Newton steps; where ``err`` is not yet small, iterate with
     `build_inverse_kinematics` and take the rates with `build_joint_rates`."""

@@ -1,4 +1,4 @@
-"""The finite-time disturbance observer of eq. (8) as CasADi expressions (SPEC §2).
+"""The finite-time disturbance observer of eq. (8) as CasADi expressions (conventions §2).
 
 Per joint, with ``omega_e = dtheta - dtheta_d``:
 ``v0 = -lambda0 L^(1/3) [(z0 - omega_e)^(2/3)] + z1``, ``dz0 = v0 + Fu``;

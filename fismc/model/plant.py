@@ -1,6 +1,6 @@
 """The uncertain plant of eq. (2) and the disturbance it feels (eq. 3), as CasADi expressions.
 
-SPEC §3: ``(1 + delta) (M0 ddtheta + H0) = tau + M0 d_tau`` with ``M0, H0``
+conventions §3: ``(1 + delta) (M0 ddtheta + H0) = tau + M0 d_tau`` with ``M0, H0``
 of eq. (1) at the true state and current, and the lumped disturbance
 ``d = ddtheta - M0^-1 (tau - H0) = (d_tau - delta M0^-1 tau) / (1 + delta)``.
 """

@@ -1,6 +1,6 @@
 """Call a compiled CasADi function from Python on the caller's float64 buffers.
 
-CasADi's own Python call costs 40-50 µs of overhead (DESIGN.md); a generated C
+CasADi's own Python call costs 40-50 µs of overhead; a generated C
 function takes ``const double** arg, double** res, long long* iw, double* w``.
 The library is loaded by ctypes (`fismc.native.build`); each function is called
 through a ``Kernel`` of the small extension ``c/kernel.c``, which hands the

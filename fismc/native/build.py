@@ -1,4 +1,4 @@
-"""Generated C, compiled once per structure and cached on disk (DESIGN.md §2).
+"""Generated C, compiled once per structure and cached on disk.
 
 `library(name, functions)` generates C for CasADi functions, compiles it into
 a shared library and keeps it in the cache folder (``$FISMC_CACHE``, else

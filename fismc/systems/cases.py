@@ -1,4 +1,4 @@
-"""The paper's five cases (SPEC §5) as ready-to-simulate closed loops."""
+"""The paper's five cases (conventions §5) as ready-to-simulate closed loops."""
 
 from dataclasses import dataclass, field
 
@@ -60,7 +60,7 @@ class ControllerSpec:
 
 @dataclass(frozen=True)
 class CaseSpec:
-    """One closed-loop scenario: a controller, a plant, a disturbance (SPEC §5).
+    """One closed-loop scenario: a controller, a plant, a disturbance (conventions §5).
 
     Attributes
     ----------
@@ -104,7 +104,7 @@ class CaseSpec:
 
 
 def _comparator_gains():
-    """DO-PD and DO-PID-SMC share case 5's C1, C2; sigma = max_i(k_wi k_pi) of case 5 (SPEC §2)."""
+    """DO-PD and DO-PID-SMC share case 5's C1, C2; sigma = max_i(k_wi k_pi) of case 5."""
     fismc5 = blocks.TABLE2[5]
     shared = {"C1": fismc5["C1"], "C2": fismc5["C2"]}
     return shared, {**shared, "sigma": fismc5["Kw"] * fismc5["Kp"], "eps": fismc5["eps"]}
@@ -126,7 +126,7 @@ CONTROLLERS = {
 #: (set B): the comparison of the paper's Figs. 11-19.
 COMPARED = {"fismc": 5, "pd": 3, "pid_smc": 4}
 
-#: The paper's five cases (SPEC §5).
+#: The paper's five cases (conventions §5).
 CASES = {
     1: CaseSpec(1, CONTROLLERS["fismc"], "A", 0.0),
     2: CaseSpec(2, CONTROLLERS["fismc"], "A", 0.0, observer=False),
@@ -145,7 +145,7 @@ class Case:
     number : int
     system : control.InterconnectedSystem
     x0 : ndarray
-        ``theta(0) = theta_d(0)``, ``dtheta(0) = 0`` (SPEC §4), controller and
+        ``theta(0) = theta_d(0)``, ``dtheta(0) = 0`` (conventions §4), controller and
         observer states from their blocks.
     T : float
         Horizon, s.
@@ -177,7 +177,7 @@ def _spec(number):
 
 
 def controller_gains(number):
-    """The controller arguments of case ``number`` (or a `CaseSpec`): Table 2 and SPEC §5.
+    """The controller arguments of case ``number`` (or a `CaseSpec`): Table 2 and conventions §5.
 
     Parameters
     ----------
@@ -196,7 +196,7 @@ def controller_gains(number):
 
 
 def case(number, arm=None, T=None, path=None, reference=None):
-    """The paper's case ``number`` (1-5) of SPEC §5, or any `CaseSpec`.
+    """The paper's case ``number`` (1-5) of conventions §5, or any `CaseSpec`.
 
     Parameters
     ----------
@@ -253,7 +253,7 @@ def case(number, arm=None, T=None, path=None, reference=None):
 
 
 def case_title(number):
-    """A one-line description of case ``number`` (SPEC §5).
+    """A one-line description of case ``number`` (conventions §5).
 
     Parameters
     ----------
@@ -305,7 +305,7 @@ def offset_start(c, offset):
 
 
 def initial_state(system, reference=None):
-    """SPEC §4: ``theta(0) = theta_d(0)``, ``dtheta(0) = 0``; other states from the blocks.
+    """conventions §4: ``theta(0) = theta_d(0)``, ``dtheta(0) = 0``; other states from the blocks.
 
     Parameters
     ----------
