@@ -4,12 +4,15 @@ In a new, empty cache folder: ``fismc build`` (what an install runs once), then
 ``fismc reproduce`` once (the first run) and ``--warm`` more times. Each is a process of
 its own, as from a shell; for each run it prints the time the command reports (its work)
 and the wall time of the whole process (its imports included). Issue 8's targets:
-warm <= 5 s, the first run <= 1.5x the warm one. Run: ``python benchmarks/reproduce.py``.
+warm <= 5 s, the first run <= 1.5x the warm one. ``--studies`` then times one warm
+``fismc reproduce --studies`` (wall and CPU time), the figure README and ``--help`` quote.
+Run: ``python benchmarks/reproduce.py [--studies]``.
 """
 
 import argparse
 import os
 import re
+import resource
 import subprocess
 import sys
 import tempfile
@@ -36,12 +39,18 @@ def reproduce(out, env):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--warm", type=int, default=3, help="warm runs after the first")
+    parser.add_argument("--studies", action="store_true", help="also time --studies once")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         env = {**os.environ, "FISMC_CACHE": str(Path(tmp, "cache"))}
         build, _ = timed(["build"], env)
         first = reproduce(Path(tmp, "out"), env)
         warm = [reproduce(Path(tmp, "out"), env) for _ in range(args.warm)]
+        if args.studies:
+            cpu = resource.getrusage(resource.RUSAGE_CHILDREN)
+            studies, _ = timed(["reproduce", "--studies", "--out", str(Path(tmp, "s"))], env)
+            after = resource.getrusage(resource.RUSAGE_CHILDREN)
+            studies_cpu = after.ru_utime + after.ru_stime - cpu.ru_utime - cpu.ru_stime
     best = (min(printed for printed, _ in warm), min(wall for _, wall in warm))
     print(f"fismc build into an empty cache: {build:6.1f} s")
     print("fismc reproduce:                    printed    wall")
@@ -53,6 +62,9 @@ def main():
     print(f"warm (best): {best[0]:.2f} s printed, {best[1]:.2f} s wall (target <= 5 s)")
     print(f"first / best warm: {first[0] / best[0]:.2f} printed, {first[1] / best[1]:.2f} wall "
           "(target <= 1.5)")  # fmt: skip
+    if args.studies:
+        print(f"fismc reproduce --studies, warm: {studies:.0f} s wall, {studies_cpu:.0f} s CPU "
+              f"on {os.cpu_count()} cores")  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -62,9 +62,14 @@ def _add_solver_arguments(p):
         "--dt",
         type=_positive,
         default=None,
-        help="integration step in s (default 0.05, converged within 2 %%)",
+        help="integration step in s (default 0.05: Table 3 within 0.8 %% of its converged "
+        "values, benchmarks/convergence.py)",
     )
-    p.add_argument("--paper-step", action="store_true", help="use the paper's 0.1 s step instead")
+    p.add_argument(
+        "--paper-step",
+        action="store_true",
+        help="use the paper's 0.1 s step instead (Table 3 within 2.9 %%)",
+    )
     p.add_argument(
         "--horizon",
         type=_positive,

@@ -20,6 +20,8 @@ from fismc.native.build import compiler
 from fismc.systems import Evaluator, case, simulate
 from fismc.systems.stepping import advance
 
+from .bounds import ivp_tolerance
+
 HOST = __import__("pathlib").Path(__file__).parent / "fmus" / "host.c"
 
 
@@ -88,11 +90,22 @@ def test_fmpy_runs_both_kinds_of_the_plant_as_the_block_runs(kind, exported):
     options = {"step_size": 0.01} if kind == "CoSimulation" else {"relative_tolerance": 1e-10}
     result = fmpy.simulate_fmu(str(path), fmi_type=kind, stop_time=2.0, output_interval=0.1,
                                output=["theta[1]", "dtheta[2]"], **options)  # fmt: skip
-    reference = simulate(plant, 2.0, x0=x0, dt=1e-3)
+    # CS: the FMU's RK4 at 0.01 s is the block's RK4 at 0.01 s, the same generated C: round-off
+    # of 200 steps (4 flops deep per entry) of the state's size. ME: CVode is held to what it
+    # is asked, rtol 1e-10 per step, over the 20 output intervals, against RK4 at 1e-3 s,
+    # whose own error is below its distance to RK4 at 2e-3 s (convergence)
+    reference = simulate(plant, 2.0, x0=x0, dt=0.01 if kind == "CoSimulation" else 1e-3)
+    coarse = simulate(plant, 2.0, x0=x0, dt=2e-3)
     for label in ("theta[1]", "dtheta[2]"):
         row = reference.output_labels.index(label)
-        # CS: RK4 at 0.01 s against 1e-3 s, measured 2.8e-9; ME: CVode at rtol 1e-10, 1.8e-10
-        np.testing.assert_allclose(result[label], reference.outputs[row], rtol=0, atol=1e-8)
+        size = np.max(np.abs(reference.outputs[row]))
+        if kind == "CoSimulation":
+            atol = 200 * 4 * np.finfo(float).eps * np.max(np.abs(reference.states))
+        else:
+            atol = ivp_tolerance(reference.outputs[row], 2.0, 0.1, rtol=1e-10)
+            assert np.max(np.abs(coarse.outputs[row] - reference.outputs[row])) < atol / 10
+        assert size > 0.01  # a live signal
+        np.testing.assert_allclose(result[label], reference.outputs[row], rtol=0, atol=atol)
 
 
 def test_a_case_fmu_runs_as_model_exchange_too(exported):

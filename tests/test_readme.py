@@ -1,27 +1,123 @@
-"""The README's Python example runs (on a shorter horizon) and its commands are the CI's."""
+"""Every code block of the README runs as documented: the horizon, the settings, the files.
 
+The Python blocks run in order in one namespace, as a reader pastes them, at the horizons
+they state. The shell blocks run, command by command, in a folder of their own (the set-up
+block is the CI's own, checked against ``.ci/run``). The numbers the README quotes from
+``examples/saturation.py`` are what the script prints.
+"""
+
+import contextlib
+import io
+import os
 import re
+import shlex
+import subprocess
+import sys
 from pathlib import Path
 
-README = Path(__file__).resolve().parents[1] / "README.md"
+import control as ct
+import numpy as np
+import pytest
+
+from fismc.analysis import signal
+
+ROOT = Path(__file__).resolve().parents[1]
+README = ROOT / "README.md"
 
 
-def test_readme_examples_run(capsys):
-    """The loop from blocks, then the one with an extra block, in one namespace."""
-    first, second = re.findall(r"```python\n(.*?)```", README.read_text(), re.S)[:2]
-    namespace = {}
-    for code in (first, second):
-        assert "simulate(loop, 300.0" in code
-        short = code.replace("reference_block(arm)", "reference_block(arm, horizon=5.0)")
-        exec(compile(short.replace("300.0", "5.0"), "README.md", "exec"), namespace)
-    assert "Table3Row(E_x=" in capsys.readouterr().out
-    assert "tau_cmd[0]" in namespace["response"].output_labels
+def blocks(language):
+    return re.findall(rf"```{language}\n(.*?)```", README.read_text(), re.S)
 
 
-def test_readme_starts_with_the_setup_and_the_main_job():
-    text = README.read_text()
-    blocks = re.findall(r"```bash\n(.*?)```", text, re.S)
-    assert 'pip install -e ".[test]"' in blocks[0] and "python -m pytest" in blocks[0]
-    assert blocks[1].strip() == "fismc reproduce --out out/"
-    ci = (README.parent / ".ci" / "run").read_text()
+@pytest.fixture(scope="module")
+def after(tmp_path_factory):
+    """The README's Python blocks, run in order in one namespace in a folder of their own.
+
+    ``after[n]`` is the namespace as block n (from 1) left it, and what it printed.
+    """
+    folder = tmp_path_factory.mktemp("readme")
+    names, snapshots, previous = {}, {}, Path.cwd()
+    os.chdir(folder)
+    try:
+        for number, code in enumerate(blocks("python"), 1):
+            printed = io.StringIO()
+            with contextlib.redirect_stdout(printed):
+                exec(compile(code, f"README.md, Python block {number}", "exec"), names)
+            snapshots[number] = {**names, "printed": printed.getvalue(), "folder": folder}
+    finally:
+        os.chdir(previous)
+    return snapshots
+
+
+def test_the_readme_has_the_blocks_these_tests_check():
+    python = blocks("python")
+    assert len(python) == 4
+    assert "simulate(loop, 300.0" in python[0] and "simulate(loop, 300.0" in python[1]
+    assert "case(5, T=60.0)" in python[2] and "case(5, T=60.0)" in python[3]
+
+
+def test_the_loop_from_blocks_runs_its_300_s(after):
+    first = after[1]
+    assert first["response"].time[-1] == pytest.approx(300.0) and first["response"].success
+    assert first["printed"].startswith("Table3Row(E_x=")
+    assert first["x0"].shape == (first["loop"].nstates,)
+
+
+def test_the_saturation_example_clips_and_still_tracks(after):
+    r = after[2]["response"]
+    assert r.time[-1] == pytest.approx(300.0) and r.success
+    tau, command = signal(r, "tau"), signal(r, "tau_cmd")
+    assert np.abs(tau).max() <= 2.08e4
+    clipped = np.any(np.abs(command) > 2.08e4, axis=0)
+    # the README: clipped for 1.9 s around t = 31 s, then back below 0.1 mm
+    assert 0.0 < clipped.sum() * 0.1 < 5.0
+    assert 25.0 < r.time[clipped].min() and r.time[clipped].max() < 40.0
+    error = np.linalg.norm(signal(r, "p") - signal(r, "p_d"), axis=0)
+    assert error[r.time >= 45.0].max() < 1e-4
+
+
+def test_the_batch_and_the_linearisation_run(after):
+    runs, lin = after[3]["runs"], after[3]["lin"]
+    assert len(runs) == 3 and all(run.time[-1] == pytest.approx(60.0) for run in runs)
+    assert all(run.success for run in runs)
+    assert isinstance(lin, ct.StateSpace) and lin.nstates == after[3]["c"].system.nstates
+
+
+def test_the_cosimulation_with_the_plant_fmu_runs_its_60_s(after):
+    response = after[4]["response"]
+    assert response.time[-1] == pytest.approx(60.0) and response.success
+    assert (after[4]["folder"] / "plant.fmu").is_file()
+    assert np.all(np.isfinite(signal(response, "p")))
+
+
+def commands(block):
+    """The commands of a shell block, continuation lines joined."""
+    return [line for line in block.replace("\\\n", " ").splitlines() if line.strip()]
+
+
+def test_the_setup_block_is_what_ci_runs():
+    setup, main = blocks("bash")[:2]
+    assert 'pip install -e ".[test]"' in setup and "python -m pytest" in setup
+    assert main.strip() == "fismc reproduce --out out/"
+    ci = (ROOT / ".ci" / "run").read_text()
     assert 'pip install --quiet -e ".[test]"' in ci and "python -m pytest" in ci
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("number", range(1, len(blocks("bash"))))
+def test_every_shell_block_runs_as_written(number, tmp_path):
+    for line in commands(blocks("bash")[number]):
+        words = shlex.split(line)
+        assert words[0] == "fismc", line  # each block is fismc's own commands
+        done = subprocess.run([sys.executable, "-m", "fismc.cli", *words[1:]], cwd=tmp_path,
+                              capture_output=True, text=True)  # fmt: skip
+        assert done.returncode == 0, f"{line}\n{done.stderr}"
+
+
+@pytest.mark.slow
+def test_the_saturation_table_is_what_the_example_prints():
+    done = subprocess.run([sys.executable, str(ROOT / "examples" / "saturation.py")],
+                          capture_output=True, text=True, check=True)  # fmt: skip
+    table = [line for line in done.stdout.splitlines() if line.strip()]
+    quoted = README.read_text()
+    assert "\n".join(table) in quoted

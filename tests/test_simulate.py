@@ -6,6 +6,8 @@ import pytest
 
 from fismc.systems import SimulationError, SolverOptions, discretize, simulate
 
+from .bounds import ivp_tolerance
+
 
 def pendulum():
     def f(t, x, u, p):
@@ -133,9 +135,13 @@ def test_ivp_runs_a_paper_case_and_agrees_with_fine_rk4():
     from fismc.systems import case
 
     c = case(5, T=1.0)
-    fine = simulate(c, dt=5e-4)
+    fine, finer = simulate(c, dt=1e-3), simulate(c, dt=5e-4)
     ivp = simulate(c, method="ivp")
-    assert ivp.outputs.shape == fine.outputs.shape == (c.system.noutputs, 11)
+    assert ivp.outputs.shape == finer.outputs.shape == (c.system.noutputs, 11)
     rows = [i for i, lbl in enumerate(ivp.output_labels) if lbl.startswith(("p[", "theta["))]
-    # measured 2.2e-6 (the default RK4 step, 0.05 s, is 2.6e-4 off here)
-    np.testing.assert_allclose(ivp.outputs[rows], fine.outputs[rows], rtol=0, atol=7e-6)
+    # RK4 converges, so the error of the finer run is below its distance to the fine one;
+    # that is far below the accuracy asked of solve_ivp (steps of at most dt = 0.05 s)
+    reference_error = np.max(np.abs(fine.outputs[rows] - finer.outputs[rows]))
+    atol = ivp_tolerance(finer.outputs[rows], 1.0, 0.05)
+    assert reference_error < atol / 10
+    np.testing.assert_allclose(ivp.outputs[rows], finer.outputs[rows], rtol=0, atol=atol)
