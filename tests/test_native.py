@@ -32,9 +32,10 @@ def test_the_model_matches_the_golden_numbers_of_the_kernels_it_replaced(name, p
         state = [data[f"{name}_{key}"][k] for key in ("theta", "dtheta", "u_f", "a_f")]
         terms = arm.terms(*state)
         M, H = data[f"{name}_M"][k], data[f"{name}_H"][k]
-        # measured: 5e-16 relative to the largest entry
-        np.testing.assert_allclose(terms.M, M, rtol=0, atol=1e-12 * np.abs(M).max())
-        np.testing.assert_allclose(terms.H, H, rtol=0, atol=1e-12 * np.abs(H).max())
+        # the same sums in another order: round-off of at most n eps of the summed sizes,
+        # n ~ 9e3 operations in the generated M, H: 2e-12 of the largest entry
+        np.testing.assert_allclose(terms.M, M, rtol=0, atol=2e-12 * np.abs(M).max())
+        np.testing.assert_allclose(terms.H, H, rtol=0, atol=2e-12 * np.abs(H).max())
         M_hot, H_hot = arm.mass_and_bias(*state)  # one congruence of the summed inertias
         np.testing.assert_allclose(M_hot, terms.M, rtol=0, atol=1e-14 * np.abs(M).max())
         np.testing.assert_array_equal(M_hot, M_hot.T)

@@ -1,6 +1,7 @@
 """What an installed fismc carries: every file of the package that is not Python."""
 
 import fnmatch
+import re
 import tomllib
 from pathlib import Path
 
@@ -21,3 +22,34 @@ def test_every_file_the_package_reads_is_package_data():
     assert others, "the package has C sources"
     missing = [f for f in others if not any(fnmatch.fnmatch(f, pat) for pat in patterns)]
     assert missing == []
+
+
+def _lower_bounds(requirements):
+    """``{name: version}`` of each ``name[extra]>=version`` requirement."""
+    bounds = {}
+    for requirement in requirements:
+        match = re.fullmatch(r"([A-Za-z0-9_.-]+)(?:\[[^\]]*\])?>=([0-9.]+)(?:,<[0-9.]+)?",
+                             requirement.split(";")[0].strip())  # fmt: skip
+        assert match, f"{requirement!r} has no lower bound"
+        bounds[match[1].lower()] = match[2]
+    return bounds
+
+
+def test_the_lowest_constraints_pin_every_dependency_at_its_lower_bound():
+    """``.ci/lowest.txt`` is what CI installs for the fast suite: the declared lower bounds
+    of the dependencies and the test tools, each pinned exactly, so a bound that stops
+    passing fails CI instead of a user's fresh install."""
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    declared = _lower_bounds(project["dependencies"] + project["optional-dependencies"]["test"])
+    pinned = {}
+    for line in (ROOT / ".ci" / "lowest.txt").read_text().splitlines():
+        line = line.split("#")[0].strip()
+        if line:
+            name, version = line.split("==")
+            pinned[name.lower()] = version
+    for name, version in declared.items():
+        # "pytest>=8" is pinned as 8.0.0: compare the release numbers, zero-padded
+        ours = [int(v) for v in version.split(".")]
+        theirs = [int(v) for v in pinned.get(name, "-1").split(".")]
+        assert theirs + [0] * (3 - len(theirs)) == ours + [0] * (3 - len(ours)), name
+    assert sorted(pinned) == sorted(declared)
