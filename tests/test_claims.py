@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from fismc.analysis import claims as cl
+from fismc.analysis import measures as ms
 from fismc.analysis.metrics import table3_metrics
 from fismc.analysis.reproduction import CaseRun
 
@@ -20,16 +21,18 @@ LABELS = (
     + [f"d_hat[{i}]" for i in range(6)]
     + [f"d[{i}]" for i in range(6)]
     + [f"z0[{i}]" for i in range(6)]
+    + [f"tau[{i}]" for i in range(6)]
 )
 
 
-def response(error=0.0, d_error=0.0, d=0.0, time=T):
-    """Outputs p = error (3 rows), p_d = 0, d_hat = d + d_error, d (6 rows), z0 = 0."""
+def response(error=0.0, d_error=0.0, d=0.0, tau=0.0, time=T):
+    """Outputs p = error (3 rows), p_d = 0, d_hat = d + d_error, d, z0 = 0, tau (6 rows)."""
     n = time.size
     e = np.broadcast_to(error, (3, n))
     dist = np.broadcast_to(d, (6, n))
     d_hat = dist + np.broadcast_to(d_error, (6, n))
-    y = np.vstack([e, np.zeros((3, n)), d_hat, dist, np.zeros((6, n))])
+    torque = np.broadcast_to(tau, (6, n))
+    y = np.vstack([e, np.zeros((3, n)), d_hat, dist, np.zeros((6, n)), torque])
     return ct.TimeResponseData(time, y, output_labels=LABELS, issiso=False)
 
 
@@ -52,7 +55,7 @@ def alternating(amplitude, mask):
 
 
 def test_final_and_start_phases_are_the_last_100_s_and_the_first_50_s():
-    final, start = cl.final_phase(T), cl.start_phase(T)
+    final, start = ms.final_phase(T), ms.start_phase(T)
     assert T[final][0] == pytest.approx(200.0) and final.sum() == 1001
     assert T[start][-1] == pytest.approx(49.9) and start.sum() == 500
 
@@ -62,8 +65,8 @@ def test_peak_error_over_axes_and_mask():
     e[1, 2500] = -0.004  # in the final phase, axis y, negative
     e[2, 100] = 0.05  # before it
     r = response(error=e)
-    assert cl.peak_error(r, cl.final_phase(T)) == pytest.approx(0.004)
-    assert cl.peak_error(r, T >= 0) == pytest.approx(0.05)
+    assert ms.peak_error(r, ms.final_phase(T)) == pytest.approx(0.004)
+    assert ms.peak_error(r, T >= 0) == pytest.approx(0.05)
 
 
 def test_convergence_times_per_axis():
@@ -71,7 +74,7 @@ def test_convergence_times_per_axis():
     taus = np.array([1.0, 2.0, 4.0])
     r = response(error=0.05 * np.exp(-T / taus[:, None]))
     expected = np.ceil(taus * np.log(5.0) / 0.1 - 1e-9) * 0.1
-    np.testing.assert_allclose(cl.convergence_times(r), expected, atol=1e-12)
+    np.testing.assert_allclose(ms.convergence_times(r), expected, atol=1e-12)
 
 
 def test_convergence_time_counts_the_last_exit_in_the_start_phase_only():
@@ -79,18 +82,18 @@ def test_convergence_time_counts_the_last_exit_in_the_start_phase_only():
     e[0, 300] = 0.02  # t = 30 s: back in the band from 30.1 s
     e[1, 499] = -0.02  # t = 49.9 s, the start phase's last sample: never settled
     e[2, 600] = 0.02  # t = 60 s, after the start phase: does not count
-    np.testing.assert_allclose(cl.convergence_times(response(error=e)), [30.1, np.inf, 0.0])
+    np.testing.assert_allclose(ms.convergence_times(response(error=e)), [30.1, np.inf, 0.0])
 
 
 def test_roughness_of_a_ramp_and_of_a_flipping_error():
     # e = (1, 2, 2) mm/s * t: the rate's norm is 3 mm/s everywhere.
     ramp = np.array([1.0, 2.0, 2.0])[:, None] * 1e-3 * T
-    assert cl.roughness(response(error=ramp), T >= 0) == pytest.approx(3e-3)
+    assert ms.roughness(response(error=ramp), T >= 0) == pytest.approx(3e-3)
     # ±1 mm flipping every 0.1 s on one axis, inside the mask only: 20 mm/s.
-    mask = cl.window(T, 50.0, 150.0)
+    mask = ms.window(T, 50.0, 150.0)
     flip = np.zeros((3, T.size))
     flip[2] = alternating(1e-3, mask)
-    assert cl.roughness(response(error=flip), mask) == pytest.approx(0.02)
+    assert ms.roughness(response(error=flip), mask) == pytest.approx(0.02)
 
 
 def test_estimation_error_in_the_final_phase():
@@ -98,14 +101,30 @@ def test_estimation_error_in_the_final_phase():
     d_error[0] = np.where(T >= 200.0, 0.03, 1.0)
     d_error[4] = np.where(T >= 200.0, -0.04, 0.0)
     r = response(d_error=d_error)
-    assert cl.estimation_error(r, cl.final_phase(T)) == pytest.approx(0.05)
+    assert ms.estimation_error(r, ms.final_phase(T)) == pytest.approx(0.05)
+
+
+def test_jump_windows_are_the_ten_seconds_after_each_jump_of_set_a():
+    inside = ms.jump_windows(1, T)
+    for t, expected in ((49.9, False), (50.0, True), (59.9, True), (60.0, False),
+                        (149.9, False), (150.0, True), (159.9, True), (160.0, False)):  # fmt: skip
+        assert inside[int(round(t * 10))] == expected, t
+    assert not ms.jump_windows(5, T).any()  # set B acts throughout: no jump
+
+
+def test_torque_rate_of_ramps_on_two_joints():
+    # 3 and 4 N m/s on two joints: a rate of norm 5 N m/s; a jump outside the mask ignored
+    tau = np.zeros((6, T.size))
+    tau[0], tau[4] = 3.0 * T, -4.0 * T
+    tau[2] = np.where(T >= 250.0, 100.0, 0.0)
+    assert ms.torque_rate(response(tau=tau), T < 200.0) == pytest.approx(5.0)
 
 
 def test_our_stricter_band_skips_the_start_and_ten_seconds_after_each_jump():
-    keep = cl.steady_mask(1, T)  # set A jumps at 50 and 150 s
+    keep = ms.steady_mask(1, T)  # set A jumps at 50 and 150 s
     for t, kept in ((19.9, False), (20.0, True), (50.0, False), (59.9, False), (60.0, True)):
         assert keep[int(round(t * 10))] == kept, t
-    assert cl.steady_mask(5, T)[T >= 20.0].all()  # set B: no jump inside (0, 300)
+    assert ms.steady_mask(5, T)[T >= 20.0].all()  # set B: no jump inside (0, 300)
 
 
 # --- each verdict flips when its data cross its threshold ---------------------------------
@@ -116,10 +135,12 @@ def test_our_stricter_band_skips_the_start_and_ten_seconds_after_each_jump():
 )
 @pytest.mark.parametrize(
     ("final", "expected"),
-    [(0.008, (HOLDS, HOLDS)), (0.012, (FAILS, HOLDS)), (0.004, (HOLDS, FAILS))],
-)
+    # within the band of about ±1 cm: up to (1 + ABOUT) 1 cm = 15 mm; 7 µm is well inside
+    [(0.008, (HOLDS, HOLDS)), (7e-6, (HOLDS, HOLDS)), (0.014, (HOLDS, HOLDS)),
+     (0.016, (HOLDS, FAILS)), (0.06, (FAILS, FAILS))],
+)  # fmt: skip
 def test_band_in_the_final_phase(key, numbers, final, expected):
-    # 5 cm before the final phase never counts; one case carries the tested peak.
+    # 5 cm before the final phase: the errors settle unless the final peak is larger
     error = np.where(T >= 200.0, 0.007, 0.05)
     runs = {n: run(n, error=error) for n in numbers}
     runs[numbers[-1]] = run(numbers[-1], error=np.where(T >= 200.0, final, 0.05))
@@ -130,8 +151,8 @@ def test_band_in_the_final_phase(key, numbers, final, expected):
     ("ratio", "expected"), [(1.2, (HOLDS, HOLDS)), (2.0, (HOLDS, FAILS)), (0.8, (FAILS, FAILS))]
 )
 def test_case_2_chatters_a_little_more_than_case_1(ratio, expected):
-    mask = cl.window(T, 50.0, 150.0)
-    quiet = np.where(cl.final_phase(T), 0.5, 0.0)  # outside the window: must not count
+    mask = ms.window(T, 50.0, 150.0)
+    quiet = np.where(ms.final_phase(T), 0.5, 0.0)  # outside the window: must not count
     runs = {
         1: run(1, error=alternating(1e-3, mask)),
         2: run(2, error=alternating(ratio * 1e-3, mask) + quiet),
@@ -140,11 +161,15 @@ def test_case_2_chatters_a_little_more_than_case_1(ratio, expected):
 
 
 @pytest.mark.parametrize(
-    ("ratio", "expected"), [(1.05, (HOLDS, HOLDS)), (1.2, (HOLDS, FAILS)), (0.95, (FAILS, HOLDS))]
-)
-def test_no_significant_difference_between_cases_1_and_2(ratio, expected):
-    runs = {1: run(1, error=0.01), 2: run(2, error=0.01 * ratio)}
-    assert verdict(runs, "no_difference_1_2") == expected
+    ("ratios", "expected"),
+    # case 2's error per axis against case 1's: every axis must stay within 10 %, either way
+    [((1.05, 1.05, 1.05), HOLDS), ((0.95, 1.0, 1.08), HOLDS), ((1.2, 1.2, 1.2), FAILS),
+     ((1.0, 1.0, 1.15), FAILS), ((0.8, 1.0, 1.0), FAILS)],
+)  # fmt: skip
+def test_no_significant_difference_between_cases_1_and_2_per_axis(ratios, expected):
+    # E_z moves by 30 % while E_t moves by less than 10 %: a check of E_t alone would hold
+    runs = {1: run(1, error=0.01), 2: run(2, error=0.01 * np.array(ratios)[:, None])}
+    assert verdict(runs, "no_difference_1_2") == (UNSTATED, expected)
 
 
 @pytest.mark.parametrize(
@@ -157,6 +182,49 @@ def test_small_estimation_error_of_case_1(e_d, expected):
     d_error[3] = e_d
     runs = {1: run(1, d=0.2 * np.sin(T), d_error=d_error)}
     assert verdict(runs, "small_ed_1") == expected
+
+
+@pytest.mark.parametrize(
+    ("inside", "outside", "expected"),
+    # d = 0.2 sin t on 6 joints: RMS 0.346; "small" elsewhere below 0.0346
+    [(0.05, 0.01, (HOLDS, HOLDS)), (0.05, 0.04, (HOLDS, FAILS)), (0.005, 0.01, (FAILS, HOLDS))],
+)
+def test_estimation_error_of_case_1_differs_only_after_the_jumps(inside, outside, expected):
+    d_error = np.where(ms.jump_windows(1, T), inside, outside)
+    runs = {1: run(1, d=0.2 * np.sin(T), d_error=d_error / np.sqrt(6.0))}
+    assert verdict(runs, "estimation_at_jumps_1") == expected
+
+
+@pytest.mark.parametrize(
+    ("ratio", "expected"), [(3.0, (HOLDS, HOLDS)), (1.5, (HOLDS, FAILS)), (0.5, (FAILS, FAILS))]
+)
+def test_the_disturbance_moves_the_torques_most_after_its_jumps(ratio, expected):
+    # a torque flipping by ±1 N m at every sample, ratio times more after the jumps
+    amplitude = np.where(ms.jump_windows(1, T), ratio, 1.0)
+    runs = {1: run(1, tau=amplitude * (-1.0) ** np.arange(T.size))}
+    assert verdict(runs, "torque_at_jumps_1") == expected
+
+
+@pytest.mark.parametrize(
+    ("e_t", "expected"),
+    # E_t of cases (1, 2) and (3, 4, 5); a constant error c per axis gives E_t = c sqrt(3)
+    [({1: 1.0, 2: 2.0, 3: 3.0, 4: 2.5, 5: 1.0}, (HOLDS, HOLDS, HOLDS)),
+     ({1: 1.0, 2: 2.0, 3: 3.0, 4: 0.9, 5: 1.0}, (FAILS, HOLDS, FAILS)),
+     ({1: 2.0, 2: 1.0, 3: 3.0, 4: 2.5, 5: 1.0}, (HOLDS, FAILS, FAILS))],
+)  # fmt: skip
+def test_the_summary_holds_only_where_both_of_its_parts_hold(e_t, expected):
+    runs = {n: run(n, error=1e-3 * v / np.sqrt(3.0)) for n, v in e_t.items()}
+    got = tuple(verdict(runs, k)[0] for k in ("summary_tracking", "summary_rejection", "summary"))
+    assert got == expected
+    assert verdict(runs, "summary")[1] == UNSTATED
+
+
+def test_the_summary_is_not_checked_without_its_parts():
+    found = {c.key: c for c in cl.claims({n: run(n) for n in (3, 4, 5)})}
+    assert found["summary_tracking"].direction in (HOLDS, FAILS)
+    assert found["summary_rejection"].direction == "not checked"
+    assert found["summary"].direction == "not checked"
+    assert found["summary"].ours == "needs summary_rejection"
 
 
 @pytest.mark.parametrize(("tau_5_z", "expected"), [(1.0, HOLDS), (4.0, FAILS)])
@@ -173,7 +241,7 @@ def test_case_5_converges_faster_at_the_beginning(tau_5_z, expected):
     ("ratio", "expected"), [(3.0, (HOLDS, HOLDS)), (1.5, (HOLDS, FAILS)), (0.8, (FAILS, FAILS))]
 )
 def test_case_5_is_much_smoother_in_the_final_phase(ratio, expected):
-    final = cl.final_phase(T)
+    final = ms.final_phase(T)
     rough = alternating(ratio * 1e-4, final)
     runs = {3: run(3, error=rough), 4: run(4, error=1.01 * rough)}
     runs[5] = run(5, error=alternating(1e-4, final) + np.where(final, 0.0, 0.3))
@@ -194,9 +262,11 @@ def test_case_5_lowers_e_t_by_about_3_mm(drop, expected):
 
 
 @pytest.mark.parametrize(
-    ("ratio", "expected"), [(6.0, (HOLDS, HOLDS)), (1.2, (HOLDS, FAILS)), (0.9, (FAILS, FAILS))]
+    ("ratio", "expected"),
+    # "a little larger": a ratio in (1, 1.5]; the paper's own 6.0 is more than a little
+    [(1.2, (HOLDS, HOLDS)), (1.45, (HOLDS, HOLDS)), (6.0, (HOLDS, FAILS)), (0.9, (FAILS, FAILS))],
 )
-def test_case_3_has_the_largest_estimation_error(ratio, expected):
+def test_case_3_has_a_little_larger_estimation_error(ratio, expected):
     runs = {n: run(n, d_error=0.1 / np.sqrt(6.0)) for n in (4, 5)}
     runs[3] = run(3, d_error=0.1 * ratio / np.sqrt(6.0))
     assert verdict(runs, "ed_3_largest") == expected
@@ -204,7 +274,7 @@ def test_case_3_has_the_largest_estimation_error(ratio, expected):
 
 @pytest.mark.parametrize(("ratio", "expected"), [(1.1, HOLDS), (0.9, FAILS)])
 def test_case_3_estimation_error_in_the_final_phase(ratio, expected):
-    final = cl.final_phase(T)
+    final = ms.final_phase(T)
     runs = {n: run(n, d_error=np.where(final, 1e-3, 0.5)) for n in (4, 5)}
     runs[3] = run(3, d_error=np.where(final, 1e-3 * ratio, 0.1))  # smaller over the run
     assert verdict(runs, "ed_3_largest_final") == (expected, UNSTATED)
@@ -238,10 +308,45 @@ def test_missing_cases_and_short_runs_are_not_checked_with_the_reason():
 
 def test_every_claim_has_a_key_and_a_verdict_of_each_kind():
     found = cl.claims({n: run(n, error=0.001, d=np.sin(T)) for n in (1, 2, 3, 4, 5)})
-    assert len({c.key for c in found}) == len(found) == 11
+    assert len({c.key for c in found}) == len(found) == len(cl.CLAIMS) == 16
     for c in found:
-        assert c.direction in (HOLDS, FAILS)
-        assert c.size in (HOLDS, FAILS, UNSTATED)
+        assert c.direction in (HOLDS, FAILS, UNSTATED) and c.size in (HOLDS, FAILS, UNSTATED)
+    # the paper states no direction only where it says "no significant difference"
+    assert [c.key for c in found if c.direction == UNSTATED] == ["no_difference_1_2"]
+
+
+# --- thresholds: each verdict reads only its own ----------------------------------------
+
+
+def test_a_judge_reads_no_threshold_it_does_not_declare():
+    # every judge runs on full data through `Only`, which refuses undeclared thresholds
+    runs = {n: run(n, error=0.001, d=np.sin(T), d_error=1e-3, tau=np.sin(T)) for n in range(1, 6)}
+    assert all(c.direction != "not checked" for c in cl.claims(runs))
+    with pytest.raises(KeyError, match="claim 'x' reads threshold 'MUCH'.*uses: ABOUT"):
+        cl.Only("x", cl.THRESHOLDS, ("ABOUT",))["MUCH"]
+
+
+@pytest.mark.parametrize("spec", cl.CLAIMS, ids=lambda spec: spec.key)
+def test_each_declared_threshold_exists_and_no_other_moves_a_verdict(spec):
+    assert set(spec.uses) <= set(cl.THRESHOLDS)
+    runs = {n: run(n, error=0.001 * n, d=np.sin(T), d_error=1e-3 * n, tau=n * np.sin(T))
+            for n in range(1, 6)}  # fmt: skip
+    before = {c.key: c for c in cl.claims(runs)}[spec.key]
+    # every threshold the claim does not declare, moved far: its verdict stays
+    others = {name: 1e6 * value for name, value in cl.THRESHOLDS.items() if name not in spec.uses}
+    after = {c.key: c for c in cl.claims(runs, thresholds=others)}[spec.key]
+    if not spec.parts:
+        assert (after.direction, after.size) == (before.direction, before.size)
+
+
+def test_a_threshold_given_to_claims_moves_its_verdicts():
+    # case 2's errors 15 % above case 1's: significant at 10 %, not at 20 %
+    runs = {1: run(1, error=0.01), 2: run(2, error=0.0115)}
+    assert verdict(runs, "no_difference_1_2")[1] == FAILS
+    (row,) = [c for c in cl.claims(runs, {"INSIGNIFICANT": 0.2}) if c.key == "no_difference_1_2"]
+    assert row.size == HOLDS
+    with pytest.raises(ValueError, match=r"unknown thresholds \['LITTLE'\]"):
+        cl.claims(runs, {"LITTLE": 1.0})
 
 
 def test_every_quote_stands_in_the_paper():
@@ -253,4 +358,25 @@ def test_every_quote_stands_in_the_paper():
     text = " ".join(paper.read_text().split())
     for c in cl.claims({n: run(n) for n in (1, 2, 3, 4, 5)}):
         if c.key != "ours_band":
-            assert c.quote in text, c.key
+            assert c.quote.replace("’", "'") in text.replace("’", "'"), c.key
+
+
+@pytest.mark.slow
+def test_the_readme_claims_table_follows_the_claims_of_our_runs(case_response):
+    from pathlib import Path
+
+    from fismc.analysis.reproduction import case_run
+
+    found = cl.claims({n: case_run(n, case_response(n)) for n in range(1, 6)})
+    readme = (Path(__file__).parents[1] / "README.md").read_text()
+    rows = {}
+    for line in readme.splitlines():
+        cells = [cell.strip() for cell in line.strip().strip("|").split(" | ")]
+        if len(cells) == 4 and cells[0] in {c.key for c in found}:
+            rows[cells[0]] = cells
+    assert list(rows) == [c.key for c in found]  # every claim, in the table's order
+    for c in found:
+        _, _, direction, size = rows[c.key]
+        # "does not hold: ..." must not pass for "holds": compare the verdict before ':'
+        assert direction.split(":")[0] == c.direction, c.key
+        assert size.split(":")[0] == c.size, c.key

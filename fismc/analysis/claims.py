@@ -1,57 +1,63 @@
 """The paper's claims (Sec. 4), each checked on our runs for its direction and its size.
 
-The four paragraphs after Table 3 make nine claims. Each is quoted here with its
-paragraph, measured by one function defined below, and judged twice:
+Every claim is one record of `CLAIMS`: the paper's sentence and where it stands, what
+is measured (a function of `fismc.analysis.measures`), the paper's value, the cases and
+horizon it needs, the thresholds its verdicts use, and a short judge. One loop,
+`claims`, evaluates them all. Each is judged twice:
 
-- **direction**: the qualitative statement (case 5 lower, case 2 rougher, the
-  errors inside the band ...);
-- **size**: the amount the paper states, in numbers ("about 0.003 m", Table 3)
-  or in words ("no significant", "a little", "much"), each word given a fixed
-  threshold below. Where the paper states no amount, the size is "not stated".
+- **direction**: the qualitative statement (case 5 lower, case 2 rougher, the errors
+  settle ...), or "not stated" where the paper gives none ("no significant difference"
+  says nothing of which is larger);
+- **size**: the amount the paper states, in numbers ("about 0.003 m", Table 3, a band)
+  or in words ("no significant", "a little", "much", "large", "small"), each word given
+  one threshold below. Where the paper states no amount, the size is "not stated".
 
-Every threshold is a constant of this module, fixed before any run and never
-chosen after seeing one. A claim whose cases or horizon are missing from the
-runs is "not checked", with the reason.
+Every threshold is a constant of this module, fixed before any run and never chosen
+after seeing one, and a judge reads only the thresholds its record names (`Only`
+refuses any other). A claim whose cases or horizon are missing from the runs is "not
+checked", with the reason.
 """
 
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
-from ..blocks.disturbance import WINDOWS, jump_times
-from ..systems import CASES
+from ..blocks.disturbance import WINDOWS
+from .measures import (
+    BAND,
+    FINAL_PHASE,
+    SETTLED,
+    START_PHASE,
+    convergence_times,
+    estimation_error,
+    final_phase,
+    jump_windows,
+    peak_error,
+    roughness,
+    steady_mask,
+    torque_rate,
+    window,
+)
 from .metrics import sample_indices, signal
 from .paper import PAPER_TABLE3
 
 __all__ = [
     "Claim",
+    "ClaimSpec",
+    "CLAIMS",
+    "Only",
+    "THRESHOLDS",
     "claims",
-    "final_phase",
-    "start_phase",
-    "window",
-    "peak_error",
-    "convergence_times",
-    "roughness",
-    "estimation_error",
-    "steady_mask",
     "BAND",
-    "FINAL_PHASE",
-    "START_PHASE",
     "ABOUT",
     "INSIGNIFICANT",
     "A_LITTLE",
     "MUCH",
+    "LARGE",
     "SMALL",
-    "SETTLED",
-    "AFTER_JUMP",
 ]
 
-#: The paper's band on the steady-state position error, "about [-0.01, +0.01] m".
-BAND = 0.01
-#: "finally", "in the final phase": the last 100 s of a run (t in [200, 300] s of 300 s).
-FINAL_PHASE = 100.0
-#: "at the beginning": the first 50 s of a run (set A first switches on at 50 s).
-START_PHASE = 50.0
 #: "about x": within 50 % of x.
 ABOUT = 0.5
 #: "no significant difference": the two values within 10 % of each other.
@@ -60,12 +66,30 @@ INSIGNIFICANT = 0.1
 A_LITTLE = 1.5
 #: "much smoother": smoother by a factor of at least 2.
 MUCH = 2.0
+#: "large influence": a factor of at least 2 against the rest of the run.
+LARGE = 2.0
 #: "small" for an estimation error: below 10 % of the RMS of what it estimates.
 SMALL = 0.1
-#: Our stricter band (not the paper's): every sample from 20 s on ...
-SETTLED = 20.0
-#: ... except the 10 s after each jump of d_tau.
-AFTER_JUMP = 10.0
+#: Every verdict's threshold by name, as a judge asks for it.
+THRESHOLDS = {
+    "BAND": BAND,
+    "ABOUT": ABOUT,
+    "INSIGNIFICANT": INSIGNIFICANT,
+    "A_LITTLE": A_LITTLE,
+    "MUCH": MUCH,
+    "LARGE": LARGE,
+    "SMALL": SMALL,
+}
+
+HOLDS, FAILS, UNSTATED, UNCHECKED = "holds", "does not hold", "not stated", "not checked"
+P1 = "Sec. 4, 1st paragraph after Table 3 (Figs. 4-6)"
+P1_FIGS_7_8 = "Sec. 4, 1st paragraph after Table 3 (Figs. 7-8)"
+P1_FIGS_9_10 = "Sec. 4, 1st paragraph after Table 3 (Figs. 9-10)"
+P2 = "Sec. 4, 2nd paragraph after Table 3"
+P3 = "Sec. 4, 3rd paragraph after Table 3 (Figs. 11-13)"
+P4 = "Sec. 4, 4th paragraph after Table 3 (Figs. 14-19)"
+SUMMARY = "Sec. 4, last sentence"
+AXES = ("E_x", "E_y", "E_z", "E_t")
 
 
 @dataclass(frozen=True)
@@ -87,8 +111,7 @@ class Claim:
     ours : str
         Our value, or why it was not checked.
     direction, size : str
-        "holds", "does not hold" or "not checked"; ``size`` may also be
-        "not stated" (the paper gives no amount).
+        "holds", "does not hold", "not stated" (the paper states none) or "not checked".
 
     Examples
     --------
@@ -107,8 +130,73 @@ class Claim:
     size: str
 
 
+@dataclass(frozen=True)
+class ClaimSpec:
+    """A claim as data: what it says, what it needs, and how it is judged.
+
+    Attributes
+    ----------
+    key, quote, section, measure, paper : str
+        As in `Claim`.
+    cases : tuple of int or None
+        The cases it needs; None for every case given.
+    horizon : float
+        The shortest run it can be judged on, s.
+    uses : tuple of str
+        The names of `THRESHOLDS` its judge reads.
+    judge : callable
+        ``judge(runs, thresholds) -> (ours, direction, size)``; None for a claim
+        derived from ``parts``.
+    parts : tuple of str
+        Keys of earlier claims whose directions this one's verdict is derived from.
+    """
+
+    key: str
+    quote: str
+    section: str
+    measure: str
+    paper: str
+    cases: tuple | None
+    horizon: float
+    uses: tuple
+    judge: Callable | None
+    parts: tuple = ()
+
+
+class Only(Mapping):
+    """The thresholds a claim declared, and no other: reading another is an error.
+
+    Examples
+    --------
+    >>> th = Only("demo", THRESHOLDS, ("ABOUT",))
+    >>> th["ABOUT"]
+    0.5
+    >>> th["MUCH"]
+    Traceback (most recent call last):
+    ...
+    KeyError: "claim 'demo' reads threshold 'MUCH', which it does not declare (uses: ABOUT)"
+    """
+
+    def __init__(self, key, thresholds, uses):
+        self._key, self._values = key, {name: thresholds[name] for name in uses}
+
+    def __getitem__(self, name):
+        if name not in self._values:
+            raise KeyError(
+                f"claim {self._key!r} reads threshold {name!r}, which it does not declare "
+                f"(uses: {', '.join(self._values) or 'none'})"
+            )
+        return self._values[name]
+
+    def __iter__(self):
+        return iter(self._values)
+
+    def __len__(self):
+        return len(self._values)
+
+
 def _verdict(ok):
-    return "holds" if ok else "does not hold"
+    return HOLDS if ok else FAILS
 
 
 def _ratio(a, b):
@@ -118,235 +206,8 @@ def _ratio(a, b):
     return a / b
 
 
-def _about(ours, paper):
-    return abs(ours - paper) <= ABOUT * abs(paper)
-
-
-def final_phase(time):
-    """Samples in the final phase: the last `FINAL_PHASE` seconds of the run.
-
-    Parameters
-    ----------
-    time : ndarray
-        Sample times, s.
-
-    Returns
-    -------
-    ndarray of bool
-
-    Examples
-    --------
-    >>> t = np.arange(0.0, 300.01, 0.1)
-    >>> int(final_phase(t).sum())  # the last 100 s
-    1001
-    """
-    return time >= time[-1] - FINAL_PHASE - 1e-9
-
-
-def start_phase(time):
-    """Samples at the beginning: the first `START_PHASE` seconds of the run.
-
-    Parameters
-    ----------
-    time : ndarray
-        Sample times, s.
-
-    Returns
-    -------
-    ndarray of bool
-
-    Examples
-    --------
-    >>> t = np.arange(0.0, 300.01, 0.1)
-    >>> int(start_phase(t).sum())  # the first 50 s
-    500
-    """
-    return time < time[0] + START_PHASE - 1e-9
-
-
-def window(time, start, stop):
-    """Samples with ``start <= t <= stop``.
-
-    Parameters
-    ----------
-    time : ndarray
-        Sample times, s.
-    start, stop : float
-        The window, s.
-
-    Returns
-    -------
-    ndarray of bool
-
-    Examples
-    --------
-    >>> window(np.array([0.0, 1.0, 2.0, 3.0]), 1.0, 2.0)
-    array([False,  True,  True, False])
-    """
-    return (time >= start - 1e-9) & (time <= stop + 1e-9)
-
-
-def _error(response):
-    return signal(response, "p") - signal(response, "p_d")
-
-
-def peak_error(response, mask):
-    """Largest ``|p_h - p_d,h|`` over the three axes and the samples in ``mask``, m.
-
-    Parameters
-    ----------
-    response : control.TimeResponseData
-        With outputs ``p`` and ``p_d``.
-    mask : ndarray of bool
-        The samples that count.
-
-    Returns
-    -------
-    float
-
-    Examples
-    --------
-    >>> import control as ct
-    >>> t = np.arange(0, 1.01, 0.5)
-    >>> y = np.zeros((6, 3))
-    >>> y[0] = [1.0, 1.2, 1.0]
-    >>> y[3] = 1.0
-    >>> labels = [f'p[{i}]' for i in range(3)] + [f'p_d[{i}]' for i in range(3)]
-    >>> r = ct.TimeResponseData(t, y, output_labels=labels, issiso=False)
-    >>> round(peak_error(r, t >= 0), 6)
-    0.2
-    """
-    return float(np.abs(_error(response)[:, mask]).max())
-
-
-def convergence_times(response, band=BAND):
-    """Per axis, the time from which ``|e_h| < band`` holds to the end of `start_phase`, s.
-
-    ``inf`` for an axis that is not inside the band at the end of the start phase.
-
-    Parameters
-    ----------
-    response : control.TimeResponseData
-        With outputs ``p`` and ``p_d``.
-    band : float
-        Half-width of the band, m.
-
-    Returns
-    -------
-    ndarray, shape (3,)
-
-    Examples
-    --------
-    >>> import control as ct, numpy as np
-    >>> t = np.arange(601) * 0.1
-    >>> e = np.vstack([0.02 * np.exp(-t), 0.02 * (t < 7.25), 0.02 + 0 * t])
-    >>> y = np.vstack([e, 0 * e])
-    >>> labels = [f"p[{i}]" for i in range(3)] + [f"p_d[{i}]" for i in range(3)]
-    >>> convergence_times(ct.TimeResponseData(t, y, output_labels=labels, issiso=False))
-    array([0.7, 7.3, inf])
-    """
-    t = response.time
-    keep = start_phase(t)
-    e = np.abs(_error(response)[:, keep])
-    times = np.full(3, np.inf)
-    for h in range(3):
-        outside = np.flatnonzero(e[h] >= band)
-        if outside.size == 0:
-            times[h] = t[0]
-        elif outside[-1] < e.shape[1] - 1:
-            times[h] = t[outside[-1] + 1]
-    return times
-
-
-def roughness(response, mask):
-    """RMS of the rate of change of the position error over ``mask``, m/s.
-
-    The rate is the forward difference of ``e = p - p_d`` between consecutive
-    output samples, its norm over the three axes; a smooth error has a small
-    value, a chattering one a large value.
-
-    Parameters
-    ----------
-    response : control.TimeResponseData
-        With outputs ``p`` and ``p_d``.
-    mask : ndarray of bool
-        The samples that count (a rate needs both of its samples in it).
-
-    Returns
-    -------
-    float
-
-    Examples
-    --------
-    An error of 1 mm that flips sign at every 0.1 s sample changes at 20 mm/s:
-
-    >>> import control as ct, numpy as np
-    >>> t = np.arange(11) * 0.1
-    >>> y = np.zeros((6, t.size))
-    >>> y[0] = 0.001 * (-1.0) ** np.arange(t.size)
-    >>> labels = [f"p[{i}]" for i in range(3)] + [f"p_d[{i}]" for i in range(3)]
-    >>> r = ct.TimeResponseData(t, y, output_labels=labels, issiso=False)
-    >>> round(roughness(r, t >= 0), 6)
-    0.02
-    """
-    t = response.time
-    rate = np.diff(_error(response), axis=1) / np.diff(t)
-    pairs = mask[1:] & mask[:-1]
-    return float(np.sqrt(np.mean(np.sum(rate[:, pairs] ** 2, axis=0))))
-
-
-def estimation_error(response, mask):
-    """E_d of eq. (19) restricted to ``mask``: RMS of ``||d_hat - d||``, rad/s².
-
-    Parameters
-    ----------
-    response : control.TimeResponseData
-        With outputs ``d_hat`` and ``d``.
-    mask : ndarray of bool
-        The samples that count.
-
-    Returns
-    -------
-    float
-
-    Examples
-    --------
-    >>> import control as ct
-    >>> t = np.arange(0, 1.01, 0.1)
-    >>> y = np.vstack([np.full(t.size, 0.3), np.full(t.size, 0.1)])
-    >>> r = ct.TimeResponseData(t, y, output_labels=['d_hat[0]', 'd[0]'], issiso=False)
-    >>> round(estimation_error(r, t >= 0), 6)
-    0.2
-    """
-    err = signal(response, "d_hat")[:, mask] - signal(response, "d")[:, mask]
-    return float(np.sqrt(np.mean(np.sum(err**2, axis=0))))
-
-
-def steady_mask(number, time):
-    """Our stricter steady state of case ``number``: from `SETTLED` s, outside `AFTER_JUMP`.
-
-    Parameters
-    ----------
-    number : int
-        The case, whose disturbance set gives the jumps.
-    time : ndarray
-        Sample times, s.
-
-    Returns
-    -------
-    ndarray of bool
-
-    Examples
-    --------
-    >>> t = np.arange(0.0, 300.01, 0.1)
-    >>> bool(steady_mask(5, t)[0]), bool(steady_mask(5, t)[-1])
-    (False, True)
-    """
-    keep = time >= SETTLED
-    disturbance = CASES[number].disturbance if number in CASES else None
-    for jump in jump_times(disturbance, time[-1]) if isinstance(disturbance, str) else ():
-        keep &= ~((time >= jump) & (time < jump + AFTER_JUMP))
-    return keep
+def _about(ours, paper, th):
+    return abs(ours - paper) <= th["ABOUT"] * abs(paper)
 
 
 def _cases(values, fmt):
@@ -357,308 +218,393 @@ def _mm(value):
     return f"{1000 * value:.3f} mm"
 
 
-class _Checker:
-    """Builds the `Claim` list from ``runs``; each method is one claim."""
-
-    def __init__(self, runs):
-        self.runs = runs
-        self.out = []
-
-    def missing(self, numbers, horizon):
-        """Why ``numbers`` can't be checked (absent, or shorter than ``horizon``), or ''."""
-        absent = [n for n in numbers if n not in self.runs]
-        if absent:
-            return "needs case" + ("s " if len(numbers) > 1 else " ") + ", ".join(map(str, numbers))
-        short = [n for n in numbers if self.runs[n].response.time[-1] < horizon - 1e-9]
-        if short:
-            return f"needs a run of at least {horizon:g} s"
-        return ""
-
-    def add(self, key, quote, section, measure, paper, numbers, horizon, judge):
-        """Append a claim; ``judge()`` returns (ours, direction, size) when checkable."""
-        why = self.missing(numbers, horizon)
-        if why:
-            ours, direction, size = why, "not checked", "not checked"
-        else:
-            ours, direction, size = judge()
-        self.out.append(Claim(key, quote, section, measure, paper, ours, direction, size))
-
-    def response(self, n):
-        return self.runs[n].response
-
-    def band(self, key, quote, section, numbers):
-        def judge():
-            peaks = {n: peak_error(self.response(n), final_phase(self.response(n).time))
-                     for n in numbers}  # fmt: skip
-            return (
-                _cases(peaks, _mm),
-                _verdict(all(v <= BAND for v in peaks.values())),
-                _verdict(all(_about(v, BAND) for v in peaks.values())),
-            )
-
-        self.add(
-            key,
-            quote,
-            section,
-            f"largest |e_x|, |e_y|, |e_z| in the final phase (last {FINAL_PHASE:g} s); "
-            f"direction: within ±{BAND:g} m; size: about {BAND:g} m (within {ABOUT:.0%}), "
-            "as the paper's figures show",
-            f"±{BAND:g} m",
-            numbers,
-            2 * FINAL_PHASE,
-            judge,
-        )
+def _response(runs, n):
+    return runs[n].response
 
 
-def claims(runs):
-    """The paper's claims (Sec. 4, after Table 3), each checked on ``runs``.
+def _rms(values):
+    return float(np.sqrt(np.mean(np.sum(values**2, axis=0))))
 
-    Parameters
-    ----------
-    runs : dict
-        case number -> an object with ``response`` (outputs ``p``, ``p_d`` and,
-        with an observer, ``d_hat``, ``d``) and ``table3`` (`Table3Row`), such
-        as `fismc.analysis.reproduction.CaseRun`.
 
-    Returns
-    -------
-    list of Claim
-        In the paper's order, then our stricter band (``key = "ours_band"``).
+# --- the judges: each returns (ours, direction, size) ------------------------------------
 
-    Examples
-    --------
-    >>> rows = claims({})  # no runs: every claim is listed, none is judged
-    >>> len(rows) >= 9, sorted({r.direction for r in rows})
-    (True, ['holds', 'not checked'])
-    """
-    c = _Checker(runs)
-    p1 = "Sec. 4, 1st paragraph after Table 3 (Figs. 4-6)"
-    p2 = "Sec. 4, 2nd paragraph after Table 3"
-    p3 = "Sec. 4, 3rd paragraph after Table 3 (Figs. 11-13)"
-    p4 = "Sec. 4, 4th paragraph after Table 3 (Figs. 14-19)"
 
-    def E(n):
-        return runs[n].table3
+def _band(numbers):
+    def judge(runs, th):
+        final = {n: peak_error(_response(runs, n), final_phase(_response(runs, n).time))
+                 for n in numbers}  # fmt: skip
+        whole = {n: peak_error(_response(runs, n), _response(runs, n).time >= 0)
+                 for n in numbers}  # fmt: skip
+        ours = _cases(final, _mm) + " in the final phase (" + _cases(whole, _mm) + " overall)"
+        settle = all(final[n] < whole[n] or whole[n] == 0.0 for n in numbers)
+        inside = all(v <= (1 + th["ABOUT"]) * th["BAND"] for v in final.values())
+        return ours, _verdict(settle), _verdict(inside)
 
-    c.band(
+    return judge
+
+
+def _chatter(runs, th):
+    start, stop = WINDOWS["A"]
+    r = {n: roughness(_response(runs, n), window(_response(runs, n).time, start, stop))
+         for n in (1, 2)}  # fmt: skip
+    ratio = _ratio(r[2], r[1])
+    return (
+        _cases(r, lambda v: f"{1000 * v:.3f} mm/s") + f" (ratio {ratio:.2f})",
+        _verdict(ratio > 1.0),
+        _verdict(1.0 < ratio <= th["A_LITTLE"]),
+    )
+
+
+def _no_difference(runs, th):
+    ratios = {k: _ratio(getattr(runs[2].table3, k), getattr(runs[1].table3, k)) for k in AXES}
+    shown = ", ".join(
+        f"{k}: {getattr(runs[1].table3, k):.5f} / {getattr(runs[2].table3, k):.5f} m "
+        f"(ratio {ratios[k]:.2f})"
+        for k in AXES
+    )
+    close = all(abs(r - 1.0) <= th["INSIGNIFICANT"] for r in ratios.values())
+    return "case 1 / case 2, " + shown, UNSTATED, _verdict(close)
+
+
+def _small_ed(runs, th):
+    r = _response(runs, 1)
+    idx = sample_indices(r.time, int(round(r.time[-1] / 0.1)))
+    rms_d = float(np.sqrt(np.sum(signal(r, "d")[:, idx] ** 2) / idx.size))
+    ed = runs[1].table3.E_d
+    if rms_d == 0.0:
+        return "d = 0 over the whole run", UNCHECKED, UNCHECKED
+    return (
+        f"E_d = {ed:.4f} rad/s², {ed / rms_d:.1%} of the RMS of d ({rms_d:.4f} rad/s²)",
+        _verdict(ed < th["SMALL"] * rms_d),
+        _verdict(_about(ed, PAPER_TABLE3[1].E_d, th)),
+    )
+
+
+def _estimation_at_jumps(runs, th):
+    r = _response(runs, 1)
+    jumps = jump_windows(1, r.time)
+    inside, outside = estimation_error(r, jumps), estimation_error(r, ~jumps)
+    rms_d = _rms(signal(r, "d"))
+    if rms_d == 0.0:
+        return "d = 0 over the whole run", UNCHECKED, UNCHECKED
+    return (
+        f"{inside:.2e} rad/s² in the 10 s after the jumps, {outside:.2e} rad/s² elsewhere "
+        f"({outside / rms_d:.1%} of the RMS of d)",
+        _verdict(inside > outside),
+        _verdict(outside < th["SMALL"] * rms_d),
+    )
+
+
+def _torque_at_jumps(runs, th):
+    r = _response(runs, 1)
+    jumps = jump_windows(1, r.time)
+    inside, outside = torque_rate(r, jumps), torque_rate(r, ~jumps)
+    ratio = _ratio(inside, outside)
+    return (
+        f"{inside:.1f} N m/s in the 10 s after the jumps, {outside:.1f} N m/s elsewhere "
+        f"(ratio {ratio:.2f})",
+        _verdict(ratio > 1.0),
+        _verdict(ratio >= th["LARGE"]),
+    )
+
+
+def _faster(runs, th):
+    t = {n: convergence_times(_response(runs, n)) for n in (3, 4, 5)}
+    ok = all(np.all(t[5] < t[n]) for n in (3, 4))
+    shown = {n: "(" + ", ".join(f"{v:.1f}" for v in times) + ") s" for n, times in t.items()}
+    return "x, y, z: " + _cases(shown, str), _verdict(ok), UNSTATED
+
+
+def _smoother(runs, th):
+    r = {n: roughness(_response(runs, n), final_phase(_response(runs, n).time))
+         for n in (3, 4, 5)}  # fmt: skip
+    return (
+        _cases(r, lambda v: f"{1000 * v:.4f} mm/s"),
+        _verdict(r[5] < r[3] and r[5] < r[4]),
+        _verdict(min(r[3], r[4]) >= th["MUCH"] * r[5]),
+    )
+
+
+def _lower(runs, th):
+    E = {n: runs[n].table3.E_t for n in (3, 4, 5)}
+    drop = {n: E[n] - E[5] for n in (3, 4)}
+    return (
+        f"E_t = {E[5]:.5f} m (case 5); lower by {drop[3]:.4f} m than case 3, "
+        f"{drop[4]:.4f} m than case 4",
+        _verdict(drop[3] > 0 and drop[4] > 0),
+        _verdict(_about(drop[3], 0.003, th) and _about(drop[4], 0.003, th)),
+    )
+
+
+def _ed_larger(runs, th):
+    ed = {n: runs[n].table3.E_d for n in (3, 4, 5)}
+    ratio = _ratio(ed[3], max(ed[4], ed[5]))
+    return (
+        _cases(ed, lambda v: f"{v:.4f} rad/s²") + f" (ratio {ratio:.2f})",
+        _verdict(ratio > 1.0),
+        _verdict(1.0 < ratio <= th["A_LITTLE"]),
+    )
+
+
+def _ed_final(runs, th):
+    ed = {n: estimation_error(_response(runs, n), final_phase(_response(runs, n).time))
+          for n in (3, 4, 5)}  # fmt: skip
+    ratio = _ratio(ed[3], max(ed[4], ed[5]))
+    shown = _cases(ed, lambda v: f"{v:.2e} rad/s²") + f" (ratio {ratio:.2f})"
+    return shown, _verdict(ratio > 1.0), UNSTATED
+
+
+def _tracking(runs, th):
+    E = {n: runs[n].table3.E_t for n in (3, 4, 5)}
+    return (
+        _cases(E, lambda v: f"E_t {v:.5f} m"),
+        _verdict(E[5] < E[3] and E[5] < E[4]),
+        UNSTATED,
+    )
+
+
+def _rejection(runs, th):
+    E = {n: runs[n].table3.E_t for n in (1, 2)}
+    return (
+        f"E_t {E[1]:.5f} m with the DO (case 1), {E[2]:.5f} m without (case 2)",
+        _verdict(E[1] < E[2]),
+        UNSTATED,
+    )
+
+
+def _ours_band(runs, th):
+    worst = {n: peak_error(run.response, steady_mask(n, run.response.time))
+             for n, run in runs.items()}  # fmt: skip
+    return _cases(worst, _mm), _verdict(all(v <= th["BAND"] for v in worst.values())), UNSTATED
+
+
+ED_QUOTE = (
+    "the errors between the six disturbance components and their estimations in case 3 are "
+    "a little larger than those in case 4-5. This result can be obviously seen from their "
+    "averaged disturbance estimation errors in Table 3"
+)
+_PAPER_ED_RATIO = PAPER_TABLE3[3].E_d / max(PAPER_TABLE3[4].E_d, PAPER_TABLE3[5].E_d)
+_PAPER_DROP = [PAPER_TABLE3[n].E_t - PAPER_TABLE3[5].E_t for n in (3, 4)]
+_BAND_MEASURE = (
+    f"largest |e_x|, |e_y|, |e_z| in the final phase (last {FINAL_PHASE:g} s) and over the "
+    "run; direction: the errors settle (smaller in the final phase than over the run); "
+    f"size: within the band of about ±{BAND:g} m, i.e. at most {1 + ABOUT:g} x {BAND:g} m"
+)
+
+#: The paper's claims in its order, then our own stricter band.
+CLAIMS = (
+    ClaimSpec(
         "band_1_2",
         "although all of the position errors in two cases may occur sudden changes at t=50s "
         "due to the external disturbances, finally their steady-state position errors can "
         "reach the range of about [-0.01, +0.01] m",
-        p1,
-        (1, 2),
-    )
-
-    start, stop = WINDOWS["A"]
-
-    def chatter():
-        r = {n: roughness(c.response(n), window(c.response(n).time, start, stop)) for n in (1, 2)}
-        ratio = _ratio(r[2], r[1])
-        return (
-            _cases(r, lambda v: f"{1000 * v:.3f} mm/s") + f" (ratio {ratio:.2f})",
-            _verdict(ratio > 1.0),
-            _verdict(1.0 < ratio <= A_LITTLE),
-        )
-
-    c.add(
+        P1, _BAND_MEASURE, f"within ±{BAND:g} m", (1, 2), 2 * FINAL_PHASE,
+        ("BAND", "ABOUT"), _band((1, 2)),
+    ),
+    ClaimSpec(
         "chatter_2_1",
         "Compared with case 1, the position errors in case 2 have caused a little larger "
         "chattering because the disturbances are not handled.",
-        p1,
-        f"RMS of the rate of change of the position error while set A acts ({start:g}-"
-        f"{stop:g} s); direction: case 2 larger; size: 'a little', a ratio in (1, {A_LITTLE:g}]",
-        "—",
-        (1, 2),
-        stop,
-        chatter,
-    )
-
-    def no_difference():
-        ratio = _ratio(E(2).E_t, E(1).E_t)
-        return (
-            f"E_t = {E(1).E_t:.5f} m (case 1), {E(2).E_t:.5f} m (case 2), ratio {ratio:.2f}",
-            _verdict(ratio >= 1.0),
-            _verdict(abs(ratio - 1.0) <= INSIGNIFICANT),
-        )
-
-    c.add(
+        P1,
+        f"RMS of the rate of change of the position error while set A acts "
+        f"({WINDOWS['A'][0]:g}-{WINDOWS['A'][1]:g} s); direction: case 2 larger; size: "
+        f"'a little', a ratio in (1, {A_LITTLE:g}]",
+        "—", (1, 2), WINDOWS["A"][1], ("A_LITTLE",), _chatter,
+    ),
+    ClaimSpec(
+        "estimation_at_jumps_1",
+        "Figs. 7-8 describe the six components of the external disturbance term and their "
+        "estimations in case 1, which show that their errors may have a little differences "
+        "only at t=50s and t=150s.",
+        P1_FIGS_7_8,
+        "RMS of ||d_hat - d|| in the 10 s after each jump of set A (50 s, 150 s) and over the "
+        "rest of the run; direction: larger after the jumps; size: 'only' there, elsewhere "
+        f"small: below {SMALL:.0%} of the RMS of d",
+        "—", (1,), WINDOWS["A"][1] + 10.0, ("SMALL",), _estimation_at_jumps,
+    ),
+    ClaimSpec(
+        "torque_at_jumps_1",
+        "It's obviously seen that the external disturbances have large influence on the "
+        "joint input torques, especially at the periods of its sudden appearance and "
+        "disappearance.",
+        P1_FIGS_9_10,
+        "RMS of the rate of change of the joint torques in the 10 s after each jump of set A "
+        "and over the rest of the run; direction: larger after the jumps; size: 'large', a "
+        f"ratio of at least {LARGE:g}",
+        "—", (1,), WINDOWS["A"][1] + 10.0, ("LARGE",), _torque_at_jumps,
+    ),
+    ClaimSpec(
         "no_difference_1_2",
         "there are no significant differences of their averaged position errors between "
         "case 1 and case 2",
-        p2,
-        "E_t of Table 3; direction: case 2 no smaller (the paper's order); size: 'no "
-        f"significant difference', within {INSIGNIFICANT:.0%} of each other",
-        f"{PAPER_TABLE3[1].E_t:g} m vs {PAPER_TABLE3[2].E_t:g} m",
-        (1, 2),
-        0.0,
-        no_difference,
-    )
-
-    def small():
-        r = c.response(1)
-        idx = sample_indices(r.time, int(round(r.time[-1] / 0.1)))
-        rms_d = float(np.sqrt(np.sum(signal(r, "d")[:, idx] ** 2) / idx.size))
-        ed, paper = E(1).E_d, PAPER_TABLE3[1].E_d
-        if rms_d == 0.0:
-            return "d = 0 over the whole run", "not checked", "not checked"
-        return (
-            f"E_d = {ed:.4f} rad/s², {ed / rms_d:.1%} of the RMS of d ({rms_d:.4f} rad/s²)",
-            _verdict(ed < SMALL * rms_d),
-            _verdict(_about(ed, paper)),
-        )
-
-    c.add(
+        P2,
+        "E_x, E_y, E_z and E_t of Table 3, case 2 against case 1; direction: not stated (the "
+        f"paper names none); size: 'no significant difference', each within "
+        f"{INSIGNIFICANT:.0%} of the other",
+        ", ".join(f"{k} {getattr(PAPER_TABLE3[1], k):g} / {getattr(PAPER_TABLE3[2], k):g}"
+                  for k in AXES) + " m",  # fmt: skip
+        (1, 2), 0.0, ("INSIGNIFICANT",), _no_difference,
+    ),
+    ClaimSpec(
         "small_ed_1",
         "the averaged disturbce estimation error in case 1 has a small value that shows the "
         "compensation for the effect of the external disturbances",
-        p2,
+        P2,
         f"E_d of Table 3; direction: 'small', below {SMALL:.0%} of the RMS of d; size: about "
         f"the paper's value (within {ABOUT:.0%})",
-        f"{PAPER_TABLE3[1].E_d:g} rad/s²",
-        (1,),
-        0.0,
-        small,
-    )
-
-    def faster():
-        t = {n: convergence_times(c.response(n)) for n in (3, 4, 5)}
-        ok = all(np.all(t[5] < t[n]) for n in (3, 4))
-        shown = {n: "(" + ", ".join(f"{v:.1f}" for v in times) + ") s" for n, times in t.items()}
-        return "x, y, z: " + _cases(shown, str), _verdict(ok), "not stated"
-
-    c.add(
+        f"{PAPER_TABLE3[1].E_d:g} rad/s²", (1,), 0.0, ("SMALL", "ABOUT"), _small_ed,
+    ),
+    ClaimSpec(
         "faster_5",
         "three position errors in case 5 can obtain faster convergence than those in case 3 "
         "and case 4 at the beginning",
-        p3,
+        P3,
         f"per axis, the time from which |e_h| < {BAND:g} m holds to the end of the first "
         f"{START_PHASE:g} s; direction: case 5 earlier on all three axes",
-        "—",
-        (3, 4, 5),
-        START_PHASE,
-        faster,
-    )
-
-    c.band(
+        "—", (3, 4, 5), START_PHASE, (), _faster,
+    ),
+    ClaimSpec(
         "band_3_5",
         "Their three steady-state position errors can all reach the range of about "
         "[-0.01, +0.01] m in the final phase",
-        p3,
-        (3, 4, 5),
-    )
-
-    def smoother():
-        r = {n: roughness(c.response(n), final_phase(c.response(n).time)) for n in (3, 4, 5)}
-        return (
-            _cases(r, lambda v: f"{1000 * v:.4f} mm/s"),
-            _verdict(r[5] < r[3] and r[5] < r[4]),
-            _verdict(min(r[3], r[4]) >= MUCH * r[5]),
-        )
-
-    c.add(
+        P3, _BAND_MEASURE, f"within ±{BAND:g} m", (3, 4, 5), 2 * FINAL_PHASE,
+        ("BAND", "ABOUT"), _band((3, 4, 5)),
+    ),
+    ClaimSpec(
         "smoother_5",
         "these steady-state errors in case 5 have much smoother changes than other two cases",
-        p3,
-        "RMS of the rate of change of the position error in the final phase (last "
+        P3,
+        f"RMS of the rate of change of the position error in the final phase (last "
         f"{FINAL_PHASE:g} s); direction: case 5 smallest; size: 'much', at least {MUCH:g}x "
         "smaller than both",
-        "—",
-        (3, 4, 5),
-        2 * FINAL_PHASE,
-        smoother,
-    )
-
-    def lower():
-        drop = {n: E(n).E_t - E(5).E_t for n in (3, 4)}
-        return (
-            f"E_t = {E(5).E_t:.5f} m (case 5); lower by {drop[3]:.4f} m than case 3, "
-            f"{drop[4]:.4f} m than case 4",
-            _verdict(drop[3] > 0 and drop[4] > 0),
-            _verdict(_about(drop[3], 0.003) and _about(drop[4], 0.003)),
-        )
-
-    paper_drop = [PAPER_TABLE3[n].E_t - PAPER_TABLE3[5].E_t for n in (3, 4)]
-    c.add(
+        "—", (3, 4, 5), 2 * FINAL_PHASE, ("MUCH",), _smoother,
+    ),
+    ClaimSpec(
         "lower_et_5",
         "the averaged total position error in case 5 decreases about 0.003m compared to ones "
         "in both case 3 and case 4",
-        p3,
+        P3,
         "E_t of Table 3; direction: case 5 lower than both; size: both decreases about "
         f"0.003 m (within {ABOUT:.0%})",
-        f"0.003 m (Table 3: {paper_drop[0]:.4f}, {paper_drop[1]:.4f} m)",
-        (3, 4, 5),
-        0.0,
-        lower,
-    )
-
-    ed_quote = (
-        "the errors between the six disturbance components and their estimations in case 3 "
-        "are a little larger than those in case 4-5. This result can be obviously seen from "
-        "their averaged disturbance estimation errors in Table 3"
-    )
-    paper_ratio = PAPER_TABLE3[3].E_d / max(PAPER_TABLE3[4].E_d, PAPER_TABLE3[5].E_d)
-
-    def ed_largest():
-        ed = {n: E(n).E_d for n in (3, 4, 5)}
-        ratio = _ratio(ed[3], max(ed[4], ed[5]))
-        return (
-            _cases(ed, lambda v: f"{v:.4f} rad/s²") + f" (ratio {ratio:.2f})",
-            _verdict(ratio > 1.0),
-            _verdict(_about(ratio, paper_ratio)),
-        )
-
-    c.add(
+        f"0.003 m (Table 3: {_PAPER_DROP[0]:.4f}, {_PAPER_DROP[1]:.4f} m)",
+        (3, 4, 5), 0.0, ("ABOUT",), _lower,
+    ),
+    ClaimSpec(
         "ed_3_largest",
-        ed_quote,
-        p4,
-        "E_d of Table 3; direction: case 3 larger than cases 4 and 5; size: the ratio of case "
-        f"3's to the larger of the others about the paper's (within {ABOUT:.0%})",
+        ED_QUOTE,
+        P4,
+        "E_d of Table 3, case 3 against the larger of cases 4 and 5; direction: case 3 "
+        f"larger; size: 'a little larger', a ratio in (1, {A_LITTLE:g}]",
         ", ".join(f"{PAPER_TABLE3[n].E_d:g}" for n in (3, 4, 5))
-        + f" rad/s² (ratio {paper_ratio:.2f})",
-        (3, 4, 5),
-        0.0,
-        ed_largest,
-    )
-
-    def ed_final():
-        ed = {n: estimation_error(c.response(n), final_phase(c.response(n).time))
-              for n in (3, 4, 5)}  # fmt: skip
-        ratio = _ratio(ed[3], max(ed[4], ed[5]))
-        return (
-            _cases(ed, lambda v: f"{v:.2e} rad/s²") + f" (ratio {ratio:.2f})",
-            _verdict(ratio > 1.0),
-            "not stated",
-        )
-
-    c.add(
+        + f" rad/s² (ratio {_PAPER_ED_RATIO:.2f}: more than 'a little' in the paper's own "
+        "table)",
+        (3, 4, 5), 0.0, ("A_LITTLE",), _ed_larger,
+    ),
+    ClaimSpec(
         "ed_3_largest_final",
-        ed_quote,
-        p4,
+        ED_QUOTE,
+        P4,
         f"E_d over the final phase only (last {FINAL_PHASE:g} s), where the start-up "
         "transient no longer counts; direction: case 3 larger than cases 4 and 5",
-        "—",
-        (3, 4, 5),
-        2 * FINAL_PHASE,
-        ed_final,
-    )
-
-    def ours_band():
-        worst = {}
-        for n, run in runs.items():
-            r = run.response
-            worst[n] = peak_error(r, steady_mask(n, r.time))
-        return _cases(worst, _mm), _verdict(all(v <= BAND for v in worst.values())), "not stated"
-
-    c.add(
+        "—", (3, 4, 5), 2 * FINAL_PHASE, (), _ed_final,
+    ),
+    ClaimSpec(
+        "summary_tracking",
+        "the control system with the proposed scheme has better tracking performance",
+        SUMMARY,
+        "its tracking part: E_t of Table 3, the FISMC with the DO (case 5) against DO-PD "
+        "(case 3) and DO-PID-SMC (case 4); direction: case 5 lowest",
+        ", ".join(f"{PAPER_TABLE3[n].E_t:g}" for n in (3, 4, 5)) + " m",
+        (3, 4, 5), 0.0, (), _tracking,
+    ),
+    ClaimSpec(
+        "summary_rejection",
+        "and stronger robustness of disturbance rejection",
+        SUMMARY,
+        "its rejection part: E_t of Table 3 with the DO (case 1) and without it (case 2), "
+        "the same FISMC under set A; direction: lower with the DO",
+        f"{PAPER_TABLE3[1].E_t:g} / {PAPER_TABLE3[2].E_t:g} m", (1, 2), 0.0, (), _rejection,
+    ),
+    ClaimSpec(
+        "summary",
+        "In summary, simulation results under 5 different cases, show that the control "
+        "system with the proposed scheme has better tracking performance and stronger "
+        "robustness of disturbance rejection",
+        SUMMARY,
+        "derived: holds when both of its parts above hold",
+        "—", None, 0.0, (), None, parts=("summary_tracking", "summary_rejection"),
+    ),
+    ClaimSpec(
         "ours_band",
         "ours (stricter than the paper): the errors stay in the band at every sample after "
         "the start, not only in the final phase",
         "—",
-        f"largest |e_x|, |e_y|, |e_z| from t = {SETTLED:g} s, except {AFTER_JUMP:g} s after "
-        f"each jump of d_tau; direction: within ±{BAND:g} m",
-        "—",
-        tuple(runs),
-        SETTLED + 1e-9,
-        ours_band,
-    )
-    return c.out
+        f"largest |e_x|, |e_y|, |e_z| from t = {SETTLED:g} s, except 10 s after each jump of "
+        f"d_tau; direction: within ±{BAND:g} m",
+        "—", None, SETTLED + 1e-9, ("BAND",), _ours_band,
+    ),
+)  # fmt: skip
+
+
+def _missing(runs, numbers, horizon):
+    """Why ``numbers`` can't be checked (absent, or shorter than ``horizon``), or ''."""
+    absent = [n for n in numbers if n not in runs]
+    if absent:
+        return "needs case" + ("s " if len(numbers) > 1 else " ") + ", ".join(map(str, numbers))
+    if any(runs[n].response.time[-1] < horizon - 1e-9 for n in numbers):
+        return f"needs a run of at least {horizon:g} s"
+    return ""
+
+
+def _derived(spec, done):
+    parts = [done[key] for key in spec.parts]
+    if any(part.direction == UNCHECKED for part in parts):
+        return "needs " + ", ".join(p.key for p in parts if p.direction == UNCHECKED), UNCHECKED
+    shown = "; ".join(f"{p.key}: {p.direction}" for p in parts)
+    return shown, _verdict(all(part.direction == HOLDS for part in parts))
+
+
+def claims(runs, thresholds=None):
+    """The paper's claims (Sec. 4), each checked on ``runs``.
+
+    Parameters
+    ----------
+    runs : dict
+        case number -> an object with ``response`` (outputs ``p``, ``p_d``, ``tau``
+        and, with an observer, ``d_hat``, ``d``) and ``table3`` (`Table3Row`), such as
+        `fismc.analysis.reproduction.CaseRun`.
+    thresholds : dict, optional
+        Values that replace those of `THRESHOLDS` by name (to see a verdict move); the
+        module's values are the ones fixed before any run.
+
+    Returns
+    -------
+    list of Claim
+        In the order of `CLAIMS`: the paper's, then our stricter band.
+
+    Examples
+    --------
+    >>> rows = claims({})  # no runs: every claim is listed, none is judged
+    >>> len(rows) == len(CLAIMS), sorted({r.direction for r in rows})
+    (True, ['not checked'])
+    """
+    unknown = sorted(set(thresholds or {}) - set(THRESHOLDS))
+    if unknown:
+        raise ValueError(f"unknown thresholds {unknown}; known: {sorted(THRESHOLDS)}")
+    values = {**THRESHOLDS, **(thresholds or {})}
+    done = {}
+    for spec in CLAIMS:
+        if spec.parts:
+            ours, direction = _derived(spec, done)
+            size = UNCHECKED if direction == UNCHECKED else UNSTATED
+        else:
+            cases = tuple(runs) if spec.cases is None else spec.cases
+            why = _missing(runs, cases, spec.horizon) if cases else "needs a run"
+            if why:
+                ours, direction, size = why, UNCHECKED, UNCHECKED
+            else:
+                ours, direction, size = spec.judge(runs, Only(spec.key, values, spec.uses))
+        done[spec.key] = Claim(
+            spec.key, spec.quote, spec.section, spec.measure, spec.paper, ours, direction, size
+        )
+    return list(done.values())

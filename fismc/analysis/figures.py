@@ -12,8 +12,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .claims import steady_mask  # noqa: E402
 from .colours import COLOURS  # noqa: E402
+from .measures import steady_mask  # noqa: E402
 from .metrics import signal  # noqa: E402
 
 __all__ = [

@@ -17,8 +17,8 @@ import numpy as np
 from ..blocks import reference_block
 from ..manipulator import Manipulator, paper_arm
 from ..systems import CASES, CaseSpec, SolverOptions, case, simulate
-from .claims import SETTLED
 from .lyapunov import lyapunov_summary, lyapunov_trace
+from .measures import SETTLED
 from .metrics import Table3Row, control_metrics, sample_indices, signal, table3_metrics
 
 __all__ = [
