@@ -66,16 +66,21 @@ def all_runs(case_response):
 #: Our verdicts (direction, size) on the five 300-s cases at the default solver; the
 #: numbers behind them are in the README's claims table.
 OUR_VERDICTS = {
-    "band_1_2": ("holds", "does not hold"),  # 0.007 / 0.075 mm: far inside, not "about" 1 cm
+    "band_1_2": ("holds", "holds"),  # 0.007 / 0.075 mm in the final phase: inside the band
     "chatter_2_1": ("holds", "holds"),  # ratio 1.25
-    "no_difference_1_2": ("holds", "does not hold"),  # ratio 4.61
+    "estimation_at_jumps_1": ("holds", "holds"),  # 0.031 after the jumps, 1.5 % elsewhere
+    "torque_at_jumps_1": ("holds", "holds"),  # torque rates 4.2x after the jumps
+    "no_difference_1_2": ("not stated", "does not hold"),  # 3.5, 3.2, 6.5, 4.6 per axis
     "small_ed_1": ("holds", "holds"),  # 7.9 % of the RMS of d; 0.0081 vs 0.0079
     "faster_5": ("holds", "not stated"),  # (0, 3.4, 3.0) s vs >= 4.7 s
-    "band_3_5": ("holds", "does not hold"),  # <= 0.51 mm
+    "band_3_5": ("holds", "holds"),  # <= 0.51 mm
     "smoother_5": ("holds", "holds"),  # 4.5x and 5.1x smoother
     "lower_et_5": ("holds", "does not hold"),  # lower by 14 and 10 mm, not 3
     "ed_3_largest": ("does not hold", "does not hold"),  # 0.0665, 0.0666, 0.0663
     "ed_3_largest_final": ("does not hold", "not stated"),  # ratio 0.98
+    "summary_tracking": ("holds", "not stated"),  # E_t 0.0031 below 0.0172, 0.0130
+    "summary_rejection": ("holds", "not stated"),  # E_t 0.0017 with the DO, 0.0078 without
+    "summary": ("holds", "not stated"),  # both parts hold
     "ours_band": ("does not hold", "not stated"),  # case 2: 20 mm while set A acts
 }
 
