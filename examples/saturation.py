@@ -3,7 +3,8 @@
 The README's saturation example puts a symmetric clip between the FISMC and the plant.
 This script runs the same loop for several limits and prints, for each, how long the
 commanded torque exceeded it, the largest end-effector error once the start is over
-(t >= 20 s), E_t of eq. (19) and how the run ended. Run: ``python examples/saturation.py [--limits 2.5e4,2.08e4,...]``.
+(t >= 20 s), E_t of eq. (19) and how the run ended.
+Run: ``python examples/saturation.py [--limits 2.5e4,2.08e4,...]``.
 """
 
 import argparse
@@ -46,8 +47,8 @@ def summary(response, limit):
     clipped = np.any(np.abs(signal(response, "tau_cmd")) > limit, axis=0)
     error = np.linalg.norm(signal(response, "p") - signal(response, "p_d"), axis=0)
     t_out = response.time[1] - response.time[0]
-    whole = response.time[-1] >= 300.0 - 1e-9
-    return clipped.sum() * t_out, error[response.time >= 20.0].max(), table3_metrics(response).E_t if whole else None
+    e_t = table3_metrics(response).E_t if response.time[-1] >= 300.0 - 1e-9 else None
+    return clipped.sum() * t_out, error[response.time >= 20.0].max(), e_t
 
 
 def main():

@@ -6,6 +6,8 @@ import pytest
 
 from fismc import blocks
 from fismc.analysis import signal
+from fismc.analysis.claims import BAND, SMALL
+from fismc.analysis.measures import jump_windows, steady_mask
 from fismc.systems import Evaluator, case, closed_loop, initial_state, rename, simulate
 
 CASES = [1, 2, 3, 4, 5]
@@ -57,30 +59,25 @@ def test_each_case_runs_its_300_s(number, case_response):
     assert np.all(np.isfinite(r.outputs))
 
 
-def _position_error(r):
-    return np.linalg.norm(signal(r, "p") - signal(r, "p_d"), axis=0)
-
-
 @pytest.mark.slow
-@pytest.mark.parametrize(
-    ("number", "jumps", "bound"),
-    # measured 0.30 mm (case 1) and 0.040 mm (case 5)
-    [(1, (50.0, 150.0), 0.9e-3), (5, (), 0.12e-3)],
-)
-def test_position_error_stays_small_after_the_start(number, jumps, bound, case_response):
+@pytest.mark.parametrize("number", [1, 5])
+def test_position_error_stays_in_the_papers_band_after_the_start(number, case_response):
+    # The paper's band, ±0.01 m (Sec. 4), at every sample of our stricter steady state
+    # (from 20 s on, except 10 s after a jump of d_tau): the claims' own definitions. The
+    # numbers themselves are pinned by tests/test_golden.py.
     r = case_response(number)
-    keep = r.time >= 20.0
-    for jump in jumps:
-        keep &= ~((r.time >= jump) & (r.time < jump + 10.0))
-    assert _position_error(r)[keep].max() < bound
+    keep = steady_mask(number, r.time)
+    assert np.abs(signal(r, "p") - signal(r, "p_d"))[:, keep].max() <= BAND
 
 
 @pytest.mark.slow
 def test_observer_of_case_1_follows_the_disturbance(case_response):
+    # "small" as the claims define it: below 10 % of what is estimated, here set A's
+    # amplitude of 0.1 rad/s² on every joint, at every sample outside the jumps' windows
     r = case_response(1)
-    keep = ((r.time >= 60) & (r.time < 150)) | (r.time >= 160)
+    keep = (r.time >= 20.0) & ~jump_windows(1, r.time)
     err = np.abs(signal(r, "d_hat") - signal(r, "d_tau"))[:, keep]
-    assert err.max() < 7e-4  # measured 2.3e-4
+    assert err.max() < SMALL * 0.1
 
 
 def paper_blocks(arm, **changes):

@@ -121,3 +121,19 @@ def test_the_saturation_table_is_what_the_example_prints():
     table = [line for line in done.stdout.splitlines() if line.strip()]
     quoted = README.read_text()
     assert "\n".join(table) in quoted
+
+
+def test_every_document_the_project_cites_is_in_the_repository():
+    # the conventions once lived in a file outside the repository (SPEC.md): a user could
+    # not open what the README, the tutorial and the docstrings cited
+    cited = set()
+    for path in [README, *ROOT.glob("docs/*.md"), *ROOT.glob("examples/*"),
+                 *ROOT.glob("fismc/**/*.py"), *ROOT.glob("tests/*.py")]:  # fmt: skip
+        text = path.read_text()
+        for outside in ("SPEC §", "SPEC.md", "DESIGN.md"):  # shared/ is not shipped
+            assert outside not in text or path == Path(__file__), (path, outside)
+        for name in re.findall(r"(?:docs|examples)/[\w./-]+\.(?:md|ipynb|py)", text):
+            cited.add(name)
+    assert "docs/conventions.md" in cited
+    missing = sorted(name for name in cited if not (ROOT / name).is_file())
+    assert missing == []
