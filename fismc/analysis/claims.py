@@ -149,6 +149,12 @@ class ClaimSpec:
         derived from ``parts``.
     parts : tuple of str
         Keys of earlier claims whose directions this one's verdict is derived from.
+
+    Examples
+    --------
+    >>> spec = {s.key: s for s in CLAIMS}["chatter_2_1"]
+    >>> spec.cases, spec.uses
+    ((1, 2), ('A_LITTLE',))
     """
 
     key: str
@@ -165,6 +171,15 @@ class ClaimSpec:
 
 class Only(Mapping):
     """The thresholds a claim declared, and no other: reading another is an error.
+
+    Parameters
+    ----------
+    key : str
+        The claim's key, named in the error.
+    thresholds : mapping
+        Every threshold by name (`THRESHOLDS`, or values replacing them).
+    uses : tuple of str
+        The names the claim declared.
 
     Examples
     --------
