@@ -103,15 +103,20 @@ def test_the_setup_block_is_what_ci_runs():
     assert 'pip install --quiet -e ".[test]"' in ci and "-m pytest" in ci
 
 
+SHELL = [line for block in blocks("bash")[1:] for line in commands(block)]
+
+
+def test_the_shell_blocks_after_the_setup_are_fismc_commands():
+    assert len(SHELL) >= 5 and all(shlex.split(line)[0] == "fismc" for line in SHELL)
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("number", range(1, len(blocks("bash"))))
-def test_every_shell_block_runs_as_written(number, tmp_path):
-    for line in commands(blocks("bash")[number]):
-        words = shlex.split(line)
-        assert words[0] == "fismc", line  # each block is fismc's own commands
-        done = subprocess.run([sys.executable, "-m", "fismc.cli", *words[1:]], cwd=tmp_path,
-                              capture_output=True, text=True)  # fmt: skip
-        assert done.returncode == 0, f"{line}\n{done.stderr}"
+@pytest.mark.parametrize("line", SHELL)
+def test_every_shell_command_runs_as_written(line, tmp_path):
+    # one command a test, so that the workers share them; each in a folder of its own
+    done = subprocess.run([sys.executable, "-m", "fismc.cli", *shlex.split(line)[1:]],
+                          cwd=tmp_path, capture_output=True, text=True)  # fmt: skip
+    assert done.returncode == 0, f"{line}\n{done.stderr}"
 
 
 @pytest.mark.slow
