@@ -373,7 +373,7 @@ def build_parser():
         "--studies",
         action="store_true",
         help="also run the robustness studies (Monte Carlo, sensitivity, settling, "
-        "sampled-data; a few minutes) into DIR/studies/ and report them",
+        "sampled-data; about 2.5 minutes on 2 cores) into DIR/studies/ and report them",
     )
     _add_solver_arguments(rep)
     rep.set_defaults(run=_reproduce)

@@ -128,6 +128,18 @@ def test_the_saturation_table_is_what_the_example_prints():
     assert "\n".join(table) in quoted
 
 
+@pytest.mark.parametrize(
+    ("command", "phrase"),
+    [("simulate", "within 0.8 %"), ("simulate", "within 2.9 %"),
+     ("reproduce", "about 2.5 minutes on 2 cores")],
+)  # fmt: skip
+def test_the_readme_and_help_say_the_same_numbers(command, phrase):
+    done = subprocess.run([sys.executable, "-m", "fismc.cli", command, "--help"],
+                          capture_output=True, text=True, check=True)  # fmt: skip
+    assert phrase in " ".join(done.stdout.split())
+    assert phrase in " ".join(README.read_text().split())
+
+
 def test_every_document_the_project_cites_is_in_the_repository():
     # the conventions once lived in a file outside the repository (SPEC.md): a user could
     # not open what the README, the tutorial and the docstrings cited
