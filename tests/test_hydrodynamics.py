@@ -143,6 +143,40 @@ def _fluid_torque(arm, q, dq, ddq, u_f, a_f):
     return torque
 
 
+def _oracle_error_bound(arm, dq, ddq, u_f, a_f, h=1e-4, step=1e-6):
+    """A priori bound on the finite-difference error of `_fluid_torque`, N m.
+
+    Every strip point lies within ``R`` (the sum of |a_i|, |d_i| and the tool) of every
+    joint origin, so each k-th partial derivative of its position in the joint angles, a
+    nested cross product of unit axes with that lever, is at most ``R`` per unit of
+    ``sum |u_i|`` of each direction. Along ``q(t) = q + dq t + ddq t²/2`` (no third
+    derivative) Faà di Bruno gives ``|x'''| <= R (s³ + 3 s r)`` and
+    ``|x''''| <= R (s⁴ + 6 s² r + 3 r²)``, with ``s = sum |q'|`` over ``|t| <= h`` and
+    ``r = sum |ddq|``. A position is the product of 4m matrices of 4 x 4: it is off by at
+    most ``e = 16 m eps R``. So the central differences are off by at most
+    ``4 e / h² + h² |x''''| / 12`` in the acceleration, ``e / h + h² |x'''| / 6`` in the
+    velocity and ``e / step + step² R / 6`` in each Jacobian entry. The forces of
+    conventions §3 carry them with ``|d f_D / d v| <= rho C_D D |u_n|`` and the added
+    mass ``rho C_M A``, and the torque sums them over the strips with ``|J| <= R sqrt(m)``.
+    """
+    p, b = arm.params, arm.bodies
+    m = len(dq)
+    lever = np.sum(np.abs(p.a)) + np.sum(np.abs(p.d)) + p.tool_length
+    rate, r = np.sum(np.abs(dq)) + h * np.sum(np.abs(ddq)), np.sum(np.abs(ddq))
+    x3 = lever * (rate**3 + 3 * rate * r)
+    x4 = lever * (rate**4 + 6 * rate**2 * r + 3 * r**2)
+    e = 16 * m * np.finfo(float).eps * lever
+    d_acc = 4 * e / h**2 + h**2 * x4 / 12
+    d_vel = e / h + h**2 * x3 / 6
+    d_jac = e / step + step**2 * lever / 6
+    rho, area, diam = p.rho_w, np.pi * p.radius**2, 2 * p.radius
+    flow = np.linalg.norm(u_f) + lever * rate  # |u_n| <= |u_f| + |v|
+    force = (0.5 * rho * p.C_D * diam * flow**2 + rho * area * (1 + p.C_M) * np.linalg.norm(a_f)
+             + rho * p.C_M * area * lever * (rate**2 + r))  # fmt: skip
+    d_force = rho * p.C_D * diam * flow * d_vel + rho * p.C_M * area * d_acc
+    return np.sum(b.pt_w) * (lever * np.sqrt(m) * d_force + np.sqrt(3 * m) * d_jac * force)
+
+
 THREE_LINKS = dict(alpha=[0.0, np.pi / 2, 0.3], a=[0.0, 0.4, 1.1], d=[0.3, 0.2, -0.1],
                    tool_axis=[0.0, 0.0, 1.0], tool_length=0.5)  # fmt: skip
 
@@ -168,6 +202,8 @@ def test_three_link_hydrodynamics_against_strip_theory_by_hand(fluid, current):
     expected = -_fluid_torque(arm, q, dq, ddq, u_f, a_f)
     scale = np.abs(expected).max()
     assert scale > 1.0  # a live check: N m, not round-off
-    # finite differences of h = 1e-4 s: measured <= 4.4e-8 of the largest torque (5.6-32 N m);
-    # a flipped sign of the added-mass velocity part alone moves a torque by 0.34 N m
-    np.testing.assert_allclose(ours, expected, rtol=0, atol=1e-7 * scale)
+    # the oracle's finite differences are off by at most the bound, far below the 0.34 N m
+    # by which a flipped sign of the added-mass velocity part alone moves a torque
+    bound = _oracle_error_bound(arm, dq, ddq, u_f, a_f)
+    assert bound < 0.34 / 10
+    np.testing.assert_allclose(ours, expected, rtol=0, atol=bound)
