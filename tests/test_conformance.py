@@ -194,12 +194,6 @@ def gain_reference(t, rtol):
 GAIN_TIME = np.linspace(0.0, 4.0, 21)
 
 
-def test_the_gain_loop_reference_is_converged():
-    # DOP853 at rtol 1e-13 against 1e-11: its error is far below the rk4 errors below
-    fine, coarse = gain_reference(GAIN_TIME, 1e-13), gain_reference(GAIN_TIME, 1e-11)
-    assert np.max(np.abs(fine - coarse)) < 1e-9
-
-
 @pytest.mark.parametrize("method", METHODS)
 @pytest.mark.parametrize("first", ["controller", "plant"])
 def test_state_dependent_gain_that_starts_at_zero(first, method):
@@ -214,6 +208,10 @@ def test_state_dependent_gain_that_starts_at_zero(first, method):
     h = {"rk4": 0.04, "euler": 0.01}[method]
     error = [np.max(np.abs(simulate(loop, 4.0, method=method, dt=step, t_out=0.2).outputs - ref))
              for step in (h, h / 2)]  # fmt: skip
+    # DOP853 at rtol 1e-13 is off by less than its distance to rtol 1e-11 (convergence),
+    # which must be far below the errors whose ratio is taken
+    reference_error = np.max(np.abs(ref - gain_reference(GAIN_TIME, 1e-11)))
+    assert reference_error < error[1] / 100
     # the error of an order-p method is C h^p + O(h^(p+1)): halving h divides it by ~2^p
     assert 0.7 * 2**p < error[0] / error[1] < 1.4 * 2**p
 
