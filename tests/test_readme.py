@@ -100,7 +100,8 @@ def test_the_setup_block_is_what_ci_runs():
     assert 'pip install -e ".[test]"' in setup and "python -m pytest" in setup
     assert main.strip() == "fismc reproduce --out out/"
     ci = (ROOT / ".ci" / "run").read_text()
-    assert 'pip install --quiet -e ".[test]"' in ci and "-m pytest" in ci
+    assert "pip install" in ci and '-e ".[test]"' in ci and "-m pytest" in ci
+    assert "-c .ci/lowest.txt" in ci  # and the fast suite at the lower bounds
 
 
 SHELL = [line for block in blocks("bash")[1:] for line in commands(block)]
