@@ -172,3 +172,20 @@ def test_sample_indices_at_its_edges():
         sample_indices(np.array([0.0, 0.15, 0.2]), n=3)
     # within 1e-6 s of a sample time counts as that sample
     assert sample_indices(np.array([0.0, 0.1 + 5e-7, 0.2]), n=3).tolist() == [0, 1, 2]
+
+
+def test_signal_rows_carry_no_labels_of_other_outputs():
+    # python-control's NamedSignal kept all 102 labels on the rows of tau, so
+    # control_metrics(...).torque_rms["d_tau[0]"] silently returned tau[0]'s RMS
+    from fismc.analysis import signal
+    from fismc.systems import case, simulate
+
+    r = simulate(case(5, T=1.0))
+    tau = signal(r, "tau")
+    assert type(tau) is np.ndarray
+    m = control_metrics(r)
+    assert type(m.torque_rms) is np.ndarray
+    row = r.output_labels.index("tau[2]")
+    assert m.torque_rms[2] == pytest.approx(np.sqrt(np.mean(np.asarray(r.outputs)[row] ** 2)))
+    with pytest.raises(IndexError):
+        m.torque_rms["d_tau[0]"]

@@ -38,6 +38,7 @@ def signal(response, name):
     Returns
     -------
     ndarray
+        A plain array, without the labels of the other outputs.
 
     Raises
     ------
@@ -55,7 +56,9 @@ def signal(response, name):
     rows = [i for i, lbl in enumerate(response.output_labels) if lbl.partition("[")[0] == name]
     if not rows:
         raise ValueError(f"the response has no output {name!r}")
-    return response.outputs[rows]
+    # a plain array: python-control's NamedSignal keeps every output's label on a slice,
+    # so the rows of tau would answer to 'd_tau[0]' with tau[0]'s values
+    return np.asarray(response.outputs)[rows]
 
 
 def sample_indices(time, n=3000, period=0.1):
