@@ -326,17 +326,19 @@ def test_a_judge_reads_no_threshold_it_does_not_declare():
         cl.Only("x", cl.THRESHOLDS, ("ABOUT",))["MUCH"]
 
 
-@pytest.mark.parametrize("spec", cl.CLAIMS, ids=lambda spec: spec.key)
-def test_each_declared_threshold_exists_and_no_other_moves_a_verdict(spec):
-    assert set(spec.uses) <= set(cl.THRESHOLDS)
+@pytest.mark.parametrize("extreme", [1e300, -1e300])
+def test_no_judge_reads_a_threshold_from_the_module(extreme, monkeypatch):
+    # `Only` guards the thresholds handed to a judge; one that read the module's constant
+    # instead would bypass it. With every constant huge, then hugely negative, a comparison
+    # with one goes True in one run and False in the other: the verdicts must stay, as they
+    # come from the values handed over, and only from those.
     runs = {n: run(n, error=0.001 * n, d=np.sin(T), d_error=1e-3 * n, tau=n * np.sin(T))
             for n in range(1, 6)}  # fmt: skip
-    before = {c.key: c for c in cl.claims(runs)}[spec.key]
-    # every threshold the claim does not declare, moved far: its verdict stays
-    others = {name: 1e6 * value for name, value in cl.THRESHOLDS.items() if name not in spec.uses}
-    after = {c.key: c for c in cl.claims(runs, thresholds=others)}[spec.key]
-    if not spec.parts:
-        assert (after.direction, after.size) == (before.direction, before.size)
+    before = [(c.direction, c.size) for c in cl.claims(runs)]
+    for name in cl.THRESHOLDS:
+        monkeypatch.setattr(cl, name, extreme)
+    assert [(c.direction, c.size) for c in cl.claims(runs)] == before
+    assert all(set(spec.uses) <= set(cl.THRESHOLDS) for spec in cl.CLAIMS)
 
 
 def test_a_threshold_given_to_claims_moves_its_verdicts():

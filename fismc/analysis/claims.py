@@ -284,7 +284,7 @@ def _no_difference(runs, th):
 def _small_ed(runs, th):
     r = _response(runs, 1)
     idx = sample_indices(r.time, int(round(r.time[-1] / 0.1)))
-    rms_d = float(np.sqrt(np.sum(signal(r, "d")[:, idx] ** 2) / idx.size))
+    rms_d = _rms(signal(r, "d")[:, idx])  # over eq. (19)'s samples, as E_d
     ed = runs[1].table3.E_d
     if rms_d == 0.0:
         return "d = 0 over the whole run", UNCHECKED, UNCHECKED
