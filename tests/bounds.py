@@ -97,7 +97,8 @@ def linear_rk_bound(A, B, C, t, U, x, h, order):
     n, m = B.shape
     F = _augmented(A, B)
     U, G = _pieces(t, U, m)
-    step, defect = expm(h * F), expm(h * F) - taylor(h * F, order)
+    step = expm(h * F)
+    defect = step - taylor(h * F, order)
     total = 0.0
     for k in range(len(t) - 1):
         z = np.concatenate([x[:, k], U[:, k], G[:, k]])  # the exact solution at t_k

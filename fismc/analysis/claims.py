@@ -25,6 +25,7 @@ import numpy as np
 
 from ..blocks.disturbance import WINDOWS
 from .measures import (
+    AFTER_JUMP,
     BAND,
     FINAL_PHASE,
     SETTLED,
@@ -303,7 +304,8 @@ def _estimation_at_jumps(runs, th):
     if rms_d == 0.0:
         return "d = 0 over the whole run", UNCHECKED, UNCHECKED
     return (
-        f"{inside:.2e} rad/s² in the 10 s after the jumps, {outside:.2e} rad/s² elsewhere "
+        f"{inside:.2e} rad/s² in the {AFTER_JUMP:g} s after the jumps, "
+        f"{outside:.2e} rad/s² elsewhere "
         f"({outside / rms_d:.1%} of the RMS of d)",
         _verdict(inside > outside),
         _verdict(outside < th["SMALL"] * rms_d),
@@ -316,7 +318,8 @@ def _torque_at_jumps(runs, th):
     inside, outside = torque_rate(r, jumps), torque_rate(r, ~jumps)
     ratio = _ratio(inside, outside)
     return (
-        f"{inside:.1f} N m/s in the 10 s after the jumps, {outside:.1f} N m/s elsewhere "
+        f"{inside:.1f} N m/s in the {AFTER_JUMP:g} s after the jumps, "
+        f"{outside:.1f} N m/s elsewhere "
         f"(ratio {ratio:.2f})",
         _verdict(ratio > 1.0),
         _verdict(ratio >= th["LARGE"]),
@@ -432,10 +435,11 @@ CLAIMS = (
         "estimations in case 1, which show that their errors may have a little differences "
         "only at t=50s and t=150s.",
         P1_FIGS_7_8,
-        "RMS of ||d_hat - d|| in the 10 s after each jump of set A (50 s, 150 s) and over the "
+        f"RMS of ||d_hat - d|| in the {AFTER_JUMP:g} s after each jump of set A (50 s, 150 s) "
+        "and over the "
         "rest of the run; direction: larger after the jumps; size: 'only' there, elsewhere "
         f"small: below {SMALL:.0%} of the RMS of d",
-        "—", (1,), WINDOWS["A"][1] + 10.0, ("SMALL",), _estimation_at_jumps,
+        "—", (1,), WINDOWS["A"][1] + AFTER_JUMP, ("SMALL",), _estimation_at_jumps,
     ),
     ClaimSpec(
         "torque_at_jumps_1",
@@ -443,10 +447,11 @@ CLAIMS = (
         "joint input torques, especially at the periods of its sudden appearance and "
         "disappearance.",
         P1_FIGS_9_10,
-        "RMS of the rate of change of the joint torques in the 10 s after each jump of set A "
+        f"RMS of the rate of change of the joint torques in the {AFTER_JUMP:g} s after each jump "
+        "of set A "
         "and over the rest of the run; direction: larger after the jumps; size: 'large', a "
         f"ratio of at least {LARGE:g}",
-        "—", (1,), WINDOWS["A"][1] + 10.0, ("LARGE",), _torque_at_jumps,
+        "—", (1,), WINDOWS["A"][1] + AFTER_JUMP, ("LARGE",), _torque_at_jumps,
     ),
     ClaimSpec(
         "no_difference_1_2",
@@ -554,8 +559,8 @@ CLAIMS = (
         "ours (stricter than the paper): the errors stay in the band at every sample after "
         "the start, not only in the final phase",
         "—",
-        f"largest |e_x|, |e_y|, |e_z| from t = {SETTLED:g} s, except 10 s after each jump of "
-        f"d_tau; direction: within ±{BAND:g} m",
+        f"largest |e_x|, |e_y|, |e_z| from t = {SETTLED:g} s, except {AFTER_JUMP:g} s after "
+        f"each jump of d_tau; direction: within ±{BAND:g} m",
         "—", None, SETTLED + 1e-9, ("BAND",), _ours_band,
     ),
 )  # fmt: skip
