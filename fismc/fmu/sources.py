@@ -18,7 +18,7 @@ import numpy as np
 
 from ..blocks.declaration import model_of
 from ..blocks.parameters import BOUNDS, DESCRIPTIONS
-from ..blocks.reference import reference_table
+from ..blocks.reference import MAX_GRID_POINTS, reference_table
 from ..blocks.signals import SIGNALS
 from ..model import kinematics
 from ..model.disturbances import WINDOWS
@@ -29,7 +29,7 @@ __all__ = ["FmuVariable", "FmuModel", "fmu_model", "model_source", "C_SOURCES", 
 
 #: Our FMI sources, next to the generated model.c.
 C_SOURCES = Path(__file__).parent / "c"
-#: The kinds of FMI variables, as ``fmu/c/fismc_model.h`` numbers them.
+#: The kinds of FMI variables, as ``fmu/c/fismc_model.h`` numbers them (``FISMC_KIND_*``).
 KINDS = {"input": 0, "output": 1, "param": 2, "start": 3, "step": 4, "state": 5, "derivative": 6,
          "time": 7}  # fmt: skip
 
@@ -124,6 +124,13 @@ def _functions(sys):
         args = [t, x, u, r, p]
         return (cs.Function("rhs", args, [rhs]), cs.Function("out", args, [model.out(t, x, u, p)]),
                 [(0, model)], None)  # fmt: skip
+    table = reference_table(sys)
+    if table is not None:  # a reference on its own: its outputs are r
+        t, x, u, p = cs.SX.sym("t"), cs.SX(0, 1), cs.SX(0, 1), cs.SX(0, 1)
+        r = cs.SX.sym("r", sys.noutputs)
+        args = [t, x, u, r, p]
+        return (cs.Function("rhs", args, [cs.SX(0, 1)]), cs.Function("out", args, [r]), [],
+                sys)  # fmt: skip
     loop = loop_model(sys)
     references = [sys.syslist[i] for i, _ in loop.timed]
     if len(references) > 1 or any(reference_table(s) is None for s in references):
@@ -220,6 +227,8 @@ def fmu_model(sys, x0, identifier, description, step=0.01):
     variables.append(FmuVariable("time", "time", 0, "s", "simulation time"))
     if model_of(sys) is not None:
         p_start = model_of(sys).pack(sys.params)
+    elif not models:  # a reference on its own
+        p_start = np.zeros(0)
     else:
         p_start = loop_model(sys).pack(sys)
     table = reference_table(reference) if reference is not None else None
@@ -312,6 +321,7 @@ def model_source(model, token):
             f"const double fismc_ref_grid = {_c_number(table.grid)};",
             f"const double fismc_ref_horizon = {_c_number(table.horizon)};",
             f"const double fismc_ref_tol = {_c_number(table.tol)};",
+            f"const int fismc_ref_max_points = {MAX_GRID_POINTS};",
             _c_array("double", "fismc_ref_seeds", table.seeds.reshape(-1)),
             _c_array("double", "fismc_ref_rates", table.rates.reshape(-1)),
         ]
@@ -319,6 +329,7 @@ def model_source(model, token):
         lines += ["const int fismc_ref_joints = 0, fismc_ref_points = 0;",
                   "const double fismc_ref_grid = 1, fismc_ref_tol = 1;",
                   "const double fismc_ref_horizon = HUGE_VAL;",
+                  "const int fismc_ref_max_points = 0;",
                   "const double fismc_ref_seeds[] = {0}, fismc_ref_rates[] = {0};"]  # fmt: skip
     lines += [_c_array("double", "fismc_events", model.events),
               f"static const int fismc_n_events = {len(model.events)};",

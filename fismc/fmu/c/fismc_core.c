@@ -7,6 +7,7 @@
 
 #include <math.h>
 #include <stdarg.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -27,28 +28,92 @@ static void work_size(fismc_work_function f) {
 
 static double* doubles(int n) { return (double*)calloc(n > 0 ? (size_t)n : 1, sizeof(double)); }
 
-int fismc_fail(fismc_instance* inst, const char* format, ...) {
+static void vlog(fismc_instance* inst, const char* format, va_list args) {
   char message[1024];
+  vsnprintf(message, sizeof message, format, args);
+  if (inst->log) inst->log(inst->env, FISMC_ERROR, "logStatusError", message);
+}
+
+int fismc_fail(fismc_instance* inst, const char* format, ...) {
   va_list args;
   va_start(args, format);
-  vsnprintf(message, sizeof message, format, args);
+  vlog(inst, format, args);
   va_end(args);
-  inst->phase = FISMC_FAILED;
-  if (inst->log) inst->log(inst->env, FISMC_ERROR, "logStatusError", message);
+  inst->phase = FISMC_PHASE_FAILED;
+  return FISMC_ERROR;
+}
+
+int fismc_refuse(fismc_instance* inst, const char* format, ...) {
+  va_list args;
+  va_start(args, format);
+  vlog(inst, format, args);
+  va_end(args);
   return FISMC_ERROR;
 }
 
 static const char* phase_names[] = {"instantiated", "initialization mode", "step mode",
                                     "event mode", "continuous-time mode", "terminated",
                                     "error"};
+static const char* kind_names[] = {"Model Exchange", "Co-Simulation"};
 
-int fismc_check_phase(fismc_instance* inst, const char* function, unsigned allowed) {
+int fismc_check_phase(fismc_instance* inst, const char* function, unsigned me, unsigned cs) {
+  unsigned allowed = inst->kind == FISMC_CS ? cs : me;
   if (allowed & FISMC_IN(inst->phase)) return FISMC_OK;
-  char message[256];
-  snprintf(message, sizeof message, "%s is not allowed in %s", function,
-           phase_names[inst->phase]);
-  if (inst->log) inst->log(inst->env, FISMC_ERROR, "logStatusError", message);
-  return FISMC_ERROR; /* an illegal call is refused; the instance stays as it was */
+  if (!allowed) /* an illegal call is refused; the instance stays as it was */
+    return fismc_refuse(inst, "%s is not a function of a %s instance", function,
+                        kind_names[inst->kind]);
+  return fismc_refuse(inst, "%s is not allowed in %s (%s)", function, phase_names[inst->phase],
+                      kind_names[inst->kind]);
+}
+
+/* --- live instances -------------------------------------------------------------------- */
+
+static atomic_flag registry_lock = ATOMIC_FLAG_INIT;
+static void** registry;
+static size_t registry_n, registry_size;
+
+static void lock(void) {
+  while (atomic_flag_test_and_set_explicit(&registry_lock, memory_order_acquire)) {
+  }
+}
+
+static void unlock(void) { atomic_flag_clear_explicit(&registry_lock, memory_order_release); }
+
+int fismc_register(void* wrapper) {
+  int ok = 1;
+  lock();
+  if (registry_n == registry_size) {
+    size_t size = registry_size ? 2 * registry_size : 16;
+    void** grown = (void**)realloc(registry, size * sizeof(void*));
+    if (grown) {
+      registry = grown;
+      registry_size = size;
+    } else {
+      ok = 0;
+    }
+  }
+  if (ok) registry[registry_n++] = wrapper;
+  unlock();
+  return ok ? FISMC_OK : FISMC_ERROR;
+}
+
+void fismc_unregister(void* wrapper) {
+  lock();
+  for (size_t i = 0; i < registry_n; i++)
+    if (registry[i] == wrapper) {
+      registry[i] = registry[--registry_n];
+      break;
+    }
+  unlock();
+}
+
+int fismc_alive(const void* wrapper) {
+  int found = 0;
+  if (!wrapper) return 0;
+  lock();
+  for (size_t i = 0; i < registry_n && !found; i++) found = registry[i] == wrapper;
+  unlock();
+  return found;
 }
 
 void fismc_reset(fismc_instance* inst) {
@@ -58,7 +123,10 @@ void fismc_reset(fismc_instance* inst) {
   memset(inst->v.u, 0, sizeof(double) * (size_t)(fismc_nu > 0 ? fismc_nu : 1));
   inst->v.t = 0.0;
   inst->v.step = fismc_step_start;
-  inst->phase = FISMC_INSTANTIATED;
+  inst->phase = FISMC_PHASE_INSTANTIATED;
+  inst->stop = fismc_ref_horizon;
+  inst->stop_defined = 0;
+  inst->horizon = fismc_ref_horizon + fismc_margin(fismc_ref_horizon);
   fismc_changed(inst);
 }
 
@@ -85,8 +153,12 @@ fismc_instance* fismc_new(const char* name, int kind, fismc_logger log, void* en
   inst->tmp = doubles(2 * fismc_nx);
   inst->iw = (long long int*)calloc((size_t)(work_iw > 0 ? work_iw : 1), sizeof(long long int));
   inst->w = doubles((int)work_w);
+  inst->q = doubles(2 * fismc_ref_joints);
+  inst->ref_n = fismc_ref_points;
+  inst->seeds = (double*)fismc_ref_seeds; /* copied before it is extended */
+  inst->rates = (double*)fismc_ref_rates;
   if (!inst->v.x || !inst->v.x0 || !inst->v.u || !inst->v.p || !inst->dx || !inst->y ||
-      !inst->r || !inst->k || !inst->tmp || !inst->iw || !inst->w) {
+      !inst->r || !inst->k || !inst->tmp || !inst->iw || !inst->w || !inst->q) {
     fismc_free(inst);
     return NULL;
   }
@@ -107,6 +179,9 @@ void fismc_free(fismc_instance* inst) {
   free(inst->tmp);
   free(inst->iw);
   free(inst->w);
+  free(inst->q);
+  if (inst->seeds != fismc_ref_seeds) free(inst->seeds);
+  if (inst->rates != fismc_ref_rates) free(inst->rates);
   free(inst);
 }
 
@@ -114,15 +189,17 @@ void fismc_changed(fismc_instance* inst) { inst->y_valid = 0; }
 
 static unsigned settable(const fismc_variable* v) {
   switch (v->kind) {
-    case FISMC_INPUT:
-      return FISMC_IN(FISMC_INITIALIZATION) | FISMC_IN(FISMC_STEP) | FISMC_IN(FISMC_EVENT) |
-             FISMC_IN(FISMC_CONTINUOUS) | FISMC_IN(FISMC_INSTANTIATED);
-    case FISMC_PARAM: /* tunable: between steps (CS) or in event mode (ME) */
-      return FISMC_IN(FISMC_INSTANTIATED) | FISMC_IN(FISMC_INITIALIZATION) |
-             FISMC_IN(FISMC_STEP) | FISMC_IN(FISMC_EVENT);
-    case FISMC_START:
-    case FISMC_STEP: /* fixed: before the end of initialization */
-      return FISMC_IN(FISMC_INSTANTIATED) | FISMC_IN(FISMC_INITIALIZATION);
+    case FISMC_KIND_INPUT: /* continuous inputs: in every phase of a run */
+      return FISMC_IN(FISMC_PHASE_INSTANTIATED) | FISMC_IN(FISMC_PHASE_INITIALIZATION) |
+             FISMC_IN(FISMC_PHASE_STEP) | FISMC_IN(FISMC_PHASE_EVENT) |
+             FISMC_IN(FISMC_PHASE_CONTINUOUS);
+    case FISMC_KIND_PARAM: /* tunable: between steps (CS) or in event mode, never in ME's
+                              continuous-time mode */
+      return FISMC_IN(FISMC_PHASE_INSTANTIATED) | FISMC_IN(FISMC_PHASE_INITIALIZATION) |
+             FISMC_IN(FISMC_PHASE_STEP) | FISMC_IN(FISMC_PHASE_EVENT);
+    case FISMC_KIND_START:
+    case FISMC_KIND_STEP: /* fixed: before the end of initialization */
+      return FISMC_IN(FISMC_PHASE_INSTANTIATED) | FISMC_IN(FISMC_PHASE_INITIALIZATION);
     default:
       return 0;
   }
@@ -130,9 +207,9 @@ static unsigned settable(const fismc_variable* v) {
 
 static int check_value(fismc_instance* inst, const fismc_variable* v, double value) {
   if (!isfinite(value)) return fismc_fail(inst, "%s must be finite, got %g", v->name, value);
-  if (v->kind == FISMC_STEP && !(value > 0))
+  if (v->kind == FISMC_KIND_STEP && !(value > 0))
     return fismc_fail(inst, "step must be > 0 s, got %g", value);
-  if (v->kind != FISMC_PARAM) return FISMC_OK;
+  if (v->kind != FISMC_KIND_PARAM) return FISMC_OK;
   int below = v->low_open ? !(value > v->low) : !(value >= v->low);
   int above = v->high_open ? !(value < v->high) : !(value <= v->high);
   if (below || above) {
@@ -145,23 +222,18 @@ static int check_value(fismc_instance* inst, const fismc_variable* v, double val
 int fismc_set(fismc_instance* inst, unsigned vr, double value) {
   if (vr >= (unsigned)fismc_nv) return fismc_fail(inst, "no variable has value reference %u", vr);
   const fismc_variable* v = &fismc_variables[vr];
-  if (!settable(v) || !(settable(v) & FISMC_IN(inst->phase))) {
-    char message[256];
-    snprintf(message, sizeof message, "%s cannot be set in %s", v->name,
-             phase_names[inst->phase]);
-    if (inst->log) inst->log(inst->env, FISMC_ERROR, "logStatusError", message);
-    return FISMC_ERROR;
-  }
-  if (v->kind == FISMC_INPUT) {
+  if (!(settable(v) & FISMC_IN(inst->phase)))
+    return fismc_refuse(inst, "%s cannot be set in %s", v->name, phase_names[inst->phase]);
+  if (v->kind == FISMC_KIND_INPUT) {
     if (!isfinite(value)) return fismc_fail(inst, "input %s is not finite (%g)", v->name, value);
     inst->v.u[v->index] = value;
-  } else if (v->kind == FISMC_PARAM) {
+  } else if (v->kind == FISMC_KIND_PARAM) {
     /* checked at once where a run is on, at the end of initialization otherwise */
-    if (inst->phase != FISMC_INSTANTIATED && inst->phase != FISMC_INITIALIZATION &&
+    if (inst->phase != FISMC_PHASE_INSTANTIATED && inst->phase != FISMC_PHASE_INITIALIZATION &&
         check_value(inst, v, value) != FISMC_OK)
       return FISMC_ERROR;
     for (int j = 0; j < v->count; j++) inst->v.p[v->index + j] = value;
-  } else if (v->kind == FISMC_START) {
+  } else if (v->kind == FISMC_KIND_START) {
     inst->v.x0[v->index] = value;
   } else {
     inst->v.step = value;
@@ -170,12 +242,77 @@ int fismc_set(fismc_instance* inst, unsigned vr, double value) {
   return FISMC_OK;
 }
 
+/* Newton on the path from seed at t: inst->r = (theta_d, dtheta_d, ddtheta_d, p_d) */
+static int solve(fismc_instance* inst, const double* seed, double t, double* err) {
+  const double* arg[2] = {seed, &t};
+  double* res[2] = {inst->r, err};
+  if (fismc_ref(arg, res, inst->iw, inst->w, 0)) return FISMC_ERROR;
+  for (int it = 0; it < 12 && !(*err < fismc_ref_tol); it++) {
+    double* q = inst->q;
+    memcpy(q, inst->r, sizeof(double) * (size_t)fismc_ref_joints); /* theta_d comes first */
+    const double* more_arg[2] = {q, &t};
+    if (fismc_ref_more(more_arg, res, inst->iw, inst->w, 0)) return FISMC_ERROR;
+  }
+  return *err < fismc_ref_tol ? FISMC_OK : FISMC_ERROR;
+}
+
+double fismc_margin(double stop) { return fmax(1.0, 0.01 * fabs(stop)); }
+
+int fismc_set_horizon(fismc_instance* inst, double stop, int defined) {
+  if (defined && !(isfinite(stop) && stop >= 0.0))
+    return fismc_fail(inst, "stopTime must be a finite time >= 0 s, got %g", stop);
+  if (fismc_nr == 0) return FISMC_OK; /* no function of time to tabulate */
+  /* the stop time (or the exported horizon) and a margin: variable-step solvers evaluate
+     just past their last output time (fmpy's CVode, with a defined stop time too) */
+  double horizon = stop + fismc_margin(stop);
+  int m = fismc_ref_joints;
+  double need = ceil(horizon / fismc_ref_grid) + 2.0;
+  if (need > fismc_ref_max_points)
+    return fismc_fail(inst, "stopTime = %g s needs %.0f reference points at the grid of %g s; "
+                      "the limit is %d", stop, need, fismc_ref_grid, fismc_ref_max_points);
+  int n = (int)need;
+  if (n > inst->ref_n) { /* continuation from the last point, as the block tabulates */
+    double* seeds = (double*)malloc(sizeof(double) * (size_t)n * (size_t)m);
+    double* rates = (double*)malloc(sizeof(double) * (size_t)n * (size_t)m);
+    if (!seeds || !rates) {
+      free(seeds);
+      free(rates);
+      return fismc_fail(inst, "out of memory for the reference up to %g s", horizon);
+    }
+    memcpy(seeds, inst->seeds, sizeof(double) * (size_t)inst->ref_n * (size_t)m);
+    memcpy(rates, inst->rates, sizeof(double) * (size_t)inst->ref_n * (size_t)m);
+    if (inst->seeds != fismc_ref_seeds) free(inst->seeds);
+    if (inst->rates != fismc_ref_rates) free(inst->rates);
+    inst->seeds = seeds;
+    inst->rates = rates;
+    for (int k = inst->ref_n; k < n; k++) {
+      double t = k * fismc_ref_grid, err = 0.0;
+      if (solve(inst, seeds + (k - 1) * m, t, &err) != FISMC_OK) {
+        inst->ref_n = k;
+        inst->r_valid = 0;
+        return fismc_fail(inst, "reference: the path is not reachable at t = %.3f s "
+                          "(IK error %.2e), on the way to stopTime = %g s", t, err, stop);
+      }
+      memcpy(seeds + k * m, inst->r, sizeof(double) * (size_t)m);
+      memcpy(rates + k * m, inst->r + m, sizeof(double) * (size_t)m);
+    }
+    inst->ref_n = n;
+    inst->r_valid = 0;
+  }
+  inst->stop = stop;
+  inst->stop_defined = defined;
+  inst->horizon = horizon;
+  return FISMC_OK;
+}
+
 static int reference(fismc_instance* inst, double t) {
   if (fismc_nr == 0 || (inst->r_valid && inst->r_time == t)) return FISMC_OK;
-  if (!(t >= 0.0 && t <= fismc_ref_horizon + 1e-9))
-    return fismc_fail(inst, "reference: t = %g s is outside its horizon [0, %g] s", t,
-                      fismc_ref_horizon);
-  int m = fismc_ref_joints, n = fismc_ref_points;
+  if (!(t >= 0.0 && t <= inst->horizon))
+    return fismc_fail(inst, "reference: t = %.9g s is outside its horizon [0, %g] s (the %s, "
+                      "%g s, and a margin of %g s)", t, inst->horizon,
+                      inst->stop_defined ? "stop time" : "exported horizon", inst->stop,
+                      inst->horizon - inst->stop);
+  int m = fismc_ref_joints, n = inst->ref_n;
   int k = (int)(t / fismc_ref_grid);
   if (k < 0) k = 0;
   if (k > n - 2) k = n - 2;
@@ -183,23 +320,13 @@ static int reference(fismc_instance* inst, double t) {
   s = s < 0.0 ? 0.0 : (s > 1.0 ? 1.0 : s);
   double h00 = 2 * s * s * s - 3 * s * s + 1, h10 = s * s * s - 2 * s * s + s;
   double h01 = 3 * s * s - 2 * s * s * s, h11 = s * s * s - s * s;
-  double seed[64], q[64], err = 0.0;
-  const double *a = fismc_ref_seeds + k * m, *b = a + m;
-  const double *da = fismc_ref_rates + k * m, *db = da + m;
+  double *seed = inst->q + m, err = 0.0;
+  const double *a = inst->seeds + k * m, *b = a + m;
+  const double *da = inst->rates + k * m, *db = da + m;
   for (int i = 0; i < m; i++)
     seed[i] = h00 * a[i] + h10 * fismc_ref_grid * da[i] + h01 * b[i] +
               h11 * fismc_ref_grid * db[i];
-  const double* arg[2] = {seed, &t};
-  double* res[2] = {inst->r, &err};
-  if (fismc_ref(arg, res, inst->iw, inst->w, 0)) return fismc_fail(inst, "reference failed");
-  for (int it = 0; it < 12 && !(err < fismc_ref_tol); it++) {
-    memcpy(q, inst->r, sizeof(double) * (size_t)m); /* theta_d comes first in r */
-    const double* more_arg[2] = {q, &t};
-    double* more_res[2] = {inst->r, &err};
-    if (fismc_ref_more(more_arg, more_res, inst->iw, inst->w, 0))
-      return fismc_fail(inst, "reference failed");
-  }
-  if (!(err < fismc_ref_tol))
+  if (solve(inst, seed, t, &err) != FISMC_OK)
     return fismc_fail(inst, "reference: IK failed at t = %.6f s (error %.2e)", t, err);
   inst->r_time = t;
   inst->r_valid = 1;
@@ -226,16 +353,16 @@ int fismc_get(fismc_instance* inst, unsigned vr, double* value) {
   if (vr >= (unsigned)fismc_nv) return fismc_fail(inst, "no variable has value reference %u", vr);
   const fismc_variable* v = &fismc_variables[vr];
   switch (v->kind) {
-    case FISMC_INPUT: *value = inst->v.u[v->index]; return FISMC_OK;
-    case FISMC_PARAM: *value = inst->v.p[v->index]; return FISMC_OK;
-    case FISMC_START: *value = inst->v.x0[v->index]; return FISMC_OK;
-    case FISMC_STEP: *value = inst->v.step; return FISMC_OK;
-    case FISMC_STATE: *value = inst->v.x[v->index]; return FISMC_OK;
-    case FISMC_TIME: *value = inst->v.t; return FISMC_OK;
+    case FISMC_KIND_INPUT: *value = inst->v.u[v->index]; return FISMC_OK;
+    case FISMC_KIND_PARAM: *value = inst->v.p[v->index]; return FISMC_OK;
+    case FISMC_KIND_START: *value = inst->v.x0[v->index]; return FISMC_OK;
+    case FISMC_KIND_STEP: *value = inst->v.step; return FISMC_OK;
+    case FISMC_KIND_STATE: *value = inst->v.x[v->index]; return FISMC_OK;
+    case FISMC_KIND_TIME: *value = inst->v.t; return FISMC_OK;
     default: break;
   }
-  if (inst->phase == FISMC_FAILED) return FISMC_ERROR; /* no model calls after an error */
-  if (v->kind == FISMC_OUTPUT) {
+  if (inst->phase == FISMC_PHASE_FAILED) return FISMC_ERROR; /* no model calls after an error */
+  if (v->kind == FISMC_KIND_OUTPUT) {
     if (outputs(inst) != FISMC_OK) return FISMC_ERROR;
     *value = inst->y[v->index];
     return FISMC_OK;
@@ -249,11 +376,11 @@ int fismc_check_parameters(fismc_instance* inst) {
   for (int i = 0; i < fismc_nv; i++) {
     const fismc_variable* v = &fismc_variables[i];
     double value;
-    if (v->kind == FISMC_PARAM)
+    if (v->kind == FISMC_KIND_PARAM)
       value = inst->v.p[v->index];
-    else if (v->kind == FISMC_START)
+    else if (v->kind == FISMC_KIND_START)
       value = inst->v.x0[v->index];
-    else if (v->kind == FISMC_STEP)
+    else if (v->kind == FISMC_KIND_STEP)
       value = inst->v.step;
     else
       continue;
@@ -274,7 +401,7 @@ int fismc_derivatives(fismc_instance* inst, double* dx) {
 
 static const char* state_name(int i) {
   for (int j = 0; j < fismc_nv; j++)
-    if (fismc_variables[j].kind == FISMC_STATE && fismc_variables[j].index == i)
+    if (fismc_variables[j].kind == FISMC_KIND_STATE && fismc_variables[j].index == i)
       return fismc_variables[j].name;
   return "?";
 }

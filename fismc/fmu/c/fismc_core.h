@@ -15,16 +15,26 @@
 #define FISMC_ME 0
 #define FISMC_CS 1
 
-/* the life cycle, as both FMI versions know it */
+/* the life cycle, as both FMI versions know it; which phases a kind passes through and
+ * which calls each phase allows are the FMI version's own tables (fmi2.c, fmi3.c) */
 typedef enum {
-  FISMC_INSTANTIATED,
-  FISMC_INITIALIZATION,
-  FISMC_STEP,       /* CS: between steps */
-  FISMC_EVENT,      /* ME: event mode */
-  FISMC_CONTINUOUS, /* ME: continuous-time mode */
-  FISMC_TERMINATED,
-  FISMC_FAILED      /* after an error: only get, reset and free */
+  FISMC_PHASE_INSTANTIATED,
+  FISMC_PHASE_INITIALIZATION,
+  FISMC_PHASE_STEP,       /* CS: step mode (FMI 2: stepComplete) */
+  FISMC_PHASE_EVENT,      /* ME: event mode; FMI 3 CS: event mode (eventModeUsed) */
+  FISMC_PHASE_CONTINUOUS, /* ME: continuous-time mode */
+  FISMC_PHASE_TERMINATED,
+  FISMC_PHASE_FAILED      /* after an error: only get, reset and free (and rollback) */
 } fismc_phase;
+#define FISMC_IN(phase) (1u << (phase))
+#define FISMC_INSTANTIATED FISMC_IN(FISMC_PHASE_INSTANTIATED)
+#define FISMC_INITIALIZATION FISMC_IN(FISMC_PHASE_INITIALIZATION)
+#define FISMC_STEP_MODE FISMC_IN(FISMC_PHASE_STEP)
+#define FISMC_EVENT_MODE FISMC_IN(FISMC_PHASE_EVENT)
+#define FISMC_CONTINUOUS FISMC_IN(FISMC_PHASE_CONTINUOUS)
+#define FISMC_TERMINATED FISMC_IN(FISMC_PHASE_TERMINATED)
+#define FISMC_FAILED FISMC_IN(FISMC_PHASE_FAILED)
+#define FISMC_NOWHERE 0u
 
 typedef void (*fismc_logger)(void* env, int status, const char* category, const char* message);
 
@@ -44,6 +54,12 @@ typedef struct fismc_instance {
   double *dx, *y, *r, *k, *tmp; /* derivatives, outputs, reference, RK4 stages */
   double r_time;
   int r_valid, y_valid;
+  /* the reference's seed grid: the FMU's own table, extended by continuation up to
+     horizon (fismc_set_horizon); seeds and rates own their memory once extended */
+  double horizon, stop;
+  int stop_defined;
+  int ref_n;
+  double *seeds, *rates, *q;
   long long int* iw;
   double* w;
 } fismc_instance;
@@ -52,8 +68,25 @@ fismc_instance* fismc_new(const char* name, int kind, fismc_logger log, void* en
 void fismc_free(fismc_instance* inst);
 void fismc_reset(fismc_instance* inst);
 int fismc_fail(fismc_instance* inst, const char* format, ...);
-int fismc_check_phase(fismc_instance* inst, const char* function, unsigned allowed);
-#define FISMC_IN(phase) (1u << (phase))
+/* FISMC_OK if the instance's kind may call function in its phase (masks of FISMC_IN for
+   Model Exchange and Co-Simulation instances); else logs why and returns FISMC_ERROR,
+   leaving the instance as it was */
+int fismc_check_phase(fismc_instance* inst, const char* function, unsigned me, unsigned cs);
+/* refuse a call that this FMU does not offer, in any phase: logged, the instance unchanged */
+int fismc_refuse(fismc_instance* inst, const char* format, ...);
+
+/* the FMU's wrappers that are alive: a call on a freed (or never made) instance is refused
+   instead of reading freed memory */
+int fismc_register(void* wrapper);
+void fismc_unregister(void* wrapper);
+int fismc_alive(const void* wrapper);
+
+/* the time span the reference covers: [0, stop + fismc_margin(stop)], stop being the
+   experiment's stop time if defined, else the exported horizon; the margin, max(1 s, 1 %),
+   lets variable-step solvers evaluate just past their last output time. Extends the seed
+   grid by continuation as needed. */
+int fismc_set_horizon(fismc_instance* inst, double stop, int defined);
+double fismc_margin(double stop);
 
 int fismc_set(fismc_instance* inst, unsigned vr, double value);
 int fismc_get(fismc_instance* inst, unsigned vr, double* value);

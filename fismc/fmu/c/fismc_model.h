@@ -6,19 +6,22 @@
 #ifndef FISMC_MODEL_H
 #define FISMC_MODEL_H
 
-/* a variable's kind, and so what its index points into */
-#define FISMC_INPUT 0      /* u[index] */
-#define FISMC_OUTPUT 1     /* y[index] */
-#define FISMC_PARAM 2      /* p[index .. index + count - 1]: a tunable parameter */
-#define FISMC_START 3      /* x0[index]: an initial state, fixed */
-#define FISMC_STEP 4       /* the internal integration step, fixed */
-#define FISMC_STATE 5      /* x[index] */
-#define FISMC_DERIVATIVE 6 /* dx[index] */
-#define FISMC_TIME 7       /* the independent variable */
+/* a variable's kind, and so what its index points into (an enum: a name that another
+ * header declares too fails the build instead of silently taking its value) */
+typedef enum {
+  FISMC_KIND_INPUT = 0,      /* u[index] */
+  FISMC_KIND_OUTPUT = 1,     /* y[index] */
+  FISMC_KIND_PARAM = 2,      /* p[index .. index + count - 1]: a tunable parameter */
+  FISMC_KIND_START = 3,      /* x0[index]: an initial state, fixed */
+  FISMC_KIND_STEP = 4,       /* the internal integration step, fixed */
+  FISMC_KIND_STATE = 5,      /* x[index] */
+  FISMC_KIND_DERIVATIVE = 6, /* dx[index] */
+  FISMC_KIND_TIME = 7        /* the independent variable */
+} fismc_kind;
 
 typedef struct {
   const char* name;
-  int kind;
+  fismc_kind kind;
   int index;
   int count;                /* entries of p that a parameter sets (a scalar for every joint) */
   double low, high;         /* a parameter's allowed range */
@@ -34,6 +37,7 @@ extern const fismc_variable fismc_variables[];
 /* the reference (fismc_nr > 0): Hermite seeds on a grid, then Newton steps on the path */
 extern const int fismc_ref_joints, fismc_ref_points;
 extern const double fismc_ref_grid, fismc_ref_horizon, fismc_ref_tol;
+extern const int fismc_ref_max_points; /* the most grid points an instance may extend to */
 extern const double fismc_ref_seeds[], fismc_ref_rates[];
 
 /* the next time a disturbance window opens or closes after t (ME time events), or -1 */

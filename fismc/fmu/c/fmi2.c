@@ -18,8 +18,23 @@ typedef struct {
   char name[128];
 } fmi2_instance;
 
-#define ALL (~0u)
-#define RUNNING (FISMC_IN(FISMC_STEP) | FISMC_IN(FISMC_EVENT) | FISMC_IN(FISMC_CONTINUOUS))
+/* Where each function may be called: the state machines of the FMI 2.0 standard, for Model
+ * Exchange (section 3.2.3) and Co-Simulation (section 4.2.4); FISMC_PHASE_STEP is the
+ * slave's stepComplete (steps are never asynchronous here, so there is no stepInProgress,
+ * stepFailed or stepCanceled). A call outside its phases is refused with a message and
+ * leaves the instance as it was. */
+#define ME_LIVE (FISMC_INSTANTIATED | FISMC_INITIALIZATION | FISMC_EVENT_MODE | \
+                 FISMC_CONTINUOUS | FISMC_TERMINATED | FISMC_FAILED)
+#define CS_LIVE (FISMC_INSTANTIATED | FISMC_INITIALIZATION | FISMC_STEP_MODE | \
+                 FISMC_TERMINATED | FISMC_FAILED)
+#define ME_GET (ME_LIVE & ~FISMC_INSTANTIATED)
+#define CS_GET (CS_LIVE & ~FISMC_INSTANTIATED)
+#define ME_SET_REAL (FISMC_INSTANTIATED | FISMC_INITIALIZATION | FISMC_EVENT_MODE | \
+                     FISMC_CONTINUOUS)
+#define ME_SET_OTHER (FISMC_INSTANTIATED | FISMC_INITIALIZATION | FISMC_EVENT_MODE)
+#define CS_SET (FISMC_INSTANTIATED | FISMC_INITIALIZATION | FISMC_STEP_MODE)
+#define ME_EVALUATE (FISMC_INITIALIZATION | FISMC_EVENT_MODE | FISMC_CONTINUOUS | \
+                     FISMC_TERMINATED | FISMC_FAILED)
 
 static void log_message(void* env, int status, const char* category, const char* message) {
   fmi2_instance* c = (fmi2_instance*)env;
@@ -34,10 +49,11 @@ static void log_message(void* env, int status, const char* category, const char*
   c->logger(c->env, c->name, (fmi2Status)status, category, escaped);
 }
 
-#define INSTANCE(function, allowed)                                             \
-  fmi2_instance* c = (fmi2_instance*)component;                                 \
-  if (!c || !c->core) return fmi2Error;                                         \
-  if (fismc_check_phase(c->core, function, (allowed)) != FISMC_OK) return fmi2Error
+/* c, the instance, if it is alive and may call function in its phase (masks me, cs) */
+#define INSTANCE(function, me, cs)                                             \
+  fmi2_instance* c = (fmi2_instance*)component;                                \
+  if (!fismc_alive(c)) return fmi2Error;                                       \
+  if (fismc_check_phase(c->core, function, (me), (cs)) != FISMC_OK) return fmi2Error
 
 const char* fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 const char* fmi2GetVersion(void) { return fmi2Version; }
@@ -46,7 +62,7 @@ fmi2Status fmi2SetDebugLogging(fmi2Component component, fmi2Boolean loggingOn, s
                                const fmi2String categories[]) {
   (void)n;
   (void)categories;
-  INSTANCE("fmi2SetDebugLogging", ALL);
+  INSTANCE("fmi2SetDebugLogging", ME_LIVE, CS_LIVE);
   c->core->logging = loggingOn;
   return fmi2OK;
 }
@@ -76,8 +92,9 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
   snprintf(c->name, sizeof c->name, "%s", name);
   c->core = fismc_new(name, fmuType == fmi2CoSimulation ? FISMC_CS : FISMC_ME, log_message, c,
                       loggingOn);
-  if (!c->core) {
+  if (!c->core || fismc_register(c) != FISMC_OK) {
     if (logger) logger(env, name, fmi2Error, "logStatusError", "out of memory");
+    fismc_free(c->core);
     free(c);
     return NULL;
   }
@@ -86,7 +103,8 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
 
 void fmi2FreeInstance(fmi2Component component) {
   fmi2_instance* c = (fmi2_instance*)component;
-  if (!c) return;
+  if (!fismc_alive(c)) return; /* freed before, or never ours: nothing to free */
+  fismc_unregister(c);
   fismc_free(c->core);
   free(c);
 }
@@ -96,45 +114,47 @@ fmi2Status fmi2SetupExperiment(fmi2Component component, fmi2Boolean toleranceDef
                                fmi2Real stopTime) {
   (void)toleranceDefined;
   (void)tolerance;
-  INSTANCE("fmi2SetupExperiment", FISMC_IN(FISMC_INSTANTIATED));
+  INSTANCE("fmi2SetupExperiment", FISMC_INSTANTIATED, FISMC_INSTANTIATED);
   if (!isfinite(startTime)) return (fmi2Status)fismc_fail(c->core, "startTime must be finite");
-  if (fismc_nr > 0 && stopTimeDefined && stopTime > fismc_ref_horizon + 1e-9)
-    return (fmi2Status)fismc_fail(c->core,
-                                  "stopTime = %g s is past the reference's horizon, %g s",
-                                  stopTime, fismc_ref_horizon);
+  if (stopTimeDefined && !(stopTime >= startTime))
+    return (fmi2Status)fismc_fail(c->core, "stopTime = %g s is before startTime = %g s",
+                                  stopTime, startTime);
+  if (fismc_set_horizon(c->core, stopTimeDefined ? stopTime : fismc_ref_horizon,
+                        stopTimeDefined) != FISMC_OK)
+    return fmi2Error;
   c->core->v.t = startTime;
   return fmi2OK;
 }
 
 fmi2Status fmi2EnterInitializationMode(fmi2Component component) {
-  INSTANCE("fmi2EnterInitializationMode", FISMC_IN(FISMC_INSTANTIATED));
-  c->core->phase = FISMC_INITIALIZATION;
+  INSTANCE("fmi2EnterInitializationMode", FISMC_INSTANTIATED, FISMC_INSTANTIATED);
+  c->core->phase = FISMC_PHASE_INITIALIZATION;
   return fmi2OK;
 }
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component component) {
-  INSTANCE("fmi2ExitInitializationMode", FISMC_IN(FISMC_INITIALIZATION));
+  INSTANCE("fmi2ExitInitializationMode", FISMC_INITIALIZATION, FISMC_INITIALIZATION);
   if (fismc_check_parameters(c->core) != FISMC_OK) return fmi2Error;
   fismc_start(c->core);
-  c->core->phase = c->core->kind == FISMC_CS ? FISMC_STEP : FISMC_EVENT;
+  c->core->phase = c->core->kind == FISMC_CS ? FISMC_PHASE_STEP : FISMC_PHASE_EVENT;
   return fmi2OK;
 }
 
 fmi2Status fmi2Terminate(fmi2Component component) {
-  INSTANCE("fmi2Terminate", RUNNING | FISMC_IN(FISMC_INITIALIZATION));
-  c->core->phase = FISMC_TERMINATED;
+  INSTANCE("fmi2Terminate", FISMC_EVENT_MODE | FISMC_CONTINUOUS, FISMC_STEP_MODE);
+  c->core->phase = FISMC_PHASE_TERMINATED;
   return fmi2OK;
 }
 
 fmi2Status fmi2Reset(fmi2Component component) {
-  INSTANCE("fmi2Reset", ALL);
+  INSTANCE("fmi2Reset", ME_LIVE, CS_LIVE);
   fismc_reset(c->core);
   return fmi2OK;
 }
 
 fmi2Status fmi2GetReal(fmi2Component component, const fmi2ValueReference vr[], size_t nvr,
                        fmi2Real value[]) {
-  INSTANCE("fmi2GetReal", ALL);
+  INSTANCE("fmi2GetReal", ME_GET, CS_GET);
   if (nvr > 0 && (!vr || !value)) return (fmi2Status)fismc_fail(c->core, "fmi2GetReal: NULL array");
   for (size_t i = 0; i < nvr; i++)
     if (fismc_get(c->core, vr[i], &value[i]) != FISMC_OK) return fmi2Error;
@@ -143,89 +163,90 @@ fmi2Status fmi2GetReal(fmi2Component component, const fmi2ValueReference vr[], s
 
 fmi2Status fmi2SetReal(fmi2Component component, const fmi2ValueReference vr[], size_t nvr,
                        const fmi2Real value[]) {
-  INSTANCE("fmi2SetReal", ALL & ~FISMC_IN(FISMC_FAILED) & ~FISMC_IN(FISMC_TERMINATED));
+  INSTANCE("fmi2SetReal", ME_SET_REAL, CS_SET);
   if (nvr > 0 && (!vr || !value)) return (fmi2Status)fismc_fail(c->core, "fmi2SetReal: NULL array");
   for (size_t i = 0; i < nvr; i++)
     if (fismc_set(c->core, vr[i], value[i]) != FISMC_OK) return fmi2Error;
   return fmi2OK;
 }
 
-static fmi2Status no_variables(fmi2Component component, const char* function, size_t nvr) {
-  INSTANCE(function, ALL);
+static fmi2Status no_variables(fmi2Component component, const char* function, unsigned me,
+                               unsigned cs, size_t nvr) {
+  INSTANCE(function, me, cs);
   if (nvr == 0) return fmi2OK;
-  return (fmi2Status)fismc_fail(c->core, "%s: this FMU has only Real variables", function);
+  return (fmi2Status)fismc_refuse(c->core, "%s: this FMU has only Real variables", function);
 }
 
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           fmi2Integer value[]) {
   (void)vr;
   (void)value;
-  return no_variables(c, "fmi2GetInteger", nvr);
+  return no_variables(c, "fmi2GetInteger", ME_GET, CS_GET, nvr);
 }
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           fmi2Boolean value[]) {
   (void)vr;
   (void)value;
-  return no_variables(c, "fmi2GetBoolean", nvr);
+  return no_variables(c, "fmi2GetBoolean", ME_GET, CS_GET, nvr);
 }
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                          fmi2String value[]) {
   (void)vr;
   (void)value;
-  return no_variables(c, "fmi2GetString", nvr);
+  return no_variables(c, "fmi2GetString", ME_GET, CS_GET, nvr);
 }
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           const fmi2Integer value[]) {
   (void)vr;
   (void)value;
-  return no_variables(c, "fmi2SetInteger", nvr);
+  return no_variables(c, "fmi2SetInteger", ME_SET_OTHER, CS_SET, nvr);
 }
 fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           const fmi2Boolean value[]) {
   (void)vr;
   (void)value;
-  return no_variables(c, "fmi2SetBoolean", nvr);
+  return no_variables(c, "fmi2SetBoolean", ME_SET_OTHER, CS_SET, nvr);
 }
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                          const fmi2String value[]) {
   (void)vr;
   (void)value;
-  return no_variables(c, "fmi2SetString", nvr);
+  return no_variables(c, "fmi2SetString", ME_SET_OTHER, CS_SET, nvr);
 }
 
 /* --- FMU state ------------------------------------------------------------------------ */
 
 fmi2Status fmi2GetFMUstate(fmi2Component component, fmi2FMUstate* state) {
-  INSTANCE("fmi2GetFMUstate", ALL & ~FISMC_IN(FISMC_FAILED));
+  INSTANCE("fmi2GetFMUstate", ME_LIVE, CS_LIVE);
   return (fmi2Status)fismc_state_save(c->core, state);
 }
 
 fmi2Status fmi2SetFMUstate(fmi2Component component, fmi2FMUstate state) {
-  INSTANCE("fmi2SetFMUstate", ALL);
+  INSTANCE("fmi2SetFMUstate", ME_LIVE, CS_LIVE);
   return (fmi2Status)fismc_state_restore(c->core, state);
 }
 
 fmi2Status fmi2FreeFMUstate(fmi2Component component, fmi2FMUstate* state) {
-  INSTANCE("fmi2FreeFMUstate", ALL);
+  INSTANCE("fmi2FreeFMUstate", ME_LIVE, CS_LIVE);
   fismc_state_release(state);
   return fmi2OK;
 }
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component component, fmi2FMUstate state, size_t* size) {
   (void)state;
-  INSTANCE("fmi2SerializedFMUstateSize", ALL);
+  INSTANCE("fmi2SerializedFMUstateSize", ME_LIVE, CS_LIVE);
   if (!size) return fmi2Error;
   *size = fismc_state_size();
   return fmi2OK;
 }
 
 fmi2Status fmi2SerializeFMUstate(fmi2Component component, fmi2FMUstate state, fmi2Byte bytes[], size_t size) {
-  INSTANCE("fmi2SerializeFMUstate", ALL);
+  INSTANCE("fmi2SerializeFMUstate", ME_LIVE, CS_LIVE);
   return (fmi2Status)fismc_state_serialize(c->core, state, (char*)bytes, size);
 }
 
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component component, const fmi2Byte bytes[], size_t size, fmi2FMUstate* state) {
-  INSTANCE("fmi2DeSerializeFMUstate", ALL);
+  INSTANCE("fmi2DeSerializeFMUstate", ME_LIVE, CS_LIVE);
   return (fmi2Status)fismc_state_deserialize(c->core, (const char*)bytes, size, state);
 }
 
@@ -233,25 +254,25 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component component, const fmi2Value
                                         size_t nu, const fmi2ValueReference z[], size_t nz,
                                         const fmi2Real du[], fmi2Real dz[]) {
   (void)u;
-  (void)nu;
   (void)z;
-  (void)nz;
   (void)du;
   (void)dz;
-  INSTANCE("fmi2GetDirectionalDerivative", ALL);
-  return (fmi2Status)fismc_fail(c->core, "directional derivatives are not provided");
+  INSTANCE("fmi2GetDirectionalDerivative", ME_GET, CS_GET);
+  if (nu == 0 || nz == 0) return fmi2OK;
+  return (fmi2Status)fismc_refuse(c->core, "fmi2GetDirectionalDerivative: directional "
+                                  "derivatives are not provided");
 }
 
 /* --- Model Exchange ------------------------------------------------------------------- */
 
 fmi2Status fmi2EnterEventMode(fmi2Component component) {
-  INSTANCE("fmi2EnterEventMode", FISMC_IN(FISMC_CONTINUOUS) | FISMC_IN(FISMC_EVENT));
-  c->core->phase = FISMC_EVENT;
+  INSTANCE("fmi2EnterEventMode", FISMC_EVENT_MODE | FISMC_CONTINUOUS, FISMC_NOWHERE);
+  c->core->phase = FISMC_PHASE_EVENT;
   return fmi2OK;
 }
 
 fmi2Status fmi2NewDiscreteStates(fmi2Component component, fmi2EventInfo* info) {
-  INSTANCE("fmi2NewDiscreteStates", FISMC_IN(FISMC_EVENT));
+  INSTANCE("fmi2NewDiscreteStates", FISMC_EVENT_MODE, FISMC_NOWHERE);
   if (!info) return fmi2Error;
   double next = fismc_next_event(c->core->v.t);
   info->newDiscreteStatesNeeded = fmi2False;
@@ -264,23 +285,22 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component component, fmi2EventInfo* info) {
 }
 
 fmi2Status fmi2EnterContinuousTimeMode(fmi2Component component) {
-  INSTANCE("fmi2EnterContinuousTimeMode", FISMC_IN(FISMC_EVENT));
-  c->core->phase = FISMC_CONTINUOUS;
+  INSTANCE("fmi2EnterContinuousTimeMode", FISMC_EVENT_MODE, FISMC_NOWHERE);
+  c->core->phase = FISMC_PHASE_CONTINUOUS;
   return fmi2OK;
 }
 
 fmi2Status fmi2CompletedIntegratorStep(fmi2Component component, fmi2Boolean noSetPrior,
                                        fmi2Boolean* enterEventMode, fmi2Boolean* terminate) {
   (void)noSetPrior;
-  INSTANCE("fmi2CompletedIntegratorStep", FISMC_IN(FISMC_CONTINUOUS));
+  INSTANCE("fmi2CompletedIntegratorStep", FISMC_CONTINUOUS, FISMC_NOWHERE);
   if (enterEventMode) *enterEventMode = fmi2False;
   if (terminate) *terminate = fmi2False;
   return fismc_check_states(c->core) == FISMC_OK ? fmi2OK : fmi2Error;
 }
 
 fmi2Status fmi2SetTime(fmi2Component component, fmi2Real time) {
-  INSTANCE("fmi2SetTime", FISMC_IN(FISMC_EVENT) | FISMC_IN(FISMC_CONTINUOUS) |
-                              FISMC_IN(FISMC_INSTANTIATED) | FISMC_IN(FISMC_INITIALIZATION));
+  INSTANCE("fmi2SetTime", FISMC_EVENT_MODE | FISMC_CONTINUOUS, FISMC_NOWHERE);
   if (!isfinite(time)) return (fmi2Status)fismc_fail(c->core, "fmi2SetTime: time is not finite");
   c->core->v.t = time;
   fismc_changed(c->core);
@@ -288,7 +308,7 @@ fmi2Status fmi2SetTime(fmi2Component component, fmi2Real time) {
 }
 
 fmi2Status fmi2SetContinuousStates(fmi2Component component, const fmi2Real x[], size_t nx) {
-  INSTANCE("fmi2SetContinuousStates", FISMC_IN(FISMC_CONTINUOUS) | FISMC_IN(FISMC_EVENT));
+  INSTANCE("fmi2SetContinuousStates", FISMC_CONTINUOUS, FISMC_NOWHERE);
   if (nx != (size_t)fismc_nx || (nx && !x))
     return (fmi2Status)fismc_fail(c->core, "fmi2SetContinuousStates: %zu states given, %d expected",
                                   nx, fismc_nx);
@@ -301,7 +321,7 @@ fmi2Status fmi2SetContinuousStates(fmi2Component component, const fmi2Real x[], 
 }
 
 fmi2Status fmi2GetDerivatives(fmi2Component component, fmi2Real dx[], size_t nx) {
-  INSTANCE("fmi2GetDerivatives", RUNNING | FISMC_IN(FISMC_INITIALIZATION));
+  INSTANCE("fmi2GetDerivatives", ME_EVALUATE & ~FISMC_INITIALIZATION, FISMC_NOWHERE);
   if (nx != (size_t)fismc_nx || (nx && !dx))
     return (fmi2Status)fismc_fail(c->core, "fmi2GetDerivatives: %zu states asked, %d exist", nx,
                                   fismc_nx);
@@ -310,12 +330,14 @@ fmi2Status fmi2GetDerivatives(fmi2Component component, fmi2Real dx[], size_t nx)
 
 fmi2Status fmi2GetEventIndicators(fmi2Component component, fmi2Real indicators[], size_t ni) {
   (void)indicators;
-  INSTANCE("fmi2GetEventIndicators", ALL);
-  return ni == 0 ? fmi2OK : (fmi2Status)fismc_fail(c->core, "this FMU has no event indicators");
+  INSTANCE("fmi2GetEventIndicators", ME_EVALUATE, FISMC_NOWHERE);
+  return ni == 0 ? fmi2OK
+                 : (fmi2Status)fismc_refuse(c->core, "fmi2GetEventIndicators: %zu asked, this "
+                                          "FMU has none", ni);
 }
 
 fmi2Status fmi2GetContinuousStates(fmi2Component component, fmi2Real x[], size_t nx) {
-  INSTANCE("fmi2GetContinuousStates", ALL);
+  INSTANCE("fmi2GetContinuousStates", ME_EVALUATE, FISMC_NOWHERE);
   if (nx != (size_t)fismc_nx || (nx && !x))
     return (fmi2Status)fismc_fail(c->core, "fmi2GetContinuousStates: %zu asked, %d exist", nx,
                                   fismc_nx);
@@ -324,7 +346,7 @@ fmi2Status fmi2GetContinuousStates(fmi2Component component, fmi2Real x[], size_t
 }
 
 fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component component, fmi2Real x[], size_t nx) {
-  INSTANCE("fmi2GetNominalsOfContinuousStates", ALL);
+  INSTANCE("fmi2GetNominalsOfContinuousStates", (ME_EVALUATE & ~FISMC_INITIALIZATION) | FISMC_INSTANTIATED, FISMC_NOWHERE);
   if (nx != (size_t)fismc_nx || (nx && !x)) return fmi2Error;
   for (size_t i = 0; i < nx; i++) x[i] = 1.0;
   return fmi2OK;
@@ -338,9 +360,10 @@ fmi2Status fmi2SetRealInputDerivatives(fmi2Component component, const fmi2ValueR
   (void)vr;
   (void)order;
   (void)value;
-  INSTANCE("fmi2SetRealInputDerivatives", ALL);
+  INSTANCE("fmi2SetRealInputDerivatives", FISMC_NOWHERE, CS_SET);
   return nvr == 0 ? fmi2OK
-                  : (fmi2Status)fismc_fail(c->core, "input derivatives are not supported");
+                  : (fmi2Status)fismc_refuse(c->core, "fmi2SetRealInputDerivatives: input "
+                                             "derivatives are not supported");
 }
 
 fmi2Status fmi2GetRealOutputDerivatives(fmi2Component component, const fmi2ValueReference vr[],
@@ -348,17 +371,23 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component component, const fmi2Value
   (void)vr;
   (void)order;
   (void)value;
-  INSTANCE("fmi2GetRealOutputDerivatives", ALL);
+  INSTANCE("fmi2GetRealOutputDerivatives", FISMC_NOWHERE,
+           FISMC_STEP_MODE | FISMC_TERMINATED | FISMC_FAILED);
   return nvr == 0 ? fmi2OK
-                  : (fmi2Status)fismc_fail(c->core, "output derivatives are not supported");
+                  : (fmi2Status)fismc_refuse(c->core, "fmi2GetRealOutputDerivatives: output "
+                                             "derivatives are not supported");
 }
 
 fmi2Status fmi2DoStep(fmi2Component component, fmi2Real currentCommunicationPoint,
                       fmi2Real communicationStepSize, fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
   (void)noSetFMUStatePriorToCurrentPoint;
-  INSTANCE("fmi2DoStep", FISMC_IN(FISMC_STEP));
+  INSTANCE("fmi2DoStep", FISMC_NOWHERE, FISMC_STEP_MODE);
   double t = c->core->v.t;
-  if (fabs(currentCommunicationPoint - t) > 1e-9 * (1.0 + fabs(t)))
+  if (!isfinite(currentCommunicationPoint) || !isfinite(communicationStepSize))
+    return (fmi2Status)fismc_fail(c->core, "fmi2DoStep: the communication point (%g s) and "
+                                  "step (%g s) must be finite", currentCommunicationPoint,
+                                  communicationStepSize);
+  if (!(fabs(currentCommunicationPoint - t) <= 1e-9 * (1.0 + fabs(t))))
     return (fmi2Status)fismc_fail(c->core, "fmi2DoStep at t = %g s, but the FMU is at t = %g s",
                                   currentCommunicationPoint, t);
   if (!(communicationStepSize >= 0.0))
@@ -369,19 +398,20 @@ fmi2Status fmi2DoStep(fmi2Component component, fmi2Real currentCommunicationPoin
 }
 
 fmi2Status fmi2CancelStep(fmi2Component component) {
-  INSTANCE("fmi2CancelStep", FISMC_IN(FISMC_STEP));
-  return (fmi2Status)fismc_fail(c->core, "fmi2CancelStep: steps are not asynchronous");
+  INSTANCE("fmi2CancelStep", FISMC_NOWHERE, FISMC_STEP_MODE);
+  return (fmi2Status)fismc_refuse(c->core, "fmi2CancelStep: no step is in progress (steps "
+                                  "are not asynchronous)");
 }
 
 fmi2Status fmi2GetStatus(fmi2Component component, const fmi2StatusKind s, fmi2Status* value) {
   (void)s;
   (void)value;
-  INSTANCE("fmi2GetStatus", ALL);
+  INSTANCE("fmi2GetStatus", FISMC_NOWHERE, CS_GET & ~FISMC_INITIALIZATION);
   return fmi2Discard;
 }
 
 fmi2Status fmi2GetRealStatus(fmi2Component component, const fmi2StatusKind s, fmi2Real* value) {
-  INSTANCE("fmi2GetRealStatus", ALL);
+  INSTANCE("fmi2GetRealStatus", FISMC_NOWHERE, CS_GET & ~FISMC_INITIALIZATION);
   if (s != fmi2LastSuccessfulTime || !value) return fmi2Discard;
   *value = c->core->v.t;
   return fmi2OK;
@@ -391,22 +421,22 @@ fmi2Status fmi2GetIntegerStatus(fmi2Component component, const fmi2StatusKind s,
                                 fmi2Integer* value) {
   (void)s;
   (void)value;
-  INSTANCE("fmi2GetIntegerStatus", ALL);
+  INSTANCE("fmi2GetIntegerStatus", FISMC_NOWHERE, CS_GET & ~FISMC_INITIALIZATION);
   return fmi2Discard;
 }
 
 fmi2Status fmi2GetBooleanStatus(fmi2Component component, const fmi2StatusKind s,
                                 fmi2Boolean* value) {
-  (void)s;
-  (void)value;
-  INSTANCE("fmi2GetBooleanStatus", ALL);
-  return fmi2Discard;
+  INSTANCE("fmi2GetBooleanStatus", FISMC_NOWHERE, CS_GET & ~FISMC_INITIALIZATION);
+  if (s != fmi2Terminated || !value) return fmi2Discard;
+  *value = fmi2False; /* the slave never asks to end the simulation */
+  return fmi2OK;
 }
 
 fmi2Status fmi2GetStringStatus(fmi2Component component, const fmi2StatusKind s,
                                fmi2String* value) {
   (void)s;
   (void)value;
-  INSTANCE("fmi2GetStringStatus", ALL);
+  INSTANCE("fmi2GetStringStatus", FISMC_NOWHERE, CS_GET & ~FISMC_INITIALIZATION);
   return fmi2Discard;
 }
