@@ -1,6 +1,8 @@
-"""Command line: ``fismc reproduce``, ``build``, ``simulate``, ``animate``, ``study``, ``fmu``."""
+"""Command line: ``fismc reproduce``, ``build``, ``simulate``, ``animate``, ``study``, ``fmu``,
+``ssp``."""
 
 import argparse
+import importlib
 import os
 import sys
 import time
@@ -182,11 +184,62 @@ def _param(text):
     return name, parsed[0] if len(parsed) == 1 else parsed
 
 
+def _loop(text):
+    """``module:function`` -> ``(text, the function)``; it is called by the command."""
+    module, sep, function = text.partition(":")
+    if not (sep and module and function):
+        raise argparse.ArgumentTypeError(f"--loop takes module:function, got {text!r}")
+    try:
+        factory = getattr(importlib.import_module(module), function)
+    except ImportError as exc:
+        raise argparse.ArgumentTypeError(f"--loop: cannot import {module}: {exc}") from None
+    except AttributeError:
+        raise argparse.ArgumentTypeError(f"--loop: {module} has no {function}") from None
+    if not callable(factory):
+        raise argparse.ArgumentTypeError(f"--loop: {text} is not a function")
+    return text, factory
+
+
+def _exported(args, suffix):
+    """``(what to export, x0, the output path)`` of an export command, checked first."""
+    from .analysis.folder import check_output_file
+
+    if (args.block is None) == (args.loop is None):
+        raise ValueError("give either a name or --loop module:function")
+    out = check_output_file(args.out, (suffix,), args.force)
+    if args.loop is None:
+        return args.block, None, out
+    text, factory = args.loop
+    loop = factory()
+    system = getattr(loop, "system", loop)
+    if not hasattr(system, "syslist"):
+        raise ValueError(f"--loop: {text}() returned a {type(loop).__name__}, not a case or "
+                         "a loop of fismc blocks (fismc.systems.case, closed_loop)")  # fmt: skip
+    return (loop if suffix == ".ssp" else system), getattr(loop, "x0", None), out
+
+
 def _fmu_export(args):
     from .fmu import export_fmu
 
-    path = export_fmu(args.block, args.output, dict(args.param), step=args.step, fmi=args.fmi,
-                      kind=args.kind)  # fmt: skip
+    block, x0, out = _exported(args, ".fmu")
+    if args.loop is not None and args.param:
+        raise ValueError("--param sets a named block's arguments; a --loop brings its own")
+    path = export_fmu(block, out, dict(args.param) or None, step=args.step, fmi=args.fmi,
+                      kind=args.kind, x0=x0)  # fmt: skip
+    print(f"wrote {path}")
+    return 0
+
+
+def _ssp_export(args):
+    from .fmu import export_ssp
+    from .systems import case
+
+    loop, x0, out = _exported(args, ".ssp")
+    if args.loop is None:
+        loop = case(int(loop.removeprefix("case")), T=args.horizon)
+    elif args.horizon is not None:
+        raise ValueError("--horizon sets a named case's; a --loop brings its own")
+    path = export_ssp(loop, out, x0=x0, step=args.step)
     print(f"wrote {path}")
     return 0
 
@@ -321,7 +374,7 @@ def _add_study_arguments(parser, horizon, case=True):
         parser.add_argument("--case", type=int, choices=range(1, 6), default=5)
     parser.add_argument("--horizon", type=_positive, default=horizon,
                         help=f"s (default {horizon:g})")  # fmt: skip
-    parser.add_argument("--out", required=True, metavar="DIR")
+    parser.add_argument("-o", "--out", required=True, metavar="DIR")
     parser.add_argument("--force", action="store_true", help="replace DIR")
 
 
@@ -350,6 +403,7 @@ def build_parser():
         "report (Markdown and HTML) into DIR.",
     )
     rep.add_argument(
+        "-o",
         "--out",
         default="out",
         metavar="DIR",
@@ -471,7 +525,7 @@ def build_parser():
     )
     sim.add_argument("--case", type=int, choices=range(1, 6), required=True)
     sim.add_argument(
-        "--out", default=None, metavar="FILE", help="FILE.csv or FILE.npz (default caseN.csv)"
+        "-o", "--out", default=None, metavar="FILE", help="FILE.csv or FILE.npz (default caseN.csv)"
     )
     sim.add_argument("--force", action="store_true", help="replace FILE if it exists")
     _add_solver_arguments(sim)
@@ -488,6 +542,7 @@ def build_parser():
         "--horizon", type=_positive, default=60.0, help="simulated time in s (default 60)"
     )
     ani.add_argument(
+        "-o",
         "--out",
         required=True,
         metavar="FILE",
@@ -512,10 +567,9 @@ def build_parser():
         description="Write a block or case (" + ", ".join(EXPORTABLE) + ") as an FMU whose "
         "variables carry the block's signal and parameter names.",
     )
-    exp.add_argument(
-        "block", choices=sorted(EXPORTABLE), metavar="BLOCK", help="one of " + ", ".join(EXPORTABLE)
-    )
-    exp.add_argument("-o", "--output", required=True, metavar="FILE.fmu")
+    exp.add_argument("block", nargs="?", choices=sorted(EXPORTABLE), metavar="BLOCK",
+                     help="one of " + ", ".join(EXPORTABLE))  # fmt: skip
+    _add_export_arguments(exp, "FILE.fmu")
     exp.add_argument(
         "--param",
         type=_param,
@@ -538,7 +592,38 @@ def build_parser():
         help="Model Exchange, Co-Simulation or both in one FMU (default both)",
     )
     exp.set_defaults(run=_fmu_export)
+
+    ssp = sub.add_parser(
+        "ssp",
+        help="SSP: Fig. 2 as a system of FMUs, one per block",
+        description="Export a case's loop as an SSP 1.0 package: every block an FMI 2.0 "
+        "Co-Simulation FMU, the connections of Fig. 2 by signal name, the parameters in an "
+        ".ssv. fmpy's SSP master and fismc.fmu.read_ssp run it.",
+    )
+    ssp_sub = ssp.add_subparsers(dest="ssp_command", required=True)
+    sexp = ssp_sub.add_parser(
+        "export",
+        help="write a case's loop as an SSP of FMUs",
+        description="Write case1 ... case5 (or --loop) as an SSP 1.0 package.",
+    )
+    cases = [f"case{n}" for n in range(1, 6)]
+    sexp.add_argument("block", nargs="?", choices=cases, metavar="CASE",
+                      help="one of " + ", ".join(cases))  # fmt: skip
+    _add_export_arguments(sexp, "FILE.ssp")
+    sexp.add_argument("--horizon", type=_positive, default=None,
+                      help="the case's horizon and stop time, s (default 300)")  # fmt: skip
+    sexp.add_argument("--step", type=_positive, default=0.01,
+                      help="default internal RK4 step of the FMUs in s (default 0.01)")  # fmt: skip
+    sexp.set_defaults(run=_ssp_export)
     return parser
+
+
+def _add_export_arguments(parser, file):
+    parser.add_argument("-o", "--out", "--output", dest="out", required=True, metavar=file)
+    parser.add_argument("--force", action="store_true", help=f"replace {file} if it exists")
+    parser.add_argument("--loop", type=_loop, default=None, metavar="MODULE:FUNCTION",
+                        help="export the case or loop that MODULE.FUNCTION() returns "
+                        "instead of a named one")  # fmt: skip
 
 
 def main(argv=None):

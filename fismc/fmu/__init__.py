@@ -4,9 +4,14 @@ from .block import CoSimFmu, FmuError, fmu_block, read_fmu
 from .blocks import EXPORTABLE, build_block
 from .cosim import BlockComponent, cosimulate, group, split
 from .export import export_fmu
+from .ssp import export_ssp, fmpy_master, read_ssp, unprefixed
 
 __all__ = [
     "export_fmu",
+    "export_ssp",
+    "read_ssp",
+    "fmpy_master",
+    "unprefixed",
     "fmu_block",
     "CoSimFmu",
     "FmuError",

@@ -1,0 +1,242 @@
+"""Fig. 2 as an SSP 1.0 package of FMUs: the schema, the blocks, the wiring, the parameter
+values, fmpy's SSP master and ours, and what the communication step's hold explains."""
+
+import zipfile
+
+import fmpy
+import fmpy.ssp.ssd as ssd
+import numpy as np
+import pytest
+from fmpy.validation import validate_fmu
+
+from fismc.cli import main
+from fismc.fmu import (
+    BlockComponent,
+    FmuError,
+    cosimulate,
+    export_ssp,
+    fmpy_master,
+    read_ssp,
+    unprefixed,
+)
+from fismc.native.build import compiler
+from fismc.systems import case, simulate
+
+pytestmark = pytest.mark.skipif(compiler() is None, reason="needs a C compiler")
+
+T = 2.0
+BLOCKS = ["disturbance", "current", "reference", "observer", "controller", "plant",
+          "end_effector"]  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def ssp(tmp_path_factory):
+    return export_ssp(case(5, T=T), tmp_path_factory.mktemp("ssp") / "case5.ssp")
+
+
+def _rezip(source, target, edit):
+    """A copy of the package with ``SystemStructure.ssd`` edited (text -> text)."""
+    with zipfile.ZipFile(source) as old, zipfile.ZipFile(target, "w") as new:
+        for item in old.infolist():
+            data = old.read(item.filename)
+            if item.filename == "SystemStructure.ssd":
+                data = edit(data.decode()).encode()
+            new.writestr(item, data)
+    return target
+
+
+def test_the_package_validates_against_the_ssp_schema(ssp):
+    structure = ssd.read_ssd(str(ssp), validate=True)  # fmpy's copy of the SSP 1.0 schema
+    assert [e.name for e in structure.system.elements] == BLOCKS
+    values = ssd.read_ssv(str(ssp), resource="resources/case5.ssv", validate=True)
+    assert values.parameters
+    with zipfile.ZipFile(ssp) as z:
+        assert sorted(z.namelist()) == sorted(
+            ["SystemStructure.ssd", "resources/case5.ssv"] + [f"resources/{b}.fmu" for b in BLOCKS]
+        )
+
+
+def test_every_block_is_its_own_fmi_2_co_simulation_fmu(ssp, tmp_path):
+    loop = case(5, T=T).system
+    with zipfile.ZipFile(ssp) as z:
+        z.extractall(tmp_path)
+    for block in loop.syslist:
+        fmu = tmp_path / "resources" / f"{block.name}.fmu"
+        assert validate_fmu(str(fmu)) == []
+        md = fmpy.read_model_description(str(fmu))
+        assert (md.fmiVersion, md.modelExchange) == ("2.0", None) and md.coSimulation
+        names = {v.causality: [] for v in md.modelVariables}
+        for v in md.modelVariables:
+            names[v.causality].append(v.name)
+        assert names.get("input", []) == list(block.input_labels)
+        assert names["output"] == list(block.output_labels)
+
+
+def test_the_connections_are_those_of_the_loop(ssp):
+    """From python-control's own wiring of case 5 (its connection map), not from names."""
+    loop = case(5, T=T).system
+    inputs = [(s.name, label) for s in loop.syslist for label in s.input_labels]
+    outputs = [(s.name, label) for s in loop.syslist for label in s.output_labels]
+    expected = set()
+    for i, j in zip(*np.nonzero(loop.connect_map), strict=True):
+        assert loop.connect_map[i, j] == 1
+        expected.add((outputs[j][0], outputs[j][1], inputs[i][0], inputs[i][1]))
+    structure = ssd.read_ssd(str(ssp))
+    got = {(c.startElement, c.startConnector, c.endElement, c.endConnector)
+           for c in structure.system.connections}  # fmt: skip
+    assert got == expected
+    assert len(got) == len(inputs)  # every input wired once
+
+
+def test_the_parameter_values_are_the_cases(ssp):
+    loop = case(5, T=T).system
+    values = {p.name: float(p.value) for p in ssd.read_ssv(
+        str(ssp), resource="resources/case5.ssv").parameters}  # fmt: skip
+    expected = {}
+    for block in loop.syslist:
+        with zipfile.ZipFile(ssp) as z:
+            z.extract(f"resources/{block.name}.fmu", ssp.parent / "x")
+        md = fmpy.read_model_description(str(ssp.parent / "x" / "resources" / f"{block.name}.fmu"))
+        for v in md.modelVariables:
+            if v.causality == "parameter" and v.variability == "tunable":
+                name, _, index = v.name.partition("[")
+                value = np.asarray(loop.params[name], dtype=float)
+                expected[f"{block.name}.{v.name}"] = float(
+                    value[int(index[:-1])] if index else value)  # fmt: skip
+    assert values == expected
+    assert values["plant.delta"] == 0.1 and values["controller.C1[2]"] == 4.0
+    assert values["observer.L"] == 0.1 and values["current.current_velocity[0]"] == 0.1
+
+
+def _fused(dt):
+    return simulate(case(5, T=T), dt=dt, t_out=0.005)
+
+
+def _error(response, reference, start=0.0, shift=0.0):
+    """The largest distance of theta and p from the reference's, after ``start``; the
+    response's times moved by ``shift`` (fmpy's master records after the step)."""
+    labels = [f"theta[{i}]" for i in range(6)] + [f"p[{i}]" for i in range(3)]
+    keep = reference.time >= start
+    worst, outputs, rows = 0.0, np.asarray(response.outputs), np.asarray(reference.outputs)
+    for label in labels:
+        got = np.interp(reference.time, response.time + shift,
+                        outputs[response.output_labels.index(label)])  # fmt: skip
+        row = rows[reference.output_labels.index(label)]
+        worst = max(worst, float(np.abs(got - row)[keep].max()))
+    return worst
+
+
+def test_both_masters_go_to_the_fused_loop_at_first_order_in_the_step(ssp):
+    """Each signal is held over a communication step h (and fmpy's master reads outputs
+    after the step, from connectors that start at 0): the co-simulation is a first-order
+    method in h, so its distance to the fused loop halves with h. A wrong connection, a
+    lost parameter or a wrong initial state is an error that does not shrink with h."""
+    reference, coarser = _fused(5e-4), _fused(1e-3)
+    reference_error = _error(coarser, reference)  # RK4: the finer run's error is far below
+    h = 0.01
+    ours = [_error(unprefixed(cosimulate(read_ssp(ssp), T, step)), reference)
+            for step in (h, h / 2)]  # fmt: skip
+    theirs = [_error(unprefixed(fmpy_master(ssp, T, step)), reference, 0.1, step)
+              for step in (h, h / 2)]  # fmt: skip
+    between = [_error(unprefixed(fmpy_master(ssp, T, step)),
+                      unprefixed(cosimulate(read_ssp(ssp), T, step)), 0.1, step)
+               for step in (h, h / 2)]  # fmt: skip
+    for name, (e1, e2) in (("ours", ours), ("fmpy's", theirs), ("between", between)):
+        assert e2 > 100 * reference_error, (name, e2, reference_error)
+        # e(h) = C h + O(h^2): the ratio is 2 up to a term of the order of the step
+        assert 1.7 < e1 / e2 < 2.3, (name, e1, e2)
+
+
+def test_our_master_runs_the_ssp_as_it_runs_the_python_blocks(ssp):
+    """The same master, the same hold: the FMUs and the python-control blocks differ only by
+    the round-off of their compiled code; a parameter change moves both alike."""
+    c = case(5, T=0.5)
+    offsets = np.cumsum([0] + [s.nstates for s in c.system.syslist])
+
+    def blocks(delta):
+        out = []
+        for i, block in enumerate(c.system.syslist):
+            params = {"delta": delta} if block.name == "plant" else None
+            out.append(BlockComponent(block, c.x0[offsets[i] : offsets[i + 1]], step=0.01,
+                                      params=params))  # fmt: skip
+        return out
+
+    h = 0.01
+    python = cosimulate(blocks(0.3), 0.5, h)
+    fmus = unprefixed(cosimulate(read_ssp(ssp, parameters={"plant.delta": 0.3}), 0.5, h))
+    default = unprefixed(cosimulate(read_ssp(ssp), 0.5, h))
+    row = python.output_labels.index("p[2]")
+    same = np.abs(fmus.outputs[fmus.output_labels.index("p[2]")] - python.outputs[row]).max()
+    moved = np.abs(default.outputs[default.output_labels.index("p[2]")] - python.outputs[row])
+    assert same < 1e-6 * moved.max(), (same, moved.max())
+
+
+def test_read_ssp_takes_parameters_from_the_bindings_then_the_call(ssp):
+    components = read_ssp(ssp, parameters={"plant.delta": 0.3})
+    by_name = {c.name: c for c in components}
+    assert by_name["plant"].start_values["delta"] == 0.3
+    assert by_name["controller"].start_values["Kp[4]"] == 10.0
+    assert by_name["controller"].input_labels[0] == "reference.theta_d[0]"
+    assert by_name["plant"].output_labels[0] == "plant.theta[0]"
+    for c in components:
+        c.close()
+    with pytest.raises(FmuError, match="no component has the parameter 'pump.delta'"):
+        read_ssp(ssp, parameters={"pump.delta": 0.3})
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (lambda x: x.replace('endElement="plant" endConnector="tau[0]" />',
+                             'endElement="plant" endConnector="tau[0]"><ssc:LinearTransformation'
+                             ' factor="2" /></ssd:Connection>'), "has a transformation"),
+        (lambda x: x.replace('<ssd:Connection startElement="controller" startConnector="tau[0]"'
+                             ' endElement="plant" endConnector="tau[0]" />', ""),
+         r"input 'tau\[0\]' of plant is connected to nothing"),
+        (lambda x: x.replace('startElement="controller" startConnector="tau[0]" ', ""),
+         "from or to the system's own connectors"),
+    ],
+)  # fmt: skip
+def test_read_ssp_refuses_what_it_does_not_read(edit, message, ssp, tmp_path):
+    text = zipfile.ZipFile(ssp).read("SystemStructure.ssd").decode()
+    assert edit(text) != text  # the edit found its place
+    with pytest.raises(FmuError, match=message):
+        read_ssp(_rezip(ssp, tmp_path / "edited.ssp", edit))
+
+
+def test_not_an_ssp_is_refused(tmp_path):
+    (tmp_path / "x.ssp").write_text("no")
+    with pytest.raises(FmuError, match="not an SSP"):
+        read_ssp(tmp_path / "x.ssp")
+    with pytest.raises(ValueError, match=r"must end in \.ssp"):
+        export_ssp(case(5, T=1.0), tmp_path / "x.zip")
+
+
+def test_the_command_line_exports_a_loop_of_ones_own(tmp_path, monkeypatch, capsys):
+    (tmp_path / "my_loops.py").write_text(
+        "from fismc.systems import case\n\ndef short():\n    return case(5, T=1.0)\n"
+        "\ndef nothing():\n    return 42\n"
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    out = tmp_path / "mine.ssp"
+    assert main(["ssp", "export", "--loop", "my_loops:short", "--out", str(out)]) == 0
+    assert ssd.read_ssd(str(out), validate=True).system.name == "case5"
+    assert "wrote" in capsys.readouterr().out
+    with pytest.raises(SystemExit) as stop:  # written once: not replaced without --force
+        main(["ssp", "export", "case5", "-o", str(out)])
+    assert stop.value.code == 2 and "pass --force" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["ssp", "export", "--loop", "my_loops:nothing", "-o", str(tmp_path / "n.ssp")])
+    assert "returned a int, not a case or a loop" in capsys.readouterr().err
+    for bad, said in (("my_loops", "takes module:function"), ("no_such_mod:f", "cannot import"),
+                      ("my_loops:absent", "has no absent")):  # fmt: skip
+        with pytest.raises(SystemExit):
+            main(["fmu", "export", "--loop", bad, "-o", str(tmp_path / "n.fmu")])
+        assert said in capsys.readouterr().err
+    fmu = tmp_path / "mine.fmu"
+    assert main(["fmu", "export", "--loop", "my_loops:short", "--kind", "cs", "--out",
+                 str(fmu)]) == 0  # fmt: skip
+    assert fmpy.read_model_description(str(fmu)).modelName == "fismc_case5"
+    with pytest.raises(SystemExit):
+        main(["fmu", "export", "plant", "-o", str(fmu)])
+    assert "pass --force" in capsys.readouterr().err
