@@ -155,5 +155,7 @@ def test_simulate_takes_python_control_names():
     ours = simulate(c.system, 1.0, x0=c.x0)
     theirs = simulate(c.system, timepts=np.linspace(0, 1, 11), initial_state=c.x0)
     np.testing.assert_array_equal(ours.outputs, theirs.outputs)
-    with pytest.raises(TypeError, match="give T or timepts, not both"):
+    with pytest.raises(TypeError, match="multiple values for argument 'timepts'"):
         simulate(c.system, 1.0, timepts=[0, 1])
+    with pytest.raises(ValueError, match="timepts and T are the same argument"):
+        simulate(c.system, timepts=[0, 1], T=1.0)

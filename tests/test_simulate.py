@@ -107,7 +107,7 @@ def test_bad_solver_options(options, message):
 
 
 def test_wrong_initial_state_length():
-    with pytest.raises(ValueError, match="x0 must have 2 entries"):
+    with pytest.raises(ValueError, match=r"initial_state \(x0\) must have 2 entries"):
         simulate(pendulum(), 1.0, x0=[0.0])
 
 

@@ -67,7 +67,11 @@ def simulate_batch(sys, T=None, params=None, x0=None, options=None, workers=None
     if not isinstance(loop, FusedLoop):
         if options.fused:
             raise ValueError(f"fused=True, but {sys.name} cannot run fused: {loop}")
-        return _each(n, progress, lambda k: simulate(sys, T, starts[k], params[k], options=options))
+        return _each(
+            n,
+            progress,
+            lambda k: simulate(sys, T, initial_state=starts[k], params=params[k], options=options),
+        )
     table = _fused_table(sys, loop, t0, t_end, t_out, options)  # one, read by every run
 
     def one(k):

@@ -181,7 +181,18 @@ def _input_fn(sys, inputs, timepts):
         if first.shape != (n,):
             raise ValueError(f"inputs(t) must return {n} values, got shape {first.shape}")
         return lambda t: np.asarray(inputs(t), dtype=float).reshape(-1)
-    arr = np.asarray(inputs, dtype=float)
+    per_input = isinstance(inputs, (list, tuple)) and len(inputs) == n > 1
+    try:
+        if per_input and any(np.ndim(e) for e in inputs):  # python-control's mixed lists:
+            inputs = [np.broadcast_to(np.asarray(e, dtype=float), timepts.shape)  # one entry
+                      if np.ndim(e) == 0 else e for e in inputs]  # per input  # fmt: skip
+        arr = np.asarray(inputs, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(
+            f"inputs must be constant, a callable u(t), an array of shape ({n}, "
+            f"{timepts.size}) or a list of {n} entries, each constant or of {timepts.size} "
+            f"values over the time points; got {inputs!r:.80}"
+        ) from None
     if arr.ndim == 0 or arr.shape == (n,):
         const = np.broadcast_to(arr, (n,)).copy()
         return lambda t: const
@@ -242,47 +253,80 @@ def _check_work(sys, t0, t_end, t_out, options):
 
 def simulate(
     sys,
-    T=None,
-    x0=None,
-    params=None,
+    timepts=None,
     inputs=None,
+    initial_state=None,
+    params=None,
     options=None,
     progress=None,
     *,
-    timepts=None,
-    initial_state=None,
-    **solver,
+    return_x=None,
+    squeeze=None,
+    solve_ivp_kwargs=None,
+    t_eval=None,
+    **kwargs,
 ):
     """Simulate a system (or a `Case`) and return its `TimeResponseData`.
+
+    The arguments are python-control's ``input_output_response(sys, timepts, inputs,
+    initial_state, params)``, in its order and with its aliases (``T``, ``U``,
+    ``X0``; fismc's ``x0`` too), so a positional call means what it means there.
+
+    ====================  ============================  ===============================
+    aspect                python-control                fismc
+    ====================  ============================  ===============================
+    integration           ``solve_ivp``, adaptive       fixed-step RK4 (or Euler) at
+                                                        ``dt``; ``method="ivp"`` for
+                                                        python-control's own
+    ``timepts``           an array of times             evenly spaced times, or a final
+                                                        time (outputs every ``t_out``)
+    divergence            integrates on                 stops at ``|x| > bound``: a
+                                                        `SimulationError` keeps the
+                                                        response so far
+    discrete blocks       at their own ``dt``           the same, outputs held between
+                                                        samples (sampled-data loops)
+    ``t_eval``            output times                  refused: give ``timepts``
+    ``solve_ivp_kwargs``  to ``solve_ivp``              the same with ``method="ivp"``,
+                                                        refused otherwise
+    ====================  ============================  ===============================
 
     Parameters
     ----------
     sys : control.InputOutputSystem or Case
-        A python-control system, or a `case(n)` (which brings ``T`` and ``x0``).
-    T : float or array_like
-        Final time, s, with outputs every ``t_out`` from 0; or evenly spaced
-        time points (python-control's ``timepts``), which set the start, the
-        end and the output period.
-    x0 : array_like, optional
-        Initial state (zeros by default).
+        A python-control system (a transfer function is converted with
+        ``ct.ss``, as python-control converts it), or a `case(n)` (which brings
+        ``T`` and ``x0``).
+    timepts : float or array_like
+        Evenly spaced time points, which set the start, the end and the output
+        period; or a final time T, s, with outputs every ``t_out`` from 0.
+        Aliases: ``T``.
+    inputs : array_like or callable, optional
+        External inputs: a constant (one value per input, or one for all), ``u(t)``,
+        an array of shape (ninputs, number of time points) over the output times
+        (or over ``timepts``), or a list of one entry per input, each a constant or
+        an array over the time points; interpolated linearly in between as
+        python-control does; zeros by default. Aliases: ``U``.
+    initial_state : array_like or float, optional
+        Initial state, one value per state or one for all (zeros by default).
+        Aliases: ``X0``, ``x0``.
     params : dict, optional
         Parameter values to override. fismc blocks' values are checked
         against their rules; a name no block of an all-fismc system declares
         is refused; other systems' values go through as python-control's.
-    inputs : array_like or callable, optional
-        External inputs: constant (one value per input), ``u(t)``, or an array
-        of shape (ninputs, number of time points) over the output times (or
-        over ``T`` given as time points), interpolated linearly in between as
-        python-control does; zeros by default.
     options : SolverOptions, optional
     progress : callable, optional
         Called as ``progress(t, T)`` about every 1 % of the run.
-    timepts, initial_state : optional
-        python-control's names (``ct.input_output_response(sys, timepts,
-        inputs, initial_state, params=...)``) for ``T`` and ``x0``, with the
-        same meaning; give one name or the other.
-    **solver
-        `SolverOptions` fields, e.g. ``method="euler", dt=0.001``.
+    return_x : bool, optional
+        Unpack the response as ``t, y, x`` (python-control's ``return_x``).
+    squeeze : bool, optional
+        python-control's ``squeeze`` of the response's signals (2-D by default).
+    solve_ivp_kwargs : dict, optional
+        Extra ``solve_ivp`` arguments, with ``method="ivp"`` only.
+    t_eval : None
+        Refused: give the output times as ``timepts``.
+    **kwargs
+        `SolverOptions` fields, e.g. ``method="euler", dt=0.001``, and the
+        aliases above.
 
     Returns
     -------
@@ -292,6 +336,9 @@ def simulate(
 
     Raises
     ------
+    ValueError
+        For an argument that is not one of the above, or a value out of its range;
+        the message names it.
     SimulationError
         If a state becomes NaN/Inf or exceeds ``bound``, or a block fails; the
         partial response is on the exception.
@@ -304,61 +351,131 @@ def simulate(
     >>> round(float(resp.outputs[0, -1]), 6)
     -1.0
 
+    Positional arguments mean what they mean in python-control:
+
+    >>> lag = ct.ss(-1, 1, 1, 0)
+    >>> round(float(simulate(lag, [0, 0.5, 1.0], 1.0).outputs[0, -1]), 4)  # u = 1: 1 - e^-1
+    0.6321
+
     A discrete system steps at its own ``dt``, whatever the solver's:
 
     >>> resp = simulate(ct.ss(0.5, 1, 1, 0, dt=0.1), 1.0, x0=[1], dt=1e-3, t_out=0.1)
     >>> float(resp.outputs[0, -1]) == 0.5**10
     True
     """
-    sys, T, x0, options, (t0, t_end, t_out) = _setup(sys, T, x0, options, solver,
-                                                     timepts, initial_state)  # fmt: skip
+    timepts = _alias("timepts", timepts, kwargs, ("T",))
+    inputs = _alias("inputs", inputs, kwargs, ("U",))
+    initial_state = _alias("initial_state", initial_state, kwargs, ("X0", "x0"))
+    if t_eval is not None:
+        raise ValueError("t_eval is not supported: give the output times as timepts")
+    _check_solver_keywords(kwargs)
+    sys, T, x0, options, (t0, t_end, t_out) = _setup(sys, timepts, initial_state, options,
+                                                     kwargs)  # fmt: skip
+    if solve_ivp_kwargs is not None and options.method != "ivp":
+        raise ValueError(f'solve_ivp_kwargs go with method="ivp", not {options.method!r}')
     check_run_params(sys, params)
     x0 = _initial(sys, x0)
     grid = t0 + t_out * np.arange(int(np.floor((t_end - t0) / t_out + 1e-9)) + 1)
     if t_end - grid[-1] > 1e-9 * t_out:
         grid = np.append(grid, t_end)  # the final time is always kept
+    inputs = _no_inputs(inputs)
     loop = _fused(sys, options, inputs)
     if loop is not None:
-        return _simulate_fused(sys, loop, t0, t_end, t_out, x0, params, options, progress)
-    u_of = _input_fn(sys, inputs, np.asarray(T, dtype=float) if np.ndim(T) else grid)
-    with Evaluator(sys, params) as ev:
-        if discrete(sys):
-            return _simulate_discrete(sys, ev, grid, x0, params, u_of, options)
-        if options.method == "ivp":
-            return _simulate_ivp(sys, ev, grid, x0, params, u_of, options)
-        return _simulate_fixed(sys, ev, t0, t_end, t_out, x0, params, u_of, options, progress)
+        response = _simulate_fused(sys, loop, t0, t_end, t_out, x0, params, options, progress)
+    else:
+        u_of = _input_fn(sys, inputs, np.asarray(T, dtype=float) if np.ndim(T) else grid)
+        with Evaluator(sys, params) as ev:
+            if discrete(sys):
+                response = _simulate_discrete(sys, ev, grid, x0, params, u_of, options)
+            elif options.method == "ivp":
+                response = _simulate_ivp(sys, ev, grid, x0, params, u_of, options,
+                                         solve_ivp_kwargs)  # fmt: skip
+            else:
+                response = _simulate_fixed(sys, ev, t0, t_end, t_out, x0, params, u_of, options,
+                                           progress)  # fmt: skip
+    if return_x is not None:
+        response.return_x = bool(return_x)
+    if squeeze is not None:
+        response.squeeze = bool(squeeze)
+    return response
 
 
-def _setup(sys, T, x0, options, solver, timepts=None, initial_state=None):
+#: python-control's keyword names that `simulate` has no use for, and what to do instead.
+_UNSUPPORTED = {
+    "return_states": "give return_x",
+    "transpose": "transpose the arrays of the response",
+    "ignore_errors": "a failed run raises SimulationError with the response so far on it",
+    "solve_ivp_method": 'give method="ivp", ivp_method=...',
+    "evaluation_times": "give the output times as timepts",
+}
+
+
+def _alias(name, value, kwargs, aliases):
+    """The value of an argument given by its name or by one of its aliases, once."""
+    given = [(name, value)] if value is not None else []
+    given += [(alias, kwargs.pop(alias)) for alias in aliases if alias in kwargs]
+    if len(given) > 1:
+        raise ValueError(f"{' and '.join(n for n, _ in given)} are the same argument: give one")
+    return given[0][1] if given else None
+
+
+def _check_solver_keywords(kwargs):
+    """A `ValueError` naming a keyword that is neither a `SolverOptions` field nor known."""
+    fields = set(SolverOptions.__dataclass_fields__)
+    for key in kwargs:
+        if key in _UNSUPPORTED:
+            raise ValueError(f"{key} is not supported by simulate: {_UNSUPPORTED[key]}")
+        if key not in fields:
+            raise ValueError(f"simulate has no argument {key!r}; the solver's are "
+                             f"{', '.join(sorted(fields))}")  # fmt: skip
+
+
+def _no_inputs(inputs):
+    """None for inputs that are zero and constant (python-control's default 0), so that a
+    loop of fismc blocks still runs fused; the inputs otherwise."""
+    if inputs is None or callable(inputs):
+        return inputs
+    try:
+        arr = np.asarray(inputs, dtype=float)
+    except (TypeError, ValueError):
+        return inputs  # a mixed list: `_input_fn` reads it
+    return None if arr.ndim == 0 and arr == 0 else inputs
+
+
+def _setup(sys, T, x0, options, solver):
     """What `simulate` and `simulate_batch` share: the system, horizon, options and grid."""
-    if timepts is not None:
-        if T is not None:
-            raise TypeError("give T or timepts, not both")
-        T = timepts
-    if initial_state is not None:
-        if x0 is not None:
-            raise TypeError("give x0 or initial_state, not both")
-        x0 = initial_state
     if hasattr(sys, "system"):  # a Case
         T = sys.T if T is None else T
         x0 = sys.x0 if x0 is None else x0
         sys = sys.system
+    if isinstance(sys, ct.TransferFunction):
+        sys = ct.ss(sys)  # as python-control simulates a transfer function
+    if not isinstance(sys, ct.InputOutputSystem):
+        raise ValueError(f"sys must be a python-control system or a case, got "
+                         f"{type(sys).__name__}")  # fmt: skip
     if T is None:
-        raise ValueError("T must be given: a final time > 0, or time points")
+        raise ValueError("timepts must be given: time points, or a final time > 0")
     if options is None:
         options = SolverOptions(**solver)
     elif solver:
-        raise TypeError(f"give either options or solver keywords, not both: {sorted(solver)}")
+        raise ValueError(f"give either options or solver keywords, not both: {sorted(solver)}")
     t0, t_end, t_out = _time_grid(T, options)
     _check_work(sys, t0, t_end, t_out, options)
     return sys, T, x0, options, (t0, t_end, t_out)
 
 
 def _initial(sys, x0):
-    """``x0`` as a float vector of the system's states (zeros if None)."""
-    x0 = np.zeros(sys.nstates) if x0 is None else np.asarray(x0, dtype=float).reshape(-1)
+    """``x0`` as a float vector of the system's states (zeros if None; a scalar for all)."""
+    try:
+        x0 = np.zeros(sys.nstates) if x0 is None else np.asarray(x0, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"initial_state must be numbers, got {x0!r}") from None
+    if x0.ndim == 0:
+        x0 = np.full(sys.nstates, float(x0))  # as python-control broadcasts it
+    x0 = x0.reshape(-1)
     if x0.shape != (sys.nstates,):
-        raise ValueError(f"x0 must have {sys.nstates} entries, got shape {x0.shape}")
+        raise ValueError(f"initial_state (x0) must have {sys.nstates} entries, got shape "
+                         f"{x0.shape}")  # fmt: skip
     return x0
 
 
@@ -424,34 +541,46 @@ def _simulate_discrete(sys, ev, grid, x0, params, u_of, options):
     return rec.response()
 
 
-def _simulate_ivp(sys, ev, grid, x0, params, u_of, options):
+def _simulate_ivp(sys, ev, grid, x0, params, u_of, options, solve_ivp_kwargs=None):
     """python-control's ``input_output_response``, the inputs given on a fine grid.
 
     python-control interpolates an input array linearly; the inputs are handed
     over every ``dt``, so a callable input is followed to O(dt²). A
     sampled-data loop, which python-control cannot evaluate, is integrated
-    with ``solve_ivp`` from one sampling instant to the next instead.
+    with ``solve_ivp`` from one sampling instant to the next instead; a system
+    without states has nothing to integrate: its outputs are evaluated on the grid.
     """
     if ev.period is not None:
         return _simulate_sampled_ivp(sys, ev, grid, x0, params, u_of, options)
+    if sys.nstates == 0:
+        rec = _Recorder(sys, params, options.bound)
+        t = grid[0]
+        try:
+            for t in grid:
+                u = u_of(t)
+                rec.add(t, ev.outputs(t, x0, u), x0, u)
+        except Exception as exc:
+            raise rec.fail(t, exc) from exc
+        return rec.response()
     n_fine = max(1, int(np.ceil((grid[-1] - grid[0]) / options.dt - 1e-9)))
     fine = np.linspace(grid[0], grid[-1], n_fine + 1)
     U = np.array([u_of(t) for t in fine]).T if sys.ninputs else 0.0
-    resp = ct.input_output_response(
-        sys,
-        fine,
-        U,
-        x0,
-        t_eval=grid,
-        params=params,
-        squeeze=False,
-        solve_ivp_method=options.ivp_method,
-        solve_ivp_kwargs={
-            "max_step": options.dt,
-            "rtol": options.ivp_rtol,
-            "atol": options.ivp_atol,
-        },
-    )
+    kwargs = {"max_step": options.dt, "rtol": options.ivp_rtol, "atol": options.ivp_atol}
+    kwargs.update(solve_ivp_kwargs or {})
+    try:
+        resp = ct.input_output_response(sys, fine, U, x0, t_eval=grid, params=params,
+                                        squeeze=False, solve_ivp_method=options.ivp_method,
+                                        solve_ivp_kwargs=kwargs)  # fmt: skip
+    except (RuntimeError, ValueError, ArithmeticError) as exc:  # e.g. an algebraic loop
+        msg = f"simulation failed at t = {grid[0]:.4f} s: {type(exc).__name__}: {exc}"
+        raise SimulationError(
+            msg, grid[0], None, _response(sys, [], [], [], [], params, msg)
+        ) from exc
+    if not resp.success:
+        t = float(resp.time[-1]) if np.size(resp.time) else grid[0]
+        msg = f"simulation failed at t = {t:.4f} s: solve_ivp: {resp.message}"
+        raise SimulationError(msg, t, None, _labelled(sys, resp.time, resp.outputs, resp.states,
+                                                      resp.inputs, params, msg))  # fmt: skip
     return _labelled(sys, resp.time, resp.outputs, resp.states, resp.inputs, params)
 
 
