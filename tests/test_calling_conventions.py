@@ -134,3 +134,19 @@ def test_an_algebraic_loop_is_a_simulation_error_on_every_method():
         with pytest.raises(SimulationError, match="simulation failed at t = 0.0000 s") as err:
             simulate(loop, 1.0, method=method)
         assert err.value.response is not None
+
+
+def test_a_blocks_update_function_never_serves_stale_parameters():
+    """python-control hands ``updfcn`` the params dict; one changed in place is read anew."""
+    from fismc.blocks import plant_block
+    from fismc.manipulator import Manipulator, paper_arm
+
+    plant = plant_block(Manipulator(paper_arm()))
+    x, u = np.r_[0.1 * np.arange(6), 0.2 * np.ones(6)], np.r_[np.ones(6) * 50, np.zeros(12)]
+    p = dict(plant.params)
+    before = plant.updfcn(0.0, x, u, p)
+    p["delta"] = 0.5  # in place: the same dict
+    after = plant.updfcn(0.0, x, u, p)
+    fresh = plant.updfcn(0.0, x, u, {**plant.params, "delta": 0.5})
+    np.testing.assert_array_equal(after, fresh)
+    assert np.abs(after - before).max() > 1e-3

@@ -1,6 +1,8 @@
 """The fused path (a loop of fismc blocks compiled whole) against the generic path,
 `simulate_batch` against `simulate`, and `linearize` against finite differences."""
 
+import re
+
 import control as ct
 import numpy as np
 import pytest
@@ -227,8 +229,12 @@ def test_linearize_refuses_what_it_cannot_differentiate():
     with pytest.raises(ValueError, match="no fused form"):
         linearize(ct.interconnect([osc], inplist=[], outlist=osc.output_labels), [0, 0])
     c = case(5, T=1.0)
-    with pytest.raises(ValueError, match="not finite at this point"):
+    with pytest.raises(ValueError, match="not finite at this point") as err:
         linearize(c, c.x0)  # zero errors: the fractional powers' slopes are infinite
+    named = re.search(r"A\[(\d+), (\d+)\], d\(the derivative of state (\S+)\)/d\((\S+)\)",
+                      str(err.value))  # fmt: skip
+    i, j, state, by = named.groups()
+    assert (c.system.state_labels[int(i)], c.system.state_labels[int(j)]) == (state, by)
     with pytest.raises(ValueError, match="x0 must have 42 entries"):
         linearize(c, np.zeros(3))
 

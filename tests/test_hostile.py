@@ -1,6 +1,7 @@
 """Hostile input and faults: refused early by name, never a crash, nothing lost or mixed."""
 
 import json
+import re
 import signal
 import subprocess
 import sys
@@ -15,7 +16,7 @@ from hypothesis import strategies as st
 from fismc import blocks
 from fismc.analysis import table3_metrics
 from fismc.analysis.folder import MANIFEST, OutputFolder, is_complete
-from fismc.blocks import PathPoint, reference_block
+from fismc.blocks import PathPoint, circle_path, reference_block
 from fismc.cli import main
 from fismc.manipulator.inverse_kinematics import IKError
 from fismc.systems import SimulationError, case, simulate
@@ -47,8 +48,31 @@ def test_a_path_of_lists_works_and_a_short_position_is_named(paper):
 def test_a_path_whose_velocity_is_not_its_derivative_is_refused_with_the_time(paper):
     # moving at 0.01 m/s along -x, but declared at rest: the reference would track 0.2 m off
     moving = lambda t: PathPoint(np.array([10.72 - 0.01 * t, 0, 1]), np.zeros(3), np.zeros(3))  # noqa: E731
-    with pytest.raises(ValueError, match=r"velocity at t = 0 s .*\(mismatch 0\.01\)"):
+    with pytest.raises(ValueError, match=r"velocity differs .* worst at t = 0 s: .*\(mismatch "
+                       r"0\.01\)"):  # fmt: skip
         reference_block(paper, path=moving, horizon=2.0)
+
+
+@pytest.mark.parametrize("window", [(12.0, 18.0), (1.0, 9.0)])
+def test_a_path_wrong_between_the_old_checks_is_refused_with_its_worst_time(window, paper):
+    """Derivatives were checked at t = 0 and every 10 s: a velocity doubled in between ran
+    silently (case 5 over 30 s tracked at E_t 0.066 m instead of 0.0098). Every grid time is
+    checked now."""
+    circle = circle_path()
+    lo, hi = window
+
+    def doubled(t):
+        pt = circle(t)
+        fast = lo <= t <= hi
+        return PathPoint(pt.position, 2 * pt.velocity if fast else pt.velocity, pt.acceleration,
+                         pt.rotation, pt.angular_velocity, pt.angular_acceleration)  # fmt: skip
+
+    with pytest.raises(ValueError, match="velocity differs from its central difference") as err:
+        reference_block(paper, path=doubled, horizon=30.0)
+    found = re.search(r"at (\d+) of 121 grid times, worst at t = (\S+) s", str(err.value))
+    count, worst = found.groups()
+    assert int(count) == round((hi - lo) / 0.25) + 1  # every grid time of the window
+    assert lo <= float(worst) <= hi
 
 
 def test_past_the_reference_horizon_is_refused_up_front_and_by_the_block():

@@ -1,6 +1,7 @@
 """A python-control block that calls the compiled functions of its `BlockModel`."""
 
 import control as ct
+import numpy as np
 
 from ..native.binding import block_functions
 from .declaration import declare_model, own
@@ -22,15 +23,18 @@ def compiled_system(model, name, params, states, inputs, outputs, depends):
     depends
         The direct feedthrough, as `fismc.blocks.declaration.declare_feedthrough` takes it.
 
-    ``p`` is packed from the params python-control passes, once per params
-    dict (python-control makes a new one whenever the values change).
+    ``p`` is packed from the params python-control passes, again whenever their
+    values differ from the last packed ones (a dict changed in place included).
     """
     rhs, out = block_functions(model)
     memo = [None, None]
 
     def packed(values):
-        if memo[0] is not values:
-            memo[0], memo[1] = values, model.pack(values)
+        if memo[0] is None or not _same(memo[0], values):
+            memo[0], memo[1] = (
+                {k: np.array(v, copy=True) for k, v in values.items()},
+                model.pack(values),
+            )
         return memo[1]
 
     def dynamics(t, x, u, values):
@@ -49,3 +53,10 @@ def compiled_system(model, name, params, states, inputs, outputs, depends):
         outputs=outputs if outputs is not None else states,
     )
     return own(declare_model(system, model), depends)
+
+
+def _same(snapshot, values):
+    """Whether ``values`` holds what ``snapshot`` holds, key by key and entry by entry."""
+    return snapshot.keys() == values.keys() and all(
+        np.array_equal(snapshot[k], values[k]) for k in snapshot
+    )

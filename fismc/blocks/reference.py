@@ -129,35 +129,51 @@ def _check_point(pt, t):
         raise ValueError(f"path({t:g}).rotation must be a rotation matrix (orthonormal)")
 
 
-def _check_derivatives(path, t):
-    """Compare ``path(t)``'s derivatives with central differences; `ValueError` if off."""
-    before, here, after = path(t - FD_STEP), path(t), path(t + FD_STEP)
-    for s, pt in ((t - FD_STEP, before), (t, here), (t + FD_STEP, after)):
-        _check_point(pt, s)
+def _stacked(points, times, name):
+    """Field ``name`` of every point as one array; a bad point is named (`_check_point`)."""
+    try:
+        out = np.array([np.asarray(getattr(pt, name), dtype=float) for pt in points])
+    except (AttributeError, TypeError, ValueError):
+        out = None
+    if out is None or out.shape != (len(points), *_FIELDS[name]) or not np.isfinite(out).all():
+        for pt, t in zip(points, times, strict=True):
+            _check_point(pt, t)
+    return out
 
-    def rate(a, b):
-        return (np.asarray(b, dtype=float) - np.asarray(a, dtype=float)) / (2 * FD_STEP)
 
-    def angular(before, after, rotation):
-        w = rate(before, after) @ np.asarray(rotation, dtype=float).T  # skew(omega)
-        return 0.5 * np.array([w[2, 1] - w[1, 2], w[0, 2] - w[2, 0], w[1, 0] - w[0, 1]])
+def _check_derivatives(path, times, points):
+    """Compare the path's derivatives with central differences at every time of ``times``
+    (``points`` is the path there); a `ValueError` names the worst mismatch and its time."""
+    times = np.asarray(times, dtype=float)
+    before = [path(t) for t in times - FD_STEP]
+    after = [path(t) for t in times + FD_STEP]
 
+    def field(pts, shift, name):
+        return _stacked(pts, times + shift, name)
+
+    def rate(name):
+        return (field(after, FD_STEP, name) - field(before, -FD_STEP, name)) / (2 * FD_STEP)
+
+    w = np.einsum("kij,klj->kil", rate("rotation"), field(points, 0.0, "rotation"))  # skew(w)
+    angular = 0.5 * np.stack([w[:, 2, 1] - w[:, 1, 2], w[:, 0, 2] - w[:, 2, 0],
+                              w[:, 1, 0] - w[:, 0, 1]], axis=1)  # fmt: skip
     checks = (
-        ("velocity", here.velocity, rate(before.position, after.position)),
-        ("acceleration", here.acceleration, rate(before.velocity, after.velocity)),
-        ("angular_velocity", here.angular_velocity,
-         angular(before.rotation, after.rotation, here.rotation)),
-        ("angular_acceleration", here.angular_acceleration,
-         rate(before.angular_velocity, after.angular_velocity)),
-    )  # fmt: skip
-    for name, given, fd in checks:
-        given = np.asarray(given, dtype=float)
-        scale = max(np.abs(fd).max(), np.abs(given).max(), 1e-3)
-        off = np.abs(given - fd).max()
-        if off > FD_TOLERANCE * scale:
+        ("velocity", rate("position")),
+        ("acceleration", rate("velocity")),
+        ("angular_velocity", angular),
+        ("angular_acceleration", rate("angular_velocity")),
+    )
+    for name, fd in checks:
+        given = field(points, 0.0, name)
+        scale = np.maximum(np.maximum(np.abs(fd).max(axis=1), np.abs(given).max(axis=1)), 1e-3)
+        off = np.abs(given - fd).max(axis=1)
+        bad = off > FD_TOLERANCE * scale
+        if bad.any():
+            k = int(np.argmax(off / scale))
             raise ValueError(
-                f"the path's {name} at t = {t:g} s is {given}, but its central difference is "
-                f"{fd} (mismatch {off:.3g}): give the derivatives of the path's position"
+                f"the path's {name} differs from its central difference at {int(bad.sum())} "
+                f"of {times.size} grid times, worst at t = {times[k]:g} s: {given[k]} against "
+                f"{fd[k]} (mismatch {off[k]:.3g}): give the derivatives of the path's position"
             )
 
 
@@ -338,11 +354,11 @@ def reference_block(
     times = np.arange(0.0, horizon + grid, grid)
     seeds = np.empty((times.size, m))
     rates = np.empty((times.size, m))
-    for k, t in enumerate(times):
-        point = path(t)
+    points = [path(t) for t in times]
+    for point, t in zip(points, times, strict=True):
         _check_point(point, t)
-        if k % 40 == 0:  # every 10 s of the default grid, and at t = 0
-            _check_derivatives(path, t)
+    _check_derivatives(path, times, points)  # at every grid time
+    for k, (t, point) in enumerate(zip(times, points, strict=True)):
         q, rates[k], _, err = _kernel(p, q, point, weights, tol)
         if not err < tol and k == 0:
             raise ValueError(

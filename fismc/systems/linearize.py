@@ -88,12 +88,17 @@ def linearize(sys, x0, u0=None, params=None, t=0.0, name=None):
         args = [float(t), x0, u0, *extra, p]
         Jx, Ju = (np.array(cs.DM(v)) for v in jac(*args))
         values["A" if what == "f" else "C"], values["B" if what == "f" else "D"] = Jx, Ju
+    rows = {"A": sys.state_labels, "B": sys.state_labels, "C": sys.output_labels,
+            "D": sys.output_labels}  # fmt: skip
+    columns = {"A": sys.state_labels, "B": sys.input_labels, "C": sys.state_labels,
+               "D": sys.input_labels}  # fmt: skip
     for key, value in values.items():
         if not np.all(np.isfinite(value)):
             i, j = np.argwhere(~np.isfinite(value))[0]
+            of = f"the derivative of state {rows[key][i]}" if key in "AB" else rows[key][i]
             raise ValueError(
-                f"{key}[{i}, {j}] is not finite at this point: a fractional power or sign "
-                "is not differentiable where its argument is 0"
+                f"{key}[{i}, {j}], d({of})/d({columns[key][j]}), is not finite at this point: "
+                "a fractional power or sign is not differentiable where its argument is 0"
             )
     A, B = values["A"].reshape(sys.nstates, sys.nstates), values["B"].reshape(sys.nstates, -1)
     return ct.ss(A, B, values["C"], values["D"], name=name or f"{sys.name}$linearized",
