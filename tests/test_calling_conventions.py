@@ -150,3 +150,53 @@ def test_a_blocks_update_function_never_serves_stale_parameters():
     fresh = plant.updfcn(0.0, x, u, {**plant.params, "delta": 0.5})
     np.testing.assert_array_equal(after, fresh)
     assert np.abs(after - before).max() > 1e-3
+
+
+def _lag_bound(T, h):
+    """RK4 on x' = -x + 1 from 0: each step's error is below h^5 / 120 (every derivative of
+    the solution is at most 1) and the step does not grow errors; plus round-off."""
+    steps = int(np.ceil(T / h)) + 1
+    return T * h**4 / 120 + steps * 4 * np.finfo(float).eps
+
+
+@pytest.mark.parametrize("T_end", [1.02, 1.03, 0.999])
+def test_the_final_time_is_kept_exactly_with_a_last_partial_step(T_end):
+    r = simulate(ct.ss(-1, 1, 1, 0), T_end, 1.0, dt=0.05)
+    assert r.time[-1] == T_end and r.time[-2] == pytest.approx(np.floor(T_end * 10) / 10)
+    exact = 1 - np.exp(-r.time)
+    assert np.abs(r.outputs[0] - exact).max() < _lag_bound(T_end, 0.05)
+
+
+@pytest.mark.parametrize(
+    ("times", "dt"),
+    [
+        (np.array([0.0, 0.13, 0.5, 0.51, 1.7]), 0.01),  # not evenly spaced
+        (np.linspace(0.0, 1.0), 0.05),  # 1/49 s apart, with the default dt: one step each
+        (np.linspace(0.0, 3.0, 101), 0.03 / 7),  # 7 steps between points
+        (np.linspace(0.2, 1.1, 4), 0.05),  # starts after 0, 0.3 s apart: 6 steps each
+    ],
+)
+def test_time_points_set_the_output_grid_and_the_steps_land_on_them(times, dt):
+    lag = ct.ss(-1, 1, 1, 0)
+    for method in ("rk4", "euler"):
+        r = simulate(lag, times, 1.0, method=method, dt=dt)
+        np.testing.assert_array_equal(r.time, times)
+        exact = 1 - np.exp(-(times - times[0]))
+        bound = _lag_bound(times[-1], dt) if method == "rk4" else times[-1] * dt / 2
+        assert np.abs(r.outputs[0] - exact).max() < bound  # Euler: |x''| <= 1, h/2 per s
+
+
+def test_a_loop_of_fismc_blocks_off_the_step_grid_runs_generic_or_says_why():
+    from fismc.systems import case
+
+    c = case(5, T=0.3)
+    off = np.array([0.0, 0.07, 0.3])
+    with pytest.raises(ValueError, match="the output times are not on the steps of dt"):
+        simulate(c, off, fused=True, dt=0.01)
+    generic = simulate(c, off, dt=0.01)  # steps of 0.01 s cut at 0.07 s: the same steps
+    fused = simulate(c, np.array([0.0, 0.07, 0.3]), fused=False, dt=0.01)
+    np.testing.assert_array_equal(generic.outputs, fused.outputs)
+    on_steps = simulate(c, 0.3, dt=0.01, t_out=0.01)  # the fused path, every step
+    k = [0, 7, 30]
+    np.testing.assert_allclose(generic.outputs, on_steps.outputs[:, k], rtol=0,
+                               atol=1e-9 * np.abs(on_steps.outputs).max())  # fmt: skip

@@ -390,13 +390,15 @@ def test_systems_without_inputs_run_on_every_method(method):
     resp = simulate(osc, math.pi, x0=[1.0, 0.0], method=method, dt=h)
     assert resp.outputs.shape == (2, 33)  # 0, 0.1, ..., 3.1 and the final time
     t_end = resp.time[-1]
-    assert t_end == pytest.approx(math.pi, abs=h)
-    n = int(round(t_end / h))
+    assert t_end == math.pi  # kept: whole steps of h, then one of the rest
+    n = int(t_end // h)
+    rest = t_end - n * h
     if method == "euler":  # Euler's step is sqrt(1 + h²) times a rotation by atan h
-        expected = (1 + h**2) ** (n / 2) * math.cos(n * math.atan(h))
-        atol = 4 * 2 * EPS * n * (1 + h**2) ** (n / 2)
+        expected = ((1 + h**2) ** (n / 2) * math.sqrt(1 + rest**2)
+                    * math.cos(n * math.atan(h) + math.atan(rest)))  # fmt: skip
+        atol = 4 * 2 * EPS * (n + 1) * (1 + h**2) ** (n / 2 + 1)
     else:
-        A, knots = np.array([[0.0, 1.0], [-1.0, 0.0]]), np.array([0.0, n * h])
+        A, knots = np.array([[0.0, 1.0], [-1.0, 0.0]]), np.array([0.0, t_end])
         expected = math.cos(t_end)
         x = np.array([[1.0, math.cos(t_end)], [0.0, -math.sin(t_end)]])
         if method == "ivp":

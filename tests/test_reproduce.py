@@ -93,9 +93,9 @@ def test_claims_on_our_five_cases(all_runs):
 
 def test_cli_reports_bad_values_without_a_traceback(capsys):
     with pytest.raises(SystemExit) as info:
-        main(["simulate", "--case", "1", "--dt", "0.03", "--horizon", "1"])
+        main(["simulate", "--case", "1", "--dt", "1e-300", "--horizon", "1"])
     assert info.value.code == 2
-    assert "fismc: error: t_out = 0.1 must be a multiple of dt = 0.03" in capsys.readouterr().err
+    assert "fismc: error: T = 1 s at dt = 1e-300 s is 1e+300 steps" in capsys.readouterr().err
     with pytest.raises(SystemExit) as info:
         main(["reproduce", "--cases", "1,5,1"])
     assert info.value.code == 2

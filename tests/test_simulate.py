@@ -97,7 +97,7 @@ def test_a_failing_block_stops_with_the_time_and_the_cause():
     [
         (dict(method="rk45"), "method must be one of"),
         (dict(dt=0.0), "dt must be > 0"),
-        (dict(dt=0.03, t_out=0.1), "multiple of dt"),
+        (dict(t_out=-0.1), "t_out must be > 0"),
         (dict(bound=-1.0), "bound must be > 0"),
     ],
 )

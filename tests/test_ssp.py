@@ -240,3 +240,25 @@ def test_the_command_line_exports_a_loop_of_ones_own(tmp_path, monkeypatch, caps
     with pytest.raises(SystemExit):
         main(["fmu", "export", "plant", "-o", str(fmu)])
     assert "pass --force" in capsys.readouterr().err
+
+
+def test_every_command_that_writes_takes_out_with_o_as_its_short_form():
+    import argparse
+
+    from fismc.cli import build_parser
+
+    def commands(parser, path=()):
+        for action in parser._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                for name, sub in action.choices.items():
+                    yield from commands(sub, (*path, name))
+        yield path, parser
+
+    writers = []
+    for path, parser in commands(build_parser()):
+        options = {s: a for a in parser._actions for s in a.option_strings}
+        if "--out" in options:
+            writers.append(" ".join(path))
+            assert options["-o"] is options["--out"], path
+    assert {"reproduce", "simulate", "animate", "fmu export", "ssp export",
+            "study montecarlo", "study sampled"} <= set(writers)  # fmt: skip

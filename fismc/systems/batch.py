@@ -7,7 +7,15 @@ import numpy as np
 
 from .fused import FusedLoop, fused_loop
 from .run_params import check_run_params
-from .simulate import SimulationError, _fused_table, _initial, _setup, _simulate_fused, simulate
+from .simulate import (
+    SimulationError,
+    _fused_table,
+    _initial,
+    _on_steps,
+    _setup,
+    _simulate_fused,
+    simulate,  # fmt: skip
+)
 
 __all__ = ["simulate_batch"]
 
@@ -59,11 +67,14 @@ def simulate_batch(sys, T=None, params=None, x0=None, options=None, workers=None
     workers = (os.cpu_count() or 1) if workers is None else workers
     if isinstance(workers, bool) or not (isinstance(workers, int) and workers >= 1):
         raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
-    sys, T, x0, options, (t0, t_end, t_out) = _setup(sys, T, x0, options, solver)
+    sys, T, x0, options, grid = _setup(sys, T, x0, options, solver)
+    t0, t_end, every = grid[0], grid[-1], _on_steps(grid, options.dt)
     for p in params:
         check_run_params(sys, p)
     starts = _starts(sys, x0, n)
     loop = fused_loop(sys) if options.method != "ivp" and options.fused is not False else None
+    if every is None and isinstance(loop, FusedLoop):
+        loop = "the output times are not on the steps of dt"
     if not isinstance(loop, FusedLoop):
         if options.fused:
             raise ValueError(f"fused=True, but {sys.name} cannot run fused: {loop}")
@@ -72,6 +83,7 @@ def simulate_batch(sys, T=None, params=None, x0=None, options=None, workers=None
             progress,
             lambda k: simulate(sys, T, initial_state=starts[k], params=params[k], options=options),
         )
+    t_out = every * options.dt
     table = _fused_table(sys, loop, t0, t_end, t_out, options)  # one, read by every run
 
     def one(k):

@@ -3,8 +3,9 @@
 The observer's ``sign`` and the fractional powers of the control laws make the
 closed loop's right-hand side non-smooth; adaptive RK45 crawls through it.
 `simulate` integrates with classical RK4 or explicit Euler at a fixed step
-``dt`` and samples the outputs every ``t_out``; ``method="ivp"`` hands the same
-system to python-control's ``input_output_response`` instead.
+``dt`` (cut short where an output time falls inside a step) and samples the outputs
+every ``t_out`` or at the time points given; ``method="ivp"`` hands the same system
+to python-control's ``input_output_response`` instead.
 
 Which systems it takes, and how:
 
@@ -57,8 +58,9 @@ class SolverOptions:
         Fixed-step RK4, fixed-step explicit Euler, or python-control's
         ``input_output_response`` (``scipy.integrate.solve_ivp``).
     dt : float
-        Step of the fixed-step methods, s; ``t_out`` must be a multiple of it.
-        With ``"ivp"`` it is the largest step ``solve_ivp`` may take.
+        Step of the fixed-step methods, s: steps of ``dt`` from the start, cut short
+        where an output time (or the final time) falls between two. With ``"ivp"``
+        it is the largest step ``solve_ivp`` may take.
     t_out : float
         Output sampling period, s (0.1 s, as the paper's metrics).
     bound : float
@@ -97,9 +99,6 @@ class SolverOptions:
             raise ValueError(f"dt must be > 0, got {self.dt}")
         if not self.t_out > 0:
             raise ValueError(f"t_out must be > 0, got {self.t_out}")
-        ratio = self.t_out / self.dt
-        if self.method != "ivp" and abs(ratio - round(ratio)) > 1e-9 * ratio:
-            raise ValueError(f"t_out = {self.t_out} must be a multiple of dt = {self.dt}")
         if not self.bound > 0:
             raise ValueError(f"bound must be > 0, got {self.bound}")
         for name in ("ivp_rtol", "ivp_atol"):
@@ -130,9 +129,9 @@ class SimulationError(RuntimeError):
     >>> try:
     ...     simulate(unstable, 10.0, x0=[1.0], bound=100.0)
     ... except SimulationError as exc:
-    ...     print(round(exc.time, 1), exc.signal, exc.response.time[-1] < exc.time)
+    ...     print(round(exc.time, 2), exc.signal, exc.response.time[-1] < exc.time)
     ...
-    4.7 x[0] True
+    4.65 x[0] True
     """
 
     def __init__(self, message, time, signal, response):
@@ -211,23 +210,41 @@ def _input_fn(sys, inputs, timepts):
     return interpolated
 
 
-def _time_grid(T, options):
-    """``(t0, t_end, t_out)`` from a horizon or from python-control's time points."""
+def _output_times(T, options):
+    """The output times: ``0, t_out, ..., T`` (T kept) from a final time, or the time points."""
     arr = np.asarray(T, dtype=float)
     if arr.ndim == 0:
         if not (np.isfinite(arr) and arr > 0):
-            raise ValueError(f"T must be a finite time > 0, got {T}")
-        return 0.0, float(arr), options.t_out
+            raise ValueError(f"timepts (T) must be a finite time > 0, got {T}")
+        grid = options.t_out * np.arange(int(np.floor(float(arr) / options.t_out + 1e-9)) + 1)
+        if float(arr) - grid[-1] > 1e-9 * options.t_out:
+            grid = np.append(grid, float(arr))  # the final time is always kept
+        return grid
     if arr.ndim != 1 or arr.size < 2 or not np.all(np.isfinite(arr)):
         raise ValueError("timepts must be a 1-D array of at least 2 finite times")
-    step = np.diff(arr)
-    if not np.all(step > 0) or not np.allclose(step, step[0], rtol=1e-9, atol=0.0):
-        raise ValueError("timepts must be increasing and evenly spaced")
-    return float(arr[0]), float(arr[-1]), float(step[0])
+    if not np.all(np.diff(arr) > 0):
+        raise ValueError("timepts must be increasing")
+    return arr
 
 
-def _check_work(sys, t0, t_end, t_out, options):
+def _on_steps(grid, h):
+    """Samples per output period if the output times are ``t0 + k every h`` (the last one
+    on a step ``t0 + n h``), as the fused stepper samples; None otherwise."""
+    t0, span = grid[0], grid[-1] - grid[0]
+    every = int(round((grid[1] - t0) / h))
+    n = int(round(span / h))
+    tol = 1e-9 * h
+    if every < 1 or abs(n * h - span) > tol:
+        return None
+    lattice = t0 + every * h * np.arange(grid.size - 1)
+    if np.abs(grid[:-1] - lattice).max() > tol or grid[-1] - lattice[-1] > every * h + tol:
+        return None
+    return every
+
+
+def _check_work(sys, grid, options):
     """Refuse, before any work, a run past a block's horizon or too large to finish."""
+    t0, t_end = grid[0], grid[-1]
     valid = horizon(sys)
     if t_end > valid + 1e-9:
         raise ValueError(
@@ -236,16 +253,16 @@ def _check_work(sys, t0, t_end, t_out, options):
         )
     period = sys.dt if discrete(sys) and sys.dt is not True else None
     step, what = (period, "sample period") if period else (options.dt, "dt")
-    steps = (t_end - t0) / min(step, t_out)
+    steps = (t_end - t0) / step + grid.size
     if steps > MAX_STEPS:
         raise ValueError(
             f"T = {t_end - t0:g} s at {what} = {step:g} s is {steps:.3g} steps; the limit is "
             f"{MAX_STEPS:.3g} (fismc.systems.simulate.MAX_STEPS)"
         )
-    size = ((t_end - t0) / t_out + 2) * (sys.noutputs + sys.nstates + sys.ninputs) * 8
+    size = (grid.size + 1) * (sys.noutputs + sys.nstates + sys.ninputs) * 8
     if size > MAX_RESPONSE_BYTES:
         raise ValueError(
-            f"the response at t_out = {t_out:g} s over {t_end - t0:g} s would take "
+            f"the response of {grid.size} samples over {t_end - t0:g} s would take "
             f"{size / 2**30:.3g} GiB; the limit is {MAX_RESPONSE_BYTES / 2**30:g} GiB "
             "(a larger t_out records fewer samples)"
         )
@@ -331,8 +348,9 @@ def simulate(
     Returns
     -------
     control.TimeResponseData
-        Outputs (always 2-D), states and inputs at ``t0, t0 + t_out, ..., T``
-        (T rounded to a multiple of ``dt``; the final time is always kept).
+        Outputs (always 2-D), states and inputs at the time points, or at ``0, t_out,
+        ..., T`` from a final time. The fixed-step methods take steps of ``dt`` and cut a
+        step short where an output time falls inside it: T is kept exactly.
 
     Raises
     ------
@@ -369,19 +387,17 @@ def simulate(
     if t_eval is not None:
         raise ValueError("t_eval is not supported: give the output times as timepts")
     _check_solver_keywords(kwargs)
-    sys, T, x0, options, (t0, t_end, t_out) = _setup(sys, timepts, initial_state, options,
-                                                     kwargs)  # fmt: skip
+    sys, T, x0, options, grid = _setup(sys, timepts, initial_state, options, kwargs)
     if solve_ivp_kwargs is not None and options.method != "ivp":
         raise ValueError(f'solve_ivp_kwargs go with method="ivp", not {options.method!r}')
     check_run_params(sys, params)
     x0 = _initial(sys, x0)
-    grid = t0 + t_out * np.arange(int(np.floor((t_end - t0) / t_out + 1e-9)) + 1)
-    if t_end - grid[-1] > 1e-9 * t_out:
-        grid = np.append(grid, t_end)  # the final time is always kept
+    t0, t_end, every = grid[0], grid[-1], _on_steps(grid, options.dt)
     inputs = _no_inputs(inputs)
-    loop = _fused(sys, options, inputs)
+    loop = _fused(sys, options, inputs, every)
     if loop is not None:
-        response = _simulate_fused(sys, loop, t0, t_end, t_out, x0, params, options, progress)
+        response = _simulate_fused(sys, loop, t0, t_end, every * options.dt, x0, params, options,
+                                   progress)  # fmt: skip
     else:
         u_of = _input_fn(sys, inputs, np.asarray(T, dtype=float) if np.ndim(T) else grid)
         with Evaluator(sys, params) as ev:
@@ -391,8 +407,9 @@ def simulate(
                 response = _simulate_ivp(sys, ev, grid, x0, params, u_of, options,
                                          solve_ivp_kwargs)  # fmt: skip
             else:
-                response = _simulate_fixed(sys, ev, t0, t_end, t_out, x0, params, u_of, options,
-                                           progress)  # fmt: skip
+                response = _simulate_fixed(sys, ev, grid, x0, params, u_of, options, progress)
+    if np.ndim(T) and response.time.size == grid.size:
+        response.t = grid.copy()  # the time points asked, as python-control returns them
     if return_x is not None:
         response.return_x = bool(return_x)
     if squeeze is not None:
@@ -459,9 +476,9 @@ def _setup(sys, T, x0, options, solver):
         options = SolverOptions(**solver)
     elif solver:
         raise ValueError(f"give either options or solver keywords, not both: {sorted(solver)}")
-    t0, t_end, t_out = _time_grid(T, options)
-    _check_work(sys, t0, t_end, t_out, options)
-    return sys, T, x0, options, (t0, t_end, t_out)
+    grid = _output_times(T, options)
+    _check_work(sys, grid, options)
+    return sys, T, x0, options, grid
 
 
 def _initial(sys, x0):
@@ -625,9 +642,28 @@ def _simulate_sampled_ivp(sys, ev, grid, x0, params, u_of, options):
     return rec.response()
 
 
-def _simulate_fixed(sys, ev, t0, t_end, t_out, x0, params, u_of, options, progress):
+def _integration_times(grid, h):
+    """``(times, sample, step_index)``: steps of ``h`` from ``grid[0]``, cut at every output
+    time of ``grid`` that falls between two (the last one included); which of them are
+    output times; and each one's index ``k`` on the steps ``t0 + k h`` (-1 for a cut)."""
+    t0, t_end, tol = grid[0], grid[-1], 1e-9 * h
+    steps = t0 + np.arange(int(np.floor((t_end - t0) / h + 1e-9)) + 1) * h  # as t0 + k * h
+    k_of = np.rint((grid - t0) / h)
+    on_step = np.abs(t0 + k_of * h - grid) <= tol
+    extra = grid[~on_step]
+    sampled = np.zeros(steps.size, dtype=bool)
+    sampled[k_of[on_step].astype(int)] = True
+    times = np.concatenate((steps, extra))
+    index = np.concatenate((np.arange(steps.size), np.full(extra.size, -1)))
+    sample = np.concatenate((sampled, np.ones(extra.size, dtype=bool)))
+    order = np.argsort(times, kind="stable")
+    return times[order], sample[order], index[order]
+
+
+def _simulate_fixed(sys, ev, grid, x0, params, u_of, options, progress):
     h = options.dt
-    n_steps, every = _steps(t0, t_end, t_out, h)
+    times, sample, index = _integration_times(grid, h)
+    t_end = times[-1]
     per_sample = None
     if ev.period is not None:
         per_sample = int(round(ev.period / h))
@@ -636,7 +672,7 @@ def _simulate_fixed(sys, ev, t0, t_end, t_out, x0, params, u_of, options, progre
                 f"the sample period {ev.period:g} s of the discrete blocks must be a "
                 f"multiple of dt = {h:g} s"
             )
-    report = max(1, n_steps // 100)
+    report = max(1, times.size // 100)
     step = rk4_step if options.method == "rk4" else euler_step
 
     def f(s, y):
@@ -644,42 +680,45 @@ def _simulate_fixed(sys, ev, t0, t_end, t_out, x0, params, u_of, options, progre
 
     rec = _Recorder(sys, params, options.bound)
     x = x0.copy()
-    k = 0
+    t = times[0]
     try:
-        for k in range(n_steps + 1):
-            t = t0 + k * h
+        for j, t in enumerate(times):
             u = u_of(t)
-            after = ev.sample(t, x, u) if per_sample and k % per_sample == 0 else None
-            sample = k % every == 0 or k == n_steps
-            k1, y = ev.evaluate(t, x, u, with_outputs=sample)
-            if sample:
+            k = index[j]
+            sampling = per_sample and k >= 0 and k % per_sample == 0
+            after = ev.sample(t, x, u) if sampling else None
+            k1, y = ev.evaluate(t, x, u, with_outputs=sample[j])
+            if sample[j]:
                 rec.add(t, y, x, u)
-            if k == n_steps:
+            if j == times.size - 1:
                 break
             if after is not None:
                 x = after  # the discrete states move to x[k+1] at the sampling instant
-            x = step(f, t, x, h, k1)
-            rec.check(t + h, x)
-            if progress is not None and k % report == 0:
+            on = k >= 0 and index[j + 1] == k + 1  # a whole step: h itself, as the fused path
+            x = step(f, t, x, h if on else times[j + 1] - t, k1)
+            rec.check(times[j + 1], x)
+            if progress is not None and j % report == 0:
                 progress(t, t_end)
     except SimulationError:
         raise
     except Exception as exc:
-        raise rec.fail(t0 + k * h, exc) from exc
+        raise rec.fail(t, exc) from exc
     if progress is not None:
         progress(t_end, t_end)
     return rec.response()
 
 
-def _fused(sys, options, inputs):
-    """The `FusedLoop` to run ``sys`` with, or None for the generic path."""
+def _fused(sys, options, inputs, every):
+    """The `FusedLoop` to run ``sys`` with, or None for the generic path (``every``: the
+    steps per output period, None if the output times are not on the steps of dt)."""
     if options.fused is False or options.method == "ivp":
         return None
     loop = fused_loop(sys)
-    if isinstance(loop, FusedLoop) and inputs is None:
+    if isinstance(loop, FusedLoop) and inputs is None and every is not None:
         return loop
     if options.fused:
-        why = loop if isinstance(loop, str) else "inputs were given"
+        why = (loop if isinstance(loop, str) else "inputs were given" if inputs is not None
+               else "the output times are not on the steps of dt")  # fmt: skip
         raise ValueError(f"fused=True, but {sys.name} cannot run fused: {why}")
     return None
 
