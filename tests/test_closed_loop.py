@@ -159,3 +159,20 @@ def test_simulate_takes_python_control_names():
         simulate(c.system, 1.0, timepts=[0, 1])
     with pytest.raises(ValueError, match="timepts and T are the same argument"):
         simulate(c.system, timepts=[0, 1], T=1.0)
+
+
+def test_a_discrete_sensor_in_extra_makes_a_sampled_data_loop():
+    """closed_loop(..., extra=[sensor_block(...)]) failed with python-control's
+    "incompatible timebases"; it builds the sampled-data loop now, the sensor's outputs
+    held from one sample to the next."""
+    from fismc.blocks import sensor_block
+
+    c = case(5, T=0.5)
+    blocks = {b.name: b for b in c.system.syslist}
+    loop = closed_loop(**blocks, extra=[sensor_block(6, 0.1, 0.5)])
+    r = simulate(loop, 0.5, initial_state=c.x0, dt=0.01, t_out=0.01)
+    theta = r.outputs[r.output_labels.index("theta[2]")]
+    held = r.outputs[r.output_labels.index("theta_m[2]")]
+    for k in range(0, 40, 10):  # samples at 0, 0.1, ...: theta then, until the next
+        np.testing.assert_array_equal(held[k : k + 10], theta[k])
+    assert np.abs(np.diff(theta[10:20])).max() > 0  # theta moved meanwhile

@@ -8,11 +8,10 @@ a new block can sit between two others (the controller's ``tau`` renamed
 
 import copy
 
-import control as ct
-
 from ..blocks.compiled_system import compiled_system
 from ..blocks.signals import labels
 from ..model.block import zero_model
+from .sampled import interconnect
 
 __all__ = ["closed_loop", "no_observer_block", "rename", "PAPER_BLOCKS"]
 
@@ -132,11 +131,15 @@ def closed_loop(
     extra : sequence of control.InputOutputSystem
         Further blocks (any python-control system with names of its own),
         wired by signal name like the others; `rename` frees a name for them.
+        Discrete blocks (a `fismc.blocks.sensor_block`, a digital controller) of
+        one sample period make the loop a sampled-data one
+        (`fismc.systems.interconnect`): their outputs are held between samples.
     name : str
 
     Returns
     -------
     control.InterconnectedSystem
+        (a `fismc.systems.sampled.SampledDataSystem` with discrete blocks inside).
         No external inputs. Outputs: every output of every block, by its own
         name (``theta_d, ..., p``, the controller's ``s, w, integral``, the
         observer's ``z0, z2`` and the extra blocks' outputs).
@@ -187,4 +190,5 @@ def closed_loop(
     _check_wiring(blocks)
     outlist = [f"{blk.name}.{lbl}" for blk in blocks for lbl in blk.output_labels]
     outputs = [lbl for blk in blocks for lbl in blk.output_labels]
-    return ct.interconnect(blocks, outlist=outlist, outputs=outputs, inputs=0, name=name)
+    # a discrete block among them (a sensor, a digital controller) makes a sampled-data loop
+    return interconnect(blocks, outlist=outlist, outputs=outputs, inputs=0, name=name)
