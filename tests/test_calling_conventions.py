@@ -200,3 +200,26 @@ def test_a_loop_of_fismc_blocks_off_the_step_grid_runs_generic_or_says_why():
     k = [0, 7, 30]
     np.testing.assert_allclose(generic.outputs, on_steps.outputs[:, k], rtol=0,
                                atol=1e-9 * np.abs(on_steps.outputs).max())  # fmt: skip
+
+
+@pytest.mark.parametrize("method", ["rk4", "ivp"])
+def test_a_foreign_blocks_parameter_never_becomes_a_fismc_blocks(method):
+    """python-control merges the loop's params by name: a block of one's own with
+    ``L = -5`` gave the observer (whose L must be > 0) L = -5, and NaN at 0.05 s. fismc's
+    blocks keep their own values now; the foreign block reads its own."""
+    from fismc.systems import case, closed_loop
+
+    c = case(5, T=0.2)
+    mine = ct.nlsys(None, lambda t, x, u, p: [p["L"] * u[0]], inputs=["theta[0]"],
+                    outputs=["mine"], params={"L": -5.0}, name="mine")  # fmt: skip
+    loop = closed_loop(**{b.name: b for b in c.system.syslist}, extra=[mine])
+    assert loop.params["L"] == -5.0  # python-control's merge, as it is
+    options = dict(method=method, dt=0.01)
+    r = simulate(loop, 0.2, initial_state=c.x0, **options)
+    ref = simulate(c, **options)
+    theta = r.outputs[r.output_labels.index("theta[0]")]
+    np.testing.assert_allclose(r.outputs[r.output_labels.index("mine")], -5.0 * theta,
+                               rtol=1e-15, atol=0)  # fmt: skip
+    # the loop without the extra block, on the same method: the observer kept L = 0.1
+    expected = ref.outputs[ref.output_labels.index("theta[0]")]
+    assert np.abs(theta - expected).max() <= 1e-9 * np.abs(expected).max()

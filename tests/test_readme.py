@@ -51,9 +51,10 @@ def after(tmp_path_factory):
 
 def test_the_readme_has_the_blocks_these_tests_check():
     python = blocks("python")
-    assert len(python) == 4
+    assert len(python) == 5
     assert "simulate(loop, 300.0" in python[0] and "simulate(loop, 300.0" in python[1]
-    assert "case(5, T=60.0)" in python[2] and "case(5, T=60.0)" in python[3]
+    assert "case(5, T=60.0)" in python[2] and "case(spec, T=10.0)" in python[3]
+    assert "case(5, T=60.0)" in python[4]
 
 
 def test_the_loop_from_blocks_runs_its_300_s(after):
@@ -83,10 +84,17 @@ def test_the_batch_and_the_linearisation_run(after):
     assert isinstance(lin, ct.StateSpace) and lin.nstates == after[3]["c"].system.nstates
 
 
-def test_the_cosimulation_with_the_plant_fmu_runs_its_60_s(after):
+def test_your_own_controller_runs_fused_for_its_10_s(after):
     response = after[4]["response"]
+    assert response.time[-1] == pytest.approx(10.0) and response.success
+    assert "integral[0]" in response.output_labels
+    assert np.all(np.isfinite(signal(response, "p")))
+
+
+def test_the_cosimulation_with_the_plant_fmu_runs_its_60_s(after):
+    response = after[5]["response"]
     assert response.time[-1] == pytest.approx(60.0) and response.success
-    assert (after[4]["folder"] / "plant.fmu").is_file()
+    assert (after[5]["folder"] / "plant.fmu").is_file()
     assert np.all(np.isfinite(signal(response, "p")))
 
 

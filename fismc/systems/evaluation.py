@@ -21,12 +21,14 @@ It uses python-control's private evaluation API (``_rhs``, ``_out``,
 it on the installed version.
 """
 
+import contextlib
+
 import control as ct
 import numpy as np
 
-from ..blocks.declaration import feedthrough, subsystems
+from ..blocks.declaration import feedthrough, owned, subsystems
 
-__all__ = ["Evaluator", "PRIVATE_API", "discrete", "shared_period"]
+__all__ = ["Evaluator", "PRIVATE_API", "discrete", "owned_params", "shared_period", "update_params"]
 
 #: python-control's private names this module relies on, by class.
 PRIVATE_API = {
@@ -171,6 +173,71 @@ class _Plan:
         self.late = [n for n in nodes if id(n) not in done]
 
 
+def update_params(sys, params):
+    """python-control's parameter update, with fismc's blocks keeping their own values.
+
+    python-control hands every block of an interconnection the loop's params merged by
+    name, so a foreign block's ``L`` would become the observer's ``L``. fismc's blocks
+    (`fismc.blocks.declaration.owned`) get their own values and the run's ``params``,
+    as the fused path gives them; other blocks get python-control's merge.
+
+    Parameters
+    ----------
+    sys : control.InputOutputSystem
+    params : dict or None
+        The values of this run, for every block that declares them.
+
+    Examples
+    --------
+    >>> from fismc.systems import case
+    >>> loop = case(5, T=1.0).system
+    >>> update_params(loop, {"delta": 0.3})
+    >>> loop.syslist[5].name, loop.syslist[5]._current_params["delta"]
+    ('plant', 0.3)
+    """
+    sys._update_params(params)
+    _own(sys, params)
+
+
+def _own(sys, params):
+    for block in subsystems(sys)[1:]:
+        if owned(block) and not isinstance(block, ct.InterconnectedSystem):
+            block._update_params(params)
+
+
+@contextlib.contextmanager
+def owned_params(sys):
+    """Within it, python-control's own parameter updates of ``sys`` (the ones
+    ``ct.input_output_response`` makes) leave fismc's blocks their values, as
+    `update_params` does.
+
+    Parameters
+    ----------
+    sys : control.InputOutputSystem
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> from fismc.systems import case
+    >>> loop = case(5, T=1.0).system
+    >>> with owned_params(loop):
+    ...     loop._update_params({"delta": 0.2})
+    >>> loop.syslist[5]._current_params["delta"]
+    0.2
+    """
+    method = sys._update_params
+
+    def update(params, *args, **kwargs):
+        method(params, *args, **kwargs)
+        _own(sys, params)
+
+    sys._update_params = update
+    try:
+        yield
+    finally:
+        del sys._update_params
+
+
 class Evaluator:
     """Evaluate ``dx/dt`` and the outputs of a system with each block called once.
 
@@ -204,7 +271,7 @@ class Evaluator:
         self._saved = [
             (s, s._current_params) for s in subsystems(sys) if hasattr(s, "_update_params")
         ]
-        sys._update_params(params)
+        update_params(sys, params)
         self.interconnected = isinstance(sys, ct.InterconnectedSystem)
         self.period = None
         self.generic = not self.interconnected
@@ -257,8 +324,8 @@ class Evaluator:
             s._current_params = current
 
     def set_params(self, params):
-        """Change the parameter values (merged as ``sys.dynamics`` does)."""
-        self.sys._update_params(params)
+        """Change the parameter values (merged as `update_params` merges them)."""
+        update_params(self.sys, params)
 
     def evaluate(self, t, x, u, with_outputs=False):
         """``dx/dt`` (``x[k+1]`` for a discrete system) and, if asked, the outputs.

@@ -27,7 +27,7 @@ import control as ct
 import numpy as np
 
 from ..blocks.declaration import horizon
-from .evaluation import Evaluator, discrete
+from .evaluation import Evaluator, discrete, owned_params
 from .fused import FusedLoop, fused_loop
 from .run_params import check_run_params
 from .stepping import euler_step, rk4_step
@@ -585,9 +585,10 @@ def _simulate_ivp(sys, ev, grid, x0, params, u_of, options, solve_ivp_kwargs=Non
     kwargs = {"max_step": options.dt, "rtol": options.ivp_rtol, "atol": options.ivp_atol}
     kwargs.update(solve_ivp_kwargs or {})
     try:
-        resp = ct.input_output_response(sys, fine, U, x0, t_eval=grid, params=params,
-                                        squeeze=False, solve_ivp_method=options.ivp_method,
-                                        solve_ivp_kwargs=kwargs)  # fmt: skip
+        with owned_params(sys):  # python-control updates the params: fismc's keep their own
+            resp = ct.input_output_response(sys, fine, U, x0, t_eval=grid, params=params,
+                                            squeeze=False, solve_ivp_method=options.ivp_method,
+                                            solve_ivp_kwargs=kwargs)  # fmt: skip
     except (RuntimeError, ValueError, ArithmeticError) as exc:  # e.g. an algebraic loop
         msg = f"simulation failed at t = {grid[0]:.4f} s: {type(exc).__name__}: {exc}"
         raise SimulationError(
