@@ -8,7 +8,7 @@ import pytest
 
 from fismc.systems import SimulationError, simulate
 
-from .bounds import ivp_tolerance
+from .bounds import EPS, ivp_tolerance
 from .test_conformance import chain_blocks, gain_loop, noisy_loop, stable_mimo
 
 T = np.linspace(0.0, 2.0, 41)
@@ -223,3 +223,19 @@ def test_a_foreign_blocks_parameter_never_becomes_a_fismc_blocks(method):
     # the loop without the extra block, on the same method: the observer kept L = 0.1
     expected = ref.outputs[ref.output_labels.index("theta[0]")]
     assert np.abs(theta - expected).max() <= 1e-9 * np.abs(expected).max()
+
+
+def test_positional_calls_on_the_suites_discrete_systems_are_python_controls():
+    """Both step the recurrence itself: the same floats."""
+    rng = np.random.default_rng(7)
+    lti = ct.ss(0.4 * rng.standard_normal((3, 3)), rng.standard_normal((3, 2)),
+                rng.standard_normal((2, 3)), rng.standard_normal((2, 2)), dt=0.2)  # fmt: skip
+    logistic = ct.nlsys(lambda t, x, u, p: p["r"] * x * (1 - x) + 0.01 * u, None,
+                        inputs=1, states=1, outputs=1, dt=0.2, params={"r": 3.3})  # fmt: skip
+    t = np.arange(0.0, 4.0 + 1e-9, 0.2)
+    for sys, U, X0 in ((lti, np.vstack([np.sin(t)] * 2), [1.0, -1.0, 0.5]),
+                       (logistic, np.sin(t), 0.2)):  # fmt: skip
+        ours = simulate(sys, t, U, X0).outputs
+        theirs = np.atleast_2d(ct.input_output_response(sys, t, U, X0).outputs)
+        scale = np.abs(theirs).max()
+        np.testing.assert_allclose(ours, theirs, rtol=0, atol=len(t) * 8 * EPS * scale)
