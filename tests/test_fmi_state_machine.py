@@ -60,6 +60,21 @@ def _x0(h):
     return (C.c_double * h.nx)(*[float(start["start." + n[6:]]) for n in names])
 
 
+def _state_calls(state, deserialize):
+    """The FMU state's six calls (``state``: ``FMUstate`` in FMI 2, ``FMUState`` in 3),
+    allowed in every phase; ``s`` is a state saved before, with its bytes."""
+    return {
+        f"Get{state}": (EVERY, EVERY, lambda h, s: h(f"Get{state}", C.byref(C.c_void_p())), OK),
+        f"Set{state}": (EVERY, EVERY, lambda h, s: h(f"Set{state}", s), OK),
+        f"Free{state}": (EVERY, EVERY, lambda h, s: h(f"Free{state}", C.byref(C.c_void_p())), OK),
+        f"Serialized{state}Size": (EVERY, EVERY, lambda h, s: h(
+            f"Serialized{state}Size", s, C.byref(C.c_size_t())), OK),
+        f"Serialize{state}": (EVERY, EVERY, lambda h, s: h(f"Serialize{state}", s, *s.blob), OK),
+        deserialize: (EVERY, EVERY, lambda h, s: h(deserialize, *s.blob,
+                                                   C.byref(C.c_void_p())), OK),
+    }  # fmt: skip
+
+
 #: FMI 2.0: name -> (ME phases, CS phases, the call, what an allowed call returns).
 FMI2 = {
     "SetDebugLogging": (
@@ -110,22 +125,7 @@ FMI2 = {
         )
         for t in ("Integer", "Boolean", "String")
     },
-    "GetFMUstate": (EVERY, EVERY, lambda h, s: h("GetFMUstate", C.byref(C.c_void_p())), OK),
-    "SetFMUstate": (EVERY, EVERY, lambda h, s: h("SetFMUstate", s), OK),
-    "FreeFMUstate": (EVERY, EVERY, lambda h, s: h("FreeFMUstate", C.byref(C.c_void_p())), OK),
-    "SerializedFMUstateSize": (
-        EVERY,
-        EVERY,
-        lambda h, s: h("SerializedFMUstateSize", s, C.byref(C.c_size_t())),
-        OK,
-    ),
-    "SerializeFMUstate": (EVERY, EVERY, lambda h, s: h("SerializeFMUstate", s, *s.blob), OK),
-    "DeSerializeFMUstate": (
-        EVERY,
-        EVERY,
-        lambda h, s: h("DeSerializeFMUstate", *s.blob, C.byref(C.c_void_p())),
-        OK,
-    ),
+    **_state_calls("FMUstate", "DeSerializeFMUstate"),
     "GetDirectionalDerivative": (
         {INIT, EVENT, CONT, TERM, ERR},
         {INIT, STEP, TERM, ERR},
@@ -196,36 +196,23 @@ FMI2 = {
     "DoStep": (NONE, {STEP}, lambda h, s: h("DoStep", C.c_double(0), C.c_double(0.01), True), OK),
     # steps are never asynchronous: the standard's stepInProgress is never reached
     "CancelStep": (NONE, {STEP}, lambda h, s: h("CancelStep"), (ERROR, "no step is in progress")),
-    "GetStatus": (
-        NONE,
-        {STEP, TERM, ERR},
-        lambda h, s: h("GetStatus", 0, C.byref(C.c_int())),
-        DISCARD,
-    ),
-    "GetRealStatus": (
-        NONE,
-        {STEP, TERM, ERR},
-        lambda h, s: h("GetRealStatus", 2, C.byref(C.c_double())),
-        OK,
-    ),
-    "GetIntegerStatus": (
-        NONE,
-        {STEP, TERM, ERR},
-        lambda h, s: h("GetIntegerStatus", 0, C.byref(C.c_int())),
-        DISCARD,
-    ),
-    "GetBooleanStatus": (
-        NONE,
-        {STEP, TERM, ERR},
-        lambda h, s: h("GetBooleanStatus", 3, C.byref(C.c_int())),
-        OK,
-    ),
-    "GetStringStatus": (
-        NONE,
-        {STEP, TERM, ERR},
-        lambda h, s: h("GetStringStatus", 1, C.byref(C.c_char_p())),
-        DISCARD,
-    ),
+    **{
+        f"Get{kind}Status": (
+            NONE,
+            {STEP, TERM, ERR},
+            lambda h, s, kind=kind, which=which, ctype=ctype: h(
+                f"Get{kind}Status", which, C.byref(ctype())
+            ),
+            outcome,
+        )
+        for kind, which, ctype, outcome in (
+            ("", 0, C.c_int, DISCARD),  # fmi2DoStepStatus: only for asynchronous steps
+            ("Real", 2, C.c_double, OK),  # fmi2LastSuccessfulTime
+            ("Integer", 0, C.c_int, DISCARD),  # no Integer status exists
+            ("Boolean", 3, C.c_int, OK),  # fmi2Terminated: false
+            ("String", 1, C.c_char_p, DISCARD),  # fmi2PendingStatus: never pending
+        )
+    },  # fmt: skip
 }
 
 _OTHER3 = ("Float32", "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64",
@@ -305,22 +292,7 @@ FMI3 = {
         OK,
     ),
     "SetClock": (EVERY, EVERY, lambda h, s: h("SetClock", None, C.c_size_t(0), None), OK),
-    "GetFMUState": (EVERY, EVERY, lambda h, s: h("GetFMUState", C.byref(C.c_void_p())), OK),
-    "SetFMUState": (EVERY, EVERY, lambda h, s: h("SetFMUState", s), OK),
-    "FreeFMUState": (EVERY, EVERY, lambda h, s: h("FreeFMUState", C.byref(C.c_void_p())), OK),
-    "SerializedFMUStateSize": (
-        EVERY,
-        EVERY,
-        lambda h, s: h("SerializedFMUStateSize", s, C.byref(C.c_size_t())),
-        OK,
-    ),
-    "SerializeFMUState": (EVERY, EVERY, lambda h, s: h("SerializeFMUState", s, *s.blob), OK),
-    "DeserializeFMUState": (
-        EVERY,
-        EVERY,
-        lambda h, s: h("DeserializeFMUState", *s.blob, C.byref(C.c_void_p())),
-        OK,
-    ),
+    **_state_calls("FMUState", "DeserializeFMUState"),
     **{
         f"Get{w}Derivative": (
             _ME3_EVALUATE,
