@@ -213,7 +213,7 @@ def test_a_foreign_blocks_parameter_never_becomes_a_fismc_blocks(method):
     mine = ct.nlsys(None, lambda t, x, u, p: [p["L"] * u[0]], inputs=["theta[0]"],
                     outputs=["mine"], params={"L": -5.0}, name="mine")  # fmt: skip
     loop = closed_loop(**{b.name: b for b in c.system.syslist}, extra=[mine])
-    assert loop.params["L"] == -5.0  # python-control's merge, as it is
+    # newer python-control merges the blocks' params by name into the loop's (0.10.1 does not)
     options = dict(method=method, dt=0.01)
     r = simulate(loop, 0.2, initial_state=c.x0, **options)
     ref = simulate(c, **options)

@@ -100,7 +100,7 @@ def test_the_parameter_values_are_the_cases(ssp):
         for v in md.modelVariables:
             if v.causality == "parameter" and v.variability == "tunable":
                 name, _, index = v.name.partition("[")
-                value = np.asarray(loop.params[name], dtype=float)
+                value = np.asarray(block.params[name], dtype=float)
                 expected[f"{block.name}.{v.name}"] = float(
                     value[int(index[:-1])] if index else value)  # fmt: skip
     assert values == expected
