@@ -281,6 +281,26 @@ def test_a_failing_run_leaves_the_folder_as_it_was(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
 
 
+@pytest.mark.parametrize("umask", [0o022, 0o077, 0o002])
+def test_folders_and_files_are_made_with_the_umasks_mode(umask, tmp_path):
+    """mkdtemp and mkstemp make 0700 and 0600 whatever the umask; the published folder and
+    file get what mkdir and open would give them."""
+    import os
+    import stat
+
+    from fismc.analysis.folder import write_file
+
+    old = os.umask(umask)
+    try:
+        with OutputFolder(tmp_path / "out", "test", {}) as folder:
+            (folder / "a.txt").write_text("x")
+        write_file(tmp_path / "b.txt", lambda tmp: tmp.write_text("y"))
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE((tmp_path / "out").stat().st_mode) == 0o777 & ~umask
+    assert stat.S_IMODE((tmp_path / "b.txt").stat().st_mode) == 0o666 & ~umask
+
+
 KILLED_RUN = """
 import sys, time
 from fismc.analysis.folder import OutputFolder

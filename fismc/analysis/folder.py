@@ -129,6 +129,7 @@ class OutputFolder:
         self.temporary = Path(
             tempfile.mkdtemp(prefix=f".{self.target.name}.partial-", dir=self.target.parent)
         )
+        os.chmod(self.temporary, 0o777 & ~_umask())  # as mkdir would make it, not mkdtemp's 0700
         return self.temporary
 
     def __exit__(self, kind, exc, tb):
@@ -220,10 +221,15 @@ def write_file(path, write):
     os.close(handle)
     try:
         write(Path(name))
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(name, 0o666 & ~umask)  # as open() would make it, not mkstemp's 0600
+        os.chmod(name, 0o666 & ~_umask())  # as open() would make it, not mkstemp's 0600
         os.replace(name, path)
     except BaseException:
         Path(name).unlink(missing_ok=True)
         raise
+
+
+def _umask():
+    """The process's umask (read by setting it, then put back)."""
+    umask = os.umask(0)
+    os.umask(umask)
+    return umask
