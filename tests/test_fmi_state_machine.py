@@ -75,6 +75,19 @@ def _state_calls(state, deserialize):
     }  # fmt: skip
 
 
+def _me_calls(flag):
+    """Model Exchange's calls that FMI 2 and 3 share (``flag``: fmi2Boolean is an int, fmi3Boolean
+    a bool)."""
+    return {
+        "EnterContinuousTimeMode": ({EVENT}, NONE, lambda h, s: h("EnterContinuousTimeMode"), OK),
+        "CompletedIntegratorStep": ({CONT}, NONE, lambda h, s: h(
+            "CompletedIntegratorStep", True, C.byref(flag()), C.byref(flag())), OK),
+        "SetTime": ({EVENT, CONT}, NONE, lambda h, s: h("SetTime", C.c_double(0.0)), OK),
+        "SetContinuousStates": ({CONT}, NONE, lambda h, s: h(
+            "SetContinuousStates", _x0(h), C.c_size_t(h.nx)), OK),
+    }  # fmt: skip
+
+
 #: FMI 2.0: name -> (ME phases, CS phases, the call, what an allowed call returns).
 FMI2 = {
     "SetDebugLogging": (
@@ -136,24 +149,11 @@ FMI2 = {
     ),
     # Model Exchange only
     "EnterEventMode": ({EVENT, CONT}, NONE, lambda h, s: h("EnterEventMode"), OK),
+    **_me_calls(C.c_int),
     "NewDiscreteStates": (
         {EVENT},
         NONE,
         lambda h, s: h("NewDiscreteStates", C.byref((C.c_int * 6)())),
-        OK,
-    ),
-    "EnterContinuousTimeMode": ({EVENT}, NONE, lambda h, s: h("EnterContinuousTimeMode"), OK),
-    "CompletedIntegratorStep": (
-        {CONT},
-        NONE,
-        lambda h, s: h("CompletedIntegratorStep", True, C.byref(C.c_int()), C.byref(C.c_int())),
-        OK,
-    ),
-    "SetTime": ({EVENT, CONT}, NONE, lambda h, s: h("SetTime", C.c_double(0.0)), OK),
-    "SetContinuousStates": (
-        {CONT},
-        NONE,
-        lambda h, s: h("SetContinuousStates", _x0(h), C.c_size_t(h.nx)),
         OK,
     ),
     "GetEventIndicators": (
@@ -331,20 +331,7 @@ FMI3 = {
         for name, args in _NOT_OFFERED3.items()
     },
     # Model Exchange only
-    "EnterContinuousTimeMode": ({EVENT}, NONE, lambda h, s: h("EnterContinuousTimeMode"), OK),
-    "CompletedIntegratorStep": (
-        {CONT},
-        NONE,
-        lambda h, s: h("CompletedIntegratorStep", True, C.byref(C.c_bool()), C.byref(C.c_bool())),
-        OK,
-    ),
-    "SetTime": ({EVENT, CONT}, NONE, lambda h, s: h("SetTime", C.c_double(0.0)), OK),
-    "SetContinuousStates": (
-        {CONT},
-        NONE,
-        lambda h, s: h("SetContinuousStates", _x0(h), C.c_size_t(h.nx)),
-        OK,
-    ),
+    **_me_calls(C.c_bool),
     "GetContinuousStateDerivatives": (
         _ME3_EVALUATE,
         NONE,

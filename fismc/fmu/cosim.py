@@ -20,7 +20,7 @@ from ..systems.evaluation import Evaluator
 from ..systems.simulate import MAX_STEPS, SimulationError
 from ..systems.stepping import advance
 
-__all__ = ["BlockComponent", "group", "split", "cosimulate"]
+__all__ = ["BlockComponent", "block_states", "group", "split", "cosimulate"]
 
 
 class BlockComponent:
@@ -123,6 +123,30 @@ def group(blocks, name="group"):
     return ct.interconnect(blocks, inputs=inputs, outlist=outlist, outputs=outputs, name=name)
 
 
+def block_states(loop, x0):
+    """The loop's state ``x0`` cut into its blocks' states, in the order of ``syslist``.
+
+    Parameters
+    ----------
+    loop : control.InterconnectedSystem
+    x0 : array_like
+
+    Returns
+    -------
+    list of ndarray
+
+    Examples
+    --------
+    >>> from fismc.systems import case
+    >>> c = case(5, T=1.0)
+    >>> [x.size for x in block_states(c.system, c.x0)]
+    [0, 0, 0, 18, 12, 12, 0]
+    """
+    offsets = np.cumsum([0] + [s.nstates for s in loop.syslist])
+    x0 = np.asarray(x0, dtype=float)
+    return [x0[offsets[i] : offsets[i + 1]] for i in range(len(loop.syslist))]
+
+
 def split(loop, x0, name):
     """Take one block out of a closed loop, to run it as a separate component.
 
@@ -151,10 +175,7 @@ def split(loop, x0, name):
     names = [s.name for s in loop.syslist]
     if name not in names:
         raise ValueError(f"the loop has no block {name!r}; it has {names}")
-    offsets = np.cumsum([0] + [s.nstates for s in loop.syslist])
-    starts = [
-        np.asarray(x0, dtype=float)[offsets[i] : offsets[i + 1]] for i in range(len(loop.syslist))
-    ]
+    starts = block_states(loop, x0)
     k = names.index(name)
     others = [s for i, s in enumerate(loop.syslist) if i != k]
     rest_x0 = np.concatenate([starts[i] for i in range(len(names)) if i != k])

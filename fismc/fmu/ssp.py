@@ -25,6 +25,7 @@ import control as ct
 import numpy as np
 
 from .block import CoSimFmu, FmuError, read_fmu
+from .cosim import block_states
 from .description import _version
 from .export import export_fmu
 
@@ -35,6 +36,8 @@ SSP_NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
           "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
           "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues"}  # fmt: skip
 _FMU_TYPE = "application/x-fmu-sharedlibrary"
+for _prefix, _uri in SSP_NS.items():  # the prefixes the written XML uses
+    ET.register_namespace(_prefix, _uri)
 
 
 def _q(prefix, tag):
@@ -43,12 +46,11 @@ def _q(prefix, tag):
 
 def _blocks(loop, x0):
     """``(block, its x0)`` of every block of the loop, each carrying the loop's parameters."""
-    offsets = np.cumsum([0] + [s.nstates for s in loop.syslist])
     out = []
-    for i, block in enumerate(loop.syslist):
+    for block, start in zip(loop.syslist, block_states(loop, x0), strict=True):
         block = copy(block)  # the loop's values of the block's parameters, not its defaults
         block.params = {k: loop.params.get(k, v) for k, v in block.params.items()}
-        out.append((block, np.asarray(x0, dtype=float)[offsets[i] : offsets[i + 1]]))
+        out.append((block, start))
     return out
 
 
@@ -62,8 +64,6 @@ def _text(value):
 
 
 def _system_structure(name, components, connections, stop_time, ssv):
-    for prefix, uri in SSP_NS.items():
-        ET.register_namespace(prefix, uri)
     root = ET.Element(_q("ssd", "SystemStructureDescription"), version="1.0", name=name,
                       generationTool=f"fismc {_version()}")  # fmt: skip
     system = ET.SubElement(root, _q("ssd", "System"), name=name,
@@ -90,8 +90,6 @@ def _system_structure(name, components, connections, stop_time, ssv):
 
 
 def _parameter_values(name, values):
-    for prefix, uri in SSP_NS.items():
-        ET.register_namespace(prefix, uri)
     root = ET.Element(_q("ssv", "ParameterSet"), version="1.0", name=name)
     parameters = ET.SubElement(root, _q("ssv", "Parameters"))
     for label, value in values:
