@@ -280,6 +280,10 @@ def _study(args):
                         args.address, progress=progress,
                         only=None if args.only is None else [args.only])  # fmt: skip
     bar.close()
+    if result.interrupted and not result.rows:
+        print(f"stopped by Ctrl-C before any run finished: nothing written to {args.out}/",
+              file=sys.stderr)  # fmt: skip
+        return 130
     command = ["fismc", *sys.argv[1:]] if sys.argv[1:2] == ["study"] else ["fismc", "study"]
     with folder as partial:
         write_study(result, partial, command)

@@ -64,8 +64,39 @@ def test_ctrl_c_keeps_the_finished_runs(tmp_path):
     assert "stopped early" in summary and "--only" in summary and "--out x_run" in summary
 
 
+def test_a_billion_runs_are_refused_before_any_memory_is_taken():
+    with pytest.raises(
+        ValueError,
+        match=r"runs must be an integer in \[1, 1,000,000\] "
+        r"\(MAX_RUNS.*got 1000000000",
+    ):
+        montecarlo(10**9)
+
+
+def test_ctrl_c_in_the_first_chunk_keeps_its_finished_runs(monkeypatch):
+    """Ctrl-C while the first `simulate_batch` runs: the runs it finished are rows."""
+    from fismc.systems import batch
+
+    real = batch._simulate_fused
+    calls = []
+
+    def interrupted_after_two(*args, **kwargs):
+        calls.append(1)
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(batch, "_simulate_fused", interrupted_after_two)
+    monkeypatch.setattr(batch.os, "cpu_count", lambda: 1)  # one thread: runs in order
+    result = montecarlo(6, horizon=1.0, chunk=6)
+    kept = [r["run"] for r in result.rows]
+    # the runs finished before the batch was stopped are kept; the interrupted one is not
+    assert result.interrupted and kept[:2] == [0, 1] and 2 not in kept and len(kept) < 6
+    assert all(r["success"] for r in result.rows)
+
+
 def test_bad_study_arguments_name_what_is_wrong():
-    with pytest.raises(ValueError, match="runs must be an integer >= 1"):
+    with pytest.raises(ValueError, match=r"runs must be an integer in \[1, 1,000,000\]"):
         montecarlo(0)
     with pytest.raises(ValueError, match="delta must be a range LO,HI with LO <= HI"):
         montecarlo(1, delta=(0.3, 0.1))

@@ -6,6 +6,7 @@ this model replaced (fismc 0.1.0, before the CasADi port).
 """
 
 import os
+import shutil
 import subprocess
 import sys
 import textwrap
@@ -39,7 +40,8 @@ def test_the_model_matches_the_golden_numbers_of_the_kernels_it_replaced(name, p
         M_hot, H_hot = arm.mass_and_bias(*state)  # one congruence of the summed inertias
         np.testing.assert_allclose(M_hot, terms.M, rtol=0, atol=1e-14 * np.abs(M).max())
         np.testing.assert_array_equal(M_hot, M_hot.T)
-        np.testing.assert_allclose(H_hot, terms.H, rtol=1e-14, atol=1e-12)
+        # contracted multiply-adds: a few eps of the largest term per entry
+        np.testing.assert_allclose(H_hot, terms.H, rtol=0, atol=1e-14 * np.abs(H).max())
 
 
 # --- the cache and the build, in fresh processes --------------------------------------------
@@ -150,6 +152,69 @@ def test_a_corrupt_or_foreign_library_is_rebuilt_not_trusted(built, tmp_path):
                    check=True)  # fmt: skip
     done = run_two_links(copy)
     assert "compiling fismc_kernel" in done.stderr and result(done)["M"] == first["M"]
+
+
+def _damaged_copy(cache, tmp_path, damage):
+    """A copy of the built cache with ``damage(bytes) -> bytes`` done to both libraries."""
+    copy = tmp_path / "cache"
+    shutil.copytree(cache, copy)
+    for path in [*copy.glob("fismc_dynamics_*.so"), *copy.glob("fismc_kernel-*.so")]:
+        path.write_bytes(damage(path.read_bytes()))
+    return copy
+
+
+def test_a_truncated_library_is_rebuilt_never_loaded(built, tmp_path):
+    cache, first, _ = built
+    copy = _damaged_copy(cache, tmp_path, lambda data: data[: len(data) // 2])
+    done = run_two_links(copy)  # loading half a library is a bus error: this returns at all
+    assert "compiling fismc_dynamics" in done.stderr and "compiling fismc_kernel" in done.stderr
+    assert result(done)["M"] == first["M"]
+
+
+def test_one_flipped_bit_in_a_library_is_caught_by_its_checksum(built, tmp_path):
+    cache, first, _ = built
+
+    def flip(data):  # a bit in the middle of the file: code or constants, either way caught
+        data = bytearray(data)
+        data[len(data) // 2] ^= 0x10
+        return bytes(data)
+
+    done = run_two_links(_damaged_copy(cache, tmp_path, flip))
+    assert "compiling fismc_dynamics" in done.stderr and "compiling fismc_kernel" in done.stderr
+    assert result(done)["M"] == first["M"]
+
+
+def test_a_read_only_cache_with_everything_built_is_used(built, monkeypatch):
+    """Nothing may be written in the cache: the loader's own name is a private copy."""
+    from fismc.native import build as native_build
+
+    cache, _, _ = built
+    (library,) = cache.glob("fismc_dynamics_*.so")
+    name, key = library.stem.rsplit("-", 1)
+
+    def read_only(*args, **kwargs):
+        if str(cache) in str(args[-1]):
+            raise OSError(30, "Read-only file system", str(args[-1]))
+        return real_copy(*args, **kwargs)
+
+    real_copy = shutil.copyfile
+    monkeypatch.setattr(native_build.os, "link", read_only)
+    monkeypatch.setattr(native_build.shutil, "copyfile", read_only)
+    before = sorted(p.name for p in cache.iterdir())
+    assert native_build._load(library, name, key) is not None
+    assert sorted(p.name for p in cache.iterdir()) == before
+
+
+def test_an_unwritable_cache_falls_back_to_the_virtual_machine_naming_it(built, tmp_path):
+    _, compiled, _ = built
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    cache = blocker / "cache"  # cannot be created: its parent is a file
+    vm = result(run_two_links(cache))
+    assert not vm["compiled"] and len(vm["warnings"]) == 1
+    assert str(cache) in vm["warnings"][0] and "FISMC_CACHE" in vm["warnings"][0]
+    np.testing.assert_allclose(vm["M"], compiled["M"], rtol=1e-14, atol=1e-12)
+    np.testing.assert_allclose(vm["H"], compiled["H"], rtol=1e-14, atol=1e-12)
 
 
 def test_without_python_headers_the_virtual_machine_gives_the_same_numbers_and_warns_once(

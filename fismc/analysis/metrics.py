@@ -23,7 +23,12 @@ __all__ = [
     "control_metrics",
     "sample_indices",
     "settling_time",
+    "TABLE3_PERIOD",
 ]
+
+
+#: The sample period of eq. (19)'s sums (the paper's 3000 samples over 300 s), s.
+TABLE3_PERIOD = 0.1
 
 
 def signal(response, name):
@@ -61,7 +66,7 @@ def signal(response, name):
     return np.asarray(response.outputs)[rows]
 
 
-def sample_indices(time, n=3000, period=0.1):
+def sample_indices(time, n=3000, period=TABLE3_PERIOD):
     """Indices of the samples ``t = 0, period, ..., (n - 1) period`` in ``time``.
 
     Parameters
@@ -126,7 +131,7 @@ class Table3Row:
         return asdict(self)
 
 
-def table3_metrics(response, n=None, period=0.1, observer=None):
+def table3_metrics(response, n=None, period=TABLE3_PERIOD, observer=None):
     """Eq. (19) from a closed-loop response.
 
     Parameters
@@ -252,13 +257,18 @@ class ControlMetrics:
     chattering : ndarray, shape (m,)
         Total variation of each torque per second, N m/s: large values mean
         the torque switches fast (chattering).
+    labels : tuple of str
+        The torque signal of each entry of those arrays (``tau[0]``, ...); indexing
+        by one gives its three figures.
 
     Examples
     --------
     >>> from fismc.systems import case, simulate
     >>> m = control_metrics(simulate(case(5, T=2.0)))
-    >>> isinstance(m, ControlMetrics), m.torque_rms.shape
-    (True, (6,))
+    >>> isinstance(m, ControlMetrics), m.torque_rms.shape, m.labels[0]
+    (True, (6,), 'tau[0]')
+    >>> sorted(m["tau[1]"])
+    ['chattering', 'peak', 'rms']
     """
 
     peak_error: float
@@ -268,6 +278,16 @@ class ControlMetrics:
     torque_rms: np.ndarray
     torque_peak: np.ndarray
     chattering: np.ndarray
+    labels: tuple
+
+    def __getitem__(self, label):
+        """``{"rms", "peak", "chattering"}`` of the torque signal ``label``."""
+        if label not in self.labels:
+            raise KeyError(f"{label!r} is not a torque signal of these metrics: "
+                           f"{', '.join(self.labels)}")  # fmt: skip
+        i = self.labels.index(label)
+        return {"rms": float(self.torque_rms[i]), "peak": float(self.torque_peak[i]),
+                "chattering": float(self.chattering[i])}  # fmt: skip
 
 
 def control_metrics(response, band=0.01):
@@ -292,7 +312,9 @@ def control_metrics(response, band=0.01):
     >>> round(cm.peak_error, 3), round(cm.settling_time, 1), cm.chattering.round(1)
     (0.05, 1.7, array([1.9]))
     """
-    t = response.time
+    t = np.asarray(response.time)
+    if t.size < 2:
+        raise ValueError(f"control_metrics needs a response of at least 2 samples, got {t.size}")
     err = np.linalg.norm(signal(response, "p") - signal(response, "p_d"), axis=0)
     k = int(np.argmax(err))
     settling = settling_time(t, err, band)
@@ -306,4 +328,5 @@ def control_metrics(response, band=0.01):
         torque_rms=np.sqrt(np.mean(tau**2, axis=1)),
         torque_peak=np.abs(tau).max(axis=1),
         chattering=np.abs(np.diff(tau, axis=1)).sum(axis=1) / duration,
+        labels=tuple(lbl for lbl in response.output_labels if lbl.partition("[")[0] == "tau"),
     )

@@ -16,13 +16,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..systems import JOINT_ERROR_UNIT, offset_start, simulate_batch
+from ..systems import JOINT_ERROR_UNIT, BatchInterrupted, offset_start, simulate_batch
 from ..systems import case as make_case
 from .metrics import control_metrics, table3_metrics
 
 __all__ = ["MonteCarloResult", "montecarlo", "draw", "quantiles", "write_study", "COLUMNS"]
 
 #: The columns of ``results.csv``, in order.
+#: The most runs one study takes: its rows are kept in memory, about 1 kB each.
+MAX_RUNS = 10**6
 COLUMNS = ("run", "delta", "current_speed", "current_heading", "amplitude", "initial_error",
            "E_x", "E_y", "E_z", "E_t", "E_d", "peak_error", "settling_time", "peak_torque",
            "success")  # fmt: skip
@@ -89,9 +91,27 @@ def _run_chunk(number, horizon, indices, seed, ranges, initial_error, workers=No
     c = _case(number, horizon)
     drawn = [draw(k, seed, *ranges, initial_error, m=6) for k in indices]
     starts = np.array([offset_start(c, offset) for _, _, offset in drawn])
-    runs = simulate_batch(c, params=[p for _, p, _ in drawn], x0=starts, workers=workers)
+    try:
+        runs = simulate_batch(c, params=[p for _, p, _ in drawn], x0=starts, workers=workers)
+    except BatchInterrupted as exc:
+        raise _Interrupted(_rows(drawn, exc.responses)) from None
+    return _rows(drawn, runs)
+
+
+class _Interrupted(KeyboardInterrupt):
+    """Ctrl-C in a chunk, with the rows of its finished runs."""
+
+    def __init__(self, rows):
+        super().__init__()
+        self.rows = rows
+
+
+def _rows(drawn, responses):
+    """The rows of the finished runs (a response of None did not finish)."""
     rows = []
-    for (row, _, _), response in zip(drawn, runs, strict=True):
+    for (row, _, _), response in zip(drawn, responses, strict=True):
+        if response is None:
+            continue
         row = dict(row)
         if response.success:
             t3, cm = table3_metrics(response), control_metrics(response)
@@ -154,7 +174,7 @@ def montecarlo(runs, horizon=60.0, case=5, delta=(0.0, 0.2), current=(0.0, 0.2),
     Parameters
     ----------
     runs : int
-        Number of runs, >= 1.
+        Number of runs, 1 to `MAX_RUNS`.
     horizon : float
         Of each run, s.
     case : int
@@ -187,8 +207,9 @@ def montecarlo(runs, horizon=60.0, case=5, delta=(0.0, 0.2), current=(0.0, 0.2),
     >>> [r["run"] for r in result.rows], all(r["success"] for r in result.rows)
     ([0, 1, 2], True)
     """
-    if isinstance(runs, bool) or not (isinstance(runs, int) and runs >= 1):
-        raise ValueError(f"runs must be an integer >= 1, got {runs!r}")
+    if isinstance(runs, bool) or not (isinstance(runs, int) and 1 <= runs <= MAX_RUNS):
+        raise ValueError(f"runs must be an integer in [1, {MAX_RUNS:,}] (MAX_RUNS: the rows "
+                         f"are kept in memory, about 1 kB each), got {runs!r}")  # fmt: skip
     if not (math.isfinite(horizon) and horizon > 0):
         raise ValueError(f"horizon must be a finite time > 0 in s, got {horizon!r}")
     if scheduler not in ("local", "dask"):
@@ -216,7 +237,8 @@ def montecarlo(runs, horizon=60.0, case=5, delta=(0.0, 0.2), current=(0.0, 0.2),
         else:
             _on_dask(rows, chunks, args, seed, ranges, initial_error, address, progress,
                      len(indices))  # fmt: skip
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
+        rows += getattr(exc, "rows", [])  # a local chunk's finished runs
         interrupted = True
     rows.sort(key=lambda r: r["run"])
     return MonteCarloResult(rows, settings, interrupted)

@@ -19,7 +19,14 @@ from ..manipulator import Manipulator, paper_arm
 from ..systems import CASES, CaseSpec, SolverOptions, case, simulate
 from .lyapunov import lyapunov_summary, lyapunov_trace
 from .measures import SETTLED
-from .metrics import Table3Row, control_metrics, sample_indices, signal, table3_metrics
+from .metrics import (
+    TABLE3_PERIOD,
+    Table3Row,
+    control_metrics,
+    sample_indices,
+    signal,
+    table3_metrics,
+)
 
 __all__ = [
     "CaseRun",
@@ -144,6 +151,7 @@ def run_case(number, options=None, T=300.0, show_progress=False, reference=None)
     >>> run.number, run.trace is None  # DO-PD has no Lyapunov function of its own
     (3, True)
     """
+    _check_horizon(T)
     c = case(number, T=T, reference=reference)
     start = time.perf_counter()
     progress = _progress_printer(number) if show_progress else None
@@ -155,6 +163,13 @@ def run_case(number, options=None, T=300.0, show_progress=False, reference=None)
 
 def _run(args):
     return run_case(*args)
+
+
+def _check_horizon(T):
+    """Refuse, before any run, a horizon shorter than one sample period of eq. (19)."""
+    if not T >= TABLE3_PERIOD:
+        raise ValueError(f"T must be at least one sample period of Table 3's metrics "
+                         f"({TABLE3_PERIOD:g} s), got {T:g} s")  # fmt: skip
 
 
 def run_cases(numbers, options=None, T=300.0, jobs=None, show_progress=True, on_done=None):
@@ -191,6 +206,7 @@ def run_cases(numbers, options=None, T=300.0, jobs=None, show_progress=True, on_
     for n in numbers:
         if n not in CASES:
             raise ValueError(f"case numbers must be in {sorted(CASES)}, got {n}")
+    _check_horizon(T)
     jobs = min(len(numbers), jobs or 1)
     args = [(n, options, T, show_progress) for n in numbers]
     done = on_done or (lambda run: None)

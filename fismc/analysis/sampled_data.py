@@ -154,6 +154,10 @@ def sampled_data(periods=PERIODS, horizon=60.0, sigma_theta=0.0, sigma_dtheta=0.
     check_params({"sigma_theta": sigma_theta, "sigma_dtheta": sigma_dtheta})
     if not 0 <= settle < horizon:
         raise ValueError(f"settle must be in [0, horizon = {horizon:g}) s, got {settle!r}")
+    if periods[-1] > horizon - settle:
+        raise ValueError(f"periods must be at most horizon - settle = {horizon - settle:g} s "
+                         f"(a controller sampled once a run is not a loop), got "
+                         f"{periods[-1]:g} s")  # fmt: skip
     settings = {"periods": periods, "horizon": horizon, "sigma_theta": sigma_theta,
                 "sigma_dtheta": sigma_dtheta, "seed": seed, "settle": settle,
                 "band": band}  # fmt: skip
@@ -218,7 +222,9 @@ def write_sampled_data(result, out_dir):
         colour = COLOURS[COMPARED[name]]
         for ax, column in ((axes[0], "E_t"), (axes[1], "band_error")):
             Ts, values = result.column(name, column)
-            ax.plot(Ts * 1e3, values, "o-", color=colour, label=CONTROLLERS[name].title)
+            shown = np.isfinite(values) & (values > 0)  # a diverged run has no point on a log scale
+            ax.plot(Ts[shown] * 1e3, values[shown], "o-", color=colour,
+                    label=CONTROLLERS[name].title)  # fmt: skip
             cont = [r[column] for r in result.rows if r["controller"] == name and r["Ts"] == 0]
             if cont:
                 ax.axhline(cont[0], color=colour, ls=":", lw=1)

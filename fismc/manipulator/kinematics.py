@@ -19,16 +19,42 @@ from ..native.build import library
 __all__ = ["frames", "jacobian", "jacobian_dot", "end_effector_pose", "compiled_kinematics"]
 
 
+#: The two libraries of an m-joint chain's kinematics and what each holds: the chain
+#: itself, and the inverse kinematics (built on first use, by the reference only).
+_LIBRARIES = {"chain": ("kinematics", "frames"), "ik": ("ik", "joint_rates", "joint_reference")}
+
+
+@functools.cache
+def _compiled(m, part):
+    builders = {"kinematics": model.build_kinematics, "frames": model.build_frames,
+                "ik": model.build_inverse_kinematics, "joint_rates": model.build_joint_rates,
+                "joint_reference": model.build_joint_reference}  # fmt: skip
+    fns = {name: builders[name](m) for name in _LIBRARIES[part]}
+    lib = library(f"fismc_{'kinematics' if part == 'chain' else 'ik'}_m{m}", list(fns.values()))
+    return {name: NativeFunction(fn, lib) for name, fn in fns.items()}
+
+
+class _Kinematics(dict):
+    """``name -> NativeFunction``, each library compiled when one of its functions is asked for."""
+
+    def __init__(self, m):
+        super().__init__()
+        self.m = m
+
+    def __missing__(self, name):
+        part = next((p for p, names in _LIBRARIES.items() if name in names), None)
+        if part is None:
+            raise KeyError(name)
+        self.update(_compiled(self.m, part))
+        return self[name]
+
+
 @functools.cache
 def compiled_kinematics(m):
     """The compiled kinematics of m-joint chains, by name: ``"kinematics"`` (p, R, J, dJ),
     ``"frames"``, ``"ik"`` (Newton steps), ``"joint_rates"`` and ``"joint_reference"``
-    (`fismc.model.kinematics`)."""
-    fns = {"kinematics": model.build_kinematics(m), "frames": model.build_frames(m),
-           "ik": model.build_inverse_kinematics(m), "joint_rates": model.build_joint_rates(m),
-           "joint_reference": model.build_joint_reference(m)}  # fmt: skip
-    lib = library(f"fismc_kinematics_m{m}", list(fns.values()))
-    return {name: NativeFunction(fn, lib) for name, fn in fns.items()}
+    (`fismc.model.kinematics`); the inverse kinematics' library is built when first used."""
+    return _Kinematics(m)
 
 
 def dh_vector(params):

@@ -8,6 +8,7 @@ geometric Jacobian stacks (linear; angular) rows in the base frame.
 import casadi as cs
 
 __all__ = [
+    "frame_step",
     "frames",
     "end_effector",
     "rotation_log",
@@ -19,22 +20,26 @@ __all__ = [
 ]
 
 
-def frames(alpha, a, d, q):
-    """World rotations ``R[i]`` and origins ``o[i]`` of frames 1..m (modified D-H, Table 1).
+def frame_step(R, o, alpha, a, d, q):
+    """Frame ``i``'s world rotation and origin from frame ``i - 1``'s (modified D-H, Table 1).
 
     ``T_{i-1,i} = RotX(alpha_{i-1}) TransX(a_{i-1}) RotZ(theta_i) TransZ(d_i)``.
     """
+    ca, sa, ct, st = cs.cos(alpha), cs.sin(alpha), cs.cos(q), cs.sin(q)
+    local = cs.vertcat(
+        cs.horzcat(ct, -st, 0),
+        cs.horzcat(ca * st, ca * ct, -sa),
+        cs.horzcat(sa * st, sa * ct, ca),
+    )
+    return R @ local, o + R @ cs.vertcat(a, -sa * d, ca * d)
+
+
+def frames(alpha, a, d, q):
+    """World rotations ``R[i]`` and origins ``o[i]`` of frames 1..m (`frame_step`)."""
     R, o = cs.SX.eye(3), cs.SX.zeros(3, 1)
     Rs, os = [], []
     for i in range(q.shape[0]):
-        ca, sa, ct, st = cs.cos(alpha[i]), cs.sin(alpha[i]), cs.cos(q[i]), cs.sin(q[i])
-        local = cs.vertcat(
-            cs.horzcat(ct, -st, 0),
-            cs.horzcat(ca * st, ca * ct, -sa),
-            cs.horzcat(sa * st, sa * ct, ca),
-        )
-        o = o + R @ cs.vertcat(a[i], -sa * d[i], ca * d[i])
-        R = R @ local
+        R, o = frame_step(R, o, alpha[i], a[i], d[i], q[i])
         Rs.append(R)
         os.append(o)
     return Rs, os
@@ -100,7 +105,8 @@ def _newton_steps(m, q, p_des, R_des, weights, damping, dh, steps):
 
 def _rates(m, q, twist, accel, weights, dh):
     """``dq = J^-1 twist``, ``ddq = J^-1 (accel - dJ dq)`` on the weighted rows (least
-    squares where ``m < 6``), conventions §4."""
+    squares where ``m < 6``, the least-norm rates of a redundant arm where ``m > 6``),
+    conventions §4."""
     _, _, J = end_effector(*_dh(dh, m), q)
     W = cs.diag(weights)
 
@@ -108,6 +114,8 @@ def _rates(m, q, twist, accel, weights, dh):
         Jw = W @ J
         if m == 6:
             return cs.solve(Jw, W @ b)
+        if m > 6:
+            return Jw.T @ cs.solve(Jw @ Jw.T, W @ b)
         return cs.solve(Jw.T @ Jw, Jw.T @ (W @ b))
 
     dq = solve(twist)

@@ -67,6 +67,43 @@ class ArmLayout:
         digest = hashlib.sha1(text.encode()).hexdigest()[:8]
         return f"m{self.m}_s{len(self.seg_link)}_p{sum(self.seg_points)}_{digest}"
 
+    @property
+    def points_per_segment(self):
+        """The strip points on every segment (all segments carry the same number)."""
+        counts = set(self.seg_points)
+        if len(counts) > 1:
+            raise ValueError(f"every segment must carry the same number of strip points, "
+                             f"got {sorted(counts)}")  # fmt: skip
+        return counts.pop() if counts else 0
+
+    def _offsets(self):
+        k = 0
+        for name, shape in self.fields:
+            yield name, shape, k
+            k += int(np.prod(shape))
+
+    def index(self, name):
+        """The positions of field ``name`` in the vector."""
+        for field, shape, k in self._offsets():
+            if field == name:
+                return list(range(k, k + int(np.prod(shape))))
+        raise KeyError(f"no arm parameter {name!r}")
+
+    def columns(self, names):
+        """Positions of the fields ``names`` in the vector, stacked, one column per link
+        (fields of ``m`` rows) or per segment (``seg_*``, and ``pt_*`` segment by segment).
+        """
+        blocks = {}
+        for field, shape, k in self._offsets():
+            if field.startswith("pt_"):
+                shape = (len(self.seg_points), self.points_per_segment)
+            rows, inner = shape[0], int(np.prod(shape[1:]))
+            blocks[field] = k + inner * np.arange(rows)[None, :] + np.arange(inner)[:, None]
+        missing = [n for n in names if n not in blocks]
+        if missing:
+            raise KeyError(f"no arm parameters {missing}")
+        return np.vstack([blocks[n] for n in names])
+
     def pack(self, values):
         """The flat float vector of ``values`` (a dict name -> array of its shape)."""
         parts = []

@@ -6,8 +6,12 @@ a shared library and keeps it in the cache folder (``$FISMC_CACHE``, else
 the generated code, the fismc and CasADi versions. The library is written to
 a temporary file and renamed into place, so two processes building at once
 never leave a half-written file; a library that does not load or does not
-carry the expected key (corrupt or foreign) is rebuilt, not trusted. Without
-a C compiler the CasADi virtual machine runs the same functions, with one
+carry the expected key (corrupt or foreign), or whose bytes differ from the
+SHA-256 written beside it when it was built (truncated, bit-flipped), is rebuilt,
+never loaded. A read-only cache with everything built is used as it is; one that
+cannot be written when something must be built (or a full disk) leaves the model in
+CasADi's virtual machine, with one warning that names the folder and ``FISMC_CACHE``.
+Without a C compiler the CasADi virtual machine runs the same functions, with one
 warning; a compiler that fails raises `BuildError` naming the command and the
 end of its error output.
 
@@ -128,7 +132,28 @@ def _compile(code, target, flags=("-O1",)):
         if done.returncode != 0:
             tail = "\n".join(done.stderr.strip().splitlines()[-12:])
             raise BuildError(f"{' '.join(command)} failed ({done.returncode}):\n{tail}")
+        summed = _checksum_path(out)
+        summed.write_text(_digest(out))
+        os.replace(summed, _checksum_path(target))
         os.replace(out, target)
+
+
+def _checksum_path(path):
+    """Where the SHA-256 of a cached library is kept, written when it was built."""
+    return path.with_name(path.name + ".sha256")
+
+
+def _digest(path):
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def _intact(path, original):
+    """Whether ``path`` (a link to the cached ``original``) holds the bytes its checksum
+    says: a truncated or bit-flipped library is never loaded."""
+    try:
+        return _checksum_path(original).read_text().strip() == _digest(path)
+    except OSError:
+        return False
 
 
 @contextlib.contextmanager
@@ -136,22 +161,34 @@ def _own_name(path):
     """``path`` under a hard link of a name of its own, removed afterwards.
 
     ``dlopen`` hands back a library it has already opened by the same name, so
-    a library rebuilt in place after a bad one would otherwise never be seen.
+    a library rebuilt in place after a bad one would otherwise never be seen. In a
+    cache that cannot be written (a read-only mount) the name is a private copy in a
+    temporary folder.
     """
     link = path.with_name(f".{path.name}.{os.getpid()}.{next(_COUNTER)}{path.suffix}")
+    private = None
     try:
         os.link(path, link)
     except OSError:
-        shutil.copyfile(path, link)
+        try:
+            shutil.copyfile(path, link)
+        except OSError:
+            private = tempfile.mkdtemp(prefix="fismc-")
+            link = Path(private, link.name)
+            shutil.copyfile(path, link)
     try:
         yield link
     finally:
         link.unlink(missing_ok=True)
+        if private is not None:
+            shutil.rmtree(private, ignore_errors=True)
 
 
 def _load(path, name, key):
-    """The loaded library at ``path`` if it carries ``key``, else None."""
+    """The loaded library at ``path`` if it is intact and carries ``key``, else None."""
     with _own_name(path) as link:
+        if not _intact(link, path):
+            return None
         try:
             lib = ctypes.CDLL(str(link))
             get = getattr(lib, f"{name}_key")
@@ -207,10 +244,36 @@ def library(name, functions, extra="", fast=False, prepare=None):
     path = cache_folder() / f"{name}-{key}.so"
 
     def build():
+        _warn_cost(name, functions)
         prepared = functions if prepare is None else [prepare(fn) for fn in functions]
         _compile(_source(name, prepared, key, extra), path, flags)
 
     return _load_or_build(name, path, lambda: _load(path, name, key), build)
+
+
+#: Straight-line code of more operations than this gets a warning of its cost before
+#: it is compiled: an arm's model loops over links above `UNROLLED_JOINTS` joints, but
+#: the blocks that solve with ``M`` (Cholesky, m^3 / 6 operations) and a fused loop
+#: stay straight-line, so they reach it at about m = 30 joints.
+LARGE_CODE = 300_000
+
+#: Operations per second gcc compiles at -O1 on straight-line CasADi code (80,000 of them
+#: in 15 s on a 2-core machine); it slows down as the code grows.
+_COMPILE_RATE = 5000.0
+
+
+def _warn_cost(name, functions):
+    """Say, before it starts, what compiling ``functions`` will cost when it is large."""
+    operations = sum(fn.n_instructions() for fn in functions)
+    if operations > LARGE_CODE:
+        minutes = operations / _COMPILE_RATE / 60
+        warnings.warn(
+            f"{name} is {operations:,} operations of straight-line C: compiling it takes "
+            f"{minutes:.0f} min or more and gigabytes of memory (fismc.native.build.LARGE_CODE "
+            f"= {LARGE_CODE:,})",
+            RuntimeWarning,
+            stacklevel=4,
+        )
 
 
 def _key(text):
@@ -233,7 +296,15 @@ def _load_or_build(name, path, load, build, missing=lambda: None):
         _no_compiled_code(why)
         return None
     print(f"fismc: compiling {name} (once, into {cache_folder()})", file=sys.stderr)
-    build()
+    try:
+        build()
+    except OSError as exc:  # a cache that cannot be written, or a full disk
+        _no_compiled_code(
+            f"the compiled-code cache {cache_folder()} cannot be written ({exc}): the model "
+            "runs in CasADi's virtual machine, with the same results, more slowly; set "
+            "FISMC_CACHE to a writable folder to compile it"
+        )
+        return None
     found = load()
     if found is None:
         raise BuildError(f"{path} was built but does not load or carries another key")
@@ -272,8 +343,11 @@ def kernel_module():
 
 
 def _import(path, key):
-    """The extension module at ``path`` if it imports and carries ``key``, else None."""
+    """The extension module at ``path`` if it is intact, imports and carries ``key``, else
+    None."""
     with _own_name(path) as link:
+        if not _intact(link, path):
+            return None
         spec = importlib.util.spec_from_file_location("fismc_kernel", link)
         try:
             module = importlib.util.module_from_spec(spec)

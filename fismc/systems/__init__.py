@@ -1,6 +1,6 @@
 """Wiring and simulation: the closed loop of Fig. 2, the paper's cases, solvers."""
 
-from .batch import simulate_batch
+from .batch import BatchError, BatchInterrupted, simulate_batch
 from .cases import (
     CASES,
     COMPARED,
@@ -26,6 +26,8 @@ from .simulate import METHODS, SimulationError, SolverOptions, simulate
 
 __all__ = [
     "simulate_batch",
+    "BatchError",
+    "BatchInterrupted",
     "linearize",
     "fused_loop",
     "closed_loop",

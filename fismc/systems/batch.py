@@ -1,7 +1,7 @@
 """Many runs of one loop, each with its own params and initial state, in compiled code."""
 
 import os
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import ThreadPoolExecutor, wait
 
 import numpy as np
 
@@ -17,7 +17,52 @@ from .simulate import (
     simulate,  # fmt: skip
 )
 
-__all__ = ["simulate_batch"]
+__all__ = ["simulate_batch", "BatchError", "BatchInterrupted"]
+
+
+class BatchError(RuntimeError):
+    """A run of a batch failed other than by diverging (e.g. out of memory); the batch
+    stopped there.
+
+    Parameters
+    ----------
+    message : str
+    responses : list
+        Each run's response, in the order of ``params``: the finished ones, and None
+        for a run that failed or did not run.
+    run : int
+        The run that failed.
+
+    Examples
+    --------
+    >>> exc = BatchError("run 1 of 2 failed: MemoryError", ["first", None], 1)
+    >>> exc.run, exc.responses
+    (1, ['first', None])
+    """
+
+    def __init__(self, message, responses, run):
+        super().__init__(message)
+        self.responses, self.run = responses, run
+
+
+class BatchInterrupted(KeyboardInterrupt):
+    """Ctrl-C during a batch, with the finished runs.
+
+    Parameters
+    ----------
+    responses : list
+        As `BatchError`'s: the finished runs, None for the others.
+
+    Examples
+    --------
+    >>> str(BatchInterrupted(["first", None, None]))
+    'interrupted after 1 of 3 runs'
+    """
+
+    def __init__(self, responses):
+        super().__init__(f"interrupted after {sum(r is not None for r in responses)} of "
+                         f"{len(responses)} runs")  # fmt: skip
+        self.responses = responses
 
 
 def simulate_batch(sys, T=None, params=None, x0=None, options=None, workers=None, progress=None,
@@ -54,6 +99,16 @@ def simulate_batch(sys, T=None, params=None, x0=None, options=None, workers=None
         response it computed until then, with ``success=False`` and its
         ``message``; the other runs go on.
 
+    Raises
+    ------
+    BatchError
+        If a run fails other than by diverging; it holds the finished runs.
+    BatchInterrupted
+        On Ctrl-C (a `KeyboardInterrupt`); it holds the finished runs.
+    ValueError
+        Before any run, if the responses of all runs would not fit in
+        `fismc.systems.simulate.MAX_RESPONSE_BYTES`.
+
     Examples
     --------
     >>> from fismc.systems import case
@@ -67,7 +122,7 @@ def simulate_batch(sys, T=None, params=None, x0=None, options=None, workers=None
     workers = (os.cpu_count() or 1) if workers is None else workers
     if isinstance(workers, bool) or not (isinstance(workers, int) and workers >= 1):
         raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
-    sys, T, x0, options, grid = _setup(sys, T, x0, options, solver)
+    sys, T, x0, options, grid = _setup(sys, T, x0, options, solver, runs=n)
     t0, t_end, every = grid[0], grid[-1], _on_steps(grid, options.dt)
     for p in params:
         check_run_params(sys, p)
@@ -106,7 +161,9 @@ def _starts(sys, x0, n):
 
 
 def _each(n, progress, run, pool=None):
-    """``run(k)`` for every run, a failed run kept as its partial response."""
+    """``run(k)`` for every run, a diverged run kept as its partial response; any other
+    failure, or Ctrl-C, stops the batch with the finished runs on the exception."""
+    out = [None] * n
 
     def kept(k):
         try:
@@ -114,10 +171,29 @@ def _each(n, progress, run, pool=None):
         except SimulationError as exc:
             return exc.response
 
-    results = pool.map(kept, range(n)) if pool is not None else map(kept, range(n))
-    out = []
-    for k, response in enumerate(results):
-        out.append(response)
-        if progress is not None:
-            progress(k + 1, n)
+    futures = [pool.submit(kept, k) for k in range(n)] if pool is not None else None
+    k = 0
+    try:
+        for k in range(n):
+            out[k] = futures[k].result() if futures is not None else kept(k)
+            if progress is not None:
+                progress(k + 1, n)
+    except KeyboardInterrupt:
+        raise BatchInterrupted(_finished(out, futures)) from None
+    except Exception as exc:
+        raise BatchError(f"run {k} of {n} failed: {type(exc).__name__}: {exc}",
+                         _finished(out, futures, failed=k), k) from exc  # fmt: skip
+    return out
+
+
+def _finished(out, futures, failed=None):
+    """``out`` with every other run that has finished by now; the rest cancelled."""
+    if futures is None:
+        return out
+    for f in futures:
+        f.cancel()
+    wait([f for f in futures if not f.cancelled()])  # the running ones end in C
+    for k, f in enumerate(futures):
+        if k != failed and out[k] is None and not f.cancelled() and f.exception() is None:
+            out[k] = f.result()
     return out

@@ -21,6 +21,7 @@ Which systems it takes, and how:
   are integrated in between, with the sample period a multiple of ``dt``.
 """
 
+import collections
 from dataclasses import dataclass
 
 import control as ct
@@ -242,8 +243,9 @@ def _on_steps(grid, h):
     return every
 
 
-def _check_work(sys, grid, options):
-    """Refuse, before any work, a run past a block's horizon or too large to finish."""
+def _check_work(sys, grid, options, runs=1):
+    """Refuse, before any work, a run past a block's horizon or too large to finish
+    (``runs`` of them, for a batch, whose responses are all kept)."""
     t0, t_end = grid[0], grid[-1]
     valid = horizon(sys)
     if t_end > valid + 1e-9:
@@ -259,12 +261,15 @@ def _check_work(sys, grid, options):
             f"T = {t_end - t0:g} s at {what} = {step:g} s is {steps:.3g} steps; the limit is "
             f"{MAX_STEPS:.3g} (fismc.systems.simulate.MAX_STEPS)"
         )
-    size = (grid.size + 1) * (sys.noutputs + sys.nstates + sys.ninputs) * 8
+    size = (grid.size + 1) * (sys.noutputs + sys.nstates + sys.ninputs) * 8 * runs
     if size > MAX_RESPONSE_BYTES:
+        what = "response" if runs == 1 else f"{runs} responses"
+        fewer = "" if runs == 1 else ", fewer runs per batch"
         raise ValueError(
-            f"the response of {grid.size} samples over {t_end - t0:g} s would take "
+            f"the {what} of {grid.size} samples over {t_end - t0:g} s would take "
             f"{size / 2**30:.3g} GiB; the limit is {MAX_RESPONSE_BYTES / 2**30:g} GiB "
-            "(a larger t_out records fewer samples)"
+            f"(fismc.systems.simulate.MAX_RESPONSE_BYTES; a larger t_out records fewer "
+            f"samples{fewer})"
         )
 
 
@@ -459,7 +464,7 @@ def _no_inputs(inputs):
     return None if arr.ndim == 0 and arr == 0 else inputs
 
 
-def _setup(sys, T, x0, options, solver):
+def _setup(sys, T, x0, options, solver, runs=1):
     """What `simulate` and `simulate_batch` share: the system, horizon, options and grid."""
     if hasattr(sys, "system"):  # a Case
         T = sys.T if T is None else T
@@ -477,7 +482,7 @@ def _setup(sys, T, x0, options, solver):
     elif solver:
         raise ValueError(f"give either options or solver keywords, not both: {sorted(solver)}")
     grid = _output_times(T, options)
-    _check_work(sys, grid, options)
+    _check_work(sys, grid, options, runs)
     return sys, T, x0, options, grid
 
 
@@ -493,6 +498,11 @@ def _initial(sys, x0):
     if x0.shape != (sys.nstates,):
         raise ValueError(f"initial_state (x0) must have {sys.nstates} entries, got shape "
                          f"{x0.shape}")  # fmt: skip
+    bad = np.flatnonzero(~np.isfinite(x0))
+    if bad.size:
+        i = int(bad[0])
+        raise ValueError(f"initial_state (x0) must be finite: x0[{i}] (state "
+                         f"{sys.state_labels[i]}) = {x0[i]}")  # fmt: skip
     return x0
 
 
@@ -584,6 +594,8 @@ def _simulate_ivp(sys, ev, grid, x0, params, u_of, options, solve_ivp_kwargs=Non
     U = np.array([u_of(t) for t in fine]).T if sys.ninputs else 0.0
     kwargs = {"max_step": options.dt, "rtol": options.ivp_rtol, "atol": options.ivp_atol}
     kwargs.update(solve_ivp_kwargs or {})
+    diverged = _divergence_event(options.bound, grid[-1])
+    kwargs["events"] = [diverged, *np.atleast_1d(kwargs.get("events", []))]
     try:
         with owned_params(sys):  # python-control updates the params: fismc's keep their own
             resp = ct.input_output_response(sys, fine, U, x0, t_eval=grid, params=params,
@@ -594,12 +606,61 @@ def _simulate_ivp(sys, ev, grid, x0, params, u_of, options, solve_ivp_kwargs=Non
         raise SimulationError(
             msg, grid[0], None, _response(sys, [], [], [], [], params, msg)
         ) from exc
+    if diverged.at is not None:
+        t, x, why = diverged.at
+        label = None
+        if why is None:
+            i = int(np.flatnonzero(~(np.abs(x) <= options.bound))[0])
+            label = sys.state_labels[i]
+            msg = (f"simulation diverged at t = {t:.4f} s: state {label} = {x[i]:.3g} "
+                   f"(bound {options.bound:g})")  # fmt: skip
+        else:
+            msg = f"simulation stalled at t = {t:.4f} s: {why}"
+        raise SimulationError(msg, t, label, _labelled(sys, resp.time, resp.outputs, resp.states,
+                                                       resp.inputs, params, msg))  # fmt: skip
     if not resp.success:
         t = float(resp.time[-1]) if np.size(resp.time) else grid[0]
         msg = f"simulation failed at t = {t:.4f} s: solve_ivp: {resp.message}"
         raise SimulationError(msg, t, None, _labelled(sys, resp.time, resp.outputs, resp.states,
                                                       resp.inputs, params, msg))  # fmt: skip
     return _labelled(sys, resp.time, resp.outputs, resp.states, resp.inputs, params)
+
+
+#: ``method="ivp"`` stops where, at the rate of its last 1000 steps, it would need more
+#: steps than this to reach the end (a stiff or chattering loop: rk4 reports those as
+#: divergence, solve_ivp would grind on at steps of nanoseconds).
+IVP_MAX_STEPS = 10**6
+
+
+def _divergence_event(bound, t_end):
+    """A terminal ``solve_ivp`` event where a state leaves ``[-bound, bound]`` (or is not
+    finite), or where the steps have become too small to reach ``t_end`` within
+    `IVP_MAX_STEPS`; ``.at`` is then ``(t, x, why)``."""
+    recent = collections.deque(maxlen=1001)  # the times of the last 1000 steps
+
+    def diverged(t, x):
+        if diverged.at is not None and diverged.at[2] is not None:  # stalled: a root there
+            return diverged.at[0] - t
+        margin = bound - np.max(np.abs(x)) if np.all(np.isfinite(x)) else -bound
+        if margin <= 0:  # outside: the root solver closes in from here
+            if diverged.at is None or t < diverged.at[0]:
+                diverged.at = (float(t), np.array(x, dtype=float), None)
+            return margin
+        recent.append(t)
+        if len(recent) > 1000:
+            span = t - recent[0]
+            if span <= 0 or (t_end - t) * 1000 / span > IVP_MAX_STEPS:
+                diverged.at = (float(t), np.array(x, dtype=float),
+                               f"solve_ivp's steps fell to {span / 1000:.2g} s: at that rate "
+                               f"the run needs over {IVP_MAX_STEPS:.0e} steps "
+                               "(fismc.systems.simulate.IVP_MAX_STEPS); the loop is "
+                               "stiff or chattering there: try method='rk4', or "
+                               "ivp_method='LSODA'")  # fmt: skip
+                return 0.0
+        return margin
+
+    diverged.terminal, diverged.direction, diverged.at = True, -1, None
+    return diverged
 
 
 def _simulate_sampled_ivp(sys, ev, grid, x0, params, u_of, options):
