@@ -4,7 +4,9 @@
 import argparse
 import importlib
 import os
+import signal
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -630,13 +632,23 @@ def _add_export_arguments(parser, file):
                         "instead of a named one")  # fmt: skip
 
 
+def _terminated(signum, frame):
+    """SIGTERM as an exit that unwinds: partial folders are removed, workers stopped."""
+    raise SystemExit(128 + signum)
+
+
 def main(argv=None):
     parser = build_parser()
     args = parser.parse_args(argv)
+    main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _terminated) if main_thread else None
     try:
         return args.run(args)
     except (ValueError, RuntimeError, OSError) as exc:  # bad values, diverged runs, FMU errors
         parser.exit(2, f"fismc: error: {exc}\n")
+    finally:
+        if main_thread:
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

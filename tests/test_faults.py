@@ -1,16 +1,26 @@
 """Hostile input and faults, round two (issue 29): each probe, refused or reported by name."""
 
 import math
+import os
+import signal
+import subprocess
 import sys
+import tempfile
+import time
+import zipfile
+from pathlib import Path
 
 import control as ct
 import numpy as np
 import pytest
 
 from fismc.analysis import control_metrics
+from fismc.analysis.folder import OutputFolder, is_complete
 from fismc.analysis.reproduction import run_cases
 from fismc.analysis.sampled_data import sampled_data
+from fismc.blocks import reference_block
 from fismc.cli import main
+from fismc.fmu import FmuError, fmu_block
 from fismc.systems import BatchError, SimulationError, case, simulate, simulate_batch
 
 SIMULATE = sys.modules["fismc.systems.simulate"]
@@ -153,3 +163,210 @@ def test_a_batch_whose_run_fails_keeps_the_runs_that_finished(monkeypatch):
 def test_a_sample_period_longer_than_the_run_is_refused_before_any_run():
     with pytest.raises(ValueError, match=r"periods must be at most horizon - settle = 40 s"):
         sampled_data(periods=[500.0], horizon=60.0, settle=20.0)
+
+
+# --- processes and output folders ------------------------------------------------------------
+
+POOL_SCRIPT = """
+import multiprocessing, sys, time
+from fismc.analysis.workers import worker_pool
+pool = worker_pool(2)
+futures = [pool.submit(time.sleep, 60) for _ in range(2)]
+time.sleep(1.0)
+print(" ".join(str(p.pid) for p in multiprocessing.active_children()), flush=True)
+time.sleep(60)
+"""
+
+
+def _gone(pid):
+    try:
+        state = Path(f"/proc/{pid}/status").read_text()
+    except FileNotFoundError:
+        return True
+    return "\nState:\tZ" in state  # a zombie has ended; only its exit status is left
+
+
+def test_workers_die_with_their_parent_killed_by_sigkill():
+    proc = subprocess.Popen([sys.executable, "-c", POOL_SCRIPT], stdout=subprocess.PIPE,
+                            text=True)  # fmt: skip
+    pids = [int(p) for p in proc.stdout.readline().split()]
+    assert len(pids) >= 2 and not any(_gone(p) for p in pids)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline and not all(_gone(p) for p in pids):
+        time.sleep(0.1)
+    assert all(_gone(p) for p in pids)
+    assert proc.stdout.read() == ""  # end of file: no worker holds the pipe any more
+
+
+def test_sigterm_of_reproduce_removes_its_partial_folder(tmp_path):
+    out = tmp_path / "D"
+    simulate(case(1, T=1.0), method="euler", dt=0.001)  # the libraries built: a quick start
+    proc = subprocess.Popen([sys.executable, "-m", "fismc.cli", "reproduce", "--cases", "1",
+                             "--horizon", "300", "--solver", "euler", "--dt", "0.001",
+                             "--out", str(out)], stderr=subprocess.PIPE, text=True)  # fmt: skip
+    deadline = time.monotonic() + 60
+    while not list(tmp_path.glob(".D.partial-*")) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert list(tmp_path.glob(".D.partial-*")), "the run never started its folder"
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 128 + signal.SIGTERM and "Traceback" not in err
+    assert not list(tmp_path.glob(".D.*")) and not out.exists()
+
+
+def _dead_pid():
+    done = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                          capture_output=True, text=True, check=True)  # fmt: skip
+    return int(done.stdout)
+
+
+def _complete(folder):
+    with OutputFolder(folder, "test", {"run": "old"}) as partial:
+        (partial / "table.csv").write_text("old\n")
+
+
+def test_a_kill_between_the_two_renames_is_recovered_by_the_next_run(tmp_path):
+    target = tmp_path / "D"
+    _complete(target)
+    dead = _dead_pid()
+    target.rename(tmp_path / f".D.replaced-{dead}")  # killed after the first rename
+    OutputFolder(target, "test", {})
+    assert is_complete(target) and (target / "table.csv").read_text() == "old\n"
+    assert not list(tmp_path.glob(".D.*"))
+
+
+def test_leftovers_of_killed_runs_are_removed_and_a_live_runs_are_kept(tmp_path):
+    target = tmp_path / "D"
+    _complete(target)
+    dead = _dead_pid()
+    for name in (f".D.replaced-{dead}", f".D.partial-{dead}-x1y2", f".D.partial-{os.getpid()}-ab"):
+        (tmp_path / name).mkdir()
+    OutputFolder(target, "test", {})
+    assert sorted(p.name for p in tmp_path.glob(".D.*")) == [f".D.partial-{os.getpid()}-ab"]
+    assert is_complete(target)
+
+
+def test_reproduce_into_the_folder_you_are_in_is_refused_before_the_run(tmp_path, capsys,
+                                                                         monkeypatch):  # fmt: skip
+    monkeypatch.chdir(tmp_path)
+    for out in (".", str(tmp_path.parent)):
+        with pytest.raises(SystemExit) as info:
+            main(["reproduce", "--out", out, "--force"])
+        err = capsys.readouterr().err
+        assert info.value.code == 2 and "is the folder you are in" in err
+    assert not list(tmp_path.parent.glob(".*.partial-*"))
+
+
+# --- FMUs from elsewhere ---------------------------------------------------------------------
+
+
+def _rewritten(source, target, change):
+    """A copy of the FMU ``source`` with ``change(name, data) -> [(name, data)]``."""
+    with zipfile.ZipFile(source) as src, zipfile.ZipFile(target, "w") as dst:
+        for info in src.infolist():
+            for name, data in change(info.filename, src.read(info)):
+                dst.writestr(name, data)
+    return target
+
+
+def _temporary_folders():
+    return set(Path(tempfile.gettempdir()).iterdir())
+
+
+def test_an_fmu_member_with_an_absolute_path_is_refused_and_nothing_is_left(
+    tmp_path, oscillator_me_fmu
+):
+    def absolute(name, data):
+        return [(name, data), ("/tmp/fismc-escape.txt", b"x")] if name == "modelDescription.xml" \
+            else [(name, data)]  # fmt: skip
+
+    bad = _rewritten(oscillator_me_fmu, tmp_path / "abs.fmu", absolute)
+    before = _temporary_folders()
+    with pytest.raises(FmuError, match=r"member '/tmp/fismc-escape.txt' lies outside"):
+        fmu_block(bad)
+    assert _temporary_folders() <= before and not Path("/tmp/fismc-escape.txt").exists()
+
+
+def test_an_fmu_with_a_bad_crc_is_an_fmu_error(tmp_path, oscillator_me_fmu):
+    bad = tmp_path / "crc.fmu"
+    data = bytearray(Path(oscillator_me_fmu).read_bytes())
+    with zipfile.ZipFile(oscillator_me_fmu) as z:
+        info = z.getinfo("modelDescription.xml")
+    start = info.header_offset + 30 + len(info.filename) + len(info.extra)
+    data[start + info.compress_size // 2] ^= 0xFF  # inside the compressed description
+    bad.write_bytes(bytes(data))
+    with pytest.raises(FmuError, match="crc.fmu: cannot read modelDescription.xml"):
+        fmu_block(bad)
+
+
+def test_a_huge_model_description_is_refused_before_it_is_parsed(tmp_path, oscillator_me_fmu,
+                                                                 monkeypatch):  # fmt: skip
+    from fismc.fmu import block
+
+    monkeypatch.setattr(block, "MAX_DESCRIPTION_BYTES", 1000)
+    with pytest.raises(FmuError, match=r"modelDescription.xml is .* MiB; the limit is"):
+        fmu_block(oscillator_me_fmu)
+
+
+# --- long horizons ---------------------------------------------------------------------------
+
+
+def test_a_reference_whose_joint_has_wound_a_thousand_radians_still_solves(paper):
+    """Issue 29's case(5, T=2e5) failed IK at 52152 s by 1.18e-12 against 1e-12: joint 1
+    had turned 1024 rad, and sin, cos of such angles carry 2e-13 of round-off. A circle
+    20x faster winds as far in 1630 s; past it, theta_d still gives p_d to that floor."""
+    from fismc.blocks import circle_path
+
+    ref = reference_block(paper, path=circle_path(omega=2 * np.pi / 10), horizon=4000.0)
+    for t in (1629.75, 3000.3, 3999.9):
+        y = ref.output(t, [], [])
+        theta, p_d = y[:6], y[-3:]
+        assert abs(theta[0]) > 1000
+        floor = 16 * np.finfo(float).eps * 10.72 * abs(theta).max()
+        assert np.abs(paper.fk(theta)[:3, 3] - p_d).max() < 2 * floor
+
+
+# --- every command that writes refuses to replace a user's own --------------------------------
+
+
+@pytest.mark.parametrize(
+    ("argv", "name"),
+    [
+        (["simulate", "--case", "5", "--horizon", "1", "-o"], "mine.csv"),
+        (["animate", "--horizon", "1", "-o"], "mine.gif"),
+        (["fmu", "export", "observer", "-o"], "mine.fmu"),
+        (["ssp", "export", "case5", "-o"], "mine.ssp"),
+        (["reproduce", "--cases", "1", "--horizon", "1", "-o"], "mine"),
+        (["study", "montecarlo", "--runs", "1", "--horizon", "1", "-o"], "mine"),
+    ],
+)
+def test_every_command_that_writes_refuses_to_replace_a_users_file(argv, name, tmp_path, capsys):
+    target = tmp_path / name
+    if target.suffix:
+        target.write_text("my own\n")
+    else:
+        target.mkdir()
+        (target / "notes.txt").write_text("my own\n")
+    with pytest.raises(SystemExit) as info:
+        main([*argv, str(target)])
+    err = capsys.readouterr().err
+    assert info.value.code == 2 and "--force" in err and "Traceback" not in err
+    kept = target if target.suffix else target / "notes.txt"
+    assert kept.read_text() == "my own\n"
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["study", "montecarlo", "--runs", "1000000000"], "runs must be an integer in [1, 1,000,"),
+        (["study", "sampled", "--periods", "500"], "periods must be at most horizon - settle"),
+    ],
+)
+def test_study_sizes_out_of_range_are_one_line_before_any_run(argv, message, tmp_path, capsys):
+    with pytest.raises(SystemExit) as info:
+        main([*argv, "-o", str(tmp_path / "D")])
+    err = capsys.readouterr().err
+    assert info.value.code == 2 and message in err and "Traceback" not in err
+    assert not (tmp_path / "D").exists()

@@ -258,9 +258,9 @@ class FigureWriter:
         self.responses, self.traces, self.summaries = {}, {}, {}
         self._pool = None
         if jobs > 1 and len(self.stems) > 1:
-            from concurrent.futures import ProcessPoolExecutor
+            from .workers import worker_pool
 
-            self._pool = ProcessPoolExecutor(jobs)
+            self._pool = worker_pool(jobs)
         self._drawn = {}  # stem -> paths, or a future of them
 
     def add(self, number, response, trace=None, summary=None):

@@ -6,7 +6,11 @@ written: a run that fails or is killed at any point leaves the folder as it
 was. The manifest records the fismc version, the settings, the start and end
 times and every file with its size; `is_complete` checks a folder against it.
 An existing folder is replaced only if its manifest says fismc wrote it; a
-non-empty folder of anyone else's is refused unless ``force``.
+non-empty folder of anyone else's is refused unless ``force``, and the folder you
+are in (or one holding it) always. A run killed between the two renames that
+publish it leaves the old results as ``.D.replaced-PID``: the next run on ``D``
+puts them back where ``D`` is missing and removes them where it is not, and removes
+the ``.D.partial-PID-*`` folders of runs that were killed.
 `check_output_file` and `write_file` do the same for a single file.
 """
 
@@ -112,6 +116,12 @@ class OutputFolder:
     def __init__(self, target, command, settings, force=False):
         self.target = Path(target)
         self.command, self.settings = command, dict(settings)
+        here = Path.cwd().resolve()
+        if self.target.resolve() in (here, *here.parents):
+            raise ValueError(f"{target} is the folder you are in (or holds it): choose a "
+                             "folder of its own, e.g. --out results")  # fmt: skip
+        self.target = self.target.resolve().parent / self.target.name
+        _recover(self.target)
         if self.target.exists() and not self.target.is_dir():
             raise ValueError(f"{self.target} exists and is not a folder")
         if self.target.is_dir() and any(self.target.iterdir()):
@@ -127,7 +137,9 @@ class OutputFolder:
         self.target.parent.mkdir(parents=True, exist_ok=True)
         self.started = time.strftime("%Y-%m-%dT%H:%M:%S%z")
         self.temporary = Path(
-            tempfile.mkdtemp(prefix=f".{self.target.name}.partial-", dir=self.target.parent)
+            tempfile.mkdtemp(
+                prefix=f".{self.target.name}.partial-{os.getpid()}-", dir=self.target.parent
+            )
         )
         os.chmod(self.temporary, 0o777 & ~_umask())  # as mkdir would make it, not mkdtemp's 0700
         return self.temporary
@@ -159,6 +171,31 @@ class OutputFolder:
         if old is not None:
             shutil.rmtree(old, ignore_errors=True)
         return False
+
+
+def _alive(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # someone else's process
+        return True
+    return True
+
+
+def _recover(target):
+    """Put back, or remove, what a run killed while publishing ``target`` left beside it."""
+    if not target.parent.is_dir():
+        return
+    for leftover in sorted(target.parent.glob(f".{target.name}.*-*")):
+        kind, _, rest = leftover.name[len(target.name) + 2 :].partition("-")
+        pid = rest.partition("-")[0]
+        if kind not in ("replaced", "partial") or not pid.isdigit() or _alive(int(pid)):
+            continue
+        if kind == "replaced" and not target.exists():
+            os.replace(leftover, target)  # the old results, complete: killed between renames
+        else:
+            shutil.rmtree(leftover, ignore_errors=True)
 
 
 def check_output_file(path, suffixes, force=False):

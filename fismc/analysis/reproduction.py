@@ -9,7 +9,6 @@ The paper's claims are checked in `fismc.analysis.claims`.
 
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -27,6 +26,7 @@ from .metrics import (
     signal,
     table3_metrics,
 )
+from .workers import worker_pool
 
 __all__ = [
     "CaseRun",
@@ -217,7 +217,7 @@ def run_cases(numbers, options=None, T=300.0, jobs=None, show_progress=True, on_
             runs[a[0]] = run = run_case(*a, reference=shared)
             done(run)
     else:
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
+        with worker_pool(jobs) as pool:
             for run in pool.map(_run, args):
                 runs[run.number] = run
                 done(run)

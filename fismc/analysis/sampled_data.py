@@ -11,7 +11,7 @@ z, from ``settle`` s on) and whether it stays within the paper's ±0.01 m band
 
 import functools
 import math
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -23,6 +23,7 @@ from ..systems import COMPARED, CONTROLLERS, SimulationError, case, digital_case
 from .colours import COLOURS
 from .csvfile import write_rows
 from .metrics import signal, table3_metrics
+from .workers import worker_pool
 
 __all__ = ["PERIODS", "SampledDataResult", "sampled_data", "write_sampled_data"]
 
@@ -174,7 +175,7 @@ def sampled_data(periods=PERIODS, horizon=60.0, sigma_theta=0.0, sigma_dtheta=0.
                 if progress is not None:
                     progress(len(rows), len(tasks))
         else:
-            with ProcessPoolExecutor(jobs) as pool:
+            with worker_pool(jobs) as pool:
                 futures = [pool.submit(_run, *task, *rest) for task in slowest_first]
                 try:
                     for future in as_completed(futures):

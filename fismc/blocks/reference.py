@@ -281,6 +281,9 @@ def start_path(arm, radius=0.05, period=32.0):
 
 
 def _kernel(p, seed, pt, weights, tol):
+    """`joint_reference` at ``pt`` from ``seed``, to ``tol`` or to the round-off floor of the
+    forward kinematics where the joints have wound far (`_floor`), whichever is larger."""
+    tol = max(tol, _floor(p, seed))
     return joint_reference(
         p,
         seed,
@@ -291,6 +294,14 @@ def _kernel(p, seed, pt, weights, tol):
         weights,
         tol,
     )
+
+
+def _floor(params, q):
+    """The pose error round-off leaves at ``q``: ``16 eps reach max(1, |q|)``. A joint that
+    has turned 1000 rad (2e5 s of the paper's circle) takes sin and cos of arguments whose
+    last bit is 2e-13 rad, 1e-12 m at the paper arm's 10.7-m reach."""
+    reach = np.abs(params.a).sum() + np.abs(params.d).sum() + params.tool_length
+    return 16 * np.finfo(float).eps * reach * max(1.0, float(np.abs(q).max()))
 
 
 def reference_block(
@@ -312,7 +323,8 @@ def reference_block(
     grid : float
         Spacing of the seed grid, s.
     tol : float
-        IK tolerance on the pose error (m and rad).
+        IK tolerance on the pose error (m and rad); where the joints have wound far
+        from zero, the round-off floor ``16 eps reach max|theta|`` if that is larger.
     name : str
 
     Returns
@@ -359,13 +371,14 @@ def reference_block(
         _check_point(point, t)
     _check_derivatives(path, times, points)  # at every grid time
     for k, (t, point) in enumerate(zip(times, points, strict=True)):
+        limit = max(tol, _floor(p, q))
         q, rates[k], _, err = _kernel(p, q, point, weights, tol)
-        if not err < tol and k == 0:
+        if not err < limit and k == 0:
             raise ValueError(
                 f"the path's start p_d(0) = {point.position} is not reached from q_start "
                 f"(IK error {err:.2e} > tol = {tol:g}): give a q_start near it"
             )
-        if not err < tol:
+        if not err < limit:
             raise IKError(f"reference: path not reachable at t = {t:.3f} s (error {err:.2e})")
         seeds[k] = q
 
@@ -392,7 +405,7 @@ def reference_block(
         )
         pt = path(t)
         q, dq, ddq, err = _kernel(p, seed, pt, weights, tol)
-        if not err < tol:
+        if not err < max(tol, _floor(p, seed)):
             raise IKError(f"reference: IK failed at t = {t:.6f} s (error {err:.2e})")
         y = np.concatenate((q, dq, ddq, pt.position))
         y.flags.writeable = False

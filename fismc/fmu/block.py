@@ -8,10 +8,12 @@ block is garbage-collected or the component is closed.
 
 import collections
 import shutil
+import tempfile
 import warnings
 import weakref
 import xml.etree.ElementTree as ET
 import zipfile
+import zlib
 from ctypes import POINTER, c_double
 from pathlib import Path
 
@@ -85,8 +87,9 @@ def read_fmu(path):
         raise FmuError(f"{path} is not an FMU: not a zip archive")
     try:
         with zipfile.ZipFile(path) as fmu:
+            _check_members(path, fmu.infolist())
             root = ET.fromstring(fmu.read("modelDescription.xml"))
-    except (KeyError, ET.ParseError) as exc:
+    except (KeyError, ET.ParseError, zipfile.BadZipFile, zlib.error) as exc:
         raise FmuError(f"{path}: cannot read modelDescription.xml: {exc}") from exc
     version = root.get("fmiVersion")
     if version not in VERSIONS:
@@ -130,6 +133,30 @@ def _named(md, path, names):
     return _Variables(by_name[n] for n in names)
 
 
+#: The largest ``modelDescription.xml`` read (parsing takes tens of times its size in
+#: memory), and the most an FMU may extract to, bytes.
+MAX_DESCRIPTION_BYTES = 32 * 2**20
+MAX_EXTRACTED_BYTES = 4 * 2**30
+
+
+def _check_members(path, members):
+    """`FmuError` for an archive that must not be extracted: a member outside the FMU's
+    folder, a description or a whole too large to unpack."""
+    for info in members:
+        parts = Path(info.filename).parts
+        if info.filename.startswith(("/", "\\")) or ".." in parts or ":" in info.filename:
+            raise FmuError(f"{path}: member {info.filename!r} lies outside the FMU's folder")
+        if info.filename == "modelDescription.xml" and info.file_size > MAX_DESCRIPTION_BYTES:
+            raise FmuError(f"{path}: modelDescription.xml is {info.file_size / 2**20:.0f} MiB; "
+                           f"the limit is {MAX_DESCRIPTION_BYTES / 2**20:.0f} MiB "
+                           "(fismc.fmu.block.MAX_DESCRIPTION_BYTES)")  # fmt: skip
+    total = sum(info.file_size for info in members)
+    if total > MAX_EXTRACTED_BYTES:
+        raise FmuError(f"{path}: unpacks to {total / 2**30:.1f} GiB; the limit is "
+                       f"{MAX_EXTRACTED_BYTES / 2**30:.0f} GiB "
+                       "(fismc.fmu.block.MAX_EXTRACTED_BYTES)")  # fmt: skip
+
+
 def _load(path, md, kind, name):
     """Extract the FMU and load its binary as an ``FMU2Model`` or ``FMU2Slave``.
 
@@ -137,7 +164,12 @@ def _load(path, md, kind, name):
     the extracted files are removed then.
     """
     interface = md.modelExchange if kind == "me" else md.coSimulation
-    unzipdir = extract(str(path))
+    unzipdir = tempfile.mkdtemp(prefix="fismc-fmu-")
+    try:
+        extract(str(path), unzipdir=unzipdir)
+    except (zipfile.BadZipFile, zlib.error, OSError, ValueError) as exc:  # e.g. a member's CRC
+        shutil.rmtree(unzipdir, ignore_errors=True)
+        raise FmuError(f"{path}: cannot extract it: {exc}") from exc
     folder = VERSIONS[md.fmiVersion]
     binary = Path(unzipdir, "binaries", folder, interface.modelIdentifier + ".so")
     try:
