@@ -633,8 +633,13 @@ def _add_export_arguments(parser, file):
 
 
 def _terminated(signum, frame):
-    """SIGTERM as an exit that unwinds: partial folders are removed, workers stopped."""
-    raise SystemExit(128 + signum)
+    """SIGTERM: remove the outputs being written and end at once. Raising here instead
+    would unwind through whatever C code (CasADi's) the signal interrupted; the worker
+    processes end with this one (`fismc.analysis.workers`)."""
+    from .analysis.folder import remove_unfinished
+
+    remove_unfinished()
+    os._exit(128 + signum)
 
 
 def main(argv=None):

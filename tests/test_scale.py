@@ -96,3 +96,15 @@ def test_large_straight_line_code_is_announced_before_it_is_compiled(monkeypatch
     fn = cs.Function("f", [x], [cs.sin(x) * cs.cos(x) + x**3])
     with pytest.warns(RuntimeWarning, match=r"fismc_cost_probe is \d+ operations of straight-line"):
         native_build.library("fismc_cost_probe", [fn])
+
+
+def test_an_arm_without_tubes_has_no_fluid_torque():
+    from fismc.model.layout import ArmLayout
+
+    layout = ArmLayout(3, (), ())
+    fn = dynamics.build_dynamics(layout)["terms"]
+    rng = np.random.default_rng(3)
+    arm = rng.uniform(0.1, 1.0, layout.size)
+    q, dq = rng.uniform(-1, 1, 3), rng.uniform(-1, 1, 3)
+    tau_h = [np.asarray(fn(q, dq, u_f, [0.0, 0.0, 0.1], arm)[5]) for u_f in ([0.0] * 3, [1.0] * 3)]
+    assert np.array_equal(tau_h[0], np.zeros((3, 1))) and np.array_equal(tau_h[1], tau_h[0])

@@ -22,9 +22,29 @@ import time
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
-__all__ = ["OutputFolder", "is_complete", "check_output_file", "write_file", "MANIFEST"]
+__all__ = ["OutputFolder", "is_complete", "check_output_file", "write_file", "MANIFEST",
+           "remove_unfinished"]  # fmt: skip
 
 MANIFEST = "manifest.json"
+
+#: The temporary folders and files of this process's outputs being written.
+_UNFINISHED = set()
+
+
+def remove_unfinished():
+    """Remove the temporary folders and files of the outputs this process is writing (for
+    a process about to end at once, e.g. on SIGTERM).
+
+    Examples
+    --------
+    >>> remove_unfinished()  # nothing being written: nothing to do
+    """
+    for path in list(_UNFINISHED):
+        if path.is_dir():
+            shutil.rmtree(path, ignore_errors=True)
+        else:
+            path.unlink(missing_ok=True)
+    _UNFINISHED.clear()
 
 
 def _fismc_version():
@@ -142,9 +162,11 @@ class OutputFolder:
             )
         )
         os.chmod(self.temporary, 0o777 & ~_umask())  # as mkdir would make it, not mkdtemp's 0700
+        _UNFINISHED.add(self.temporary)
         return self.temporary
 
     def __exit__(self, kind, exc, tb):
+        _UNFINISHED.discard(self.temporary)
         if kind is not None:
             shutil.rmtree(self.temporary, ignore_errors=True)
             return False
@@ -256,6 +278,7 @@ def write_file(path, write):
     path.parent.mkdir(parents=True, exist_ok=True)
     handle, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix, dir=path.parent)
     os.close(handle)
+    _UNFINISHED.add(Path(name))
     try:
         write(Path(name))
         os.chmod(name, 0o666 & ~_umask())  # as open() would make it, not mkstemp's 0600
@@ -263,6 +286,8 @@ def write_file(path, write):
     except BaseException:
         Path(name).unlink(missing_ok=True)
         raise
+    finally:
+        _UNFINISHED.discard(Path(name))
 
 
 def _umask():

@@ -15,7 +15,8 @@ inertias (`_composite`, Featherstone's CRBA). The steps are chained by CasADi's
 ``mapaccum`` and ``map``, so the generated C loops over the links: its size, and
 the time to compile it, do not grow with the number of joints. Arms of up to
 `UNROLLED_JOINTS` joints get the loops unrolled into straight-line code, which runs
-fastest. Building the model is O(m) and evaluating it O(m^2) (the entries of ``M``).
+fastest. Evaluating the model is O(m^2) (the entries of ``M``), and so are the index
+tables of its C; its code is O(1).
 
 The arm's numbers (D-H table, link bodies, strip points, fluid) are one
 parameter vector (`fismc.model.layout`), so a compiled function serves every
@@ -230,6 +231,8 @@ class _Arm:
     def wrenches(self):
         """Coriolis, gravity, buoyancy and fluid wrenches per link, 24 x m."""
         rigid = _link_wrenches().map(self.m)(self.X, self.columns(*_LINK_FIELDS), self.fluid[4])
+        if not self.layout.seg_link:  # an arm of bare joints: no tube, no fluid
+            return cs.vertcat(rigid, cs.DM.zeros(6, self.m))
         count = self.layout.points_per_segment
         segs = _segment_wrench(count).map(len(self.layout.seg_link))
         per_seg = segs(self.X[:, list(self.layout.seg_link)],
