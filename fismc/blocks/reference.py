@@ -281,9 +281,7 @@ def start_path(arm, radius=0.05, period=32.0):
 
 
 def _kernel(p, seed, pt, weights, tol):
-    """`joint_reference` at ``pt`` from ``seed``, to ``tol`` or to the round-off floor of the
-    forward kinematics where the joints have wound far (`_floor`), whichever is larger."""
-    tol = max(tol, _floor(p, seed))
+    """`joint_reference` at ``pt`` from ``seed``, to ``tol``: ``(q, dq, ddq, err)``."""
     return joint_reference(
         p,
         seed,
@@ -296,12 +294,13 @@ def _kernel(p, seed, pt, weights, tol):
     )
 
 
-def _floor(params, q):
-    """The pose error round-off leaves at ``q``: ``16 eps reach max(1, |q|)``. A joint that
-    has turned 1000 rad (2e5 s of the paper's circle) takes sin and cos of arguments whose
-    last bit is 2e-13 rad, 1e-12 m at the paper arm's 10.7-m reach."""
+def _floor_per_radian(params):
+    """The pose error round-off leaves per radian of the largest joint angle:
+    ``16 eps reach``. A joint that has turned 1000 rad (2e5 s of the paper's circle) takes
+    sin and cos of arguments whose last bit is 2e-13 rad, 1e-12 m at the paper arm's
+    10.7-m reach; the IK asks for ``max(tol, floor max(1, |q|))``."""
     reach = np.abs(params.a).sum() + np.abs(params.d).sum() + params.tool_length
-    return 16 * np.finfo(float).eps * reach * max(1.0, float(np.abs(q).max()))
+    return 16 * np.finfo(float).eps * float(reach)
 
 
 def reference_block(
@@ -363,6 +362,7 @@ def reference_block(
             f"points; the limit is {MAX_GRID_POINTS:g}: shorten the horizon or widen the grid"
         )
     weights = np.ones(6) if m >= 6 else np.array([1.0, 1, 1, 0, 0, 0])
+    floor = _floor_per_radian(p)
     times = np.arange(0.0, horizon + grid, grid)
     seeds = np.empty((times.size, m))
     rates = np.empty((times.size, m))
@@ -371,8 +371,8 @@ def reference_block(
         _check_point(point, t)
     _check_derivatives(path, times, points)  # at every grid time
     for k, (t, point) in enumerate(zip(times, points, strict=True)):
-        limit = max(tol, _floor(p, q))
-        q, rates[k], _, err = _kernel(p, q, point, weights, tol)
+        limit = max(tol, floor * max(1.0, float(np.abs(q).max())))
+        q, rates[k], _, err = _kernel(p, q, point, weights, limit)
         if not err < limit and k == 0:
             raise ValueError(
                 f"the path's start p_d(0) = {point.position} is not reached from q_start "
@@ -404,8 +404,9 @@ def reference_block(
             h00 * seeds[k] + h10 * grid * rates[k] + h01 * seeds[k + 1] + h11 * grid * rates[k + 1]
         )
         pt = path(t)
-        q, dq, ddq, err = _kernel(p, seed, pt, weights, tol)
-        if not err < max(tol, _floor(p, seed)):
+        limit = max(tol, floor * max(1.0, float(np.abs(seed).max())))
+        q, dq, ddq, err = _kernel(p, seed, pt, weights, limit)
+        if not err < limit:
             raise IKError(f"reference: IK failed at t = {t:.6f} s (error {err:.2e})")
         y = np.concatenate((q, dq, ddq, pt.position))
         y.flags.writeable = False
