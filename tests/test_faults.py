@@ -2,6 +2,7 @@
 
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -88,14 +89,8 @@ def test_a_nan_in_x0_is_named_at_the_start_not_blamed_on_a_state_later():
     x0 = np.array(c.x0, dtype=float)
     x0[3] = np.nan
     label = c.system.state_labels[3]
-    with pytest.raises(ValueError, match=rf"x0\[3\] \(state {re_escape(label)}\) = nan"):
+    with pytest.raises(ValueError, match=rf"x0\[3\] \(state {re.escape(label)}\) = nan"):
         simulate(c, x0=x0)
-
-
-def re_escape(text):
-    import re
-
-    return re.escape(text)
 
 
 # --- metrics --------------------------------------------------------------------------------
