@@ -390,11 +390,30 @@ def test_a_model_exchange_block_pickles_by_its_path(exported):
     )
 
 
-def test_an_fmu_with_a_time_event_is_refused_as_a_continuous_block(exported):
+def test_a_case_fmu_with_a_time_event_runs_in_simulate_as_the_case_does(exported):
     from fismc.fmu import fmu_block
 
-    with pytest.raises(FmuError, match=r"time event at t = 50 s.*kind='cs'"):
-        fmu_block(exported("case1"), kind="me")  # disturbance set A switches on at 50 s
+    block = fmu_block(exported("case1"), kind="me")  # disturbance set A switches on at 50 s
+    r = simulate(block, 60.0, x0=block.x0)
+    assert [(e.time, e.kind) for e in r.events] == [(50.0, "time")]
+    reference = simulate(case(1, T=60.0))
+    before = r.time < 50.0
+    for label in ("p[0]", "p[2]", "tau[1]", "d_hat[3]"):
+        ours = r.outputs[r.output_labels.index(label)]
+        theirs = reference.outputs[reference.output_labels.index(label)]
+        # before the switch, the same RK4 steps of the same C: to the last bits
+        scale = np.abs(theirs).max()
+        np.testing.assert_allclose(ours[before], theirs[before], rtol=0, atol=4e-13 * scale)
+
+    # from the switch on, the two loops evaluate the step that ends at 50 s differently
+    # (the FMU cuts it at the event), and the observer's sign terms carry round-off on:
+    # README, benchmarks/roundoff.py, a start moved by 1e-14 moves E_x ... E_t by 1.2 %
+    def rms_errors(response):
+        signal = {lbl: response.outputs[k] for k, lbl in enumerate(response.output_labels)}
+        errors = [signal[f"p[{i}]"] - signal[f"p_d[{i}]"] for i in range(3)]
+        return [np.sqrt(np.mean(np.square(e[~before]))) for e in errors]
+
+    np.testing.assert_allclose(rms_errors(r), rms_errors(reference), rtol=0.012)
 
 
 def test_a_discarded_step_ends_the_cosimulation_with_what_it_computed(exported):
@@ -423,7 +442,7 @@ def _rezip(source, target, edit):
     return target
 
 
-def test_a_discrete_input_is_refused_as_a_continuous_block(exported, tmp_path):
+def test_a_discrete_input_is_set_only_at_events(exported, tmp_path):
     from fismc.fmu import fmu_block
 
     def discrete_tau0(xml):
@@ -433,11 +452,17 @@ def test_a_discrete_input_is_refused_as_a_continuous_block(exported, tmp_path):
 
     edited = _rezip(exported("plant"), tmp_path / "discrete.fmu", discrete_tau0)
     assert b'variability="discrete"' in zipfile.ZipFile(edited).read("modelDescription.xml")
-    with pytest.raises(FmuError, match=r"discrete inputs \(tau\[0\]\).*kind='cs'"):
-        fmu_block(edited, kind="me")
+    plain, held = fmu_block(exported("plant"), kind="me"), fmu_block(edited, kind="me")
+    assert held.input_labels == [*plain.input_labels[1:], "tau[0]"]  # continuous ones first
+    u = torque_inputs([1.0])[0]  # tau[0] = 300 sin(0.5) N m
+    a = simulate(plain, 1.0, x0=plain.x0, inputs=u, dt=0.01)
+    b = simulate(held, 1.0, x0=held.x0, inputs=np.r_[u[1:], u[0]], dt=0.01)
+    # a constant torque: set once, in the input event at t = 0, then the same run
+    assert [(e.time, e.kind) for e in b.events] == [(0.0, "input")]
+    np.testing.assert_array_equal(a.outputs, b.outputs)
 
 
-def test_signals_that_are_not_real_are_listed_in_a_warning(exported, tmp_path):
+def test_signals_that_are_not_real_come_in_and_a_failing_one_is_named(exported, tmp_path):
     from fismc.fmu import fmu_block
 
     def integer_output(xml):
@@ -447,9 +472,10 @@ def test_signals_that_are_not_real_are_listed_in_a_warning(exported, tmp_path):
         return xml.replace(b"</ModelVariables>", row + b"</ModelVariables>")
 
     edited = _rezip(exported("plant"), tmp_path / "integer.fmu", integer_output)
-    with pytest.warns(RuntimeWarning, match=r"only Real signals come in; left out: mode"):
-        block = fmu_block(edited, kind="me")
-    assert "mode" not in block.output_labels
+    block = fmu_block(edited, kind="me")
+    assert block.output_labels[-1] == "mode"
+    with pytest.raises(FmuError, match=r"fmi2GetInteger failed for 'mode' \(valueReference 9999\)"):
+        block.output(0.0, block.x0, np.zeros(block.ninputs))
 
 
 def test_the_command_line_exports_fmi_3_co_simulation(tmp_path):

@@ -7,9 +7,9 @@ block is garbage-collected or the component is closed.
 """
 
 import collections
+import math
 import shutil
 import tempfile
-import warnings
 import weakref
 import xml.etree.ElementTree as ET
 import zipfile
@@ -31,9 +31,10 @@ from fmpy.fmi2 import (
 )
 from fmpy.fmi3 import FMU3Model, FMU3Slave
 
-from .cosim import DISCARDED, checked_inputs, checked_step
+from .cosim import Stop, checked_inputs, checked_step
+from .signals import Signals, flat_labels, refuse_unsupported, size
 
-__all__ = ["FmuError", "FmuSystem", "fmu_block", "CoSimFmu", "read_fmu"]
+__all__ = ["FmuError", "FmuSystem", "FmuEvent", "FmuEvents", "fmu_block", "CoSimFmu", "read_fmu"]
 
 
 class FmuError(RuntimeError):
@@ -100,37 +101,49 @@ def read_fmu(path):
         raise FmuError(f"{path}: cannot read modelDescription.xml: {exc}") from exc
 
 
-class _Variables(list):
-    """FMU variables with their value references, listed once for the calls of every step."""
-
-    def __init__(self, variables):
-        super().__init__(variables)
-        self.refs = [v.valueReference for v in self]
-
-
-def _warn_dropped(md, path):
-    """Warn of the inputs and outputs that are not Real: they are left out."""
-    real = ("Real", "Float64")
-    dropped = [f"{v.name} ({v.type})" for v in md.modelVariables
-               if v.causality in ("input", "output") and v.type not in real]  # fmt: skip
-    if dropped:
-        warnings.warn(f"{path}: only Real signals come in; left out: {', '.join(dropped)}",
-                      RuntimeWarning, stacklevel=3)  # fmt: skip
-
-
-def _real_variables(md, causality):
-    """The FMU's real variables of one causality ("input", "output")."""
-    return _Variables(v for v in md.modelVariables
-                      if v.causality == causality and v.type in ("Real", "Float64"))  # fmt: skip
-
-
 def _named(md, path, names):
     """The FMU's variables of these names; an `FmuError` names the first missing one."""
     by_name = {v.name: v for v in md.modelVariables}
     missing = [n for n in names if n not in by_name]
     if missing:
         raise FmuError(f"{path}: no variable named {missing[0]!r}")
-    return _Variables(by_name[n] for n in names)
+    return [by_name[n] for n in names]
+
+
+def _signals(path, md, variables, what, keyword):
+    """`Signals` of ``variables``; a String, Binary or Clock one is an `FmuError` that says
+    how to leave it out (the ``keyword`` argument)."""
+    message = refuse_unsupported(path, variables, what)
+    if message:
+        raise FmuError(f"{message}; list the others with {keyword}=[...]")
+    return Signals(variables, md.fmiVersion)
+
+
+def _chosen(path, md, names, causality, keyword):
+    """The variables a block reads or writes: the FMU's of ``causality`` by default, or
+    those named; a named input must be an input or a tunable parameter."""
+    if names is None:
+        variables = [v for v in md.modelVariables if v.causality == causality]
+    else:
+        variables = _named(md, path, list(names))
+    if causality == "input":
+        fixed = [v.name for v in variables if v.causality != "input" and v.variability != "tunable"]
+        if fixed:
+            raise FmuError(f"{path}: {fixed[0]} cannot change during a run: only inputs and "
+                           "tunable parameters can be inputs")  # fmt: skip
+    return _signals(path, md, variables, causality, keyword)
+
+
+def _failure(path):
+    """The ``fail`` callback of `Signals`: an `FmuError` that names the file, the FMI
+    function, the variable and what the FMU logged."""
+
+    def fail(function, variable, exc, call):
+        which = "" if variable is None else (
+            f" for {variable.name!r} (valueReference {variable.valueReference})")  # fmt: skip
+        return FmuError(f"{path}: {function} failed{which}: {exc}{_logged(call)}")
+
+    return fail
 
 
 #: The largest ``modelDescription.xml`` read (parsing takes tens of times its size in
@@ -251,22 +264,6 @@ def _instantiate(path, fmu, unzipdir):
         raise
 
 
-def _get_real(path, fmu, variables):
-    """``fmi2GetReal`` (``fmi3GetFloat64``) of ``variables``; a failure names the variable."""
-    if _v3(fmu):
-        return np.array(_by_variable(path, "fmi3GetFloat64", variables, fmu.getFloat64))
-    return np.array(_by_variable(path, "fmi2GetReal", variables, fmu.getReal))
-
-
-def _set_real(path, fmu, variables, values):
-    """``fmi2SetReal`` (``fmi3SetFloat64``); a failure names the variable that caused it."""
-    values = [float(v) for v in values]
-    if _v3(fmu):
-        _by_variable(path, "fmi3SetFloat64", variables, fmu.setFloat64, values)
-    else:
-        _by_variable(path, "fmi2SetReal", variables, fmu.setReal, values)
-
-
 def _initialize(path, fmu, md, start_values, t0):
     """Start values, then initialization at ``t0``, in either FMI version."""
     if _v3(fmu):
@@ -280,24 +277,6 @@ def _initialize(path, fmu, md, start_values, t0):
     _call(path, "fmi2ExitInitializationMode", fmu.exitInitializationMode)
 
 
-def _by_variable(path, what, variables, call, values=None):
-    """``call(refs[, values])`` at once; if it fails, again one variable at a time to
-    name the first one the FMU refuses."""
-    refs = variables.refs
-    try:
-        return call(refs) if values is None else call(refs, values)
-    except Exception as exc:
-        for k, v in enumerate(variables):
-            try:
-                call([refs[k]]) if values is None else call([refs[k]], [values[k]])
-            except Exception:
-                raise FmuError(
-                    f"{path}: {what} failed for {v.name!r} (valueReference {refs[k]}): {exc}"
-                    f"{_logged(call)}"
-                ) from exc
-        raise FmuError(f"{path}: {what} failed: {exc}{_logged(call)}") from exc
-
-
 def _call(path, what, fn, *args, **kwargs):
     try:
         return fn(*args, **kwargs)
@@ -306,39 +285,65 @@ def _call(path, what, fn, *args, **kwargs):
 
 
 def _apply_start_values(fmu, md, path, start_values):
+    """Start values by name; an array's value is all its entries, row-major."""
     if not start_values:
         return
-    variables = _named(md, path, list(start_values))
-    _set_real(path, fmu, variables, start_values.values())
+    signals = _signals(path, md, _named(md, path, list(start_values)), "start value",
+                       "start_values")  # fmt: skip
+    values = [np.ravel(np.asarray(v, dtype=float)) for v in start_values.values()]
+    for variable, value in zip(signals.variables, values, strict=True):
+        if value.size != size(variable):
+            raise FmuError(f"{path}: the start value of {variable.name} needs {size(variable)} "
+                           f"entries, got {value.size}")  # fmt: skip
+    signals.set(fmu, np.concatenate(values), _failure(path))
 
 
-def fmu_block(path, kind="auto", name=None, start_values=None):
+def _interfaces(path, md):
+    """An `FmuError` for an FMU that offers neither Model Exchange nor Co-Simulation."""
+    if md.modelExchange is None and md.coSimulation is None:
+        if getattr(md, "scheduledExecution", None) is not None:
+            raise FmuError(f"{path}: the FMU offers only Scheduled Execution (FMI 3.0), "
+                           "which fismc does not support: it needs Model Exchange or "
+                           "Co-Simulation")  # fmt: skip
+        raise FmuError(f"{path}: the FMU offers neither Model Exchange nor Co-Simulation")
+
+
+def fmu_block(path, kind="auto", name=None, start_values=None, outputs=None, inputs=None):
     """Turn an FMU into a block.
 
     Parameters
     ----------
     path : str or Path
-        An FMI 2.0 FMU.
+        An FMI 2.0 or 3.0 FMU.
     kind : {"auto", "me", "cs"}
-        Model Exchange (a continuous `NonlinearIOSystem`) or Co-Simulation (a
-        `CoSimFmu` for `fismc.fmu.cosim.cosimulate`); "auto" takes Model
-        Exchange when the FMU offers it.
+        Model Exchange (a `FmuSystem` for `fismc.systems.simulate`) or Co-Simulation (a
+        `CoSimFmu` for `fismc.fmu.cosim.cosimulate`); "auto" takes Model Exchange when
+        the FMU offers it.
     name : str, optional
         Block name (default: the FMU's model name).
     start_values : dict, optional
-        Variable name -> start value, applied before initialization.
+        Variable name -> start value (all entries of an array, row-major), applied
+        before initialization.
+    outputs : list of str, optional
+        The variables the block records as its outputs, of any causality (outputs,
+        locals, parameters), as fmpy's ``output=``; the FMU's outputs by default.
+    inputs : list of str, optional
+        The variables the block sets: inputs, or tunable parameters (which then change
+        during a run); the FMU's inputs by default.
 
     Returns
     -------
-    control.NonlinearIOSystem or CoSimFmu
-        A Model-Exchange block has the FMU's continuous states as states (its
-        initial state is ``block.x0``), its real inputs and outputs as signals.
+    FmuSystem or CoSimFmu
+        Signals of every numeric type and FMI 3.0 arrays come in as floats
+        (`fismc.fmu.signals`). A Model-Exchange block has the FMU's continuous
+        states as states (its initial state is ``block.x0``); its events are handled
+        by `fismc.systems.simulate` (`FmuSystem`).
 
     Raises
     ------
     FileNotFoundError, FmuError
         For a missing or corrupt file, another FMI version, a kind the FMU does
-        not offer, a variable it does not have, or a failing FMI call.
+        not offer, a variable it does not have, a String signal, or a failing FMI call.
 
     Examples
     --------
@@ -351,62 +356,185 @@ def fmu_block(path, kind="auto", name=None, start_values=None):
     md = read_fmu(path)
     if kind not in ("auto", "me", "cs"):
         raise ValueError(f"kind must be 'auto', 'me' or 'cs', got {kind!r}")
+    _interfaces(path, md)
     if kind == "auto":
         kind = "me" if md.modelExchange is not None else "cs"
     if kind == "me":
         if md.modelExchange is None:
             raise FmuError(f"{path}: the FMU has no Model Exchange interface")
-        return _model_exchange_block(Path(path), md, name, start_values)
-    if md.coSimulation is None:
-        raise FmuError(f"{path}: the FMU has no Co-Simulation interface")
-    return CoSimFmu(path, name=name, start_values=start_values)
+        return _model_exchange_block(Path(path), md, name, start_values, outputs, inputs)
+    return CoSimFmu(path, name=name, start_values=start_values, outputs=outputs, inputs=inputs)
 
 
-def _model_exchange_block(path, md, name, start_values):
-    if md.numberOfEventIndicators:
-        raise FmuError(
-            f"{path}: FMUs with event indicators are not supported as continuous "
-            f"blocks ({md.numberOfEventIndicators} indicators)"
-        )
+#: The most event iterations (``fmi2NewDiscreteStates`` / ``fmi3UpdateDiscreteStates``
+#: calls) at one event instant before the FMU is said not to settle.
+MAX_EVENT_ITERATIONS = 1000
+
+
+class FmuEvent(collections.namedtuple("FmuEvent", "time block kind indicator")):
+    """One event of a Model-Exchange FMU block in a run (``response.events``).
+
+    ``kind`` is "state" (an event indicator changed sign; ``indicator`` is its index),
+    "time" (the FMU's next event time), "step" (``completedIntegratorStep`` asked for
+    it), "input" (a discrete input changed) or "stop" (the FMU asked to stop there).
+
+    Attributes
+    ----------
+    time : float
+        s.
+    block : str
+        The FMU block's name.
+    kind : str
+    indicator : int or None
+
+    Examples
+    --------
+    >>> event = FmuEvent(0.4515, 'ball', 'state', 0)
+    >>> event.kind, event.indicator
+    ('state', 0)
+    """
+
+
+class FmuEvents:
+    """The event handling of one Model-Exchange FMU instance, as `fismc.systems.simulate`
+    drives it: event indicators, time events, step events, discrete inputs, stops.
+
+    Discrete inputs (and tunable parameters given as inputs) are set only in event
+    mode: the block holds the value they had at the last event, and a change of the
+    signal at a step's end is an event of kind "input" there.
+    """
+
+    def __init__(self, path, fmu, md, start_values, discrete):
+        self.path, self.fmu, self.md = path, fmu, md
+        self.start_values = start_values
+        self.discrete = discrete  # Signals of the discrete inputs
+        self.v = "fmi3" if _v3(fmu) else "fmi2"
+        self.nx = md.numberOfContinuousStates
+        self.nz = md.numberOfEventIndicators
+        # fmpy reads FMI 2.0's completedIntegratorStepNotNeeded into this, negated
+        self.needs_step = bool(md.modelExchange.needsCompletedIntegratorStep)
+        self.pending = np.zeros(discrete.size)  # the discrete inputs last loaded
+        self.applied = None  # and those set at the last event
+        self.next_time = math.inf
+        self.fresh = True
+
+    @property
+    def active(self):
+        """Whether a run must handle this FMU's events (else it is a continuous block)."""
+        return bool(self.nz or self.discrete.size or self.needs_step or
+                    math.isfinite(self.next_time))  # fmt: skip
+
+    def start(self, t0):
+        """Reset (after the first run), start values, initialization at ``t0`` and the
+        first event iteration; the continuous states to start from."""
+        fmu, path, v = self.fmu, self.path, self.v
+        if not self.fresh:
+            _call(path, f"{v}Reset", fmu.reset)
+        self.fresh = False
+        _initialize(path, fmu, self.md, self.start_values, t0)
+        if self.discrete.size:
+            self.discrete.set(fmu, self.pending, _failure(path))
+        self.applied = self.pending.copy()
+        if self._iterate(t0):
+            raise FmuError(f"{path}: the FMU asked to stop during initialization at t = {t0:g} s")
+        _call(path, f"{v}EnterContinuousTimeMode", fmu.enterContinuousTimeMode)
+        return self.states()
+
+    def _vector(self, name, n):
+        """``fmi*<name>`` of ``n`` values (e.g. "GetContinuousStates") as an array."""
+        values = np.zeros(n)
+        if n:
+            method = name[0].lower() + name[1:]
+            _call(self.path, self.v + name, getattr(self.fmu, method), _ptr(values), n)
+        return values
+
+    def states(self):
+        return self._vector("GetContinuousStates", self.nx)
+
+    def indicators(self):
+        """The event indicators at the point last loaded."""
+        return self._vector("GetEventIndicators", self.nz)
+
+    def completed_step(self):
+        """``(enter event mode, stop)`` after an accepted step (False, False if not needed)."""
+        if not self.needs_step:
+            return False, False
+        return _call(self.path, f"{self.v}CompletedIntegratorStep",
+                     self.fmu.completedIntegratorStep)  # fmt: skip
+
+    def input_changed(self):
+        return self.discrete.size > 0 and not np.array_equal(self.pending, self.applied)
+
+    def _iterate(self, t):
+        """The event iteration; True if the FMU asks to stop. Sets `next_time`."""
+        fmu, v = self.fmu, self.v
+        name = "UpdateDiscreteStates" if v == "fmi3" else "NewDiscreteStates"
+        update = fmu.updateDiscreteStates if v == "fmi3" else fmu.newDiscreteStates
+        for _ in range(MAX_EVENT_ITERATIONS):
+            need, stop, _, _, defined, next_time = _call(self.path, v + name, update)
+            if stop:
+                return True
+            if not need:
+                self.next_time = next_time if defined else math.inf
+                return False
+        raise FmuError(f"{self.path}: {v}{name} asks for new discrete states "
+                       f"{MAX_EVENT_ITERATIONS} times at t = {t:g} s: the event does not "
+                       "settle (fismc.fmu.block.MAX_EVENT_ITERATIONS)")  # fmt: skip
+
+    def handle(self, t):
+        """An event at ``t`` (the point last loaded): event mode, the discrete inputs, the
+        event iteration, back to continuous time. Returns ``(states, stop)``: the
+        continuous states afterwards (re-initialized where the FMU says so) and whether
+        it asks to stop."""
+        fmu, path, v = self.fmu, self.path, self.v
+        _call(path, f"{v}EnterEventMode", fmu.enterEventMode)
+        if self.discrete.size:
+            self.discrete.set(fmu, self.pending, _failure(path))
+            self.applied = self.pending.copy()
+        if self._iterate(t):
+            return self.states(), True
+        _call(path, f"{v}EnterContinuousTimeMode", fmu.enterContinuousTimeMode)
+        return self.states(), False
+
+
+def _model_exchange_block(path, md, name, start_values, outputs, inputs):
     nx = md.numberOfContinuousStates
-    _warn_dropped(md, path)
-    discrete = [v.name for v in _real_variables(md, "input") if v.variability == "discrete"]
-    if discrete:
-        raise FmuError(
-            f"{path}: discrete inputs ({', '.join(discrete)}) can change only at events, "
-            "which a continuous block has not; import it as co-simulation (kind='cs')"
-        )
-    inputs = _real_variables(md, "input")
-    outputs = _real_variables(md, "output")
-    states = [d.variable.derivative for d in md.derivatives]
+    into = _chosen(path, md, inputs, "input", "inputs")
+    out = _chosen(path, md, outputs, "output", "outputs")
+    real = ("Real", "Float64", "Float32")
+    continuous = Signals(
+        [v for v in into.variables if v.type in real and v.variability == "continuous"],
+        md.fmiVersion,
+    )
+    discrete = Signals(
+        [v for v in into.variables if not (v.type in real and v.variability == "continuous")],
+        md.fmiVersion,
+    )
+    # fmt: skip
+    states = [lbl for d in md.derivatives for lbl in flat_labels(d.variable.derivative)]
+    if len(states) != nx:
+        raise FmuError(f"{path}: {len(states)} state derivatives for {nx} continuous states")
     fmu, unzipdir = _load(path, md, "me", name or md.modelName)
     _instantiate(path, fmu, unzipdir)
-    _initialize(path, fmu, md, start_values, 0.0)
-    v = "fmi3" if _v3(fmu) else "fmi2"
-    update = fmu.updateDiscreteStates if _v3(fmu) else fmu.newDiscreteStates
-    while True:
-        status = _call(path, f"{v}{'UpdateDiscreteStates' if _v3(fmu) else 'NewDiscreteStates'}",
-                       update)  # fmt: skip
-        if not status[0]:  # new discrete states needed
-            break
-    if status[4]:  # a time event ahead: a continuous block would step over it
+    events = FmuEvents(path, fmu, md, dict(start_values or {}), discrete)
+    try:
+        x0 = events.start(0.0)
+    except BaseException:
         _release(fmu, unzipdir)
-        raise FmuError(
-            f"{path}: the FMU has a time event at t = {status[5]:g} s, which a continuous "
-            "block cannot stop at; import it as co-simulation (kind='cs')"
-        )
-    _call(path, f"{v}EnterContinuousTimeMode", fmu.enterContinuousTimeMode)
-    x0 = np.zeros(nx)
-    if nx:
-        _call(path, f"{v}GetContinuousStates", fmu.getContinuousStates, _ptr(x0), nx)
+        raise
+    v = events.v
     derivatives = fmu.getContinuousStateDerivatives if _v3(fmu) else fmu.getDerivatives
+    fail = _failure(path)
+    n_continuous = continuous.size
 
     def load(t, x, u):
         fmu.setTime(t)
         if nx:
             fmu.setContinuousStates(_ptr(np.ascontiguousarray(x, dtype=float)), nx)
-        if inputs:
-            _set_real(path, fmu, inputs, u)
+        if n_continuous:
+            continuous.set(fmu, u[:n_continuous], fail)
+        if discrete.size:
+            events.pending = np.asarray(u[n_continuous:], dtype=float).copy()
 
     def dynamics(t, x, u, params):
         load(t, x, u)
@@ -416,29 +544,49 @@ def _model_exchange_block(path, md, name, start_values):
 
     def output(t, x, u, params):
         load(t, x, u)
-        return _get_real(path, fmu, outputs)
+        return out.get(fmu, fail)
 
     sys = FmuSystem(
         dynamics if nx else None,
         output,
         name=name or md.modelName,
-        inputs=[v.name for v in inputs],
-        outputs=[v.name for v in outputs],
-        states=[s.name for s in states] if nx else None,
+        inputs=continuous.labels + discrete.labels,
+        outputs=out.labels,
+        states=states if nx else None,
     )
     sys.x0 = x0
-    sys.fmu_source = (str(path), name, dict(start_values or {}))
+    sys.fmu_events = events if events.active else None
+    sys.fmu_source = (str(path), name, dict(start_values or {}), outputs, inputs)
     weakref.finalize(sys, _release, fmu, unzipdir)
     return sys
 
 
 class FmuSystem(ct.NonlinearIOSystem):
-    """A Model-Exchange FMU as a continuous block (`fmu_block`). It pickles as its path,
-    name and start values, so a process pool rebuilds it from the file."""
+    """A Model-Exchange FMU as a block (`fmu_block`).
+
+    Its inputs are the FMU's continuous inputs, then its discrete ones. A block whose
+    FMU has events (``fmu_events``: event indicators, time events, step events or
+    discrete inputs) runs with them in `fismc.systems.simulate` (fixed-step methods):
+    a sign change of an indicator within a step is located by bisection to
+    `fismc.systems.hybrid.EVENT_TOLERANCE`, the step is cut at time events, and every
+    event is listed in ``response.events``. python-control's own solvers would step
+    over them. The block pickles as its path, name, start values, outputs and inputs,
+    so a process pool rebuilds it from the file.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from fismc.fmu import export_fmu
+    >>> from fismc.systems import simulate
+    >>> case1 = fmu_block(export_fmu('case1', tempfile.mkdtemp() + '/case1.fmu'), kind='me')
+    >>> case1.fmu_events.next_time  # disturbance set A switches on at 50 s
+    50.0
+    >>> simulate(case1, 51.0, x0=case1.x0).events
+    [FmuEvent(time=50.0, block='fismc_case1', kind='time', indicator=None)]
+    """
 
     def __reduce__(self):
-        path, name, start_values = self.fmu_source
-        return _rebuilt, (path, name, start_values)
+        return _rebuilt, self.fmu_source
 
     def __copy__(self):  # a copy in this process shares the instance (python-control copies)
         new = object.__new__(type(self))
@@ -449,8 +597,9 @@ class FmuSystem(ct.NonlinearIOSystem):
         return self.__copy__()
 
 
-def _rebuilt(path, name, start_values):
-    return fmu_block(path, kind="me", name=name, start_values=start_values)
+def _rebuilt(path, name, start_values, outputs=None, inputs=None):
+    return fmu_block(path, kind="me", name=name, start_values=start_values, outputs=outputs,
+                     inputs=inputs)  # fmt: skip
 
 
 def _ptr(array):
@@ -481,6 +630,15 @@ class CoSimFmu:
     name : str, optional
     start_values : dict, optional
         Variable name -> value, applied at every `reset`.
+    outputs, inputs : list of str, optional
+        As for `fmu_block`: recorded variables of any causality; inputs and tunable
+        parameters to set at every communication point (e.g. from a `TableComponent`).
+
+    Attributes
+    ----------
+    held_inputs : list of str
+        The inputs that are discrete or tunable: a table should hold them between rows,
+        as fmpy does (``TableComponent(table, hold=fmu.held_inputs)``).
 
     Examples
     --------
@@ -494,21 +652,24 @@ class CoSimFmu:
     >>> fmu.close()
     """
 
-    def __init__(self, path, name=None, start_values=None):
+    def __init__(self, path, name=None, start_values=None, outputs=None, inputs=None):
         self.path = Path(path)
         md = read_fmu(self.path)
+        _interfaces(self.path, md)
         if md.coSimulation is None:
             raise FmuError(f"{self.path}: the FMU has no Co-Simulation interface")
         self.md = md
         self.name = name or md.modelName
         self.start_values = dict(start_values or {})
         _named(md, self.path, list(self.start_values))  # names checked now
-        _warn_dropped(md, self.path)
-        inputs, outputs = _real_variables(md, "input"), _real_variables(md, "output")
-        self.input_labels = [v.name for v in inputs]
-        self.output_labels = [v.name for v in outputs]
-        self._inputs = inputs
-        self._outputs = outputs
+        self._inputs = _chosen(self.path, md, inputs, "input", "inputs")
+        self._outputs = _chosen(self.path, md, outputs, "output", "outputs")
+        self.input_labels, self.output_labels = self._inputs.labels, self._outputs.labels
+        self.held_inputs = [lbl for v in self._inputs.variables
+                            if v.variability != "continuous" or v.type not in ("Real", "Float64")
+                            for lbl in flat_labels(v)]  # fmt: skip
+        self._v = "fmi3" if md.fmiVersion == "3.0" else "fmi2"
+        self._fail = _failure(self.path)
         self._fmu, self._unzipdir = _load(self.path, md, "cs", self.name)
         _instantiate(self.path, self._fmu, self._unzipdir)
         self._finalizer = weakref.finalize(self, _release, self._fmu, self._unzipdir)
@@ -523,32 +684,54 @@ class CoSimFmu:
         """Back to the start: reset, start values, initialization at ``t0``."""
         fmu, path = self._open(), self.path
         if not self._fresh:
-            _call(path, "fmiReset", fmu.reset)
+            _call(path, f"{self._v}Reset", fmu.reset)
         self._fresh = False
         _initialize(path, fmu, self.md, self.start_values, t0)
 
     def set_inputs(self, u):
         fmu = self._open()
-        u = checked_inputs(self.name, u, len(self._inputs))
-        if self._inputs:
-            _set_real(self.path, fmu, self._inputs, u)
+        u = checked_inputs(self.name, u, self._inputs.size)
+        if self._inputs.size:
+            self._inputs.set(fmu, u, self._fail)
 
     def outputs(self):
-        return _get_real(self.path, self._open(), self._outputs)
+        return self._outputs.get(self._open(), self._fail)
 
     def do_step(self, t, h):
-        """One communication step; `fismc.fmu.cosim.DISCARDED` if the FMU discards it."""
+        """One communication step: None, or a `fismc.fmu.cosim.Stop` where the FMU ends
+        the run (an FMI 3.0 ``terminateSimulation``; an FMI 2.0 Discard, a regular end
+        where ``fmi2Terminated`` says it stopped itself)."""
         fmu = self._open()
         checked_step(self.name, h)
+        call = f"{self._v}DoStep"
         try:
-            fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+            result = fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
         except Exception as exc:
             if getattr(exc, "status", None) == 2:  # fmi2Discard / fmi3Discard
-                return DISCARDED
-            raise FmuError(
-                f"{self.path}: fmi2DoStep at t = {t:g} s (step {h:g} s) failed: {exc}"
-                f"{_logged(fmu.doStep)}"
-            ) from exc
+                return self._discarded(t, h)
+            raise FmuError(f"{self.path}: {call} at t = {t:g} s (step {h:g} s) failed: {exc}"
+                           f"{_logged(fmu.doStep)}") from exc  # fmt: skip
+        if self._v == "fmi3" and result[1]:  # terminateSimulation
+            return Stop(result[3], True, f"{self.name} asked to stop at t = {result[3]:g} s "
+                        f"(terminateSimulation from {call}){_logged(fmu.doStep)}")  # fmt: skip
+        return None
+
+    def _discarded(self, t, h):
+        fmu, call = self._fmu, f"{self._v}DoStep"
+        logged = _logged(fmu.doStep)
+        if self._v == "fmi2":
+            from fmpy.fmi2 import fmi2LastSuccessfulTime, fmi2Terminated
+
+            try:
+                if fmu.getBooleanStatus(fmi2Terminated):
+                    stopped = fmu.getRealStatus(fmi2LastSuccessfulTime)
+                    return Stop(stopped, True, f"{self.name} asked to stop at t = {stopped:g} s "
+                                f"({call} discarded the step from t = {t:g} s with "
+                                f"fmi2Terminated){logged}")  # fmt: skip
+            except Exception:  # noqa: BLE001, S110 - the status is optional in FMI 2.0
+                pass
+        return Stop(t, False, f"{self.name} discarded the step from t = {t:g} s "
+                    f"({call}, step {h:g} s): the run ends there{logged}")  # fmt: skip
 
     def close(self):
         """Terminate and free the instance, remove the extracted files."""

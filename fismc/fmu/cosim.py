@@ -13,6 +13,8 @@ other side up to one communication step ``h`` late (``h / 2`` on average). Signa
 inside one component (e.g. a `group` of python-control blocks) are not delayed.
 """
 
+import collections
+
 import control as ct
 import numpy as np
 
@@ -20,7 +22,15 @@ from ..systems.evaluation import Evaluator
 from ..systems.simulate import MAX_STEPS, SimulationError
 from ..systems.stepping import advance
 
-__all__ = ["BlockComponent", "block_states", "group", "split", "cosimulate"]
+__all__ = [
+    "BlockComponent",
+    "Stop",
+    "TableComponent",
+    "block_states",
+    "group",
+    "split",
+    "cosimulate",
+]
 
 
 class BlockComponent:
@@ -70,6 +80,77 @@ class BlockComponent:
     def do_step(self, t, h):
         checked_step(self.name, h)
         self.x = advance(self.evaluator, t, self.x, self.u, h, self.step)
+        self.t = t + h
+
+
+class TableComponent:
+    """Signals from a table of time rows, as a master component: the inputs of the
+    cross-check suite's ``_in.csv`` and fmpy's ``input=``.
+
+    Parameters
+    ----------
+    table : numpy structured array
+        Its first field is time (non-decreasing), each other field a signal, as
+        ``fmpy.util.read_csv(path)`` returns it. A time given twice is a step: from
+        that time on, the second row holds.
+    hold : list of str, optional
+        Signals held at the last row's value between rows (discrete inputs, tunable
+        parameters: `fismc.fmu.CoSimFmu.held_inputs`); the others are interpolated
+        linearly. Before the first row and after the last, the end rows hold.
+    name : str
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> rows = np.array([(0.0, 0.0, 1.0), (1.0, 2.0, 1.0), (1.0, 2.0, 5.0)],
+    ...                 dtype=[('time', float), ('u', float), ('p', float)])
+    >>> table = TableComponent(rows, hold=['p'])
+    >>> table.reset(0.5)
+    >>> table.outputs()
+    array([1., 1.])
+    >>> table.do_step(0.5, 0.5)
+    >>> table.outputs()  # at t = 1 s, after the step of p
+    array([2., 5.])
+    """
+
+    def __init__(self, table, hold=(), name="table"):
+        names = getattr(getattr(table, "dtype", None), "names", None)
+        if not names or len(names) < 2:
+            raise ValueError("table must be a structured array: time, then at least one signal")
+        self.time = np.asarray(table[names[0]], dtype=float)
+        if self.time.size == 0 or not np.all(np.isfinite(self.time)):
+            raise ValueError("table: the times must be finite, and there must be a row")
+        if np.any(np.diff(self.time) < 0):
+            k = int(np.flatnonzero(np.diff(self.time) < 0)[0])
+            raise ValueError(f"table: the times must not decrease; row {k + 1} "
+                             f"({self.time[k + 1]:g} s) comes after "
+                             f"{self.time[k]:g} s")  # fmt: skip
+        self.name, self.input_labels, self.output_labels = name, [], list(names[1:])
+        unknown = [lbl for lbl in hold if lbl not in self.output_labels]
+        if unknown:
+            raise ValueError(f"hold: the table has no signal {unknown[0]!r}")
+        self.values = np.column_stack([np.asarray(table[n], dtype=float) for n in names[1:]])
+        self.held = np.array([lbl in hold for lbl in self.output_labels])
+        self.reset()
+
+    def reset(self, t0=0.0):
+        self.t = t0
+
+    def set_inputs(self, u):
+        checked_inputs(self.name, u, 0)
+
+    def outputs(self):
+        t, time, values = self.t, self.time, self.values
+        i = int(np.searchsorted(time, t, side="right")) - 1  # the last row at or before t
+        if i < 0:
+            return values[0].copy()
+        row = values[i].copy()
+        if i + 1 < time.size and time[i + 1] > time[i]:
+            w = (t - time[i]) / (time[i + 1] - time[i])
+            row[~self.held] += w * (values[i + 1, ~self.held] - row[~self.held])
+        return row
+
+    def do_step(self, t, h):
         self.t = t + h
 
 
@@ -199,8 +280,31 @@ def _wiring(components):
     return wiring
 
 
-#: What a component's ``do_step`` returns when it discards the step (FMI's Discard).
-DISCARDED = "discarded"
+class Stop(collections.namedtuple("Stop", "time success message")):
+    """What a component's ``do_step`` returns where it ends the run at ``time``: a regular
+    stop (``success``, e.g. FMI 3.0's ``terminateSimulation``) or a discarded step.
+
+    Attributes
+    ----------
+    time : float
+        Where the component stopped, s: the run's last sample is taken there.
+    success : bool
+    message : str
+
+    Examples
+    --------
+    >>> class Timer(BlockComponent):  # a component that stops itself after 0.25 s
+    ...     def do_step(self, t, h):
+    ...         super().do_step(t, h)
+    ...         if t + h > 0.25:
+    ...             return Stop(0.25, True, 'the timer ran out at 0.25 s')
+    >>> import control as ct
+    >>> lag = ct.ss(-1, 1, 1, 0, inputs='u', outputs='y', name='lag')
+    >>> one = ct.nlsys(None, lambda t, x, u, p: [1.0], inputs=0, outputs='u', name='one')
+    >>> r = cosimulate([Timer(lag, step=0.01), BlockComponent(one)], 1.0, 0.1)
+    >>> r.success, r.message, float(r.time[-1])
+    (True, 'the timer ran out at 0.25 s', 0.25)
+    """
 
 
 def cosimulate(components, T, h, t_out=None, progress=None):
@@ -223,9 +327,10 @@ def cosimulate(components, T, h, t_out=None, progress=None):
     control.TimeResponseData
         Every component's outputs at the sampled communication points.
 
-        A co-simulation FMU that discards a step (it stops itself, as FMI lets
-        it) ends the run there: the response up to that point comes back with
-        ``success=False`` and a message that says who and when, as fmpy does.
+        A component that ends the run (a `Stop` from ``do_step``: an FMU that asks to
+        stop, or discards a step) ends it there: the response comes back with a last
+        sample at the FMU's time, ``success`` as the FMU says (True for a stop request,
+        False for a discarded step) and a message that says who, when and why.
 
     Raises
     ------
@@ -260,14 +365,14 @@ def cosimulate(components, T, h, t_out=None, progress=None):
     report = max(1, n_steps // 100)
     labels = [lbl for c in components for lbl in c.output_labels]
 
-    def response(message=None):
+    def response(message=None, success=None):
         return ct.TimeResponseData(
             np.array(times),
             np.array(rows).T.reshape(len(labels), len(times)),
             output_labels=labels,
             issiso=False,
             sysname="cosimulation",
-            success=message is None,
+            success=message is None if success is None else success,
             message=message,
         )
 
@@ -284,9 +389,14 @@ def cosimulate(components, T, h, t_out=None, progress=None):
                 break
             for comp in components:
                 current = comp.name
-                if comp.do_step(t, h) is DISCARDED:
-                    return response(f"{comp.name} discarded the step from t = {t:g} s: "
-                                    "the run ends there")  # fmt: skip
+                stop = comp.do_step(t, h)
+                if stop is not None:
+                    if stop.time > times[-1]:  # the last sample, at the FMU's time
+                        current = "the output exchange"
+                        _exchange(components, wiring, values)
+                        times.append(stop.time)
+                        rows.append(np.concatenate(values))
+                    return response(stop.message, stop.success)
             if progress is not None and k % report == 0:
                 progress(t, T)
     except Exception as exc:

@@ -30,6 +30,7 @@ import numpy as np
 from ..blocks.declaration import horizon
 from .evaluation import Evaluator, discrete, owned_params
 from .fused import FusedLoop, fused_loop
+from .hybrid import EventRun, event_blocks
 from .run_params import check_run_params
 from .stepping import euler_step, rk4_step
 
@@ -406,7 +407,11 @@ def simulate(
     else:
         u_of = _input_fn(sys, inputs, np.asarray(T, dtype=float) if np.ndim(T) else grid)
         with Evaluator(sys, params) as ev:
-            if discrete(sys):
+            blocks = event_blocks(sys)
+            if blocks:
+                response = _simulate_events(sys, ev, blocks, grid, x0, params, u_of, options,
+                                            progress)  # fmt: skip
+            elif discrete(sys):
                 response = _simulate_discrete(sys, ev, grid, x0, params, u_of, options)
             elif options.method == "ivp":
                 response = _simulate_ivp(sys, ev, grid, x0, params, u_of, options,
@@ -722,18 +727,49 @@ def _integration_times(grid, h):
     return times[order], sample[order], index[order]
 
 
+def _per_sample(ev, h):
+    """Steps of ``h`` per sample period of the loop's discrete blocks (None without any)."""
+    if ev.period is None:
+        return None
+    per_sample = int(round(ev.period / h))
+    if per_sample < 1 or abs(ev.period / h - per_sample) > 1e-9 * per_sample:
+        raise ValueError(
+            f"the sample period {ev.period:g} s of the discrete blocks must be a "
+            f"multiple of dt = {h:g} s"
+        )
+    return per_sample
+
+
+def _simulate_events(sys, ev, blocks, grid, x0, params, u_of, options, progress):
+    """The fixed-step loop with the events of FMU blocks (`fismc.systems.hybrid`)."""
+    if options.method == "ivp":
+        names = ", ".join(name for name, _, _ in blocks)
+        raise ValueError(f'FMU blocks with events ({names}) run with method="rk4" or "euler": '
+                         'solve_ivp would step over their events, not "ivp"')  # fmt: skip
+    times, sample, index = _integration_times(grid, options.dt)
+    rec = _Recorder(sys, params, options.bound)
+    run = EventRun(ev, blocks, rec, u_of, options, _per_sample(ev, options.dt))
+    try:
+        stopped = run.through(times, sample, index, x0, progress)
+    except SimulationError:
+        raise
+    except Exception as exc:
+        error = rec.fail(run.t if run.t is not None else times[0], exc)
+        error.response.events = run.events
+        raise error from exc
+    response = rec.response(stopped)
+    response.success = True  # a stop the FMU asks for is a regular end (FMI)
+    response.events = run.events
+    if progress is not None:
+        progress(times[-1], times[-1])
+    return response
+
+
 def _simulate_fixed(sys, ev, grid, x0, params, u_of, options, progress):
     h = options.dt
     times, sample, index = _integration_times(grid, h)
     t_end = times[-1]
-    per_sample = None
-    if ev.period is not None:
-        per_sample = int(round(ev.period / h))
-        if per_sample < 1 or abs(ev.period / h - per_sample) > 1e-9 * per_sample:
-            raise ValueError(
-                f"the sample period {ev.period:g} s of the discrete blocks must be a "
-                f"multiple of dt = {h:g} s"
-            )
+    per_sample = _per_sample(ev, h)
     report = max(1, times.size // 100)
     step = rk4_step if options.method == "rk4" else euler_step
 

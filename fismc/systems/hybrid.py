@@ -1,0 +1,213 @@
+"""Events of Model-Exchange FMU blocks inside `simulate`'s fixed-step loop.
+
+Any loop that `simulate` takes can hold FMU blocks with events (`fismc.fmu.FmuSystem`
+with ``fmu_events``). The loop is integrated with the same RK4 (or Euler) steps of
+``dt`` as without them, and at the end of every step:
+
+- a **state event**: an event indicator that changed sign over the step (``z > 0``
+  against ``z <= 0``) is located by bisection on the step's length, each trial a
+  step of that length from the step's start, to `EVENT_TOLERANCE`; the loop stops
+  there, the FMU handles the event, and the step goes on from the event;
+- a **time event** (the FMU's next event time) cuts the step at it;
+- a **step event**: ``completedIntegratorStep`` asks for one;
+- an **input event**: a discrete input of an FMU changed; it is set in event mode only.
+
+An event is handled by the FMU (event mode, the event iteration, back to continuous
+time), and the continuous states it re-initializes replace the loop's. Every event is
+listed in ``response.events`` (`fismc.fmu.FmuEvent`). An FMU that asks to stop ends
+the run there: the response keeps a last sample at that time, with ``success`` True
+and a message that says who asked and when.
+"""
+
+import math
+
+import numpy as np
+
+from .stepping import euler_step, rk4_step
+
+__all__ = ["EVENT_TOLERANCE", "MAX_EVENTS_AT_ONE_TIME", "event_blocks", "EventRun"]
+
+#: The width, s, to which a state event is located within a step.
+EVENT_TOLERANCE = 1e-10
+
+#: The most rounds of events at one instant (an event that changes a discrete input of
+#: another FMU is one more round) before the loop is said not to settle.
+MAX_EVENTS_AT_ONE_TIME = 100
+
+
+def event_blocks(sys):
+    """``(name, events, states)`` of every FMU block with events in ``sys``: its name, its
+    `fismc.fmu.FmuEvents` and the slice of its states in the loop's state."""
+    found = []
+
+    def walk(system, offset):
+        events = getattr(system, "fmu_events", None)
+        if events is not None:
+            found.append((system.name, events, slice(offset, offset + system.nstates)))
+        for sub in getattr(system, "syslist", ()):
+            walk(sub, offset)
+            offset += sub.nstates
+
+    walk(sys, 0)
+    return found
+
+
+def _regions(z):
+    return z > 0
+
+
+class EventRun:
+    """One run of a loop with FMU events, sample by sample into a `_Recorder`.
+
+    ``t`` is where the run is (for the message of a failure); ``events`` the list of
+    `fismc.fmu.FmuEvent` so far.
+    """
+
+    def __init__(self, ev, blocks, rec, u_of, options, per_sample):
+        self.ev, self.blocks, self.rec, self.u_of = ev, blocks, rec, u_of
+        self.h, self.per_sample = options.dt, per_sample
+        self.step = rk4_step if options.method == "rk4" else euler_step
+        self.t, self.events = None, []
+
+    def _f(self, s, y):
+        return self.ev.evaluate(s, y, self.u_of(s))[0]
+
+    def _at(self, t, x):
+        """Evaluate the loop at ``(t, x)``, which loads every FMU there."""
+        u = self.u_of(t)
+        dx, y = self.ev.evaluate(t, x, u, with_outputs=True)
+        return dx, y, u
+
+    def _indicators(self):
+        return [events.indicators() for _, events, _ in self.blocks]
+
+    def _record(self, t, name, kind, indicator=None):
+        from ..fmu.block import FmuEvent  # the FMU package builds on this one
+
+        self.events.append(FmuEvent(float(t), name, kind, indicator))
+
+    def _handle(self, t, x, due):
+        """Handle the events ``due`` (``(block index, kind, indicator)``) at ``t``; returns
+        the loop's state afterwards and the name of a block that asks to stop, or None."""
+        x = x.copy()
+        for b in dict.fromkeys(d[0] for d in due):  # each FMU once, in the loop's order
+            name, events, states = self.blocks[b]
+            for _, kind, indicator in (d for d in due if d[0] == b):
+                self._record(t, name, kind, indicator)
+            after, stop = events.handle(t)
+            if events.nx:
+                x[states] = after
+            if stop:
+                self._record(t, name, "stop")
+                return x, name
+        return x, None
+
+    def _settle(self, t, x, due, evaluated):
+        """Handle ``due`` and every input event it brings at ``t``, from the loop
+        ``evaluated`` there (``(dx, y, u)``); returns ``(x, dx, y, u, stopped)`` at ``t``
+        afterwards."""
+        dx, y, u = evaluated
+        for _ in range(MAX_EVENTS_AT_ONE_TIME):
+            due = due + [(b, "input", None) for b, (_, events, _) in enumerate(self.blocks)
+                         if events.input_changed() and (b, "input", None) not in due]  # fmt: skip
+            if not due:
+                return x, dx, y, u, None
+            x, stopped = self._handle(t, x, due)
+            dx, y, u = self._at(t, x)
+            if stopped:
+                return x, dx, y, u, stopped
+            due = []
+        raise RuntimeError(f"the events at t = {t:g} s do not settle after "
+                           f"{MAX_EVENTS_AT_ONE_TIME} rounds "
+                           "(fismc.systems.hybrid.MAX_EVENTS_AT_ONE_TIME)")  # fmt: skip
+
+    def _locate(self, t, x, dx, dt, z0):
+        """The first time in ``(t, t + dt]`` where an indicator leaves its region: ``(t_e,
+        x_e, due)``, the FMUs loaded at ``t_e``."""
+        regions0 = [_regions(z) for z in z0]
+        lo, hi = 0.0, dt
+        while hi - lo > EVENT_TOLERANCE:
+            mid = 0.5 * (lo + hi)
+            self._at(t + mid, self.step(self._f, t, x, mid, dx))
+            changed = any(np.any(_regions(z) != r)
+                          for z, r in zip(self._indicators(), regions0, strict=True))  # fmt: skip
+            lo, hi = (lo, mid) if changed else (mid, hi)
+        x_e = self.step(self._f, t, x, hi, dx)
+        evaluated = self._at(t + hi, x_e)
+        due = [(b, "state", int(i))
+               for b, (z, r) in enumerate(zip(self._indicators(), regions0, strict=True))
+               for i in np.flatnonzero(_regions(z) != r)]  # fmt: skip
+        return t + hi, x_e, due, evaluated
+
+    def _stopped(self, t, y, x, u, name):
+        self.rec.add(t, y, x, u)
+        return f"{name} asked to stop at t = {t:g} s"
+
+    def through(self, times, sample, index, x0, progress):
+        """Run over the integration times (`simulate`'s ``_integration_times``); returns
+        the message of a stop request, or None."""
+        blocks, h = self.blocks, self.h
+        t = self.t = times[0]
+        for _, events, _ in blocks:
+            events.start(t)
+        x = np.array(x0, dtype=float)
+        x, dx, y, u, stopped = self._settle(t, x, [], self._at(t, x))
+        if stopped:
+            return self._stopped(t, y, x, u, stopped)
+        report = max(1, times.size // 100)
+        for j, t_grid in enumerate(times):
+            k = index[j]
+            after = None
+            if self.per_sample and k >= 0 and k % self.per_sample == 0:
+                after = self.ev.sample(t, x, u)  # holds the discrete outputs; x[k+1]
+                dx, y, u = self._at(t, x)  # the loop with them, as the generic path
+            if sample[j]:
+                self.rec.add(t_grid, y, x, u)
+            if j == times.size - 1:
+                return None
+            if after is not None:
+                x = after  # the discrete states only: dx, and the FMUs, stay as they are
+            target = times[j + 1]
+            whole = k >= 0 and index[j + 1] == k + 1
+            eps = 1e-9 * h
+            while t < target - eps:
+                dt = h if whole and t == t_grid else target - t
+                next_time = min((events.next_time for _, events, _ in blocks), default=math.inf)
+                if next_time < t - eps:
+                    late = next(name for name, events, _ in blocks if events.next_time == next_time)
+                    raise RuntimeError(f"{late} asks for a time event at t = {next_time:g} s, "
+                                       f"before the time reached ({t:g} s)")  # fmt: skip
+                timed = next_time <= t + dt + eps
+                if timed:
+                    dt = max(next_time - t, 0.0)
+                z0 = self._indicators()
+                x1 = self.step(self._f, t, x, dt, dx)
+                t1 = max(next_time, t) if timed else target
+                evaluated = self._at(t1, x1)
+                z1 = self._indicators()
+                crossed = any(np.any(_regions(a) != _regions(b))
+                              for a, b in zip(z0, z1, strict=True))  # fmt: skip
+                if crossed:
+                    t, x, due, evaluated = self._locate(t, x, dx, dt, z0)
+                else:
+                    t, x, due = t1, x1, []
+                    for b, (_, events, _) in enumerate(blocks):
+                        enter, stop = events.completed_step()
+                        if stop:
+                            self.t = t
+                            self._record(t, blocks[b][0], "stop")
+                            _, y, u = evaluated
+                            return self._stopped(t, y, x, u, blocks[b][0])
+                        if enter:
+                            due.append((b, "step", None))
+                        if timed and abs(events.next_time - t) <= eps:
+                            due.append((b, "time", None))
+                self.t = t
+                x, dx, y, u, stopped = self._settle(t, x, due, evaluated)
+                if stopped:
+                    return self._stopped(t, y, x, u, stopped)
+                self.rec.check(t, x)
+            t = target
+            if progress is not None and j % report == 0:
+                progress(t, times[-1])
+        return None
