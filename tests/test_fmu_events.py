@@ -369,6 +369,28 @@ def test_fmi3_arrays_in_co_simulation_and_as_start_values(fmus):
         fmu_block(path, kind="me", start_values={"A": np.eye(2)})
 
 
+@pytest.mark.parametrize(
+    ("version", "function"),
+    [("2.0", "fmi2GetDerivatives"), ("3.0", "fmi3GetContinuousStateDerivatives")],
+)
+def test_a_failing_call_names_the_versions_own_function(fmus, monkeypatch, version, function):
+    from fmpy.fmi1 import FMICallException
+    from fmpy.fmi2 import FMU2Model
+    from fmpy.fmi3 import FMU3Model
+
+    def refuse(self, dx, nx):
+        raise FMICallException(function=function, status=3)
+
+    cls, name = ((FMU3Model, "getContinuousStateDerivatives") if version == "3.0"
+                 else (FMU2Model, "getDerivatives"))  # fmt: skip
+    monkeypatch.setattr(cls, name, refuse)
+    ball = fmu_block(fmus("bouncing_ball", version), kind="me")
+    with pytest.raises(
+        FmuError, match=f"bouncing_ball_fmi{version[0]}_mecs.fmu: {function} failed"
+    ):
+        ball.dynamics(0.0, ball.x0, [])
+
+
 def test_scheduled_execution_is_named_as_unsupported(fmus):
     path = fmus("stair", "3.0", kinds=("se",))
     for kind in ("auto", "cs"):

@@ -522,8 +522,8 @@ def _model_exchange_block(path, md, name, start_values, outputs, inputs):
     except BaseException:
         _release(fmu, unzipdir)
         raise
-    v = events.v
     derivatives = fmu.getContinuousStateDerivatives if _v3(fmu) else fmu.getDerivatives
+    derivatives_call = "fmi3GetContinuousStateDerivatives" if _v3(fmu) else "fmi2GetDerivatives"
     fail = _failure(path)
     n_continuous = continuous.size
 
@@ -539,7 +539,7 @@ def _model_exchange_block(path, md, name, start_values, outputs, inputs):
     def dynamics(t, x, u, params):
         load(t, x, u)
         dx = np.zeros(nx)
-        _call(path, f"{v}GetDerivatives", derivatives, _ptr(dx), nx)
+        _call(path, derivatives_call, derivatives, _ptr(dx), nx)
         return dx
 
     def output(t, x, u, params):

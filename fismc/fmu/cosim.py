@@ -4,7 +4,7 @@ At every communication point ``t_k = k h`` the master reads the components'
 outputs, hands every input the output of the same name, and repeats this
 until the values agree (the components with direct feedthrough answer at
 once). Then every component advances over ``[t_k, t_k + h]`` on its own: an
-FMU by ``fmi2DoStep``, a python-control block (`BlockComponent`) by RK4
+FMU by ``fmi2DoStep`` (``fmi3DoStep``), a python-control block (`BlockComponent`) by RK4
 substeps with its inputs held.
 
 Delay: every signal that crosses from one component to another is sampled at
