@@ -132,6 +132,27 @@ def test_the_worst_run_command_of_the_summary_reproduces_its_row(tmp_path, monke
     # it is the worst: the largest E_t of the study
     e_t = [float(line.split(",")[COLUMNS.index("E_t")]) for line in original[1:]]
     assert k == int(np.argmax(e_t))
+    # the rerun's own summary names the same command: one --only, one _run suffix
+    again = shlex.split((rerun_out / "summary.md").read_text().split("```")[1].strip())
+    assert again == command and command.count("--only") == 1
+    assert command[command.index("--out") + 1] == f"{out}_run{k}"
+
+
+def test_different_runs_draw_different_inputs_and_one_run_the_same():
+    ranges = ((0.0, 0.2), (0.0, 0.2), (0.5, 1.5), 1.0)
+    drawn = [draw(k, 6, *ranges) for k in range(20)]
+    for name in ("delta", "current_speed", "current_heading", "amplitude"):
+        values = [row[name] for row, _, _ in drawn]
+        assert len(set(values)) == len(values), name  # a generator shared by runs repeats
+    offsets = np.array([offset for _, _, offset in drawn])
+    assert np.unique(offsets, axis=0).shape[0] == len(drawn)
+    assert np.all(offsets[:, :1] != offsets[:, 1:])  # and joints draw apart within a run
+    for k in (0, 7, 19):
+        row, params, offset = draw(k, 6, *ranges)
+        assert row == drawn[k][0] and params == drawn[k][1]
+        np.testing.assert_array_equal(offset, drawn[k][2])
+    other = draw(7, 5, *ranges)[0]  # another seed, other inputs
+    assert all(other[name] != drawn[7][0][name] for name in ("delta", "current_speed"))
 
 
 def test_local_dask_workers_are_forked_only_from_a_single_thread_outside_jupyter(monkeypatch):

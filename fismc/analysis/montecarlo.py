@@ -20,7 +20,15 @@ from ..systems import JOINT_ERROR_UNIT, BatchInterrupted, offset_start, simulate
 from ..systems import case as make_case
 from .metrics import control_metrics, table3_metrics
 
-__all__ = ["MonteCarloResult", "montecarlo", "draw", "quantiles", "write_study", "COLUMNS"]
+__all__ = [
+    "MonteCarloResult",
+    "montecarlo",
+    "draw",
+    "quantiles",
+    "rerun_command",
+    "write_study",
+    "COLUMNS",
+]
 
 #: The columns of ``results.csv``, in order.
 #: The most runs one study takes: its rows are kept in memory, about 1 kB each.
@@ -299,6 +307,39 @@ def quantiles(values):
     return tuple(f"{q:.4g}" for q in np.quantile(v, [0.05, 0.5, 0.95]))
 
 
+def rerun_command(command, run):
+    """The command line that reruns run ``run`` of the study ``command`` ran, alone.
+
+    Earlier ``--only`` choices are replaced, and the output folder gets ``_run<run>``
+    once (a rerun of a rerun keeps its folder's name).
+
+    Examples
+    --------
+    >>> rerun_command(["fismc", "study", "montecarlo", "--out", "D1"], 9)
+    ['fismc', 'study', 'montecarlo', '--out', 'D1_run9', '--only', '9']
+    >>> rerun_command(["fismc", "study", "montecarlo", "--out=D1_run9", "--only", "9"], 9)
+    ['fismc', 'study', 'montecarlo', '--out', 'D1_run9', '--only', '9']
+    """
+    import re
+
+    out, kept, words = None, [], iter(command)
+    for word in words:
+        if word == "--only":
+            next(words, None)
+        elif word.startswith("--only="):
+            continue
+        elif word == "--out":
+            out = next(words, None)
+        elif word.startswith("--out="):
+            out = word.split("=", 1)[1]
+        else:
+            kept.append(word)
+    suffix = f"_run{run}"
+    if out is not None:
+        kept += ["--out", re.sub(r"_run\d+$", "", out) + suffix]
+    return [*kept, "--only", str(run)]
+
+
 def write_study(result, out_dir, command):
     """``results.csv``, ``figures.png`` and ``summary.md`` of a study into ``out_dir``.
 
@@ -345,9 +386,7 @@ def write_study(result, out_dir, command):
     fig.tight_layout()
     fig.savefig(out / "figures.png", dpi=110)
     worst = result.worst()
-    rerun = [*command, "--only", str(worst["run"])]
-    if "--out" in rerun:
-        rerun[rerun.index("--out") + 1] += f"_run{worst['run']}"
+    rerun = rerun_command(command, worst["run"])
     lines = [f"# Monte Carlo study of case {s.get('case')}", "",
              f"{len(result.rows)} of {s.get('runs')} runs"
              + (" (stopped early: the finished runs)" if result.interrupted else "")
