@@ -32,7 +32,7 @@ from fmpy.fmi2 import (
 from fmpy.fmi3 import FMU3Model, FMU3Slave
 
 from .cosim import Stop, checked_inputs, checked_step
-from .signals import Signals, flat_labels, refuse_unsupported, size
+from .signals import REAL, Signals, flat_labels, refuse_unsupported, size
 
 __all__ = ["FmuError", "FmuSystem", "FmuEvent", "FmuEvents", "fmu_block", "CoSimFmu", "read_fmu"]
 
@@ -501,13 +501,12 @@ def _model_exchange_block(path, md, name, start_values, outputs, inputs):
     nx = md.numberOfContinuousStates
     into = _chosen(path, md, inputs, "input", "inputs")
     out = _chosen(path, md, outputs, "output", "outputs")
-    real = ("Real", "Float64", "Float32")
     continuous = Signals(
-        [v for v in into.variables if v.type in real and v.variability == "continuous"],
+        [v for v in into.variables if v.type in REAL and v.variability == "continuous"],
         md.fmiVersion,
     )
     discrete = Signals(
-        [v for v in into.variables if not (v.type in real and v.variability == "continuous")],
+        [v for v in into.variables if not (v.type in REAL and v.variability == "continuous")],
         md.fmiVersion,
     )
     # fmt: skip
@@ -666,7 +665,7 @@ class CoSimFmu:
         self._outputs = _chosen(self.path, md, outputs, "output", "outputs")
         self.input_labels, self.output_labels = self._inputs.labels, self._outputs.labels
         self.held_inputs = [lbl for v in self._inputs.variables
-                            if v.variability != "continuous" or v.type not in ("Real", "Float64")
+                            if v.variability != "continuous" or v.type not in REAL
                             for lbl in flat_labels(v)]  # fmt: skip
         self._v = "fmi3" if md.fmiVersion == "3.0" else "fmi2"
         self._fail = _failure(self.path)

@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-__all__ = ["Signals", "flat_labels", "refuse_unsupported"]
+__all__ = ["REAL", "Signals", "flat_labels", "refuse_unsupported"]
 
 #: FMI types and the fmpy accessor suffix that reads and writes them.
 _FMI2 = {"Real": "Real", "Integer": "Integer", "Enumeration": "Integer", "Boolean": "Boolean"}
@@ -37,6 +37,8 @@ _FMI3 = {
     "Enumeration": "Int64",
 }
 _UNSUPPORTED = ("String", "Binary", "Clock")
+#: The floating-point types: the only ones a continuous signal can have.
+REAL = ("Real", "Float64", "Float32")
 
 
 def _range(accessor):
