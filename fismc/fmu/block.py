@@ -432,9 +432,6 @@ class FmuEvents:
             _call(path, f"{v}Reset", fmu.reset)
         self.fresh = False
         _initialize(path, fmu, self.md, self.start_values, t0)
-        if self.discrete.size:
-            self.discrete.set(fmu, self.pending, _failure(path))
-        self.applied = self.pending.copy()
         if self._iterate(t0):
             raise FmuError(f"{path}: the FMU asked to stop during initialization at t = {t0:g} s")
         _call(path, f"{v}EnterContinuousTimeMode", fmu.enterContinuousTimeMode)
@@ -466,8 +463,12 @@ class FmuEvents:
         return self.discrete.size > 0 and not np.array_equal(self.pending, self.applied)
 
     def _iterate(self, t):
-        """The event iteration; True if the FMU asks to stop. Sets `next_time`."""
+        """The discrete inputs, then the event iteration; True if the FMU asks to stop.
+        Sets `next_time`."""
         fmu, v = self.fmu, self.v
+        if self.discrete.size:
+            self.discrete.set(fmu, self.pending, _failure(self.path))
+        self.applied = self.pending.copy()
         name = "UpdateDiscreteStates" if v == "fmi3" else "NewDiscreteStates"
         update = fmu.updateDiscreteStates if v == "fmi3" else fmu.newDiscreteStates
         for _ in range(MAX_EVENT_ITERATIONS):
@@ -488,9 +489,6 @@ class FmuEvents:
         it asks to stop."""
         fmu, path, v = self.fmu, self.path, self.v
         _call(path, f"{v}EnterEventMode", fmu.enterEventMode)
-        if self.discrete.size:
-            self.discrete.set(fmu, self.pending, _failure(path))
-            self.applied = self.pending.copy()
         if self._iterate(t):
             return self.states(), True
         _call(path, f"{v}EnterContinuousTimeMode", fmu.enterContinuousTimeMode)

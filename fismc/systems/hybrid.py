@@ -155,12 +155,14 @@ class EventRun:
         if stopped:
             return self._stopped(t, y, x, u, stopped)
         report = max(1, times.size // 100)
+        z0 = None  # the indicators at (t, x), when still valid
         for j, t_grid in enumerate(times):
             k = index[j]
             after = None
             if self.per_sample and k >= 0 and k % self.per_sample == 0:
                 after = self.ev.sample(t, x, u)  # holds the discrete outputs; x[k+1]
                 dx, y, u = self._at(t, x)  # the loop with them, as the generic path
+                z0 = None
             if sample[j]:
                 self.rec.add(t_grid, y, x, u)
             if j == times.size - 1:
@@ -180,7 +182,8 @@ class EventRun:
                 timed = next_time <= t + dt + eps
                 if timed:
                     dt = max(next_time - t, 0.0)
-                z0 = self._indicators()
+                if z0 is None:
+                    z0 = self._indicators()
                 x1 = self.step(self._f, t, x, dt, dx)
                 t1 = max(next_time, t) if timed else target
                 evaluated = self._at(t1, x1)
@@ -189,6 +192,7 @@ class EventRun:
                               for a, b in zip(z0, z1, strict=True))  # fmt: skip
                 if crossed:
                     t, x, due, evaluated = self._locate(t, x, dx, dt, z0)
+                    z1 = None
                 else:
                     t, x, due = t1, x1, []
                     for b, (_, events, _) in enumerate(blocks):
@@ -203,9 +207,11 @@ class EventRun:
                         if timed and abs(events.next_time - t) <= eps:
                             due.append((b, "time", None))
                 self.t = t
+                handled = len(self.events)
                 x, dx, y, u, stopped = self._settle(t, x, due, evaluated)
                 if stopped:
                     return self._stopped(t, y, x, u, stopped)
+                z0 = z1 if len(self.events) == handled else None  # the next step's start
                 self.rec.check(t, x)
             t = target
             if progress is not None and j % report == 0:
