@@ -4,6 +4,11 @@ Prints, measured in this process on this machine:
 - case 5 over 300 s at the default setting (RK4, dt = 0.05 s) on the fused path, cold
   (its reference tabulated) and warm (the table kept), and on the generic path, cold
   and warm likewise (issue 8 targets: <= 0.1 s fused, <= 1.0 s generic);
+- ``simulate(case(5))`` on a fresh case (its reference's IK tabulated in the call, in
+  compiled code) against the fused rerun of a case whose table is kept, each run at its
+  own delta (issue 24 target: <= 2x);
+- a 60-s digital case 5 (controller and observer sampled every 0.1 s, fused) against
+  its continuous twin, each at its own delta (issue 24 target: <= 3x);
 - ``simulate_batch`` of ``--runs`` runs of 60 s of case 5 with delta drawn in [0, 0.2]
   and a random current, on all CPUs and on one thread (target: 1,000 runs <= 10 s).
 
@@ -15,7 +20,7 @@ import time
 
 import numpy as np
 
-from fismc.systems import case, simulate, simulate_batch
+from fismc.systems import case, digital_case, simulate, simulate_batch
 
 
 def timed(fn):
@@ -41,6 +46,27 @@ def main():
     print(f"  generic path, reference solved in the run: {generic_cold:7.3f} s")
     print(f"  generic path, reference kept (warm):   {generic:7.3f} s   (target <= 1.0 s)")
     print(f"  generic / fused warm: {generic / warm:.1f}x")
+
+    deltas = iter(np.linspace(0.0, 0.2, 40))
+
+    def at_a_new_delta(system, **options):
+        return lambda: simulate(system, params={"delta": float(next(deltas))}, **options)
+
+    fresh = min(timed(lambda: simulate(case(5), params={"delta": float(next(deltas))}))[0]
+                for _ in range(3))  # fmt: skip
+    rerun = min(timed(at_a_new_delta(c))[0] for _ in range(3))
+    print(
+        f"  fresh case, IK tabulated in the call:  {fresh:7.3f} s, {fresh / rerun:.2f}x the "
+        f"fused rerun ({rerun:.3f} s; target <= 2x)"
+    )
+    sampled, twin = digital_case(5, 0.1, T=60.0), case(5, T=60.0)
+    simulate(sampled), simulate(twin)  # compile, and tabulate each one's reference
+    digital = min(timed(at_a_new_delta(sampled))[0] for _ in range(3))
+    continuous = min(timed(at_a_new_delta(twin))[0] for _ in range(3))
+    print(
+        f"60 s of case 5 sampled every 0.1 s (fused): {digital:7.3f} s, "
+        f"{digital / continuous:.2f}x its continuous twin ({continuous:.3f} s; target <= 3x)"
+    )
 
     rng = np.random.default_rng(12)
     params = [

@@ -113,9 +113,19 @@ def _reproduce(args):
         if args.studies:
             from .analysis.studies import run_studies
 
-            studies = run_studies(partial, jobs=os.cpu_count() or 1,
-                                  progress=lambda title: print(f"  study: {title}",
-                                                               file=sys.stderr))  # fmt: skip
+            bars = {}
+
+            def progress(name, done, total):
+                if name not in bars:
+                    for bar, _ in bars.values():
+                        bar.close()
+                    print(f"  study: {name}", file=sys.stderr)
+                    bars[name] = _progress_bar(total)
+                bars[name][1](done, total)
+
+            studies = run_studies(partial, jobs=os.cpu_count() or 1, progress=progress)
+            for bar, _ in bars.values():
+                bar.close()
         wall = time.perf_counter() - start
         written += write_report(runs, partial, options, figures, wall_total=wall, studies=studies)
     print(markdown_table3(runs))
@@ -123,6 +133,9 @@ def _reproduce(args):
         f"\nwrote {len(written)} files and {len(figures)} figures into {out}/ "
         f"in {wall:.1f} s; open {out / 'report.html'}"
     )
+    if studies:
+        print("studies: " + ", ".join(f"{out / 'studies' / s.summary.parent.name}/"
+                                      for s in studies))  # fmt: skip
     return 0
 
 
@@ -168,7 +181,9 @@ def _animate(args):
     c = case(args.case, arm=arm, T=args.horizon)
     print(f"{c.title}: {args.horizon:g} s, {args.frames} frames", file=sys.stderr)
     anim = animate(simulate(c), arm, frames=args.frames, title=c.title)
-    write_file(out, lambda path: save_animation(anim, path))
+    bar, progress = _progress_bar(args.frames, unit="frame")
+    with bar:
+        write_file(out, lambda path: save_animation(anim, path, progress=progress))
     print(f"wrote {out}")
     return 0
 
@@ -256,6 +271,26 @@ def _range_pair(text):
     return lo, hi
 
 
+def _progress_bar(total, unit="run"):
+    """A tqdm bar on stderr and its ``progress(done, total)`` callback."""
+    from tqdm import tqdm
+
+    tqdm.monitor_interval = 0  # no monitor thread: local Dask workers can then be forked
+    bar = tqdm(total=total, unit=unit, file=sys.stderr)
+
+    def progress(done, of):
+        if bar.total != of:
+            bar.total = of
+        bar.update(done - bar.n)
+
+    return bar, progress
+
+
+def _wrote(out, paths):
+    """The final line of a command: what it wrote, by name, under ``out``."""
+    return f"wrote {out}/: {', '.join(Path(p).name for p in paths)}"
+
+
 def _study_folder(args):
     """The `OutputFolder` of a study: ``--out``, checked before any work, its settings the
     command's arguments."""
@@ -266,16 +301,10 @@ def _study_folder(args):
 
 
 def _study(args):
-    from tqdm import tqdm
-
     from .analysis.montecarlo import montecarlo, write_study
 
     folder = _study_folder(args)
-    tqdm.monitor_interval = 0  # no monitor thread: local Dask workers can then be forked
-    bar = tqdm(total=args.runs if args.only is None else 1, unit="run", file=sys.stderr)
-
-    def progress(done, total):
-        bar.update(done - bar.n)
+    bar, progress = _progress_bar(args.runs if args.only is None else 1)
 
     result = montecarlo(args.runs, args.horizon, args.case, args.delta, args.current,
                         args.amplitude, args.initial_error, args.seed, args.scheduler,
@@ -288,24 +317,34 @@ def _study(args):
         return 130
     command = ["fismc", *sys.argv[1:]] if sys.argv[1:2] == ["study"] else ["fismc", "study"]
     with folder as partial:
-        write_study(result, partial, command)
-    state = "stopped by Ctrl-C: wrote the finished runs" if result.interrupted else "wrote"
-    print(f"{state}: {len(result.rows)} runs into {args.out}/ (results.csv, figures.png, "
-          "summary.md)")  # fmt: skip
+        paths = write_study(result, partial, command)
+    state = "stopped by Ctrl-C: the finished " if result.interrupted else ""
+    print(f"{state}{len(result.rows)} runs; {_wrote(args.out, paths)}")
     return 130 if result.interrupted else 0
 
 
 def _sensitivity(args):
+    from .analysis.identification import identify
     from .analysis.sensitivity import sensitivity, write_sensitivity
 
     folder = _study_folder(args)
-    result = sensitivity(args.case, args.horizon)
+    print(f"sensitivity of case {args.case} over {args.horizon:g} s, then the fit of the "
+          "paper's table", file=sys.stderr)  # fmt: skip
+    bar, progress = _progress_bar(1)
+    with bar:
+        result = sensitivity(args.case, args.horizon, progress=progress)
+    bar, progress = _progress_bar(1, unit="set of runs")
+    with bar:
+        fit = identify(args.horizon, progress=progress)
     with folder as partial:
-        write_sensitivity(result, partial)
+        paths = write_sensitivity(result, partial, fit)
     reach = [n for n in result.ranking() if result.reaches(n)]
-    print(f"E_z {result.base['E_z']:.4g} m (the paper's {result.target:.4g} m); ranked by E_z: "
-          f"{', '.join(result.ranking())}; reaching the paper's E_z: {', '.join(reach) or 'none'}"
-          f"; wrote {args.out}/ (derivatives.csv, tornado.png, summary.md)")  # fmt: skip
+    print(f"E_z {result.base['E_z']:.4g} m over {args.horizon:g} s (the paper's {result.target:.4g}"
+          f" m over 300 s); ranked by E_z: {', '.join(result.ranking())}; reaching the paper's "
+          f"E_z: {', '.join(reach) or 'none'}. {result.caveat()}".rstrip())  # fmt: skip
+    print(f"best fit of the paper's table: {fit.best.name}, RMS log residual {fit.best.rms:.3f} "
+          f"(as specified: {fit.fit(()).rms:.3f})")  # fmt: skip
+    print(_wrote(args.out, paths))
     return 0
 
 
@@ -332,31 +371,31 @@ def _settling(args):
     scales = np.logspace(np.log10(lo), np.log10(hi), args.points)
     print(f"fismc study settling: {args.points} scales x 3 controllers, {args.horizon:g} s each",
           file=sys.stderr)  # fmt: skip
-    result = settling(scales, args.horizon, args.band)
+    bar, progress = _progress_bar(3, unit="controller")
+    with bar:
+        result = settling(scales, args.horizon, args.band, progress=progress)
     with folder as partial:
-        write_settling(result, partial)
-    print(f"{result.verdict()}\nwrote {args.out}/ (results.csv, settling.png, summary.md)")
+        paths = write_settling(result, partial)
+    print(f"{result.verdict()}\n{_wrote(args.out, paths)}")
     return 0
 
 
 def _sampled(args):
-    from tqdm import tqdm
-
     from .analysis.sampled_data import PERIODS, sampled_data, write_sampled_data
     from .systems import COMPARED
 
     periods = args.periods or list(PERIODS)
     folder = _study_folder(args)
-    bar = tqdm(total=3 * (len(periods) + 1), unit="run", file=sys.stderr)
-    result = sampled_data(periods, args.horizon, *args.noise, seed=args.seed,
-                          settle=args.settle, jobs=args.jobs or os.cpu_count() or 1,
-                          progress=lambda done, total: bar.update(done - bar.n))  # fmt: skip
-    bar.close()
+    bar, progress = _progress_bar(3 * (len(periods) + 1))
+    with bar:
+        result = sampled_data(periods, args.horizon, *args.noise, seed=args.seed,
+                              settle=args.settle, jobs=args.jobs or os.cpu_count() or 1,
+                              progress=progress)  # fmt: skip
     with folder as partial:
-        write_sampled_data(result, partial)
-    state = "stopped by Ctrl-C: wrote the finished runs" if result.interrupted else "wrote"
+        paths = write_sampled_data(result, partial)
+    state = "stopped by Ctrl-C: the finished runs; " if result.interrupted else ""
     print("\n".join(result.finding(name) for name in COMPARED)
-          + f"\n{state} {args.out}/ (results.csv, sampled.png, summary.md)")  # fmt: skip
+          + f"\n{state}{_wrote(args.out, paths)}")  # fmt: skip
     return 130 if result.interrupted else 0
 
 

@@ -82,6 +82,63 @@ def test_reference_follows_a_user_path_with_orientation(paper):
     )
 
 
+def _paper_circle_in_python(t):
+    """The paper's circle as a plain Python path (not a CirclePath): the block evaluates it
+    in Python and hands the poses to the compiled loop."""
+    w, r = np.pi / 160, 10.0
+    c, s = np.cos(w * t), np.sin(w * t)
+    return PathPoint(np.array([0.72 + r * c, r * s, 1.0]), r * w * np.array([-s, c, 0.0]),
+                     -r * w**2 * np.array([c, s, 0.0]))  # fmt: skip
+
+
+def test_a_python_path_and_the_compiled_circle_give_one_reference(paper, reference):
+    """Two evaluations of the path (numpy's trig and the compiled code's) meet one IK:
+    both solve the pose to tol = 1e-12 from seeds as close, so the joints agree to
+    2 tol / sigma_min(J) (sigma_min > 0.5 along the path: 4e-12), the positions to the
+    round-off of a 10-m circle (1e-14 m)."""
+    ref = blocks.reference_block(paper, path=_paper_circle_in_python, horizon=40.0)
+    for t in (0.0, 3.1234567, 17.77, 39.99):
+        ours, compiled = ref.output(t, [], []), reference.output(t, [], [])
+        sigma = np.linalg.svd(paper.jacobian(compiled[:6]))[1].min()
+        assert sigma > 0.5
+        np.testing.assert_allclose(ours[:6], compiled[:6], rtol=0, atol=2e-12 / sigma)
+        np.testing.assert_allclose(ours[18:], compiled[18:], rtol=0, atol=1e-14)
+
+
+def test_the_reference_loop_runs_the_same_steps_without_a_compiler(paper, monkeypatch):
+    """c/reference.h and its Python twin (CasADi's virtual machine, where no compiler is)
+    take the same steps: grid and table agree to the last bits of libm's trig."""
+    from fismc.blocks.reference import reference_table
+    from fismc.native import reference as native
+
+    table = reference_table(blocks.reference_block(paper, horizon=5.0))
+    compiled = native.reference_kernel(6)
+    monkeypatch.setattr(native, "library", lambda *args, **kwargs: None)
+    python = native.ReferenceKernel(6)
+    assert compiled.compiled and not python.compiled
+    times = np.array([0.0, 0.01, 1.234, 4.99, 5.0])
+    rows = [k.table(table.setting, table.grid, table.seeds, table.rates, times)
+            for k in (compiled, python)]  # fmt: skip
+    assert [r[1] for r in rows] == [0, 0]
+    np.testing.assert_allclose(rows[1][0], rows[0][0], rtol=1e-14, atol=1e-14)
+    seeds, rates = np.zeros_like(table.seeds), np.zeros_like(table.rates)
+    seeds[0] = paper.params.q_start
+    status, at, err = python.grid(table.setting, table.grid, seeds, rates, 0, len(seeds))
+    assert status == 0 and at == len(seeds) - 1 and err < 1e-12
+    np.testing.assert_allclose(seeds, table.seeds, rtol=1e-14, atol=1e-14)
+    np.testing.assert_allclose(rates, table.rates, rtol=1e-14, atol=1e-14)
+
+
+def test_a_reference_past_its_path_names_the_time_in_the_table(paper, reference):
+    from fismc.blocks.declaration import time_table
+    from fismc.manipulator import IKError
+
+    rows, failed = time_table(reference)(np.array([1.0, 2.0, 2.0, 41.0, 3.0]))
+    assert failed[0] == 3 and isinstance(failed[1], IKError) and "41 s is outside" in str(failed[1])
+    np.testing.assert_array_equal(rows[1], rows[2])
+    np.testing.assert_array_equal(rows[0], reference.output(1.0, [], []))
+
+
 # -- plant ---------------------------------------------------------------------------------
 def test_plant_feels_the_lumped_disturbance_it_is_given(paper, rng):
     delta = 0.1

@@ -8,13 +8,17 @@ import numpy as np
 import pytest
 
 from fismc import blocks
+from fismc.blocks.declaration import discretized
 from fismc.manipulator import THETA0_PAPER
 from fismc.systems import (
     SimulationError,
     case,
     closed_loop,
+    digital_case,
+    discretize,
     fused_loop,
     initial_state,
+    interconnect,
     linearize,
     rename,
     simulate,
@@ -83,6 +87,46 @@ def test_a_loop_with_a_block_of_your_own_takes_the_generic_path(paper):
     with pytest.raises(ValueError, match="cannot run fused: block 'saturation'"):
         simulate(loop, 2.0, x0=initial_state(loop), fused=True)
     assert simulate(loop, 2.0, x0=initial_state(loop)).success
+
+
+@pytest.mark.parametrize("Ts, method, dt", [(0.1, "rk4", 0.05), (0.05, "euler", 0.01)])
+def test_a_sampled_data_loop_runs_fused_and_agrees_with_the_generic_path(Ts, method, dt):
+    """The discrete controller and observer (one step of their method per sample, input
+    held) compile into the loop; the generic path (`Evaluator.sample`) is the reference."""
+    c = digital_case(5, Ts, T=5.0)
+    blocks_ = []
+    for block in c.system.syslist:  # the discrete blocks again, by ``method``
+        made = discretized(block)
+        if made is not None:
+            block = discretize(made.source, Ts, method)
+            block.name = made.source.name
+        blocks_.append(block)
+    outlist = [f"{b.name}.{label}" for b in blocks_ for label in b.output_labels]
+    outputs = [label for b in blocks_ for label in b.output_labels]
+    loop = interconnect(blocks_, outlist=outlist, outputs=outputs, inputs=0, name="sampled")
+    assert isinstance(fused_loop(loop), FusedLoop)
+    fused = simulate(loop, 5.0, x0=c.x0, dt=dt, t_out=dt, fused=True)
+    generic = simulate(loop, 5.0, x0=c.x0, dt=dt, t_out=dt, fused=False)
+    assert_same_response(fused, generic)  # measured: equal to the last bit
+    held = fused.outputs[fused.output_labels.index("tau[0]")]
+    steps = round(Ts / dt)
+    assert np.array_equal(held[1:steps], np.repeat(held[0], steps - 1))  # zero-order hold
+    assert held[steps] != held[0]
+
+
+def test_every_sample_period_shares_one_sampled_library():
+    one, other = (fused_loop(digital_case(5, Ts, T=1.0).system) for Ts in (0.1, 0.25))
+    assert isinstance(one, FusedLoop) and one is other
+    r = simulate(digital_case(5, 0.25, T=1.0), dt=0.05, t_out=0.05)
+    tau = r.outputs[r.output_labels.index("tau[0]")]
+    assert np.array_equal(tau[:5], np.repeat(tau[0], 5)) and tau[5] != tau[0]  # held 0.25 s
+
+
+def test_a_sampled_loop_with_a_foreign_discrete_block_takes_the_generic_path():
+    c = digital_case(5, 0.1, T=1.0, sigma_theta=1e-3)
+    reason = fused_loop(c.system)
+    assert isinstance(reason, str) and "'sensor'" in reason
+    assert simulate(c, dt=0.05).success
 
 
 def test_divergence_on_the_fused_path_stops_as_on_the_generic_path():

@@ -7,7 +7,11 @@ bit-identical (tests/test_hostile.py); across the numba -> CasADi change of M, H
 <= 5.5e-9 relative; across the CasADi port of every block and of the inverse kinematics
 (which now iterates past its 1e-12 tolerance to round-off): <= 8.5e-7 at 300 s (case 1),
 <= 7e-9 for the others, and 5.8e-6 on the 20-s E_x of case 1 (a 1.3e-5 m error, moved by
-7e-11 m), where the observer's sign amplifies round-off most.
+7e-11 m), where the observer's sign amplifies round-off most. Renewed when the reference
+moved into one compiled loop (``fismc/native/c/reference.h``, issue 24): its Hermite
+seed is now ``s * s * s`` (was ``s**3``) and the Newton polish stops once the pose error is
+below 1e-12, so theta_d moved within that tolerance; Table 3 moved by <= 1.3e-7 relative
+(E_d of case 1 over 300 s), 3.7e-8 for case 2 (no observer; the 20-s E_z).
 
 Why the pin cannot be tighter than the arithmetic: the observer of cases 1, 3, 4 and 5
 starts with its error at zero, where the sign terms of eq. (8) take the sign of

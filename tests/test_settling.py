@@ -5,9 +5,11 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from fismc.analysis.settling import (
+    VELOCITY_UNIT,
     SettlingResult,
     _sliding_time,
     _surface,
+    convergence,
     reaching_time,
     settling,
     settling_bound,
@@ -15,6 +17,7 @@ from fismc.analysis.settling import (
 )
 from fismc.blocks import TABLE2
 from fismc.cli import main
+from fismc.systems import CONTROLLERS, CaseSpec
 
 
 def _sig(x, p):
@@ -114,22 +117,44 @@ def test_the_pd_surface_is_eq18_computed_from_the_run():
     assert s[0] == pytest.approx(1.0 + 3.0 * t + t**2, abs=1e-9)  # 1 + C2 t + C1 t^2 / 2
 
 
-def test_the_study_uses_the_bound_of_its_own_start_and_measures_each_controller():
+def test_the_study_starts_with_velocity_errors_and_bounds_each_start_by_its_own_s0():
     r = settling(scales=[1e-3, 2.0], horizon=10.0)
     assert isinstance(r, SettlingResult)
     assert [row["controller"] for row in r.rows] == ["fismc"] * 2 + ["pd"] * 2 + ["pid_smc"] * 2
     assert [row["initial_error"] for row in r.rows[:2]] == pytest.approx([1e-3 * 0.05, 2 * 0.05])
-    from fismc.blocks import reference_block
-    from fismc.manipulator import Manipulator, paper_arm
-
-    ref = reference_block(Manipulator(paper_arm()), horizon=1.0)
-    dtheta_d0 = ref.output(0.0, [], [])[6:12]
-    assert r.bound == settling_bound(TABLE2[5], -dtheta_d0)
-    # measured: the FISMC settles in 3.4 s at both scales, the PID-SMC in 5.8 and 7.2 s
+    # omega_e(0) = k V_0 (1, -1, ...): s(0) spans the scales, the reaching bound with it
+    assert [row["s0"] for row in r.rows[:2]] == pytest.approx([1e-3 * VELOCITY_UNIT,
+                                                              2 * VELOCITY_UNIT])  # fmt: skip
+    for row in r.rows[:2]:
+        own = settling_bound(TABLE2[5], row["s0"] * np.resize([1.0, -1.0], 6))
+        assert row["T_max"] == pytest.approx(own.total, rel=1e-12)
+        assert row["reach_bound"] == pytest.approx(own.reaching, rel=1e-12)
+    assert r.rows[1]["reach_bound"] == pytest.approx(r.rows[0]["reach_bound"] * 2000 ** (1 / 3))
+    assert r.bound.total == r.rows[1]["T_max"]
     fismc, pid = r.times("fismc"), r.times("pid_smc")
-    assert np.all(fismc <= r.bound.total) and np.all(fismc < pid)
+    assert np.all(fismc <= [row["T_max"] for row in r.rows[:2]]) and np.all(fismc < pid)
+    assert np.all(r.times("fismc", "layer_time") <= [row["reach_bound"] for row in r.rows[:2]])
     assert 3.0 < fismc[0] < 4.0 and pid[1] > pid[0]
-    assert "stays bounded" in r.verdict()
+    assert "below it at every start" in r.verdict() and "cannot show" in r.verdict()
+
+
+def test_the_verdict_calls_a_linear_controller_asymptotic():
+    """DO-PD with neither disturbance nor uncertainty: a linear error dynamics (a double
+    pole at -2/s) reaches the band in a time that grows by a constant per decade."""
+    spec = CaseSpec(3, CONTROLLERS["pd"], lambda t: np.zeros(6), 0.0, observer=False)
+    r = settling(horizon=20.0, controllers={"linear PD": spec})
+    kind, (d0, d1) = r.kinds()["linear PD"]
+    assert kind == "asymptotic" and 0.5 < d1 / d0 < 2.0
+    assert "linear PD" in r.verdict() and "asymptotic" in r.verdict()
+
+
+def test_convergence_tells_the_three_laws_apart_from_their_times():
+    k = np.logspace(-3, 1, 9)
+    assert convergence(k, 2.0 * np.log(k / 1e-4))[0] == "asymptotic"  # exponential to a band
+    assert convergence(k, 1.0 + 3.0 * k ** (1 / 3))[0] == "finite-time"  # eq. (14)'s growth
+    assert convergence(k, 16.0 - 4.0 / (1.0 + k) ** 2)[0] == "fixed-time"  # bounded
+    assert convergence(k, np.where(k < 1, 3.0, 3.0 + np.log(k + 1)))[0] == "undetermined"
+    assert convergence(k, np.r_[np.full(8, 1.0), np.nan])[0] == "none"
 
 
 def test_cli_writes_the_settling_study(tmp_path, capsys):
@@ -137,7 +162,8 @@ def test_cli_writes_the_settling_study(tmp_path, capsys):
     assert main(["study", "settling", "--points", "2", "--horizon", "6", "--out", str(out)]) == 0
     assert sorted(p.name for p in out.iterdir() if p.suffix != ".json") == [
         "results.csv", "settling.png", "summary.md"]  # fmt: skip
-    assert "T_max" in capsys.readouterr().out
+    out_text = capsys.readouterr().out
+    assert "T_max" in out_text and "results.csv, settling.png, summary.md" in out_text
     with pytest.raises(SystemExit):
         main(["study", "settling", "--scales", "1", "--out", str(tmp_path / "t")])
     assert "2 numbers > 0" in capsys.readouterr().err

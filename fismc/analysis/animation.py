@@ -161,7 +161,7 @@ def check_writer(path):
     return writer
 
 
-def save_animation(anim, path, fps=12):
+def save_animation(anim, path, fps=12, progress=None):
     """Write ``anim`` to ``path`` (.gif, .mp4 or .html) with matplotlib's writer for it.
 
     `check_writer` tells before the work whether the path's format can be written.
@@ -173,6 +173,8 @@ def save_animation(anim, path, fps=12):
     path : str or Path
     fps : int
         Frames per second.
+    progress : callable, optional
+        ``progress(done, total)`` after each frame drawn.
 
     Returns
     -------
@@ -196,9 +198,11 @@ def save_animation(anim, path, fps=12):
     """
     path = Path(path)
     writer = check_writer(path)
+    each = None if progress is None else (lambda k, n: progress(k + 1, n))
     if writer == "html":
-        anim.save(str(path), writer=animation.HTMLWriter(fps=fps, embed_frames=True))
+        anim.save(str(path), writer=animation.HTMLWriter(fps=fps, embed_frames=True),
+                  progress_callback=each)  # fmt: skip
     else:
-        anim.save(str(path), writer=writer, fps=fps)
+        anim.save(str(path), writer=writer, fps=fps, progress_callback=each)
     plt.close(anim.fig)
     return path

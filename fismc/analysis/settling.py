@@ -38,10 +38,18 @@ The measurement
 ---------------
 `settling` starts cases 5 (FISMC), 3 (DO-PD) and 4 (DO-PID-SMC) with joint
 errors ``theta_e(0) = k E_0 (1, -1, 1, ...)`` (``E_0 = 0.05`` rad, the unit of
-the Monte Carlo study's ``--initial-error``; the paper itself starts on the
-reference, ``theta_e(0) = 0``, ``omega_e(0) = -theta_d'(0)``, which every run
-keeps) for scales ``k`` over four decades, and measures when ``|s_i| < eps``
-for good and when ``||p - p_d||`` stays below 1 cm.
+the Monte Carlo study's ``--initial-error``) and velocity errors
+``omega_e(0) = k V_0 (1, -1, ...)`` (``V_0 = 0.1`` rad/s, so ``s(0) = omega_e(0)``
+spans the decades of ``k``: the reaching phase is exercised) for scales ``k`` over four
+decades, and measures when ``|s_i| < eps`` for good (against the reaching bound) and
+when ``||p - p_d||`` stays below 1 cm (against ``T_max``). (The paper itself starts on
+the reference, ``theta_e(0) = 0``, ``omega_e(0) = -theta_d'(0)``.)
+
+How each time grows with ``k`` tells the kind of convergence (`convergence`): by a
+constant per decade for an asymptotic (exponential) law, which reaches a band in a time
+that grows with the log of the start; by more each decade for a finite-time law that is
+not fixed-time (eq. 14's ``|s_0|^(1/3)``); by less each decade, flattening, for a
+fixed-time law.
 """
 
 import functools
@@ -60,6 +68,8 @@ from .csvfile import write_rows
 from .metrics import settling_time, signal
 
 __all__ = [
+    "VELOCITY_UNIT",
+    "convergence",
     "reaching_time",
     "sliding_bound",
     "settling_bound",
@@ -69,6 +79,9 @@ __all__ = [
 ]
 
 _STOP = 200.0  # integrate to log(rho) = -200: what remains is below e^-25 of the time
+
+#: V_0 of the starts' velocity errors ``omega_e(0) = k V_0 (1, -1, ...)``, rad/s.
+VELOCITY_UNIT = 0.1
 
 
 def _polar(x, y, r1, r2):
@@ -271,8 +284,70 @@ def _surface(response, controller, gains):
     return omega_e + C2 * theta_e + C1 * integral
 
 
-COLUMNS = ("controller", "scale", "initial_error", "success", "layer_time", "settle_time",
-           "peak_error", "T_max")  # fmt: skip
+COLUMNS = ("controller", "scale", "initial_error", "s0", "success", "layer_time",
+           "reach_bound", "settle_time", "T_max", "peak_error")  # fmt: skip
+
+
+def convergence(scales, times):
+    """The kind of convergence that times measured over scales of the start suggest.
+
+    Up to some scale the time is that of the start itself (the reference, the
+    disturbance and the observer's transient), the same at every scale: the floor. Over
+    the last two decades above it, the time grows by ``d0`` then ``d1``: ``d1 < d0 / 2``
+    flattens (``"fixed-time"``: bounded as far as the data go); ``d1 > 2 d0`` grows
+    faster each decade (``"finite-time"``: a power of the start); otherwise by a
+    constant per decade (``"asymptotic"``: the log of the start, as an exponential law
+    reaches a band). Fewer than two decades above the floor cannot tell them apart
+    (``"undetermined"``).
+
+    Parameters
+    ----------
+    scales, times : array_like
+        Increasing scales, and the times, s (NaN: never).
+
+    Returns
+    -------
+    kind : str
+        ``"fixed-time"``, ``"finite-time"``, ``"asymptotic"``, ``"undetermined"``, or
+        ``"none"`` where a run never settles.
+    growth : tuple of float
+        ``(d0, d1)``, s per decade (NaN where undetermined).
+
+    Examples
+    --------
+    An exponential law ``e(t) = k e^(-t)`` reaches 1e-3 at ``t = ln(k / 1e-3)``:
+
+    >>> k = np.logspace(-2, 2, 9)
+    >>> convergence(k, np.log(k / 1e-3))[0], convergence(k, 5 - 1 / (1 + k))[0]
+    ('asymptotic', 'fixed-time')
+    >>> convergence(k, np.maximum(9.0, np.log(k / 1e-3)))[0]  # a floor up to k = 8
+    'undetermined'
+    """
+    scales, times = np.asarray(scales, float), np.asarray(times, float)
+    nan = (math.nan, math.nan)
+    if np.isnan(times).any():
+        return "none", nan
+    rising = np.flatnonzero(times > times[0] + FLOOR)
+    floor = scales[max(int(rising[0]) - 1, 0)] if rising.size else scales[-1]
+    if floor <= 0 or scales[-1] < 100 * floor * (1 - 1e-9):
+        return "undetermined", nan
+    decade = np.log10(scales)
+
+    def at(log_k):
+        return float(np.interp(log_k, decade, times))
+
+    top = decade[-1]
+    d0, d1 = at(top - 1) - at(top - 2), at(top) - at(top - 1)
+    if d1 < 0.5 * d0 or (d1 < FLOOR and d0 < FLOOR):
+        return "fixed-time", (d0, d1)
+    if d1 > 2.0 * max(d0, FLOOR):
+        return "finite-time", (d0, d1)
+    return "asymptotic", (d0, d1)
+
+
+#: The time by which a start must settle later than the smallest one to be above the
+#: floor, s (the runs' output period, 0.1 s, halved).
+FLOOR = 0.05
 
 
 @dataclass(frozen=True)
@@ -282,12 +357,13 @@ class SettlingResult:
     Attributes
     ----------
     rows : list of dict
-        One per controller and scale (`COLUMNS`): ``initial_error`` in rad,
-        ``layer_time`` when ``|s_i| < eps_i`` for good, ``settle_time`` when
-        ``||p - p_d|| < band`` for good, s (NaN: never), ``peak_error`` in m,
-        ``T_max`` the FISMC's bound (NaN for the comparators).
+        One per controller and scale (`COLUMNS`): ``initial_error`` in rad, ``s0`` the
+        largest ``|s_i(0)| = |omega_e,i(0)|`` in rad/s, ``layer_time`` when
+        ``|s_i| < eps_i`` for good, ``settle_time`` when ``||p - p_d|| < band`` for
+        good, s (NaN: never), ``peak_error`` in m, ``reach_bound`` and ``T_max`` the
+        FISMC's reaching bound and ``T_max`` from that start (NaN for the comparators).
     bound : Bound
-        ``T_max`` of the FISMC's start.
+        ``T_max`` of the FISMC's largest start.
     band : float
         m.
     horizon : float
@@ -309,40 +385,64 @@ class SettlingResult:
         """``column`` of ``controller``'s runs, by scale."""
         return np.array([r[column] for r in self.rows if r["controller"] == controller])
 
+    def kinds(self):
+        """``controller -> (kind, growth)`` of its settling times (`convergence`)."""
+        out = {}
+        for name in dict.fromkeys(r["controller"] for r in self.rows):
+            scales = [r["scale"] for r in self.rows if r["controller"] == name]
+            out[name] = convergence(scales, self.times(name))
+        return out
+
     def verdict(self):
-        """Whether the FISMC's settling time stays below ``T_max`` at every scale, and
-        how each controller's grows with the initial error, with the numbers."""
-        scales = np.array([r["scale"] for r in self.rows if r["controller"] == "fismc"])
-        fismc = self.times("fismc")
-        bounded = bool(np.all(fismc <= self.bound.total))
-        spread = _growth(fismc)
-        unit = JOINT_ERROR_UNIT
-        parts = [f"Over initial errors of {scales.min():g} to {scales.max():g} x {unit:g} rad, "
-                 f"the FISMC settles (‖e‖ < {self.band * 100:g} cm for good) in "
-                 f"{_span(fismc, self.horizon)}, "
-                 + ("below" if bounded else "NOT always below")
-                 + f" its bound T_max = {self.bound.total:.2f} s."]  # fmt: skip
-        more, less = [], []
-        for name in ("pd", "pid_smc"):
-            t = self.times(name)
-            title = CONTROLLERS[name].title
-            if t.size:
-                (more if _growth(t) > spread else less).append(title)
-                parts.append(f"{title}: {_span(t, self.horizon)}.")
-        stays = "stays" if bounded else "does not stay"
-        growth = [f"{' and '.join(more)} grows more" if more else "",
-                  f"{' and '.join(less)} grows less (a linear error dynamics settles in a time "
-                  "that grows with the log of the initial error)" if less else ""]  # fmt: skip
-        parts.append(f"Verdict: the FISMC's settling time {stays} bounded; "
-                     + "; ".join(g for g in growth if g)
-                     + ". At small scales every time is that of the start itself (omega_e(0) = "
-                     "-dtheta_d(0), the observer from z = 0), the same for every k.")  # fmt: skip
+        """What the settling times show, with the numbers, and what they cannot show."""
+        fismc = [r for r in self.rows if r["controller"] == "fismc"]
+        parts = []
+        if fismc:
+            times = self.times("fismc")
+            layer = self.times("fismc", "layer_time")
+            reach = np.array([r["reach_bound"] for r in fismc])
+            t_max = np.array([r["T_max"] for r in fismc])
+            s0 = np.array([r["s0"] for r in fismc])
+            parts.append(
+                f"Over starts of {min(r['scale'] for r in fismc):g} to "
+                f"{max(r['scale'] for r in fismc):g} x ({JOINT_ERROR_UNIT:g} rad, "
+                f"{VELOCITY_UNIT:g} rad/s), |s(0)| {s0.min():.2g}-{s0.max():.2g} rad/s: the "
+                f"FISMC reaches |s| < eps in {_span(layer, self.horizon)} against its "
+                f"reaching bound {reach.min():.2f}-{reach.max():.2f} s ("
+                + ("within it at every start" if np.all(layer <= reach + 1e-9) else
+                   f"past it at {int(np.sum(~(layer <= reach + 1e-9)))} of {layer.size} "
+                   "starts: the bound holds once the observer has converged, which the "
+                   "runs start without")
+                + f"), and settles (‖e‖ < {self.band * 100:g} cm for good) in "
+                f"{_span(times, self.horizon)} against T_max {t_max.min():.2f}-"
+                f"{t_max.max():.2f} s ("
+                + ("below it at every start" if np.all(times <= t_max) else "NOT always "
+                   "below it")
+                + ").")  # fmt: skip
+        names = {"fixed-time": "flattens (fixed-time as far as the data go)",
+                 "finite-time": "grows more each decade (finite-time, not fixed-time)",
+                 "asymptotic": "grows by a constant per decade (asymptotic: the log of the "
+                               "start)",
+                 "undetermined": "rises from the floor the start itself sets by less than "
+                                 "two decades: the data cannot tell fixed-time, finite-time "
+                                 "and asymptotic apart",
+                 "none": "does not settle within the run at every start"}  # fmt: skip
+        for name, (kind, (d0, d1)) in self.kinds().items():
+            title = _title(name)
+            grew = "" if math.isnan(d0) else f" (+{d0:.2f} s, then +{d1:.2f} s per decade)"
+            parts.append(f"{title}: {_span(self.times(name), self.horizon)}; its time "
+                         f"{names[kind]}{grew}.")  # fmt: skip
+        parts.append(
+            "What these runs cannot show: a bound over every start (four decades are not "
+            "all of them), nor a fixed-time law whose growth hides below the spread of the "
+            "runs; and the band is reached, not zero: inside sat's boundary layer (eq. 15) "
+            "the last approach is asymptotic for every controller here."
+        )
         return " ".join(parts)
 
 
-def _growth(times):
-    """How much longer the slowest start settles than the fastest (inf: one never does)."""
-    return float(times.max() - times.min()) if np.isfinite(times).all() else math.inf
+def _title(name):
+    return CONTROLLERS[name].title if name in CONTROLLERS else name
 
 
 def _time(value):
@@ -358,28 +458,46 @@ def _span(times, horizon):
     return f"{times.min():.2f}-{times.max():.2f} s (+{times.max() - times.min():.2f} s)"
 
 
-def _runs(controller, scales, horizon, reference):
-    c = case(COMPARED[controller], T=horizon, reference=reference)
+def _starts(c, scales, reference):
+    """The starts of `settling`: ``theta_e(0) = k E_0 p``, ``omega_e(0) = k V_0 p``
+    (``p = (1, -1, ...)``), and ``s(0) = omega_e(0)`` of each."""
     m = next(sub for sub in c.system.syslist if sub.name == "plant").nstates // 2
     pattern = np.resize([1.0, -1.0], m)
-    starts = [offset_start(c, k * JOINT_ERROR_UNIT * pattern) for k in scales]
-    return c, simulate_batch(c, params=[{}] * len(scales), x0=starts)
+    start = dict(zip(reference.output_labels, reference.output(0.0, [], []), strict=True))
+    dtheta_d = np.array([start[f"dtheta_d[{i}]"] for i in range(m)])
+    rows = [i for i, lbl in enumerate(c.system.state_labels) if lbl.startswith("plant_dtheta[")]
+    starts, s0 = [], []
+    for k in scales:
+        x0 = offset_start(c, k * JOINT_ERROR_UNIT * pattern)
+        x0[rows] = dtheta_d + k * VELOCITY_UNIT * pattern
+        starts.append(x0)
+        s0.append(k * VELOCITY_UNIT * pattern)
+    return starts, s0
 
 
-def settling(scales=None, horizon=60.0, band=0.01, progress=None):
+def _runs(spec, scales, horizon, reference):
+    c = case(spec, T=horizon, reference=reference)
+    starts, s0 = _starts(c, scales, reference)
+    return c, s0, simulate_batch(c, params=[{}] * len(scales), x0=starts)
+
+
+def settling(scales=None, horizon=60.0, band=0.01, progress=None, controllers=None):
     """Settling times of FISMC, DO-PD and DO-PID-SMC against the initial error, and T_max.
 
     Parameters
     ----------
     scales : sequence of float, optional
-        ``k`` of ``theta_e(0) = k E_0 (1, -1, ...)`` (module docstring); by
-        default 9 values from 1e-3 to 10, two per decade.
+        ``k`` of ``theta_e(0) = k E_0 (1, -1, ...)``, ``omega_e(0) = k V_0 (1, -1, ...)``
+        (module docstring); by default 9 values from 1e-3 to 10, two per decade.
     horizon : float
         Of each run, s.
     band : float
         The end-effector error that counts as settled, m.
     progress : callable, optional
         ``progress(done, total)`` after each controller.
+    controllers : dict, optional
+        ``name -> case`` (a number or a `fismc.systems.CaseSpec`) of the controllers to
+        start; by default the FISMC's, DO-PD's and DO-PID-SMC's cases (5, 3, 4).
 
     Returns
     -------
@@ -396,31 +514,34 @@ def settling(scales=None, horizon=60.0, band=0.01, progress=None):
         raise ValueError(f"scales must be finite values >= 0, got {scales!r}")
     if not (math.isfinite(band) and band > 0):
         raise ValueError(f"band must be > 0 in m, got {band!r}")
+    controllers = dict(COMPARED if controllers is None else controllers)
     reference = reference_block(Manipulator(paper_arm()), horizon=horizon)
     rows, bound = [], None
-    for done, name in enumerate(COMPARED, 1):
-        c, responses = _runs(name, scales, horizon, reference)
+    for done, (name, spec) in enumerate(controllers.items(), 1):
+        c, s0, responses = _runs(spec, scales, horizon, reference)
         gains = c.spec.gains
-        if name == "fismc":
-            start = dict(zip(reference.output_labels, reference.output(0.0, [], []), strict=True))
-            omega_e0 = [-v for lbl, v in start.items() if lbl.startswith("dtheta_d[")]
-            bound = settling_bound(gains, omega_e0)  # dtheta(0) = 0 in every run
+        fismc = c.spec.controller.name == "fismc"
         # DO-PD has no boundary layer of its own: its s is measured against PID-SMC's
         eps = np.asarray(gains.get("eps", CONTROLLERS["pid_smc"].gains[4]["eps"]), float)
         eps = eps.reshape(-1, 1)
-        for k, r in zip(scales, responses, strict=True):
+        for k, start, r in zip(scales, s0, responses, strict=True):
             time = np.asarray(r.time)
             e = np.linalg.norm(signal(r, "p") - signal(r, "p_d"), axis=0)
-            s = np.abs(_surface(r, name, gains)) / eps
+            s = np.abs(_surface(r, c.spec.controller.name, gains)) / eps
+            own = settling_bound(gains, start) if fismc else None
+            if own is not None and (bound is None or own.total > bound.total):
+                bound = own
+            nan = float("nan")
             rows.append({"controller": name, "scale": float(k),
                          "initial_error": float(k * JOINT_ERROR_UNIT),
-                         "success": bool(r.success),
+                         "s0": float(np.abs(start).max()), "success": bool(r.success),
                          "layer_time": settling_time(time, s.max(axis=0), 1.0),
+                         "reach_bound": own.reaching if own else nan,
                          "settle_time": settling_time(time, e, band),
-                         "peak_error": float(e.max()),
-                         "T_max": bound.total if name == "fismc" else float("nan")})  # fmt: skip
+                         "T_max": own.total if own else nan,
+                         "peak_error": float(e.max())})  # fmt: skip
         if progress is not None:
-            progress(done, len(COMPARED))
+            progress(done, len(controllers))
     return SettlingResult(rows, bound, float(band), float(horizon))
 
 
@@ -452,33 +573,43 @@ def write_settling(result, out_dir):
     axes = fig.subplots(1, 2, sharex=True)
     for ax, column, label in ((axes[0], "settle_time", f"‖p - p_d‖ < {result.band * 100:g} cm"),
                               (axes[1], "layer_time", "|s| < eps (boundary layer)")):  # fmt: skip
-        for name in COMPARED:
+        for name in dict.fromkeys(r["controller"] for r in result.rows):
             scales = [r["scale"] for r in result.rows if r["controller"] == name]
-            ax.plot(scales, result.times(name, column), "o-", color=COLOURS[COMPARED[name]],
-                    label=CONTROLLERS[name].title)  # fmt: skip
+            ax.plot(scales, result.times(name, column), "o-", label=_title(name),
+                    color=COLOURS.get(COMPARED.get(name)))  # fmt: skip
         ax.set_xscale("log")
-        ax.set_xlabel(f"initial joint error, x {JOINT_ERROR_UNIT:g} rad")
+        ax.set_xlabel(f"scale k of the start (k x {JOINT_ERROR_UNIT:g} rad, "
+                      f"k x {VELOCITY_UNIT:g} rad/s)")  # fmt: skip
         ax.set_ylabel("time, s")
         ax.set_title(f"time after which {label}")
         ax.grid(alpha=0.3)
-    axes[0].axhline(result.bound.total, color="tab:red", ls="--",
-                    label=f"FISMC T_max = {result.bound.total:.1f} s")  # fmt: skip
-    axes[0].legend()
+    bounds = [(r["scale"], r["T_max"], r["reach_bound"]) for r in result.rows
+              if not math.isnan(r["T_max"])]  # fmt: skip
+    if bounds:
+        k, t_max, reach = zip(*bounds, strict=True)
+        axes[0].plot(k, t_max, "--", color="tab:red", label="FISMC T_max")
+        axes[1].plot(k, reach, "--", color="tab:red", label="FISMC reaching bound")
+    for ax in axes:
+        ax.legend()
     fig.tight_layout()
     fig.savefig(out / "settling.png", dpi=110)
+    lines = ["# Fixed-time settling", ""]
     b = result.bound
-    lines = ["# Fixed-time settling", "",
-             f"Bound (Lemma 1, Theorem 1; computed from the Table 2 gains of case 5): reaching "
-             f"(eq. 14) {b.reaching:.3f} s from s(0) = omega_e(0), sliding (eq. 5, sup over all "
-             f"initial states) {b.sliding:.3f} s, T_max = {b.total:.3f} s, once the observer "
-             "has converged.", "",
-             "| controller | scale | theta_e(0), rad | \\|s\\| < eps after, s | "
-             f"‖e‖ < {result.band * 100:g} cm after, s | peak ‖e‖, m |",
-             "|---|---|---|---|---|---|"]  # fmt: skip
+    if b is not None:
+        lines += [f"Bound (Lemma 1, Theorem 1; computed from the FISMC's Table 2 gains): "
+                  f"reaching (eq. 14) tau_r |s(0)|^(1/3), {b.reaching:.3f} s at the largest "
+                  f"start; sliding (eq. 5, sup over all initial states) {b.sliding:.3f} s; "
+                  f"T_max = {b.total:.3f} s there, once the observer has converged.",
+                  ""]  # fmt: skip
+    lines += ["| controller | scale | theta_e(0), rad | \\|s(0)\\|, rad/s | \\|s\\| < eps "
+              "after, s | reaching bound, s | "
+              f"‖e‖ < {result.band * 100:g} cm after, s | T_max, s | peak ‖e‖, m |",
+              "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
     for r in result.rows:
-        lines.append(f"| {CONTROLLERS[r['controller']].title} | {r['scale']:g} | "
-                     f"{r['initial_error']:.3g} | {_time(r['layer_time'])} | "
-                     f"{_time(r['settle_time'])} | {r['peak_error']:.3g} |")  # fmt: skip
+        lines.append(f"| {_title(r['controller'])} | {r['scale']:g} | "
+                     f"{r['initial_error']:.3g} | {r['s0']:.3g} | {_time(r['layer_time'])} | "
+                     f"{_time(r['reach_bound'])} | {_time(r['settle_time'])} | "
+                     f"{_time(r['T_max'])} | {r['peak_error']:.3g} |")  # fmt: skip
     lines += ["", "DO-PD has no sliding surface: its column is eq. (18)'s s evaluated on its run, "
               "which nothing drives to 0 (never: not for good within the run).", "",
               result.verdict(), "",

@@ -5,10 +5,12 @@ as its ``fismc study`` command does) and gives the report a section: its
 finding in numbers, its figure and a pointer to its summary.
 """
 
+import functools
 from dataclasses import dataclass
 from pathlib import Path
 
 from ..systems import COMPARED
+from .identification import identify
 from .montecarlo import montecarlo, quantiles, write_study
 from .sampled_data import sampled_data, write_sampled_data
 from .sensitivity import sensitivity, write_sensitivity
@@ -42,8 +44,8 @@ class StudySection:
     summary: Path
 
 
-def _montecarlo(folder, runs):
-    result = montecarlo(runs, horizon=60.0, case=5)
+def _montecarlo(folder, runs, progress):
+    result = montecarlo(runs, horizon=60.0, case=5, progress=progress)
     paths = write_study(result, folder, ["fismc", "study", "montecarlo", "--runs", str(runs),
                                          "--out", str(folder)])  # fmt: skip
     worst, e_t = result.worst(), "/".join(quantiles(result.column("E_t")))
@@ -53,26 +55,34 @@ def _montecarlo(folder, runs):
     return StudySection("Monte Carlo over plants and currents", text, paths[1], paths[2])
 
 
-def _sensitivity(folder):
-    result = sensitivity(5, horizon=300.0)
-    paths = write_sensitivity(result, folder)
+def _sensitivity(folder, progress):
+    # in percent: the sensitivity's runs the first half, the identification's the second
+    result = sensitivity(5, horizon=300.0, progress=lambda k, n: progress(50 * k // n, 100))
+    fit = identify(300.0, progress=lambda k, n: progress(50 + 50 * k // n, 100))
+    paths = write_sensitivity(result, folder, fit)
     ranking = result.ranking()
     reach = [n for n in ranking if result.reaches(n)]
-    text = (f"Case 5, E_z = {result.base['E_z']:.4g} m against the paper's {result.target:.4g} m. "
-            f"Settings by their effect on E_z: {', '.join(ranking)}. Within the scanned ranges, "
+    text = (f"Case 5 over 300 s, E_z = {result.base['E_z']:.4g} m against the paper's "
+            f"{result.target:.4g} m. Settings by their effect on E_z: {', '.join(ranking)}. "
+            "Within the scanned ranges, "
             + (f"{', '.join(reach)} bring E_z to the paper's." if reach else
-               "none brings E_z to the paper's."))  # fmt: skip
-    return StudySection("Sensitivity to the unpublished settings", text, paths[1], paths[2])
+               "none brings E_z to the paper's.")
+            + f" Fitted to the paper's whole Table 3, the best of the candidates is "
+            f"{fit.best.name} (RMS of log(ours / paper's) {fit.best.rms:.3f}, against "
+            f"{fit.fit(()).rms:.3f} as specified); the model's defaults stay as "
+            "specified.")  # fmt: skip
+    return StudySection("Sensitivity and what reproduces the paper's table", text, paths[1],
+                        paths[-1])  # fmt: skip
 
 
-def _settling(folder):
-    result = settling()
+def _settling(folder, progress):
+    result = settling(progress=progress)
     paths = write_settling(result, folder)
     return StudySection("Fixed-time settling", result.verdict(), paths[1], paths[2])
 
 
-def _sampled(folder, jobs):
-    result = sampled_data(jobs=jobs)
+def _sampled(folder, jobs, progress):
+    result = sampled_data(jobs=jobs, progress=progress)
     paths = write_sampled_data(result, folder)
     text = ("Controller and observer sampled behind a zero-order hold (60-s runs, no noise), "
             "against the ±0.01 m band after 10 s: "
@@ -95,7 +105,7 @@ def run_studies(out_dir, runs=200, jobs=1, progress=None, only=None):
     jobs : int
         Processes of the sampled-data study.
     progress : callable, optional
-        ``progress(name)`` as each study starts.
+        ``progress(name, done, total)`` as each study starts (``done = 0``) and goes on.
     only : sequence of str, optional
         Names of `STUDIES` to run (all by default; together they take minutes,
         most of it the sampled-data study's 1-ms runs).
@@ -116,13 +126,17 @@ def run_studies(out_dir, runs=200, jobs=1, progress=None, only=None):
     if unknown:
         raise ValueError(f"only must name studies among {list(STUDIES)}, got {unknown}")
     base = Path(out_dir) / "studies"
-    steps = {"montecarlo": lambda: _montecarlo(base / "montecarlo", runs),
-             "sensitivity": lambda: _sensitivity(base / "sensitivity"),
-             "settling": lambda: _settling(base / "settling"),
-             "sampled": lambda: _sampled(base / "sampled", jobs)}  # fmt: skip
+    steps = {"montecarlo": lambda each: _montecarlo(base / "montecarlo", runs, each),
+             "sensitivity": lambda each: _sensitivity(base / "sensitivity", each),
+             "settling": lambda each: _settling(base / "settling", each),
+             "sampled": lambda each: _sampled(base / "sampled", jobs, each)}  # fmt: skip
     sections = []
     for name in names:
-        if progress is not None:
-            progress(name)
-        sections.append(steps[name]())
+        each = functools.partial(progress or _quiet, name)
+        each(0, 1)
+        sections.append(steps[name](each))
     return sections
+
+
+def _quiet(name, done, total):
+    """No progress shown."""

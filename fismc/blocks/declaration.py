@@ -16,11 +16,17 @@ a loop in an order where every input is final. It is declared, never guessed:
 `owned`: their params follow the rules of `fismc.blocks.parameters`.
 """
 
+from dataclasses import dataclass, field
+
 import control as ct
 import numpy as np
 from scipy.linalg import block_diag
 
 __all__ = [
+    "Discretized",
+    "declare_discretized",
+    "discretized",
+    "time_table",
     "declare_feedthrough",
     "feedthrough",
     "owned",
@@ -39,6 +45,7 @@ _OWNED = "fismc_owned"
 _HORIZON = "fismc_horizon"
 _MODEL = "fismc_model"
 _TIME_FUNCTION = "fismc_time_function"
+_DISCRETIZED = "fismc_discretized"
 
 
 def _base(label):
@@ -109,16 +116,70 @@ def model_of(sys):
     return getattr(sys, _MODEL, None)
 
 
-def declare_time_function(sys, fn):
+def declare_time_function(sys, fn, table=None):
     """Declare that ``sys`` (no inputs, no states) outputs ``fn(t)``, a pure function of
-    time, so a fused loop may tabulate it."""
-    setattr(sys, _TIME_FUNCTION, fn)
+    time, so a fused loop may tabulate it; ``table(times) -> (rows, failed)`` does that
+    for many times at once (`time_table`)."""
+    setattr(sys, _TIME_FUNCTION, (fn, table))
     return sys
 
 
 def time_function(sys):
     """``fn(t)`` of a block declared by `declare_time_function`, or None."""
-    return getattr(sys, _TIME_FUNCTION, None)
+    declared = getattr(sys, _TIME_FUNCTION, None)
+    return None if declared is None else declared[0]
+
+
+def time_table(sys):
+    """``table(times) -> (rows, failed)`` of a block declared by `declare_time_function`:
+    its outputs at ``times``, one row each, and ``(index, exception)`` of the first time
+    it failed at (the rows before it filled), or None. Where the block declared no table,
+    ``fn(t)`` at each time in turn."""
+    fn, table = getattr(sys, _TIME_FUNCTION)
+    if table is not None:
+        return table
+
+    def each(times):
+        rows = np.zeros((len(times), sys.noutputs))
+        for k, t in enumerate(times):
+            try:
+                rows[k] = fn(float(t))
+            except Exception as exc:  # noqa: BLE001 - handed on with its time
+                return rows, (k, exc)
+        return rows, None
+
+    return each
+
+
+@dataclass(frozen=True)
+class Discretized:
+    """What a discrete block was made from (`fismc.systems.discretize`).
+
+    Attributes
+    ----------
+    source : control.NonlinearIOSystem
+        The continuous block.
+    dt : float
+        The sample period, s: one step of ``method`` per sample, the input held.
+    method : str
+        ``"rk4"`` or ``"euler"``.
+    """
+
+    source: object = field(compare=False, repr=False)
+    dt: float
+    method: str
+
+
+def declare_discretized(sys, source, dt, method):
+    """Declare that the discrete ``sys`` steps ``source`` once per sample (`Discretized`),
+    so that a fused loop may compile its map from ``source``'s equations."""
+    setattr(sys, _DISCRETIZED, Discretized(source, float(dt), method))
+    return sys
+
+
+def discretized(sys):
+    """The `Discretized` of a block made by `fismc.systems.discretize`, or None."""
+    return getattr(sys, _DISCRETIZED, None)
 
 
 def declare_horizon(sys, T):

@@ -6,6 +6,8 @@ configuration, ``dtheta_d = J^-1 [v_d; w_d]`` and
 followed once by continuation on a coarse grid; each evaluation then starts a
 Newton polish from that grid, so the output is exact to the IK tolerance at
 any ``t`` (not only on grid points) and the block stays a pure function of t.
+Both run in one compiled loop (`fismc.native.reference`), the one the FMUs run; a
+circle path is evaluated there too, any other path in Python first.
 """
 
 import functools
@@ -14,7 +16,10 @@ from dataclasses import dataclass, field
 import control as ct
 import numpy as np
 
-from ..manipulator.inverse_kinematics import IKError, joint_reference
+from ..manipulator.inverse_kinematics import IKError
+from ..manipulator.kinematics import dh_vector
+from ..model.path import POSE
+from ..native.reference import ReferenceSetting, reference_kernel
 from .declaration import declare_horizon, declare_time_function, own
 from .parameters import as_numbers
 from .signals import labels
@@ -36,11 +41,12 @@ class ReferenceTable:
 
     Attributes
     ----------
-    grid, horizon, tol : float
+    grid, horizon : float
     seeds, rates : ndarray, shape (points, m)
         ``theta_d`` and ``dtheta_d`` at ``k * grid``.
-    weights : ndarray, shape (6,)
-        Rows of the pose error that count (position only for m < 6).
+    setting : fismc.native.reference.ReferenceSetting
+        The circle's numbers (None for any other path), the rows of the pose error
+        that count (position only for m < 6), the arm's D-H vector, the tolerance.
     path : callable
         ``path(t) -> PathPoint``.
     params : ArmParameters
@@ -48,10 +54,9 @@ class ReferenceTable:
 
     grid: float
     horizon: float
-    tol: float
     seeds: np.ndarray
     rates: np.ndarray
-    weights: np.ndarray
+    setting: ReferenceSetting
     path: object
     params: object
 
@@ -180,8 +185,8 @@ def _check_derivatives(path, times, points):
 class CirclePath:
     """A horizontal circle at constant speed, ``path(t) -> PathPoint`` (see `circle_path`).
 
-    It is also a CasADi expression of ``t`` (`symbolic`), which is how an exported
-    FMU evaluates the reference without Python.
+    Its `numbers` are what the compiled reference evaluates it from
+    (`fismc.model.path.build_circle_pose`), in a block and in an exported FMU.
     """
 
     def __init__(self, radius, centre, omega, rotation):
@@ -199,18 +204,12 @@ class CirclePath:
             rotation=self.rotation,
         )
 
-    def symbolic(self, t):
-        """``(position, rotation, twist, acceleration twist)`` of ``path(t)`` as CasADi SX."""
-        import casadi as cs
-
-        r, w, c = self.radius, self.omega, self.centre
-        cs_, sn = cs.cos(w * t), cs.sin(w * t)
-        position = cs.vertcat(c[0] + r * cs_, c[1] + r * sn, c[2] + r * 0.0)
-        velocity = cs.vertcat(r * w * -sn, r * w * cs_, 0.0)
-        acceleration = cs.vertcat(-r * w**2 * cs_, -r * w**2 * sn, 0.0)
-        zeros = cs.SX.zeros(3, 1)
-        return (position, cs.SX(cs.DM(self.rotation)), cs.vertcat(velocity, zeros),
-                cs.vertcat(acceleration, zeros))  # fmt: skip
+    @property
+    def numbers(self):
+        """Radius, centre, omega and the rotation in column order: the ``circle`` input of
+        `fismc.model.path.build_circle_pose`, which evaluates it in compiled code."""
+        return np.concatenate(([self.radius], self.centre, [self.omega],
+                               self.rotation.ravel(order="F")))  # fmt: skip
 
 
 def circle_path(radius=10.0, centre=(0.72, 0.0, 1.0), omega=np.pi / 160, rotation=None):
@@ -280,18 +279,18 @@ def start_path(arm, radius=0.05, period=32.0):
     return circle_path(radius, centre, 2 * np.pi / period, rotation=pose[:3, :3])
 
 
-def _kernel(p, seed, pt, weights, tol):
-    """`joint_reference` at ``pt`` from ``seed``, to ``tol``: ``(q, dq, ddq, err)``."""
-    return joint_reference(
-        p,
-        seed,
-        np.asarray(pt.position, dtype=float),
-        np.asfortranarray(pt.rotation, dtype=float),  # CasADi's column order: read in place
-        np.concatenate((pt.velocity, pt.angular_velocity), dtype=float),
-        np.concatenate((pt.acceleration, pt.angular_acceleration), dtype=float),
-        weights,
-        tol,
-    )
+def _poses(points, times):
+    """The poses (`fismc.model.path.POSE`) of path points, one row each."""
+
+    def stacked(name):
+        return _stacked(points, times, name).reshape(len(points), -1)
+
+    rotation = _stacked(points, times, "rotation").transpose(0, 2, 1)  # columns in a row
+    poses = np.ascontiguousarray(np.hstack((
+        stacked("position"), rotation.reshape(len(points), 9), stacked("velocity"),
+        stacked("angular_velocity"), stacked("acceleration"), stacked("angular_acceleration"),
+    )))  # fmt: skip
+    return poses.reshape(len(points), POSE)
 
 
 def _floor_per_radian(params):
@@ -362,53 +361,46 @@ def reference_block(
             f"points; the limit is {MAX_GRID_POINTS:g}: shorten the horizon or widen the grid"
         )
     weights = np.ones(6) if m >= 6 else np.array([1.0, 1, 1, 0, 0, 0])
-    floor = _floor_per_radian(p)
+    circle = path.numbers if isinstance(path, CirclePath) else None
+    setting = ReferenceSetting(circle, weights, dh_vector(p), tol, _floor_per_radian(p))
+    kernel = reference_kernel(m)
     times = np.arange(0.0, horizon + grid, grid)
     seeds = np.empty((times.size, m))
     rates = np.empty((times.size, m))
-    points = [path(t) for t in times]
-    for point, t in zip(points, times, strict=True):
-        _check_point(point, t)
-    _check_derivatives(path, times, points)  # at every grid time
-    for k, (t, point) in enumerate(zip(times, points, strict=True)):
-        limit = max(tol, floor * max(1.0, float(np.abs(q).max())))
-        q, rates[k], _, err = _kernel(p, q, point, weights, limit)
-        if not err < limit and k == 0:
-            raise ValueError(
-                f"the path's start p_d(0) = {point.position} is not reached from q_start "
-                f"(IK error {err:.2e} > tol = {tol:g}): give a q_start near it"
-            )
-        if not err < limit:
-            raise IKError(f"reference: path not reachable at t = {t:.3f} s (error {err:.2e})")
-        seeds[k] = q
+    seeds[0] = q
+    poses = None if circle is not None else _path_poses(path, times, check_derivatives=True)
+    status, k, err = kernel.grid(setting, grid, seeds, rates, 0, times.size, poses)
+    _raise_failure(status, k, times, err, tol, path)
+
+    def table(ts):
+        """The outputs at the times ``ts`` and the first failure (`fismc.systems.fused`);
+        each distinct time is solved once (RK4's ``t_k + h`` is mostly ``t_{k+1}``)."""
+        ts = np.asarray(ts, dtype=float)
+        outside = np.flatnonzero(~((ts >= 0.0) & (ts <= horizon + 1e-9)))
+        first = int(outside[0]) if outside.size else ts.size
+        distinct, index = np.unique(ts[:first], return_inverse=True)
+        poses = None if circle is not None else _path_poses(path, distinct)
+        solved, status, k, err = kernel.table(setting, grid, seeds, rates, distinct, poses)
+        rows = np.zeros((ts.size, solved.shape[1]))
+        if status:  # the rows of the times before the one that failed are filled
+            at = int(np.argmax(index >= k))
+            rows[:at] = solved[index[:at]]
+            return rows, (at, _failure(status, distinct[k], err))
+        rows[:first] = solved[index]
+        if first < ts.size:
+            return rows, (first, IKError(
+                f"reference: t = {ts[first]:g} s is outside its horizon [0, {horizon:g}] s "
+                "(reference_block(horizon=...), case(n, T=...))"))  # fmt: skip
+        return rows, None
 
     # every time asked is kept (2^16 of them, 8 MB: 300 s of RK4 at dt = 0.01 s), so that
     # runs of one reference block on the same grid compute its IK once
     @functools.lru_cache(maxsize=1 << 16)
     def at(t):
-        if not times[0] <= t <= horizon + 1e-9:
-            raise IKError(
-                f"reference: t = {t:g} s is outside its horizon [0, {horizon:g}] s "
-                "(reference_block(horizon=...), case(n, T=...))"
-            )
-        # cubic Hermite seed from the grid, then Newton to the tolerance
-        k = min(max(int(t / grid), 0), times.size - 2)
-        s = min(max((t - times[k]) / grid, 0.0), 1.0)
-        h00, h10, h01, h11 = (
-            2 * s**3 - 3 * s**2 + 1,
-            s**3 - 2 * s**2 + s,
-            3 * s**2 - 2 * s**3,
-            s**3 - s**2,
-        )
-        seed = (
-            h00 * seeds[k] + h10 * grid * rates[k] + h01 * seeds[k + 1] + h11 * grid * rates[k + 1]
-        )
-        pt = path(t)
-        limit = max(tol, floor * max(1.0, float(np.abs(seed).max())))
-        q, dq, ddq, err = _kernel(p, seed, pt, weights, limit)
-        if not err < limit:
-            raise IKError(f"reference: IK failed at t = {t:.6f} s (error {err:.2e})")
-        y = np.concatenate((q, dq, ddq, pt.position))
+        rows, failed = table([t])
+        if failed is not None:
+            raise failed[1]
+        y = rows[0]
         y.flags.writeable = False
         return y
 
@@ -425,5 +417,38 @@ def reference_block(
         + labels("ddtheta_d", m)
         + labels("p_d", m),
     )
-    setattr(system, _TABLE, ReferenceTable(grid, horizon, tol, seeds, rates, weights, path, p))
-    return declare_time_function(declare_horizon(own(system, False), horizon), at)
+    setattr(system, _TABLE, ReferenceTable(grid, horizon, seeds, rates, setting, path, p))
+    return declare_time_function(declare_horizon(own(system, False), horizon), at, table)
+
+
+def _path_poses(path, times, check_derivatives=False):
+    """The poses of a Python path at ``times``, each point checked (`_check_point`), and at
+    the grid its derivatives against central differences."""
+    if not len(times):
+        return np.zeros((0, POSE))
+    points = [path(float(t)) for t in times]
+    if check_derivatives:
+        for point, t in zip(points, times, strict=True):
+            _check_point(point, t)
+        _check_derivatives(path, times, points)
+    return _poses(points, times)
+
+
+def _failure(status, t, err):
+    """The exception of a failed evaluation of the compiled reference at ``t``."""
+    if status == 2:
+        return RuntimeError(f"reference: a compiled function failed at t = {t:.6f} s")
+    return IKError(f"reference: IK failed at t = {t:.6f} s (error {err:.2e})")
+
+
+def _raise_failure(status, k, times, err, tol, path):
+    """Raise what the continuation on the seed grid met at point ``k``, if it failed."""
+    if status == 1 and k == 0:
+        raise ValueError(
+            f"the path's start p_d(0) = {path(0.0).position} is not reached from q_start "
+            f"(IK error {err:.2e} > tol = {tol:g}): give a q_start near it"
+        )
+    if status == 1:
+        raise IKError(f"reference: path not reachable at t = {times[k]:.3f} s (error {err:.2e})")
+    if status:
+        raise _failure(status, times[k], err)

@@ -3,8 +3,8 @@
 `fmu_model` turns a fismc block (or a loop of them, reference included) into an
 `FmuModel`: its FMI variables in value-reference order, its start values, and
 its functions ``rhs(t, x, u, r, p)``, ``out(t, x, u, r, p)`` and the reference's
-``ref(seed, t)``, ``ref_more(q, t)``. `model_source` writes them as
-``model.c`` for the FMU's ``sources/``, next to our FMI wrapper (``fmu/c``).
+three (``fismc_reference.h``, the loop the reference block runs too). `model_source`
+writes them as ``model.c`` for the FMU's ``sources/``, next to our FMI wrapper (``fmu/c``).
 Nothing in the FMU calls Python.
 """
 
@@ -20,8 +20,8 @@ from ..blocks.declaration import model_of
 from ..blocks.parameters import BOUNDS, DESCRIPTIONS
 from ..blocks.reference import MAX_GRID_POINTS, reference_table
 from ..blocks.signals import SIGNALS
-from ..model import kinematics
 from ..model.disturbances import WINDOWS
+from ..native.reference import reference_functions
 from ..systems.fused import loop_model
 from ..systems.simulate import SolverOptions
 
@@ -74,8 +74,6 @@ class FmuModel:
     ny: int
     rhs: object
     out: object
-    ref: object
-    ref_more: object
     p_start: np.ndarray
     x_start: np.ndarray
     step: float
@@ -132,36 +130,21 @@ def _functions(sys):
         return (cs.Function("rhs", args, [cs.SX(0, 1)]), cs.Function("out", args, [r]), [],
                 sys)  # fmt: skip
     loop = loop_model(sys)
+    if loop.nz:
+        raise ValueError(f"{sys.name} is a sampled-data loop; an FMU of it is not supported: "
+                         "export its blocks")  # fmt: skip
     references = [sys.syslist[i] for i, _ in loop.timed]
     if len(references) > 1 or any(reference_table(s) is None for s in references):
         names = [s.name for s in references if reference_table(s) is None]
         raise ValueError(f"blocks {names} are Python functions of time; an FMU cannot carry them")
-    return loop.rhs, loop.out, loop.models, references[0] if references else None
+    rhs, out = (_continuous(fn) for fn in (loop.rhs, loop.out))
+    return rhs, out, loop.models, references[0] if references else None
 
 
-def _reference_functions(table):
-    """``ref(seed, t) -> (r, err)`` and ``ref_more(q, t) -> (r, err)`` (`fismc_model.h`)."""
-    m = table.params.m
-    if not hasattr(table.path, "symbolic"):
-        raise ValueError("the reference's path has no symbolic form (use circle_path)")
-    seed, t = cs.SX.sym("seed", m), cs.SX.sym("t")
-    position, rotation, twist, accel = table.path.symbolic(t)
-    dh = cs.DM(np.concatenate((table.params.alpha, table.params.a, table.params.d)))
-    weights = cs.DM(table.weights)
-    joint = kinematics.build_joint_reference(m)
-    q, dq, ddq, err = joint(seed, position, rotation, twist, accel, weights, 1e-4, dh)
-    ref = cs.Function("ref", [seed, t], [cs.vertcat(q, dq, ddq, position), err])
-    q_more, err_more = kinematics.build_inverse_kinematics(m)(seed, position, rotation, weights,
-                                                             1e-4, dh)  # fmt: skip
-    dq_more, ddq_more = kinematics.build_joint_rates(m)(q_more, twist, accel, weights, dh)
-    more = cs.Function("ref_more", [seed, t],
-                       [cs.vertcat(q_more, dq_more, ddq_more, position), err_more])  # fmt: skip
-    return ref, more
-
-
-def _no_reference():
-    seed, t = cs.SX.sym("seed", 0), cs.SX.sym("t")
-    return [cs.Function(name, [seed, t], [cs.SX(0, 1), cs.SX(0)]) for name in ("ref", "ref_more")]
+def _continuous(fn):
+    """A loop's function of ``(t, x, u, r, p, z)`` without its (empty) ``z``."""
+    t, x, u, r, p, z = fn.sx_in()
+    return cs.Function(fn.name(), [t, x, u, r, p], [fn(t, x, u, r, p, cs.SX(0, 1))])
 
 
 def _events(sys, horizon):
@@ -232,11 +215,13 @@ def fmu_model(sys, x0, identifier, description, step=0.01):
     else:
         p_start = loop_model(sys).pack(sys)
     table = reference_table(reference) if reference is not None else None
-    ref, more = _reference_functions(table) if table is not None else _no_reference()
+    if table is not None and table.setting.circle is None:
+        raise ValueError("the reference's path is a Python function; an FMU evaluates only a "
+                         "circle_path in C")  # fmt: skip
     horizon = table.horizon if table is not None else np.inf
     return FmuModel(identifier, description, variables, sys.nstates, sys.ninputs, sys.noutputs,
-                    rhs, out, ref, more, p_start, x0, float(step), table,
-                    _events(sys, horizon), _dependencies(rhs, out))  # fmt: skip
+                    rhs, out, p_start, x0, float(step), table, _events(sys, horizon),
+                    _dependencies(rhs, out))  # fmt: skip
 
 
 def _dependencies(rhs, out):
@@ -277,11 +262,30 @@ def _c_string(text):
     return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
+#: The reference's functions of an FMU without one: never called, and no work.
+_NO_REFERENCE = [
+    f"int fismc_ref_{name}(const double** arg, double** res, long long int* iw, double* w, "
+    f"int mem) {{ return 1; }}\n"
+    f"int fismc_ref_{name}_work(long long int* a, long long int* r, long long int* i, "
+    f"long long int* w) {{ *a = *r = *i = *w = 0; return 0; }}"
+    for name in ("pose", "solve", "more")
+]
+
+
+def _nr(table):
+    """The reference's outputs, ``theta_d, dtheta_d, ddtheta_d, p_d`` (none without one)."""
+    return 0 if table is None else 3 * table.params.m + 3
+
+
 def model_source(model, token):
     """The text of ``model.c``: the generated functions and the data of ``fismc_model.h``."""
     gen = cs.CodeGenerator("model.c", {"with_header": False, "with_export": False,
                                        "casadi_int": "long long int"})  # fmt: skip
-    names = {"rhs": model.rhs, "out": model.out, "ref": model.ref, "ref_more": model.ref_more}
+    table = model.reference
+    names = {"rhs": model.rhs, "out": model.out}
+    if table is not None:
+        names.update(zip(("ref_pose", "ref_solve", "ref_more"),
+                         reference_functions(table.params.m), strict=True))  # fmt: skip
     for name, fn in names.items():
         gen.add(cs.Function(f"fismc_{name}", fn.sx_in(), fn.call(fn.sx_in())))
     with tempfile.TemporaryDirectory() as tmp:
@@ -300,7 +304,7 @@ def model_source(model, token):
         f"const char fismc_token[] = {_c_string(token)};",
         f"const char fismc_identifier[] = {_c_string(model.identifier)};",
         f"const int fismc_nx = {model.nx}, fismc_nu = {model.nu}, fismc_ny = {model.ny};",
-        f"const int fismc_np = {model.p_start.size}, fismc_nr = {model.ref.size1_out(0)};",
+        f"const int fismc_np = {model.p_start.size}, fismc_nr = {_nr(table)};",
         f"const int fismc_nv = {len(model.variables)};",
         f"const double fismc_step_start = {_c_number(model.step)};",
         f"const double fismc_bound = {_c_number(SolverOptions().bound)};",
@@ -313,21 +317,27 @@ def model_source(model, token):
         bounds = f"{_c_number(low)}, {_c_number(high)}, {int(low_open)}, {int(high_open)}"
         lines.append(f"  {{{_c_string(v.name)}, {KINDS[v.kind]}, {v.index}, {v.count}, {bounds}}},")
     lines.append("};")
-    table = model.reference
     if table is not None:
         lines += [
             f"const int fismc_ref_joints = {table.params.m};",
             f"const int fismc_ref_points = {len(table.seeds)};",
             f"const double fismc_ref_grid = {_c_number(table.grid)};",
             f"const double fismc_ref_horizon = {_c_number(table.horizon)};",
-            f"const double fismc_ref_tol = {_c_number(table.tol)};",
+            f"const double fismc_ref_tol = {_c_number(table.setting.tol)};",
+            f"const double fismc_ref_floor = {_c_number(table.setting.floor)};",
+            _c_array("double", "fismc_ref_circle", table.setting.circle),
+            _c_array("double", "fismc_ref_weights", table.setting.weights),
+            _c_array("double", "fismc_ref_dh", table.setting.dh),
             f"const int fismc_ref_max_points = {MAX_GRID_POINTS};",
             _c_array("double", "fismc_ref_seeds", table.seeds.reshape(-1)),
             _c_array("double", "fismc_ref_rates", table.rates.reshape(-1)),
         ]
     else:
         lines += ["const int fismc_ref_joints = 0, fismc_ref_points = 0;",
-                  "const double fismc_ref_grid = 1, fismc_ref_tol = 1;",
+                  "const double fismc_ref_grid = 1, fismc_ref_tol = 1, fismc_ref_floor = 0;",
+                  "const double fismc_ref_circle[] = {0}, fismc_ref_weights[] = {0};",
+                  "const double fismc_ref_dh[] = {0};",
+                  *_NO_REFERENCE,
                   "const double fismc_ref_horizon = HUGE_VAL;",
                   "const int fismc_ref_max_points = 0;",
                   "const double fismc_ref_seeds[] = {0}, fismc_ref_rates[] = {0};"]  # fmt: skip

@@ -1,16 +1,16 @@
 """Inverse kinematics: damped least-squares Newton on the 6-D pose error.
 
-Used for the reference of Fig. 2 (``theta_d`` from ``p_d(t)``, conventions §4). Started
-from a nearby configuration, the iteration converges quadratically to the
+Started from a nearby configuration, the iteration converges quadratically to the
 solution on the same branch, so a path is followed continuously by seeding each
-point with the previous solution (`ik_path`).
+point with the previous solution (`ik_path`). The reference block follows its path the
+same way, in one compiled loop (`fismc.native.reference`).
 """
 
 import numpy as np
 
 from .kinematics import compiled_kinematics, dh_vector
 
-__all__ = ["ik", "ik_path", "joint_reference", "IKError"]
+__all__ = ["ik", "ik_path", "IKError"]
 
 
 class IKError(RuntimeError):
@@ -131,22 +131,3 @@ def ik_path(params, poses, q0, **options):
         q = ik(params, T, q, **options)
         out.append(q)
     return np.array(out)
-
-
-def joint_reference(params, seed, p_des, R_des, twist, accel, weights, tol):
-    """``theta_d, dtheta_d, ddtheta_d`` of a pose and its derivatives (conventions §4).
-
-    ``theta_d`` by Newton-DLS from ``seed``; ``dtheta_d = J^-1 twist`` and
-    ``ddtheta_d = J^-1 (accel - dJ dtheta_d)``, rows weighted by ``weights``.
-    One compiled call where ``seed`` is close; more Newton steps where not.
-    Returns the three vectors and the final pose error norm.
-    """
-    fns = compiled_kinematics(params.m)
-    dh = dh_vector(params)
-    q, dq, ddq, err = fns["joint_reference"](seed, p_des, R_des, twist, accel, weights, 1e-4, dh)
-    q, err = q[:, 0], float(err[0, 0])
-    if err < tol:
-        return q, dq[:, 0], ddq[:, 0], err
-    q, err = _newton(params, q, p_des, R_des, weights, tol, 50, 1e-4)
-    dq, ddq = fns["joint_rates"](q, twist, accel, weights, dh)
-    return q, dq[:, 0], ddq[:, 0], err

@@ -20,15 +20,14 @@ __all__ = ["frames", "jacobian", "jacobian_dot", "end_effector_pose", "compiled_
 
 
 #: The two libraries of an m-joint chain's kinematics and what each holds: the chain
-#: itself, and the inverse kinematics (built on first use, by the reference only).
-_LIBRARIES = {"chain": ("kinematics", "frames"), "ik": ("ik", "joint_rates", "joint_reference")}
+#: itself, and the inverse kinematics (built on first use, by `fismc.manipulator.ik`).
+_LIBRARIES = {"chain": ("kinematics", "frames"), "ik": ("ik",)}
 
 
 @functools.cache
 def _compiled(m, part):
     builders = {"kinematics": model.build_kinematics, "frames": model.build_frames,
-                "ik": model.build_inverse_kinematics, "joint_rates": model.build_joint_rates,
-                "joint_reference": model.build_joint_reference}  # fmt: skip
+                "ik": model.build_inverse_kinematics}  # fmt: skip
     fns = {name: builders[name](m) for name in _LIBRARIES[part]}
     lib = library(f"fismc_{'kinematics' if part == 'chain' else 'ik'}_m{m}", list(fns.values()))
     return {name: NativeFunction(fn, lib) for name, fn in fns.items()}
@@ -52,8 +51,8 @@ class _Kinematics(dict):
 @functools.cache
 def compiled_kinematics(m):
     """The compiled kinematics of m-joint chains, by name: ``"kinematics"`` (p, R, J, dJ),
-    ``"frames"``, ``"ik"`` (Newton steps), ``"joint_rates"`` and ``"joint_reference"``
-    (`fismc.model.kinematics`); the inverse kinematics' library is built when first used."""
+    ``"frames"`` and ``"ik"`` (Newton steps, `fismc.model.kinematics`); the inverse
+    kinematics' library is built when first used."""
     return _Kinematics(m)
 
 

@@ -15,8 +15,7 @@ __all__ = [
     "build_kinematics",
     "build_frames",
     "build_inverse_kinematics",
-    "build_joint_rates",
-    "build_joint_reference",
+    "build_reference_steps",
 ]
 
 
@@ -141,28 +140,22 @@ def build_inverse_kinematics(m, steps=4):
                        ["q_next", "err"])  # fmt: skip
 
 
-def build_joint_rates(m):
-    """``(q, twist, accel, weights, dh) -> (dq, ddq)`` (`_rates`)."""
+def build_reference_steps(m, steps):
+    """The reference at one pose of its path (conventions §4): ``(q, pose, weights, dh) ->
+    (r, err)``, ``steps`` Newton steps from ``q`` (damping 1e-4), then the rates there;
+    ``r = (theta_d, dtheta_d, ddtheta_d)`` and ``err`` the pose error after the steps.
+    ``pose`` is laid out as `fismc.model.path.POSE` says."""
     s = _reference_symbols(m)
-    names = ["q", "twist", "accel", "weights", "dh"]
-    dq, ddq = _rates(m, *(s[n] for n in names))
-    return cs.Function(f"fismc_joint_rates_m{m}", [s[n] for n in names], [dq, ddq], names,
-                       ["dq", "ddq"])  # fmt: skip
-
-
-def build_joint_reference(m, steps=2):
-    """``theta_d, dtheta_d, ddtheta_d`` of a pose from a close seed in one call (conventions §4):
-    ``(q, p_des, R_des, twist, accel, weights, damping, dh) -> (q, dq, ddq, err)``, with
-    ``steps`` Newton steps; where ``err`` is not yet small, iterate with
-    `build_inverse_kinematics` and take the rates with `build_joint_rates`."""
-    s = _reference_symbols(m)
-    names = ["q", "p_des", "R_des", "twist", "accel", "weights", "damping", "dh"]
-    q, err = _newton_steps(m, s["q"], s["p_des"], s["R_des"], s["weights"], s["damping"],
-                           s["dh"], steps)  # fmt: skip
-    dq, ddq = build_joint_rates(m)(q, s["twist"], s["accel"], s["weights"], s["dh"])
-    outputs = ["theta_d", "dtheta_d", "ddtheta_d", "err"]
-    return cs.Function(f"fismc_joint_reference_m{m}", [s[n] for n in names],
-                       [q, dq, ddq, err], names, outputs)  # fmt: skip
+    pose = cs.SX.sym("pose", 24)
+    p_des, R_des, twist, accel = pose[0:3], cs.reshape(pose[3:12], 3, 3), pose[12:18], pose[18:]
+    q, err = _newton_steps(m, s["q"], p_des, R_des, s["weights"], 1e-4, s["dh"], steps)
+    at = cs.SX.sym("at", m)  # the rates differentiate J along dq: a function of a symbol
+    rates = cs.Function("rates", [at, pose, s["weights"], s["dh"]],
+                        _rates(m, at, twist, accel, s["weights"], s["dh"]))  # fmt: skip
+    dq, ddq = rates(q, pose, s["weights"], s["dh"])
+    names = ["q", "pose", "weights", "dh"]
+    return cs.Function(f"fismc_reference_steps{steps}_m{m}", [s["q"], pose, s["weights"], s["dh"]],
+                       [cs.vertcat(q, dq, ddq), err], names, ["r", "err"])  # fmt: skip
 
 
 def build_frames(m):

@@ -3,7 +3,7 @@
 import control as ct
 import numpy as np
 
-from ..blocks.declaration import declare_feedthrough, feedthrough
+from ..blocks.declaration import declare_discretized, declare_feedthrough, feedthrough
 from .evaluation import Evaluator
 from .stepping import advance
 
@@ -65,4 +65,4 @@ def discretize(sys, dt, method="rk4"):
         states=sys.state_labels,
     )
     # the output map is the system's own, so is its direct feedthrough
-    return declare_feedthrough(discrete, feedthrough(sys))
+    return declare_discretized(declare_feedthrough(discrete, feedthrough(sys)), sys, dt, method)

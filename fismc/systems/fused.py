@@ -7,13 +7,15 @@ order `fismc.systems.evaluation.Evaluator` evaluates them, from the same
 expressions the blocks' compiled functions run, and compiled with the
 fixed-step integrator (`fismc.native.stepper`). A run then makes one call into
 C. The blocks that are functions of time are tabulated at every time the
-steps ask for, with the same function the generic path calls. Both paths do
+steps ask for, with the same compiled code the generic path calls (the reference's
+in one call, `fismc.native.reference`). Both paths do
 the same floating-point operations, so they agree to the last bit in practice.
 
 Any other loop (a block of your own, an imported FMU, a discrete block) has
 no fused form; `fused_loop` says why.
 """
 
+import functools
 import hashlib
 from dataclasses import dataclass
 
@@ -21,34 +23,52 @@ import casadi as cs
 import control as ct
 import numpy as np
 
-from ..blocks.declaration import model_of, time_function
+from ..blocks.declaration import discretized, model_of, time_function, time_table
 from ..native.stepper import FusedStepper
 from .evaluation import Evaluator, discrete
+from .stepping import euler_step, rk4_step
 
 __all__ = ["LoopModel", "FusedLoop", "fused_loop", "loop_model"]
 
 
 @dataclass(frozen=True, eq=False)
 class LoopModel:
-    """A loop's equations as CasADi functions of ``(t, x, u, r, p)``.
+    """A loop's equations as CasADi functions of ``(t, x, u, r, p, z)``.
 
     ``u`` are the loop's external inputs, ``r`` the outputs of its blocks that
-    are functions of time (`table`), ``p`` every block's params (`pack`).
+    are functions of time (`table`), ``p`` every block's params (`pack`), ``z`` the
+    held outputs of its discrete blocks (a sampled-data loop; else empty).
 
     Attributes
     ----------
     rhs, out : casadi.Function
-        ``-> dx`` and ``-> y`` (the loop's outputs).
+        ``-> dx`` and ``-> y`` (the loop's outputs); the discrete blocks' states
+        do not move between samples.
+    sample : casadi.Function
+        ``(t, x, r, p) -> (x_next, z)`` at a sampling instant: the discrete blocks'
+        outputs, and ``x`` with their states moved to ``x[k+1]``
+        (`fismc.systems.discretize`).
     models : list of (index, BlockModel)
-        The blocks with equations, by their index in ``sys.syslist``.
+        The blocks with equations, by their index in ``sys.syslist`` (a discrete
+        block's are those of the continuous block it was made from).
     timed : list of (index, slice)
         The blocks that are functions of time, and their entries of ``r``.
     """
 
     rhs: object
     out: object
+    sample: object
     models: list
     timed: list
+
+    @property
+    def nz(self):
+        return self.rhs.size1_in(5)
+
+    def period(self, sys):
+        """The sample period of the discrete blocks of ``sys`` (of this structure), or None;
+        it is ``p``'s last entry (`pack`), so one library serves every period."""
+        return _period(sys) if self.nz else None
 
     @property
     def nr(self):
@@ -58,10 +78,11 @@ class LoopModel:
         """``p`` of the loop ``sys`` (of this structure): every block's params merged with
         ``params``, then the blocks' distinct fixed numbers (one arm's, shared by the
         blocks of that arm), all from ``sys``'s own blocks."""
-        models = [(i, model_of(sys.syslist[i])) for i, _ in self.models]
+        models = [(i, _model(sys.syslist[i])) for i, _ in self.models]
         parts = [model.pack({**sys.syslist[i].params, **(params or {})})[: -model.fixed.size
                  or None] for i, model in models]  # fmt: skip
-        return np.concatenate(parts + _distinct_fixed(models))
+        period = [np.array([self.period(sys)])] if self.nz else []
+        return np.concatenate(parts + _distinct_fixed(models) + period)
 
     def table(self, sys, times):
         """The time blocks' outputs at ``times`` (1-D), one row per time.
@@ -103,17 +124,9 @@ def _block_table(block, times):
     tables = block.__dict__.setdefault("_fismc_tables", {})
     key = hashlib.sha1(np.ascontiguousarray(times, dtype=float).tobytes()).hexdigest()
     if key not in tables:
-        fn = time_function(block)
-        rows, failed = np.zeros((len(times), block.noutputs)), None
-        for k, t in enumerate(times):
-            try:
-                rows[k] = fn(float(t))
-            except Exception as exc:  # noqa: BLE001 - handed on with its time
-                failed = (k, exc)
-                break
         if len(tables) >= 4:
             tables.pop(next(iter(tables)))
-        tables[key] = (rows, failed)
+        tables[key] = time_table(block)(times)
     return tables[key]
 
 
@@ -125,24 +138,40 @@ def _distinct_fixed(models):
     return list(seen.values())
 
 
+def _period(sys):
+    """The sample period of a sampled-data loop's discrete blocks (one for all)."""
+    return next(discretized(s).dt for s in sys.syslist if discretized(s) is not None)
+
+
+def _model(sub):
+    """The `BlockModel` of a block, or of the continuous block a discrete one was made from
+    (`fismc.systems.discretize`), or None."""
+    made = discretized(sub)
+    return model_of(made.source) if made is not None else model_of(sub)
+
+
 def _reason(sys):
     """Why ``sys`` has no fused form, or None."""
     if not isinstance(sys, ct.InterconnectedSystem):
         return "it is not an interconnected system"
-    if discrete(sys) or any(discrete(sub) for sub in sys.syslist):
-        return "it has discrete-time blocks"
+    if discrete(sys):
+        return "it is a discrete-time system"
     for sub in sys.syslist:
         if isinstance(sub, ct.InterconnectedSystem):
             return f"block {sub.name!r} is itself an interconnection"
-        if model_of(sub) is None and time_function(sub) is None:
+        if discrete(sub) and (discretized(sub) is None or _model(sub) is None):
+            return (f"block {sub.name!r} is a discrete block not made by "
+                    "fismc.systems.discretize from a fismc block")  # fmt: skip
+        if _model(sub) is None and time_function(sub) is None:
             return f"block {sub.name!r} is not a fismc block with compiled equations"
     return None
 
 
 def _structure_key(sys):
-    parts = [repr([(model_of(s).key if model_of(s) else ("time", s.noutputs), s.nstates,
-                    s.ninputs, s.noutputs) for s in sys.syslist])]  # fmt: skip
-    models = [m for m in map(model_of, sys.syslist) if m is not None]
+    parts = [repr([(_model(s).key if _model(s) else ("time", s.noutputs),
+                    discretized(s) and discretized(s).method, s.nstates, s.ninputs, s.noutputs)
+                   for s in sys.syslist])]  # fmt: skip
+    models = [m for m in map(_model, sys.syslist) if m is not None]
     fixed = [f.tobytes() for f in _distinct_fixed([(None, m) for m in models])]
     parts.append(repr([fixed.index(m.fixed.tobytes()) for m in models]))  # who shares an arm
     digest = hashlib.sha1("|".join(parts).encode())
@@ -175,68 +204,112 @@ def loop_model(sys):
     if ev.generic:
         raise ValueError(f"{sys.name} has no fused form: its declared feedthrough has a cycle")
     index = {id(n): k for k, n in enumerate(ev.nodes)}
-    models, timed, nr = [], [], 0
+    models, timed, held, nr, nz = [], [], {}, 0, 0
     for k, sub in enumerate(sys.syslist):
-        if model_of(sub) is not None:
-            models.append((k, model_of(sub)))
+        if _model(sub) is not None:
+            models.append((k, _model(sub)))
+            if discrete(sub):
+                held[k] = slice(nz, nz + sub.noutputs)
+                nz += sub.noutputs
         else:
             timed.append((k, slice(nr, nr + sub.noutputs)))
             nr += sub.noutputs
+    if held and ev.live is None:
+        raise ValueError(f"{sys.name} has no fused form: its discrete blocks form an "
+                         "algebraic loop at the sampling instants")  # fmt: skip
     fixed = [f.tobytes() for f in _distinct_fixed(models)]
     n_tune = [model.np - model.fixed.size for _, model in models]
     n_fixed = [len(f) // 8 for f in fixed]
     t, x = cs.SX.sym("t"), cs.SX.sym("x", sys.nstates)
     u, r = cs.SX.sym("u", sys.ninputs), cs.SX.sym("r", nr)
-    p = cs.SX.sym("p", sum(n_tune) + sum(n_fixed))
+    p, z = cs.SX.sym("p", sum(n_tune) + sum(n_fixed) + bool(nz)), cs.SX.sym("z", nz)
     starts = np.cumsum([sum(n_tune)] + n_fixed)
     p_of, k0 = {}, 0
     for (k, model), n in zip(models, n_tune, strict=True):
         j = fixed.index(model.fixed.tobytes())
         p_of[k] = cs.vertcat(p[k0 : k0 + n], p[int(starts[j]) : int(starts[j]) + n_fixed[j]])
         k0 += n
-    r_of = dict(timed)
+    r_of, model_at = dict(timed), dict(models)
     base = _apply(ev.input_map, [u[i] for i in range(sys.ninputs)]) if sys.ninputs else None
-    y = [cs.SX(0.0)] * ev.n_sub_outputs
 
-    def inputs(node):
-        got = _apply(node.wiring, y)
-        if base is not None:
-            rows = range(node.us.start, node.us.stop)
-            got = [base[i] + g for i, g in zip(rows, got, strict=True)]
-        return cs.vertcat(*got) if got else cs.SX(0, 1)
+    def signals(plan, holding):
+        """Every block's outputs and inputs, in the order of ``plan``; with ``holding``,
+        the discrete blocks' outputs are ``z``."""
+        y = [cs.SX(0.0)] * ev.n_sub_outputs
 
-    for node, mask in ev.live:
-        k = index[id(node)]
-        if k in r_of:
-            values = r[r_of[k]]
-        else:
-            model = model_of(node.sys)
-            values = model.out(t, x[node.xs], inputs(node), p_of[k])
-        for j, row in enumerate(range(node.ys.start, node.ys.stop)):
-            if mask is None or mask[j]:
-                y[row] = values[j]
-    u_sub = [inputs(node) for node in ev.nodes]
+        def inputs(node):
+            got = _apply(node.wiring, y)
+            if base is not None:
+                rows = range(node.us.start, node.us.stop)
+                got = [base[i] + g for i, g in zip(rows, got, strict=True)]
+            return cs.vertcat(*got) if got else cs.SX(0, 1)
+
+        if holding:
+            for k, zs in held.items():
+                y[ev.nodes[k].ys] = [z[i] for i in range(zs.start, zs.stop)]
+        for node, mask in plan:
+            k = index[id(node)]
+            if k in r_of:
+                values = r[r_of[k]]
+            else:
+                values = model_at[k].out(t, x[node.xs], inputs(node), p_of[k])
+            for j, row in enumerate(range(node.ys.start, node.ys.stop)):
+                if mask is None or mask[j]:
+                    y[row] = values[j]
+        return y, [inputs(node) for node in ev.nodes]
+
+    y, u_sub = signals(ev.hold, True)
     dx = []
     for node, u_node in zip(ev.nodes, u_sub, strict=True):
+        k = index[id(node)]
         if node.nstates:
-            k = index[id(node)]
-            dx.append(model_of(node.sys).rhs(t, x[node.xs], u_node, p_of[k]))
-    signals = y + [u_node[i] for u_node in u_sub for i in range(u_node.shape[0])]
-    outputs = _apply(ev.output_map, signals)
-    args, names = [t, x, u, r, p], ["t", "x", "u", "r", "p"]
+            dx.append(cs.SX.zeros(node.nstates) if k in held else
+                      model_at[k].rhs(t, x[node.xs], u_node, p_of[k]))  # fmt: skip
+    outputs = _apply(ev.output_map, y + [u_node[i] for u_node in u_sub
+                                         for i in range(u_node.shape[0])])  # fmt: skip
+    args, names = [t, x, u, r, p, z], ["t", "x", "u", "r", "p", "z"]
     dx = cs.vertcat(*dx) if dx else cs.SX(0, 1)
     rhs = cs.Function("rhs", args, [cs.densify(dx)], names, ["dx"])
     out = cs.Function("out", args, [cs.densify(cs.vertcat(*outputs))], names, ["y"])
-    return LoopModel(rhs, out, models, timed)
+    return LoopModel(rhs, out, _sample(ev, index, held, model_at, p_of, signals, (t, x, u, r, p)),
+                     models, timed)  # fmt: skip
+
+
+def _sample(ev, index, held, model_at, p_of, signals, symbols):
+    """``sample(t, x, u, r, p) -> (x_next, z)`` (`LoopModel.sample`), as the generic path
+    samples (`fismc.systems.evaluation.Evaluator.sample`): every block live, then each
+    discrete block's map, one step of its method over the period with its input held."""
+    t, x, u, r, p = symbols
+    x_next, z = [x[i] for i in range(x.shape[0])], []
+    if held:
+        y, u_sub = signals(ev.live, False)
+        for k in sorted(held, key=lambda k: held[k].start):
+            node, made = ev.nodes[k], discretized(ev.nodes[k].sys)
+            z += y[node.ys]
+            if node.nstates:
+                step = rk4_step if made.method == "rk4" else euler_step
+                f = functools.partial(_held_rhs, model_at[k], u_sub[index[id(node)]], p_of[k])
+                x_k = step(f, t, x[node.xs], p[p.shape[0] - 1])
+                x_next[node.xs] = [x_k[i] for i in range(node.nstates)]
+    args, names = [t, x, u, r, p], ["t", "x", "u", "r", "p"]
+    return cs.Function("sample", args, [cs.densify(cs.vertcat(*x_next)) if x_next else
+                                        cs.SX(0, 1), cs.densify(cs.vertcat(*z)) if z else
+                                        cs.SX(0, 1)], names, ["x_next", "z"])  # fmt: skip
+
+
+def _held_rhs(model, u, p, t, x):
+    """``dx/dt`` of a block's equations with its input held."""
+    return model.rhs(t, x, u, p)
 
 
 def _compiled(key, sys):
     model = loop_model(sys)
-    t, x, u, r, p = model.rhs.sx_in()
-    no_u = [t, x, r, p]  # the fused stepper runs loops without external inputs
-    rhs = cs.Function("rhs", no_u, [model.rhs(t, x, cs.SX(0, 1), r, p)])
-    out = cs.Function("out", no_u, [model.out(t, x, cs.SX(0, 1), r, p)])  # the stepper CSEs
-    stepper = FusedStepper(f"fismc_loop_{key}", rhs, out)
+    t, x, u, r, p, z = model.rhs.sx_in()
+    no_u = [t, x, r, p, z]  # the fused stepper runs loops without external inputs
+    rhs = cs.Function("rhs", no_u, [model.rhs(t, x, cs.SX(0, 1), r, p, z)])
+    out = cs.Function("out", no_u, [model.out(t, x, cs.SX(0, 1), r, p, z)])  # the stepper CSEs
+    sample = cs.Function("sample", [t, x, r, p], model.sample(t, x, cs.SX(0, 1), r, p))
+    stepper = FusedStepper(f"fismc_loop_{key}", rhs, out, sample)
     return FusedLoop(model, stepper) if stepper.available else None
 
 

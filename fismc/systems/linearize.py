@@ -66,16 +66,17 @@ def linearize(sys, x0, u0=None, params=None, t=0.0, name=None):
     model = model_of(sys)
     if model is not None:
         fns = [model.rhs, model.out]
-        p = model.pack({**sys.params, **(params or {})})
-        extra = []
+        after = [model.pack({**sys.params, **(params or {})})]  # the inputs after x, u
     else:
         loop = loop_model(sys)
+        if loop.nz:
+            raise ValueError(f"{sys.name} is a sampled-data loop: linearize its continuous "
+                             "blocks, or the loop before it is sampled")  # fmt: skip
         fns = [loop.rhs, loop.out]
-        p = loop.pack(sys, params)
         rows, failed = loop.table(sys, np.array([float(t)]))
         if failed is not None:
             raise failed[1]
-        extra = [rows[0]]
+        after = [rows[0], loop.pack(sys, params), np.zeros(0)]  # r, p and no held z
     values = {}
     for what, fn in zip(("f", "g"), fns, strict=True):
         if fn is None:  # a static block
@@ -85,7 +86,7 @@ def linearize(sys, x0, u0=None, params=None, t=0.0, name=None):
         expr = fn(*sym)
         x, u = sym[1], sym[2]
         jac = cs.Function("jacobians", sym, [cs.jacobian(expr, x), cs.jacobian(expr, u)])
-        args = [float(t), x0, u0, *extra, p]
+        args = [float(t), x0, u0, *after]
         Jx, Ju = (np.array(cs.DM(v)) for v in jac(*args))
         values["A" if what == "f" else "C"], values["B" if what == "f" else "D"] = Jx, Ju
     rows = {"A": sys.state_labels, "B": sys.state_labels, "C": sys.output_labels,

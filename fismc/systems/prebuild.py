@@ -1,16 +1,19 @@
-"""Compile, ahead of the first run, every library the paper's cases use."""
+"""Compile, ahead of the first run, every library the paper's cases use, sampled or not."""
 
 import time
 from concurrent.futures import ThreadPoolExecutor
 
 from .cases import CASES, case
+from .digital import digital_case
 from .fused import FusedLoop, fused_loop
 
 __all__ = ["prebuild"]
 
 
 def prebuild(numbers=None, workers=2):
-    """Build (or load) the compiled model of the paper's cases: every block and every loop.
+    """Build (or load) the compiled model of the paper's cases: every block and every loop,
+    and each case's loop with its controller and observer sampled (`digital_case`: one
+    library for every sample period).
 
     `fismc build` runs it once after installing, so that the first run compiles
     nothing; without it each library is built on its first use instead.
@@ -31,9 +34,10 @@ def prebuild(numbers=None, workers=2):
 
     def one(n):
         start = time.perf_counter()
-        loop = fused_loop(case(n, T=1.0).system)
-        if not isinstance(loop, FusedLoop):
-            raise RuntimeError(f"case {n} has no compiled loop: {loop}")
+        for system in (case(n, T=1.0).system, digital_case(n, 0.1, T=1.0).system):
+            loop = fused_loop(system)
+            if not isinstance(loop, FusedLoop):
+                raise RuntimeError(f"case {n} has no compiled loop: {loop}")
         return n, time.perf_counter() - start
 
     with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:

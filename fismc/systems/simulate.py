@@ -729,12 +729,17 @@ def _integration_times(grid, h):
 
 def _per_sample(ev, h):
     """Steps of ``h`` per sample period of the loop's discrete blocks (None without any)."""
-    if ev.period is None:
-        return None
-    per_sample = int(round(ev.period / h))
-    if per_sample < 1 or abs(ev.period / h - per_sample) > 1e-9 * per_sample:
+    return _samples_every(ev.period, h) or None
+
+
+def _samples_every(period, h):
+    """Steps of ``h`` per sample ``period`` (0 where there is none)."""
+    if period is None:
+        return 0
+    per_sample = int(round(period / h))
+    if per_sample < 1 or abs(period / h - per_sample) > 1e-9 * per_sample:
         raise ValueError(
-            f"the sample period {ev.period:g} s of the discrete blocks must be a "
+            f"the sample period {period:g} s of the discrete blocks must be a "
             f"multiple of dt = {h:g} s"
         )
     return per_sample
@@ -848,7 +853,8 @@ def _simulate_fused(sys, loop, t0, t_end, t_out, x0, params, options, progress, 
     table, failed = table or _fused_table(sys, loop, t0, t_end, t_out, options)
     stop = n_steps if failed is None else failed[0] // stages
     p = loop.model.pack(sys, params)
-    x = np.array(x0, dtype=float)
+    x, z = np.array(x0, dtype=float), np.zeros(loop.model.nz)
+    per_sample = _samples_every(loop.model.period(sys), h)
     size = n_steps // every + 2
     ts, xs, ys = np.zeros(size), np.zeros((size, sys.nstates)), np.zeros((size, sys.noutputs))
     info = np.zeros(3, dtype=np.int64)
@@ -857,15 +863,16 @@ def _simulate_fused(sys, loop, t0, t_end, t_out, x0, params, options, progress, 
     for k0 in range(0, stop, chunk):
         k1 = min(k0 + chunk, stop)
         last = n_steps if failed is None else -1  # the final sample, unless cut short
-        status = loop.stepper.run(rk4, k0, k1, last, every, t0, h, options.bound, x, p, table,
-                                  ts, xs, ys, info)  # fmt: skip
+        status = loop.stepper.run(rk4, k0, k1, last, every, per_sample, t0, h, options.bound, x,
+                                  z, p, table, ts, xs, ys, info)  # fmt: skip
         if status:
             break
         if progress is not None:
             progress(t0 + k1 * h, t_end)
     if failed is not None and status == 0 and stop % every == 0 and failed[0] % stages:
-        loop.stepper.run(rk4, stop, stop, stop, every, t0, h, options.bound, x, p, table,
-                         ts, xs, ys, info)  # the sample before the failing stage  # fmt: skip
+        # the sample before the failing stage
+        loop.stepper.run(rk4, stop, stop, stop, every, per_sample, t0, h, options.bound, x, z,
+                         p, table, ts, xs, ys, info)  # fmt: skip
     n = int(info[0])
 
     def response(message=None):

@@ -140,7 +140,8 @@ fismc_instance* fismc_new(const char* name, int kind, fismc_logger log, void* en
   snprintf(inst->name, sizeof inst->name, "%s", name ? name : "fismc");
   work_size(fismc_rhs_work);
   work_size(fismc_out_work);
-  work_size(fismc_ref_work);
+  work_size(fismc_ref_pose_work);
+  work_size(fismc_ref_solve_work);
   work_size(fismc_ref_more_work);
   inst->v.x = doubles(fismc_nx);
   inst->v.x0 = doubles(fismc_nx);
@@ -153,15 +154,20 @@ fismc_instance* fismc_new(const char* name, int kind, fismc_logger log, void* en
   inst->tmp = doubles(2 * fismc_nx);
   inst->iw = (long long int*)calloc((size_t)(work_iw > 0 ? work_iw : 1), sizeof(long long int));
   inst->w = doubles((int)work_w);
-  inst->q = doubles(2 * fismc_ref_joints);
+  inst->q = doubles(4 * fismc_ref_joints);
+  inst->pose = doubles(FISMC_POSE);
   inst->ref_n = fismc_ref_points;
   inst->seeds = (double*)fismc_ref_seeds; /* copied before it is extended */
   inst->rates = (double*)fismc_ref_rates;
   if (!inst->v.x || !inst->v.x0 || !inst->v.u || !inst->v.p || !inst->dx || !inst->y ||
-      !inst->r || !inst->k || !inst->tmp || !inst->iw || !inst->w || !inst->q) {
+      !inst->r || !inst->k || !inst->tmp || !inst->iw || !inst->w || !inst->q || !inst->pose) {
     fismc_free(inst);
     return NULL;
   }
+  fismc_ik ik = {fismc_ref_pose, fismc_ref_solve, fismc_ref_more, fismc_ref_joints,
+                 fismc_ref_circle, fismc_ref_weights, fismc_ref_dh, fismc_ref_tol,
+                 fismc_ref_floor, inst->iw, inst->w, inst->pose, inst->q};
+  inst->ik = ik;
   fismc_reset(inst);
   return inst;
 }
@@ -180,6 +186,7 @@ void fismc_free(fismc_instance* inst) {
   free(inst->iw);
   free(inst->w);
   free(inst->q);
+  free(inst->pose);
   if (inst->seeds != fismc_ref_seeds) free(inst->seeds);
   if (inst->rates != fismc_ref_rates) free(inst->rates);
   free(inst);
@@ -242,20 +249,6 @@ int fismc_set(fismc_instance* inst, unsigned vr, double value) {
   return FISMC_OK;
 }
 
-/* Newton on the path from seed at t: inst->r = (theta_d, dtheta_d, ddtheta_d, p_d) */
-static int solve(fismc_instance* inst, const double* seed, double t, double* err) {
-  const double* arg[2] = {seed, &t};
-  double* res[2] = {inst->r, err};
-  if (fismc_ref(arg, res, inst->iw, inst->w, 0)) return FISMC_ERROR;
-  for (int it = 0; it < 12 && !(*err < fismc_ref_tol); it++) {
-    double* q = inst->q;
-    memcpy(q, inst->r, sizeof(double) * (size_t)fismc_ref_joints); /* theta_d comes first */
-    const double* more_arg[2] = {q, &t};
-    if (fismc_ref_more(more_arg, res, inst->iw, inst->w, 0)) return FISMC_ERROR;
-  }
-  return *err < fismc_ref_tol ? FISMC_OK : FISMC_ERROR;
-}
-
 double fismc_margin(double stop) { return fmax(1.0, 0.01 * fabs(stop)); }
 
 int fismc_set_horizon(fismc_instance* inst, double stop, int defined) {
@@ -285,16 +278,15 @@ int fismc_set_horizon(fismc_instance* inst, double stop, int defined) {
     if (inst->rates != fismc_ref_rates) free(inst->rates);
     inst->seeds = seeds;
     inst->rates = rates;
-    for (int k = inst->ref_n; k < n; k++) {
-      double t = k * fismc_ref_grid, err = 0.0;
-      if (solve(inst, seeds + (k - 1) * m, t, &err) != FISMC_OK) {
-        inst->ref_n = k;
-        inst->r_valid = 0;
-        return fismc_fail(inst, "reference: the path is not reachable at t = %.3f s "
-                          "(IK error %.2e), on the way to stopTime = %g s", t, err, stop);
-      }
-      memcpy(seeds + k * m, inst->r, sizeof(double) * (size_t)m);
-      memcpy(rates + k * m, inst->r + m, sizeof(double) * (size_t)m);
+    long long at = inst->ref_n;
+    double err = 0.0;
+    if (fismc_ik_grid(&inst->ik, fismc_ref_grid, inst->ref_n, n, NULL, seeds, rates, &at,
+                      &err)) {
+      inst->ref_n = (int)at;
+      inst->r_valid = 0;
+      return fismc_fail(inst, "reference: the path is not reachable at t = %.3f s "
+                        "(IK error %.2e), on the way to stopTime = %g s",
+                        (double)at * fismc_ref_grid, err, stop);
     }
     inst->ref_n = n;
     inst->r_valid = 0;
@@ -312,21 +304,9 @@ static int reference(fismc_instance* inst, double t) {
                       "%g s, and a margin of %g s)", t, inst->horizon,
                       inst->stop_defined ? "stop time" : "exported horizon", inst->stop,
                       inst->horizon - inst->stop);
-  int m = fismc_ref_joints, n = inst->ref_n;
-  int k = (int)(t / fismc_ref_grid);
-  if (k < 0) k = 0;
-  if (k > n - 2) k = n - 2;
-  double s = (t - k * fismc_ref_grid) / fismc_ref_grid;
-  s = s < 0.0 ? 0.0 : (s > 1.0 ? 1.0 : s);
-  double h00 = 2 * s * s * s - 3 * s * s + 1, h10 = s * s * s - 2 * s * s + s;
-  double h01 = 3 * s * s - 2 * s * s * s, h11 = s * s * s - s * s;
-  double *seed = inst->q + m, err = 0.0;
-  const double *a = inst->seeds + k * m, *b = a + m;
-  const double *da = inst->rates + k * m, *db = da + m;
-  for (int i = 0; i < m; i++)
-    seed[i] = h00 * a[i] + h10 * fismc_ref_grid * da[i] + h01 * b[i] +
-              h11 * fismc_ref_grid * db[i];
-  if (solve(inst, seed, t, &err) != FISMC_OK)
+  double err = 0.0;
+  if (fismc_ik_at(&inst->ik, fismc_ref_grid, inst->ref_n, inst->seeds, inst->rates, t, NULL,
+                  inst->r, &err))
     return fismc_fail(inst, "reference: IK failed at t = %.6f s (error %.2e)", t, err);
   inst->r_time = t;
   inst->r_valid = 1;

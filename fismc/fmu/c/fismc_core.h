@@ -7,6 +7,8 @@
 
 #include <stddef.h>
 
+#include "fismc_reference.h"
+
 #define FISMC_OK 0
 #define FISMC_WARNING 1
 #define FISMC_DISCARD 2
@@ -59,7 +61,8 @@ typedef struct fismc_instance {
   double horizon, stop;
   int stop_defined;
   int ref_n;
-  double *seeds, *rates, *q;
+  double *seeds, *rates, *q, *pose;
+  fismc_ik ik; /* the reference's loop (fismc_reference.h) on the work arrays below */
   long long int* iw;
   double* w;
 } fismc_instance;

@@ -34,9 +34,11 @@ extern const int fismc_nx, fismc_nu, fismc_ny, fismc_np, fismc_nr, fismc_nv;
 extern const double fismc_p_start[], fismc_x_start[], fismc_step_start, fismc_bound;
 extern const fismc_variable fismc_variables[];
 
-/* the reference (fismc_nr > 0): Hermite seeds on a grid, then Newton steps on the path */
+/* the reference (fismc_nr > 0): Hermite seeds on a grid, then Newton steps on the path
+   (fismc_reference.h), on the circle fismc_ref_circle */
 extern const int fismc_ref_joints, fismc_ref_points;
-extern const double fismc_ref_grid, fismc_ref_horizon, fismc_ref_tol;
+extern const double fismc_ref_grid, fismc_ref_horizon, fismc_ref_tol, fismc_ref_floor;
+extern const double fismc_ref_circle[], fismc_ref_weights[], fismc_ref_dh[];
 extern const int fismc_ref_max_points; /* the most grid points an instance may extend to */
 extern const double fismc_ref_seeds[], fismc_ref_rates[];
 
@@ -53,9 +55,12 @@ int fismc_rhs(const double** arg, double** res, long long int* iw, double* w, in
 int fismc_rhs_work(long long int*, long long int*, long long int*, long long int*);
 int fismc_out(const double** arg, double** res, long long int* iw, double* w, int mem);
 int fismc_out_work(long long int*, long long int*, long long int*, long long int*);
-/* ref(seed, t) -> (r, err) after two Newton steps; ref_more(q, t) -> (r, err), four more */
-int fismc_ref(const double** arg, double** res, long long int* iw, double* w, int mem);
-int fismc_ref_work(long long int*, long long int*, long long int*, long long int*);
+/* the reference's pose(t, circle), solve(q, pose, weights, dh) and more(...) of
+   fismc_reference.h */
+int fismc_ref_pose(const double** arg, double** res, long long int* iw, double* w, int mem);
+int fismc_ref_pose_work(long long int*, long long int*, long long int*, long long int*);
+int fismc_ref_solve(const double** arg, double** res, long long int* iw, double* w, int mem);
+int fismc_ref_solve_work(long long int*, long long int*, long long int*, long long int*);
 int fismc_ref_more(const double** arg, double** res, long long int* iw, double* w, int mem);
 int fismc_ref_more_work(long long int*, long long int*, long long int*, long long int*);
 
