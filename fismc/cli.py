@@ -472,7 +472,7 @@ def build_parser():
         "--studies",
         action="store_true",
         help="also run the robustness studies (Monte Carlo, sensitivity, settling, "
-        "sampled-data; about 2.5 minutes on 2 cores) into DIR/studies/ and report them",
+        "sampled-data; about 45 s on 2 cores) into DIR/studies/ and report them",
     )
     _add_solver_arguments(rep)
     rep.set_defaults(run=_reproduce)
@@ -516,11 +516,14 @@ def build_parser():
     mc.set_defaults(run=_study)
     sens = studies.add_parser(
         "sensitivity",
-        help="Table 3's sensitivity to the settings the paper does not publish",
+        help="Table 3's sensitivity to the model's settings, and what reproduces the paper's",
         description="Derivatives of E_x, E_y, E_z, E_t with respect to the tube radius and "
-        "wall, C_D, C_M, an initial joint velocity, the solver step and a lag of the target, "
-        "a tornado chart, and a scan of each that tests whether it could bring our E_z to "
-        "the paper's.",
+        "wall (not published), C_D and C_M (published, Sec. 4), an initial joint velocity, "
+        "the solver step and a lag of the target (not published), each about the model's "
+        "value; a tornado chart; a scan of each that tests whether it could bring our E_z to "
+        "the paper's (over the paper's 300 s unless --horizon says otherwise); then a "
+        "least-squares fit of candidate settings, alone and in pairs, to the paper's whole "
+        "Table 3. The model's defaults stay as specified.",
     )
     _add_study_arguments(sens, horizon=300.0)
     sens.set_defaults(run=_sensitivity)

@@ -140,7 +140,7 @@ def test_the_saturation_table_is_what_the_example_prints():
 @pytest.mark.parametrize(
     ("command", "phrase"),
     [("simulate", "within 0.8 %"), ("simulate", "within 2.9 %"),
-     ("reproduce", "about 2.5 minutes on 2 cores")],
+     ("reproduce", "about 45 s on 2 cores")],
 )  # fmt: skip
 def test_the_readme_and_help_say_the_same_numbers(command, phrase):
     done = subprocess.run([sys.executable, "-m", "fismc.cli", command, "--help"],

@@ -11,7 +11,7 @@ z, from ``settle`` s on) and whether it stays within the paper's ±0.01 m band
 
 import functools
 import math
-from concurrent.futures import as_completed
+from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -175,7 +175,10 @@ def sampled_data(periods=PERIODS, horizon=60.0, sigma_theta=0.0, sigma_dtheta=0.
                 if progress is not None:
                     progress(len(rows), len(tasks))
         else:
-            with worker_pool(jobs) as pool:
+            # without noise every loop runs fused, in C without the GIL: threads, no
+            # processes to start; the noisy sensor's loops run in Python: processes
+            noisy = sigma_theta > 0 or sigma_dtheta > 0
+            with worker_pool(jobs) if noisy else ThreadPoolExecutor(jobs) as pool:
                 futures = [pool.submit(_run, *task, *rest) for task in slowest_first]
                 try:
                     for future in as_completed(futures):
