@@ -5,7 +5,10 @@ In a new, empty cache folder: ``fismc build`` (what an install runs once), then
 its own, as from a shell; for each run it prints the time the command reports (its work)
 and the wall time of the whole process (its imports included). Issue 8's targets:
 warm <= 5 s, the first run <= 1.5x the warm one. ``--studies`` then times one warm
-``fismc reproduce --studies`` (wall and CPU time), the figure README and ``--help`` quote.
+``fismc reproduce --studies`` (wall and CPU time), the figure README and ``--help`` quote,
+against issue 24's target of 30 s on 2 cores; and, as this machine's speed that day, a
+warm fused run of case 5 in this process, with the studies' time scaled to the speed at
+which the README's table was measured (0.079 s for that run).
 Run: ``python benchmarks/reproduce.py [--studies]``.
 """
 
@@ -63,8 +66,30 @@ def main():
     print(f"first / best warm: {first[0] / best[0]:.2f} printed, {first[1] / best[1]:.2f} wall "
           "(target <= 1.5)")  # fmt: skip
     if args.studies:
-        print(f"fismc reproduce --studies, warm: {studies:.0f} s wall, {studies_cpu:.0f} s CPU "
-              f"on {os.cpu_count()} cores")  # fmt: skip
+        run = case_run()
+        print(f"fismc reproduce --studies, warm: {studies:.1f} s wall, {studies_cpu:.0f} s CPU "
+              f"on {os.cpu_count()} cores (target <= 30 s)")  # fmt: skip
+        print(f"  this machine today: a warm fused 300-s case 5 in {run:.3f} s; at the "
+              f"README's {README_RUN:.3f} s the studies would take "
+              f"{studies * README_RUN / run:.1f} s")  # fmt: skip
+
+
+#: A warm fused 300-s run of case 5 when the README's table was measured, s.
+README_RUN = 0.079
+
+
+def case_run():
+    """The best of five warm fused 300-s runs of case 5, each at its own delta, s."""
+    from fismc.systems import case, simulate
+
+    c = case(5)
+    simulate(c)
+    times = []
+    for delta in (0.0, 0.05, 0.1, 0.15, 0.2):
+        start = time.perf_counter()
+        simulate(c, params={"delta": delta})
+        times.append(time.perf_counter() - start)
+    return min(times)
 
 
 if __name__ == "__main__":

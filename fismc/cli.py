@@ -119,8 +119,7 @@ def _reproduce(args):
                 if name not in bars:
                     for bar, _ in bars.values():
                         bar.close()
-                    print(f"  study: {name}", file=sys.stderr)
-                    bars[name] = _progress_bar(total)
+                    bars[name] = _progress_bar(total, desc=f"  study: {name}")
                 bars[name][1](done, total)
 
             studies = run_studies(partial, jobs=os.cpu_count() or 1, progress=progress)
@@ -271,12 +270,12 @@ def _range_pair(text):
     return lo, hi
 
 
-def _progress_bar(total, unit="run"):
-    """A tqdm bar on stderr and its ``progress(done, total)`` callback."""
+def _progress_bar(total, unit="run", **options):
+    """A tqdm bar on stderr (``options``: tqdm's) and its ``progress(done, total)``."""
     from tqdm import tqdm
 
     tqdm.monitor_interval = 0  # no monitor thread: local Dask workers can then be forked
-    bar = tqdm(total=total, unit=unit, file=sys.stderr)
+    bar = tqdm(total=total, unit=unit, file=sys.stderr, **options)
 
     def progress(done, of):
         if bar.total != of:
@@ -404,7 +403,9 @@ def _build(args):
     from .systems.prebuild import prebuild
 
     start = time.perf_counter()
-    spent = prebuild(args.cases)
+    bar, progress = _progress_bar(len(args.cases), unit="case")
+    with bar:
+        spent = prebuild(args.cases, progress=progress)
     print(
         f"fismc build: the compiled model of cases {sorted(spent)} is in {cache_folder()} "
         f"({time.perf_counter() - start:.1f} s)"
@@ -412,12 +413,18 @@ def _build(args):
     return 0
 
 
-def _add_study_arguments(parser, horizon, case=True):
-    """What every study takes: the case (if it runs one), the horizon of a run, the output
-    folder."""
+def _add_study_arguments(parser, horizon, case=True, minimum=None):
+    """What every study takes: the case (if it runs one), the horizon of a run (at least
+    ``minimum`` s), the output folder."""
     if case:
         parser.add_argument("--case", type=int, choices=range(1, 6), default=5)
-    parser.add_argument("--horizon", type=_positive, default=horizon,
+
+    def at_least(text):
+        return _parsed(text, float, lambda v: np.isfinite(v) and v >= minimum,
+                       f"a time of at least {minimum:g} s")  # fmt: skip
+
+    parser.add_argument("--horizon", type=_positive if minimum is None else at_least,
+                        default=horizon,
                         help=f"s (default {horizon:g})")  # fmt: skip
     parser.add_argument("-o", "--out", required=True, metavar="DIR")
     parser.add_argument("--force", action="store_true", help="replace DIR")
@@ -525,7 +532,7 @@ def build_parser():
         "least-squares fit of candidate settings, alone and in pairs, to the paper's whole "
         "Table 3. The model's defaults stay as specified.",
     )
-    _add_study_arguments(sens, horizon=300.0)
+    _add_study_arguments(sens, horizon=300.0, minimum=1.0)  # analysis.identification.MIN_HORIZON
     sens.set_defaults(run=_sensitivity)
     sett = studies.add_parser(
         "settling",

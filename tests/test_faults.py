@@ -357,6 +357,8 @@ def test_every_command_that_writes_refuses_to_replace_a_users_file(argv, name, t
     [
         (["study", "montecarlo", "--runs", "1000000000"], "runs must be an integer in [1, 1,000,"),
         (["study", "sampled", "--periods", "500"], "periods must be at most horizon - settle"),
+        (["study", "sensitivity", "--horizon", "0.5"], "must be a time of at least 1 s"),
+        (["study", "settling", "--scales", "1,0"], "--scales"),
     ],
 )
 def test_study_sizes_out_of_range_are_one_line_before_any_run(argv, message, tmp_path, capsys):

@@ -33,12 +33,13 @@ from .metrics import TABLE3_PERIOD, sample_indices, signal
 from .paper import PAPER_TABLE3
 
 __all__ = ["CANDIDATES", "VELOCITIES", "Fit", "Identification", "identify",
-           "write_identification", "identification_lines"]  # fmt: skip
+           "write_identification", "identification_lines", "check_horizon",
+           "MIN_HORIZON"]  # fmt: skip
 
 #: The settings a fit may use.
 CANDIDATES = ("velocity", "offset", "lag", "sampled")
 #: The initial joint velocities of the runs, rad/s.
-VELOCITIES = (0.0, 0.25, 0.5, 0.75, 1.0, 1.25)
+VELOCITIES = (0.0, 0.25, 0.5, 1.0)
 #: The paper's sample period of its controller, s (Sec. 4).
 PAPER_PERIOD = 0.1
 KEYS = ("E_x", "E_y", "E_z", "E_t")
@@ -106,6 +107,19 @@ class Identification:
     def fit(self, settings):
         """The fit of exactly ``settings`` (a tuple of `CANDIDATES`)."""
         return next(f for f in self.fits if set(f.settings) == set(settings))
+
+
+#: The shortest run a study of Table 3 takes, s: ten of eq. (19)'s samples, and the
+#: scans' longest lag.
+MIN_HORIZON = 1.0
+
+
+def check_horizon(horizon):
+    """A `ValueError` unless ``horizon`` is a finite time of at least `MIN_HORIZON` s."""
+    if not (isinstance(horizon, (int, float)) and np.isfinite(horizon)
+            and horizon >= MIN_HORIZON):  # fmt: skip
+        raise ValueError(f"horizon must be a time of at least {MIN_HORIZON:g} s (ten of eq. "
+                         f"(19)'s samples), got {horizon!r}")  # fmt: skip
 
 
 def _sampled(response, period=TABLE3_PERIOD):
@@ -231,8 +245,7 @@ def identify(horizon=300.0, velocities=VELOCITIES, candidates=CANDIDATES, worker
     if not velocities or not all(np.isfinite(v) and v >= 0 for v in velocities):
         raise ValueError(f"velocities must be finite values >= 0 in rad/s, got {velocities}")
     velocities = tuple(sorted({0.0, *velocities}))  # the model as specified is one of them
-    if not (np.isfinite(horizon) and horizon >= 1.0):
-        raise ValueError(f"horizon must be at least 1 s, got {horizon!r}")
+    check_horizon(horizon)
     reference = reference_block(Manipulator(paper_arm()), horizon=horizon)
     velocities = velocities if "velocity" in candidates else (0.0,)
     modes = (False, True) if "sampled" in candidates else (False,)

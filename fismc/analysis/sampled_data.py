@@ -44,9 +44,10 @@ def _step(Ts):
     return Ts / math.ceil(Ts / _MAX_STEP - 1e-9)
 
 
-def _run(controller, Ts, horizon, noise, seed, settle, band, finest):
-    """One row: ``Ts = 0`` is the continuous loop, at the finest step of the sampled ones."""
-    reference = _reference(horizon)
+def _run(controller, Ts, horizon, noise, seed, settle, band, finest, reference=None):
+    """One row: ``Ts = 0`` is the continuous loop, at the finest step of the sampled ones.
+    Runs that share ``reference`` share its tables (those of one step)."""
+    reference = _reference(horizon) if reference is None else reference
     number = COMPARED[controller]
     if Ts == 0:
         c, dt = case(number, T=horizon, reference=reference), finest
@@ -169,6 +170,7 @@ def sampled_data(periods=PERIODS, horizon=60.0, sigma_theta=0.0, sigma_dtheta=0.
     rows, interrupted = [], False
     slowest_first = sorted(tasks, key=lambda task: task[1] or np.inf)
     try:
+        noisy = sigma_theta > 0 or sigma_dtheta > 0
         if jobs == 1:
             for task in slowest_first:
                 rows.append(_run(*task, *rest))
@@ -176,10 +178,11 @@ def sampled_data(periods=PERIODS, horizon=60.0, sigma_theta=0.0, sigma_dtheta=0.
                     progress(len(rows), len(tasks))
         else:
             # without noise every loop runs fused, in C without the GIL: threads, no
-            # processes to start; the noisy sensor's loops run in Python: processes
-            noisy = sigma_theta > 0 or sigma_dtheta > 0
+            # processes to start, one reference; the noisy sensor's loops run in Python:
+            # processes
+            shared = () if noisy else (_reference(horizon),)
             with worker_pool(jobs) if noisy else ThreadPoolExecutor(jobs) as pool:
-                futures = [pool.submit(_run, *task, *rest) for task in slowest_first]
+                futures = [pool.submit(_run, *task, *rest, *shared) for task in slowest_first]
                 try:
                     for future in as_completed(futures):
                         rows.append(future.result())

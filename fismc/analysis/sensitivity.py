@@ -24,6 +24,7 @@ from ..blocks import reference_block
 from ..manipulator import Manipulator, paper_arm
 from ..systems import SolverOptions, simulate
 from ..systems import case as make_case
+from .identification import check_horizon
 from .metrics import sample_indices, signal
 from .paper import PAPER_TABLE3
 
@@ -239,6 +240,7 @@ def sensitivity(case=5, horizon=PAPER_HORIZON, settings=None, progress=None):
     unknown = [n for n in names if n not in SETTINGS]
     if unknown:
         raise ValueError(f"settings must be among {sorted(SETTINGS)}, got {unknown}")
+    check_horizon(horizon)
     run = _Runner(case, horizon)
     base = run.metrics("dt", SETTINGS["dt"].ours)
     wanted = list(dict.fromkeys((name, v) for name in names

@@ -17,6 +17,7 @@ no fused form; `fused_loop` says why.
 
 import functools
 import hashlib
+import threading
 from dataclasses import dataclass
 
 import casadi as cs
@@ -118,16 +119,21 @@ class FusedLoop:
     stepper: object
 
 
+_TABLES_LOCK = threading.Lock()
+
+
 def _block_table(block, times):
     """``fn(t)`` of a time block at ``times``, and where it failed; kept on the block for
-    the next loop that asks for the same times (cases sharing one reference)."""
-    tables = block.__dict__.setdefault("_fismc_tables", {})
+    the next loop that asks for the same times (cases sharing one reference). Threads that
+    ask at once wait for one computation."""
     key = hashlib.sha1(np.ascontiguousarray(times, dtype=float).tobytes()).hexdigest()
-    if key not in tables:
-        if len(tables) >= 4:
-            tables.pop(next(iter(tables)))
-        tables[key] = time_table(block)(times)
-    return tables[key]
+    with _TABLES_LOCK:
+        tables = block.__dict__.setdefault("_fismc_tables", {})
+        if key not in tables:
+            if len(tables) >= 4:
+                tables.pop(next(iter(tables)))
+            tables[key] = time_table(block)(times)
+        return tables[key]
 
 
 def _distinct_fixed(models):

@@ -10,7 +10,7 @@ from .fused import FusedLoop, fused_loop
 __all__ = ["prebuild"]
 
 
-def prebuild(numbers=None, workers=2):
+def prebuild(numbers=None, workers=2, progress=None):
     """Build (or load) the compiled model of the paper's cases: every block and every loop,
     and each case's loop with its controller and observer sampled (`digital_case`: one
     library for every sample period).
@@ -24,6 +24,8 @@ def prebuild(numbers=None, workers=2):
         Cases (all five by default).
     workers : int
         Cases built at once (the compiler runs in its own processes).
+    progress : callable, optional
+        ``progress(done, total)`` after each case.
 
     Returns
     -------
@@ -40,5 +42,10 @@ def prebuild(numbers=None, workers=2):
                 raise RuntimeError(f"case {n} has no compiled loop: {loop}")
         return n, time.perf_counter() - start
 
+    spent = {}
     with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
-        return dict(pool.map(one, numbers))
+        for n, seconds in pool.map(one, numbers):
+            spent[n] = seconds
+            if progress is not None:
+                progress(len(spent), len(numbers))
+    return spent
