@@ -117,13 +117,13 @@ def _reproduce(args):
 
             def progress(name, done, total):
                 if name not in bars:
-                    for bar, _ in bars.values():
+                    for bar in bars.values():
                         bar.close()
-                    bars[name] = _progress_bar(total, desc=f"  study: {name}")
-                bars[name][1](done, total)
+                    bars[name] = _Progress(desc=f"  study: {name}")
+                bars[name](done, total)
 
             studies = run_studies(partial, jobs=os.cpu_count() or 1, progress=progress)
-            for bar, _ in bars.values():
+            for bar in bars.values():
                 bar.close()
         wall = time.perf_counter() - start
         written += write_report(runs, partial, options, figures, wall_total=wall, studies=studies)
@@ -180,8 +180,7 @@ def _animate(args):
     c = case(args.case, arm=arm, T=args.horizon)
     print(f"{c.title}: {args.horizon:g} s, {args.frames} frames", file=sys.stderr)
     anim = animate(simulate(c), arm, frames=args.frames, title=c.title)
-    bar, progress = _progress_bar(args.frames, unit="frame")
-    with bar:
+    with _Progress(unit="frame") as progress:
         write_file(out, lambda path: save_animation(anim, path, progress=progress))
     print(f"wrote {out}")
     return 0
@@ -270,19 +269,32 @@ def _range_pair(text):
     return lo, hi
 
 
-def _progress_bar(total, unit="run", **options):
-    """A tqdm bar on stderr (``options``: tqdm's) and its ``progress(done, total)``."""
-    from tqdm import tqdm
+class _Progress:
+    """``progress(done, total)`` on a tqdm bar on stderr (``options``: tqdm's), shown from
+    the first report: a refusal before any work prints no bar. Closed by ``with``."""
 
-    tqdm.monitor_interval = 0  # no monitor thread: local Dask workers can then be forked
-    bar = tqdm(total=total, unit=unit, file=sys.stderr, **options)
+    def __init__(self, unit="run", **options):
+        self.unit, self.options, self.bar = unit, options, None
 
-    def progress(done, of):
-        if bar.total != of:
-            bar.total = of
-        bar.update(done - bar.n)
+    def __call__(self, done, total):
+        if self.bar is None:
+            from tqdm import tqdm
 
-    return bar, progress
+            tqdm.monitor_interval = 0  # no monitor thread: local Dask workers can be forked
+            self.bar = tqdm(total=total, unit=self.unit, file=sys.stderr, **self.options)
+        if self.bar.total != total:
+            self.bar.total = total
+        self.bar.update(done - self.bar.n)
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
 
 
 def _wrote(out, paths):
@@ -303,13 +315,13 @@ def _study(args):
     from .analysis.montecarlo import montecarlo, write_study
 
     folder = _study_folder(args)
-    bar, progress = _progress_bar(args.runs if args.only is None else 1)
+    progress = _Progress()
 
     result = montecarlo(args.runs, args.horizon, args.case, args.delta, args.current,
                         args.amplitude, args.initial_error, args.seed, args.scheduler,
                         args.address, progress=progress,
                         only=None if args.only is None else [args.only])  # fmt: skip
-    bar.close()
+    progress.close()
     if result.interrupted and not result.rows:
         print(f"stopped by Ctrl-C before any run finished: nothing written to {args.out}/",
               file=sys.stderr)  # fmt: skip
@@ -329,11 +341,9 @@ def _sensitivity(args):
     folder = _study_folder(args)
     print(f"sensitivity of case {args.case} over {args.horizon:g} s, then the fit of the "
           "paper's table", file=sys.stderr)  # fmt: skip
-    bar, progress = _progress_bar(1)
-    with bar:
+    with _Progress() as progress:
         result = sensitivity(args.case, args.horizon, progress=progress)
-    bar, progress = _progress_bar(1, unit="set of runs")
-    with bar:
+    with _Progress(unit="set of runs") as progress:
         fit = identify(args.horizon, progress=progress)
     with folder as partial:
         paths = write_sensitivity(result, partial, fit)
@@ -370,8 +380,7 @@ def _settling(args):
     scales = np.logspace(np.log10(lo), np.log10(hi), args.points)
     print(f"fismc study settling: {args.points} scales x 3 controllers, {args.horizon:g} s each",
           file=sys.stderr)  # fmt: skip
-    bar, progress = _progress_bar(3, unit="controller")
-    with bar:
+    with _Progress(unit="controller") as progress:
         result = settling(scales, args.horizon, args.band, progress=progress)
     with folder as partial:
         paths = write_settling(result, partial)
@@ -385,8 +394,7 @@ def _sampled(args):
 
     periods = args.periods or list(PERIODS)
     folder = _study_folder(args)
-    bar, progress = _progress_bar(3 * (len(periods) + 1))
-    with bar:
+    with _Progress() as progress:
         result = sampled_data(periods, args.horizon, *args.noise, seed=args.seed,
                               settle=args.settle, jobs=args.jobs or os.cpu_count() or 1,
                               progress=progress)  # fmt: skip
@@ -403,8 +411,7 @@ def _build(args):
     from .systems.prebuild import prebuild
 
     start = time.perf_counter()
-    bar, progress = _progress_bar(len(args.cases), unit="case")
-    with bar:
+    with _Progress(unit="case") as progress:
         spent = prebuild(args.cases, progress=progress)
     print(
         f"fismc build: the compiled model of cases {sorted(spent)} is in {cache_folder()} "

@@ -367,3 +367,22 @@ def test_study_sizes_out_of_range_are_one_line_before_any_run(argv, message, tmp
     err = capsys.readouterr().err
     assert info.value.code == 2 and message in err and "Traceback" not in err
     assert not (tmp_path / "D").exists()
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["study", "montecarlo", "--runs", "3", "--initial-error", "-1"],
+         "initial_error must be >= 0"),
+        (["study", "sampled", "--settle", "100"], "settle must be in [0, horizon = 60) s"),
+    ],
+)  # fmt: skip
+def test_values_a_study_refuses_are_one_line_without_a_progress_bar(argv, message, tmp_path,
+                                                                   capsys):  # fmt: skip
+    with pytest.raises(SystemExit) as info:
+        main([*argv, "-o", str(tmp_path / "D")])
+    err = capsys.readouterr().err
+    assert info.value.code == 2 and len(err.strip().splitlines()) == 1
+    assert message in err and "Traceback" not in err
+    assert "run/s" not in err  # refused before the bar of any run
+    assert not (tmp_path / "D").exists()

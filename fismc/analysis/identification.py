@@ -88,6 +88,11 @@ class Identification:
         The paper's Table 3, m.
     horizon : float
         Of each run, s (the paper's 300 s unless asked otherwise).
+    velocities : tuple of float
+        The initial velocities run, rad/s.
+    lost : tuple of (float, bool)
+        ``(velocity, sampled)`` of the runs where some case lost the arm (no fit uses
+        them).
 
     Examples
     --------
@@ -99,6 +104,8 @@ class Identification:
     fits: list
     paper: np.ndarray
     horizon: float
+    velocities: tuple = ()
+    lost: tuple = ()
 
     @property
     def best(self):
@@ -259,7 +266,8 @@ def identify(horizon=300.0, velocities=VELOCITIES, candidates=CANDIDATES, worker
     combos = [()] + [(c,) for c in candidates] + list(itertools.combinations(candidates, 2))
     path = circle_path()
     fits = sorted((_fit(c, runs, paper, path) for c in combos), key=lambda f: f.rms)
-    return Identification(fits, paper, float(horizon))
+    lost = tuple(key for key, cases in runs.items() if cases is None)
+    return Identification(fits, paper, float(horizon), velocities, lost)
 
 
 def write_identification(result, out_dir):
@@ -301,9 +309,12 @@ def identification_lines(result):
              "The paper's E_x is about 0.012 m and its E_z about 0.023 m in all five cases. "
              "Each candidate below, alone and in pairs, is fitted to the paper's 5 x 4 table "
              "(least squares on log E, every cell alike): an initial velocity of every joint "
-             f"(runs at {', '.join(f'{v:g}' for v in _velocities(result))} rad/s), a constant "
+             f"(runs at {', '.join(f'{v:g}' for v in result.velocities)} rad/s), a constant "
              "offset of the measured point, a lag of the target, the controller and observer "
              f"sampled at the paper's {PAPER_PERIOD:g} s.{caveat}", "",
+             *(["Runs that lost the arm in some case, which no fit uses: "
+                + ", ".join(f"{v:g} rad/s{' sampled' if sampled else ''}"
+                            for v, sampled in result.lost) + ".", ""] if result.lost else []),
              "| settings | fitted values | RMS of log(ours / paper's) |",
              "|---|---|---|"]  # fmt: skip
     for f in result.fits:
@@ -320,10 +331,6 @@ def identification_lines(result):
         "",
     ]
     return lines
-
-
-def _velocities(result):
-    return sorted({f.values["velocity"] for f in result.fits})
 
 
 def _values(fit):
