@@ -89,7 +89,10 @@ def test_a_loop_with_a_block_of_your_own_takes_the_generic_path(paper):
     assert simulate(loop, 2.0, x0=initial_state(loop)).success
 
 
-@pytest.mark.parametrize("Ts, method, dt", [(0.1, "rk4", 0.05), (0.05, "euler", 0.01)])
+@pytest.mark.parametrize("Ts, method, dt", [
+    (0.1, "rk4", 0.05),
+    pytest.param(0.05, "euler", 0.01, marks=pytest.mark.slow),  # a loop of its own to compile
+])  # fmt: skip
 def test_a_sampled_data_loop_runs_fused_and_agrees_with_the_generic_path(Ts, method, dt):
     """The discrete controller and observer (one step of their method per sample, input
     held) compile into the loop; the generic path (`Evaluator.sample`) is the reference."""

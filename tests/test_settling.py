@@ -138,6 +138,7 @@ def test_the_study_starts_with_velocity_errors_and_bounds_each_start_by_its_own_
     assert "below it at every start" in r.verdict() and "cannot show" in r.verdict()
 
 
+@pytest.mark.slow
 def test_the_verdict_calls_a_linear_controller_asymptotic():
     """DO-PD with neither disturbance nor uncertainty: a linear error dynamics (a double
     pole at -2/s) reaches the band in a time that grows by a constant per decade."""

@@ -445,6 +445,11 @@ def _title(name):
     return CONTROLLERS[name].title if name in CONTROLLERS else name
 
 
+def _bound(value):
+    """A bound, s, or "-" for a controller that has none."""
+    return "-" if math.isnan(value) else f"{value:.2f}"
+
+
 def _time(value):
     return "never" if math.isnan(value) else f"{value:.2f}"
 
@@ -606,12 +611,13 @@ def write_settling(result, out_dir):
               f"‖e‖ < {result.band * 100:g} cm after, s | T_max, s | peak ‖e‖, m |",
               "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
     for r in result.rows:
-        lines.append(f"| {_title(r['controller'])} | {r['scale']:g} | "
+        lines.append(f"| {_title(r['controller'])} | {r['scale']:.3g} | "
                      f"{r['initial_error']:.3g} | {r['s0']:.3g} | {_time(r['layer_time'])} | "
-                     f"{_time(r['reach_bound'])} | {_time(r['settle_time'])} | "
-                     f"{_time(r['T_max'])} | {r['peak_error']:.3g} |")  # fmt: skip
+                     f"{_bound(r['reach_bound'])} | {_time(r['settle_time'])} | "
+                     f"{_bound(r['T_max'])} | {r['peak_error']:.3g} |")  # fmt: skip
     lines += ["", "DO-PD has no sliding surface: its column is eq. (18)'s s evaluated on its run, "
-              "which nothing drives to 0 (never: not for good within the run).", "",
+              "which nothing drives to 0 (never: not for good within the run). The bounds are "
+              "the FISMC's; the comparators have none (-).", "",
               result.verdict(), "",
               "![settling times](settling.png)", ""]  # fmt: skip
     (out / "summary.md").write_text("\n".join(lines))

@@ -1,19 +1,19 @@
-"""Compile, ahead of the first run, every library the paper's cases use, sampled or not."""
+"""Compile, ahead of the first run, every library the paper's cases use."""
 
 import time
 from concurrent.futures import ThreadPoolExecutor
 
 from .cases import CASES, case
-from .digital import digital_case
 from .fused import FusedLoop, fused_loop
 
 __all__ = ["prebuild"]
 
 
 def prebuild(numbers=None, workers=2, progress=None):
-    """Build (or load) the compiled model of the paper's cases: every block and every loop,
-    and each case's loop with its controller and observer sampled (`digital_case`: one
-    library for every sample period).
+    """Build (or load) the compiled model of the paper's cases: every block and every loop.
+
+    A case's sampled-data loop (`fismc.systems.digital_case`, one library for every period) is
+    built on its first use instead: the studies use them, about 12 s each once.
 
     `fismc build` runs it once after installing, so that the first run compiles
     nothing; without it each library is built on its first use instead.
@@ -36,10 +36,9 @@ def prebuild(numbers=None, workers=2, progress=None):
 
     def one(n):
         start = time.perf_counter()
-        for system in (case(n, T=1.0).system, digital_case(n, 0.1, T=1.0).system):
-            loop = fused_loop(system)
-            if not isinstance(loop, FusedLoop):
-                raise RuntimeError(f"case {n} has no compiled loop: {loop}")
+        loop = fused_loop(case(n, T=1.0).system)
+        if not isinstance(loop, FusedLoop):
+            raise RuntimeError(f"case {n} has no compiled loop: {loop}")
         return n, time.perf_counter() - start
 
     spent = {}
