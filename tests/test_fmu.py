@@ -241,6 +241,19 @@ def test_export_rejects_bad_blocks_and_parameters(tmp_path):
         export_fmu("plant", tmp_path / "x.zip")
 
 
+def test_a_reference_on_a_python_path_is_refused_by_name(tmp_path):
+    """Only a circle_path runs in the FMU's C; any other path is Python, which it cannot
+    carry: refused before anything is compiled."""
+    from fismc.manipulator import Manipulator, paper_arm
+
+    arm = Manipulator(paper_arm())
+    circle = blocks.circle_path()
+    ref = blocks.reference_block(arm, path=lambda t: circle(t), horizon=2.0)
+    with pytest.raises(ValueError, match="path is a Python function; an FMU evaluates only"):
+        export_fmu(ref, tmp_path / "ref.fmu")
+    assert not (tmp_path / "ref.fmu").exists()
+
+
 def test_cosimulation_wiring_errors():
     lonely = ct.nlsys(None, lambda t, x, u, p: u, inputs=["a"], outputs=["b"], name="lonely")
     with pytest.raises(ValueError, match="input 'a' of lonely is connected to no output"):
