@@ -1,5 +1,7 @@
 """The 3-D animation: its frames, its tubes at the model's kinematics, its writers."""
 
+import re
+
 import numpy as np
 import pytest
 from matplotlib import animation as mpl_animation
@@ -37,10 +39,63 @@ def test_a_gif_has_its_frames_and_the_usual_permissions(paper, short_run, tmp_pa
     assert len(list(ImageSequence.Iterator(Image.open(path)))) == 4
 
 
-def test_html_is_one_self_contained_page(paper, short_run, tmp_path):
+def test_html_is_one_self_contained_page_that_needs_no_network(paper, short_run, tmp_path):
     path = save_animation(animate(short_run, paper, frames=3), tmp_path / "arm.html")
     text = path.read_text()  # matplotlib's HTMLWriter: a player fragment, frames inside
-    assert "<script" in text and text.count("data:image/png;base64") == 3
+    assert "<script" in text and text.count("data:image/jpeg;base64") == 3
+    assert re.findall(r"https?://", text) == []  # the player's icons are not fetched
+    assert '<i class="fa' not in text and text.count('<span aria-hidden="true">') == 9
+    assert "\u25b6" in text and "\u23f8" in text  # play, pause
+
+
+@pytest.mark.slow
+def test_a_30_s_page_of_the_default_120_frames_stays_under_5_mb(paper, tmp_path):
+    run = simulate(case(5, T=30.0))
+    path = save_animation(animate(run, paper), tmp_path / "arm.html")
+    assert path.read_text().count("data:image/jpeg;base64") == 120
+    assert path.stat().st_size < 5e6
+
+
+def test_a_frame_over_the_baked_background_is_the_full_drawing(paper, short_run):
+    """What no frame moves is drawn once into an image behind the figure. A frame over it
+    differs from a full drawing only where a moving artist meets a still one (which of
+    the two is in front may differ); everywhere else, pixel for pixel."""
+    from fismc.analysis.animation import _bake_background
+
+    anim = animate(short_run, paper, frames=4)
+    fig, k = anim.fig, anim.frame_indices[2]
+
+    def pixels():
+        fig.canvas.draw()
+        return np.asarray(fig.canvas.buffer_rgba()).astype(int)
+
+    fig.set_dpi(80)
+    anim.draw(k)
+    full = pixels()
+    for artist in anim.moving:
+        artist.set_visible(False)
+    still = pixels()
+    for artist in anim.moving:
+        artist.set_visible(True)
+    _bake_background(anim, 80)
+    anim.draw(k)
+    baked = pixels()
+    # a moving artist shows there in one drawing or the other (in front or not)
+    moved = np.any(full != still, axis=2) | np.any(baked != still, axis=2)
+    blank = np.all(still == still[0, 0], axis=2)  # nothing still is drawn there
+    differ = np.any(baked != full, axis=2)
+    assert differ.sum() < 0.01 * differ.size and not differ[~moved | blank].any()
+
+
+def test_the_current_s_label_sits_clear_of_the_axis_labels(paper, short_run):
+    anim = animate(short_run, paper, frames=2)
+    fig = anim.fig
+    renderer = fig.canvas.get_renderer()
+    ax = fig.axes[0]
+    label = next(t for t in ax.texts if t.get_text().startswith("arrow: current"))
+    box = label.get_window_extent(renderer)
+    for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
+        assert not box.overlaps(axis.label.get_window_extent(renderer)), axis.label.get_text()
 
 
 def test_mp4_without_ffmpeg_says_so_before_the_run(monkeypatch, tmp_path, capsys):

@@ -8,6 +8,7 @@ writes it with matplotlib's standard writer for the file's format: Pillow for
 frames embedded for ``.html``.
 """
 
+import re
 from pathlib import Path
 
 import matplotlib
@@ -20,10 +21,13 @@ from matplotlib import animation  # noqa: E402
 from ..manipulator.bodies import link_segments  # noqa: E402
 from .metrics import signal  # noqa: E402
 
-__all__ = ["animate", "arm_segments", "save_animation", "check_writer", "WRITERS"]
+__all__ = ["animate", "arm_segments", "save_animation", "check_writer", "offline_player",
+           "WRITERS"]  # fmt: skip
 
 #: file suffix -> matplotlib writer name
 WRITERS = {".gif": "pillow", ".mp4": "ffmpeg", ".html": "html"}
+#: Resolution of the frames an HTML page embeds, dots per inch (600 x 520 pixels).
+HTML_DPI = 80
 
 
 def arm_segments(arm, theta):
@@ -71,8 +75,9 @@ def animate(response, arm, frames=120, title=None):
     Returns
     -------
     matplotlib.animation.FuncAnimation
-        Its ``fig`` is the figure, ``frame_indices`` the response samples drawn
-        and ``tubes`` the tube artists (for inspection).
+        Its ``fig`` is the figure, ``frame_indices`` the response samples drawn,
+        ``tubes`` the tube artists (for inspection), ``moving`` every artist a
+        frame moves and ``draw(k)`` what draws response sample ``k``.
 
     Examples
     --------
@@ -112,7 +117,8 @@ def animate(response, arm, frames=120, title=None):
         corner = centre + half * np.array([-0.9, 0.9, -0.9])
         direction = 0.35 * half * u_f / np.linalg.norm(u_f)
         ax.quiver(*corner, *direction, color="tab:cyan", lw=2.5)
-        ax.text2D(0.02, 0.02, f"arrow: current, {np.linalg.norm(u_f):g} m/s",
+        # under the clock, clear of the axis labels at the bottom
+        ax.text2D(0.02, 0.90, f"arrow: current, {np.linalg.norm(u_f):g} m/s",
                   transform=ax.transAxes, color="tab:cyan")  # fmt: skip
     clock = ax.text2D(0.02, 0.95, "", transform=ax.transAxes)
     ax.legend(loc="upper right")
@@ -127,8 +133,87 @@ def animate(response, arm, frames=120, title=None):
 
     anim = animation.FuncAnimation(fig, draw, frames=indices, interval=80, blit=False)
     anim.fig, anim.frame_indices, anim.tubes = fig, indices, tubes
+    anim.moving, anim.draw = [*tubes, trace, clock], draw
     fig.canvas.draw()  # the first frame, drawn now: an animation that is only looked at is fine
     return anim
+
+
+def _write_gif(anim, path, fps, progress):
+    """The frames as a GIF, every frame in the palette of the last (where every colour of
+    the drawing shows: the whole trace): quantizing each frame on its own is most of what
+    matplotlib's Pillow writer spends."""
+    from PIL import Image
+
+    fig, frames, images = anim.fig, anim.frame_indices, []
+    for n, k in enumerate(frames, 1):
+        anim.draw(k)
+        fig.canvas.draw()
+        images.append(Image.frombuffer("RGBA", fig.canvas.get_width_height(),
+                                       bytes(fig.canvas.buffer_rgba())).convert("RGB"))  # fmt: skip
+        if progress is not None:
+            progress(n, len(frames))
+    palette = images[-1].quantize(colors=256, method=Image.Quantize.MEDIANCUT)
+    gif = [im.quantize(palette=palette, dither=Image.Dither.NONE) for im in images]
+    gif[0].save(path, save_all=True, append_images=gif[1:], duration=round(1000 / fps), loop=0)
+
+
+def _bake_background(anim, dpi):
+    """Draw what no frame moves once, at ``dpi``, into an image behind the figure, and hide
+    it from then on: a frame then draws the tubes, the trace and the clock only (the
+    axes' ticks and labels are most of a full draw's time: 57 ms a frame against 250 ms
+    here). The view never turns, so the image is what each frame would draw again."""
+    fig = anim.fig
+    ax = fig.axes[0]
+    for artist in anim.moving:
+        artist.set_visible(False)
+    fig.set_dpi(dpi)
+    fig.canvas.draw()
+    background = np.asarray(fig.canvas.buffer_rgba()).copy()
+    for artist in anim.moving:
+        artist.set_visible(True)
+    still = [a for a in (*ax.lines, *ax.texts, *ax.collections, ax.get_legend(), ax.title)
+             if a is not None and not any(a is m for m in anim.moving)]  # fmt: skip
+    for artist in still:
+        artist.set_visible(False)
+    ax.set_axis_off()
+    ax.patch.set_visible(False)
+    fig.patch.set_visible(False)
+    fig.figimage(background, 0, 0, zorder=-1)
+
+
+#: Font Awesome classes of matplotlib's player -> the character drawn instead.
+_ICONS = {"fa-minus": "\u2212", "fa-fast-backward": "\u23ee", "fa-step-backward": "\u25c1",
+          "fa-play fa-flip-horizontal": "\u25c0", "fa-pause": "\u23f8", "fa-play": "\u25b6",
+          "fa-step-forward": "\u25b7", "fa-fast-forward": "\u23ed", "fa-plus": "+"}  # fmt: skip
+
+
+def offline_player(html):
+    """matplotlib's HTML player with its icons drawn as characters, not fetched.
+
+    The player's buttons show Font Awesome icons from a CDN, blank where there is no
+    network; each becomes a Unicode character and the stylesheet link goes.
+
+    Parameters
+    ----------
+    html : str
+        A page written by matplotlib's ``HTMLWriter``.
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> page = '<link rel="stylesheet" href="https://cdn/fa.css"><i class="fa fa-play"></i>'
+    >>> offline_player(page)
+    '<span aria-hidden="true">▶</span>'
+    """
+    html = re.sub(r'<link rel="stylesheet"\s+href="https?://[^"]*"\s*/?>\s*', "", html)
+
+    def icon(match):
+        return f'<span aria-hidden="true">{_ICONS.get(match.group(1).strip(), "")}</span>'
+
+    return re.sub(r'<i class="fa ([^"]*)"></i>', icon, html)
 
 
 def check_writer(path):
@@ -198,11 +283,27 @@ def save_animation(anim, path, fps=12, progress=None):
     """
     path = Path(path)
     writer = check_writer(path)
-    each = None if progress is None else (lambda k, n: progress(k + 1, n))
+    dpi = HTML_DPI if writer == "html" else anim.fig.dpi
+    _bake_background(anim, dpi)
+    if writer == "pillow":
+        _write_gif(anim, path, fps, progress)
+        plt.close(anim.fig)
+        return path
     if writer == "html":
-        anim.save(str(path), writer=animation.HTMLWriter(fps=fps, embed_frames=True),
-                  progress_callback=each)  # fmt: skip
+        movie = animation.HTMLWriter(fps=fps, embed_frames=True)
+        movie.frame_format = "jpeg"  # 120 frames at 80 dpi: about 4 MB (PNG at 100: 14 MB)
     else:
-        anim.save(str(path), writer=writer, fps=fps, progress_callback=each)
+        movie = animation.writers[writer](fps=fps)
+    # matplotlib's writer, fed frame by frame: FuncAnimation.save would draw each frame
+    # twice (once for the screen it has not got)
+    frames = anim.frame_indices
+    with movie.saving(anim.fig, str(path), dpi):
+        for n, k in enumerate(frames, 1):
+            anim.draw(k)
+            movie.grab_frame()
+            if progress is not None:
+                progress(n, len(frames))
+    if writer == "html":
+        path.write_text(offline_player(path.read_text()))
     plt.close(anim.fig)
     return path
