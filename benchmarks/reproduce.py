@@ -5,7 +5,8 @@ In a new, empty cache folder: ``fismc build`` (what an install runs once), then
 its own, as from a shell; for each run it prints the time the command reports (its work)
 and the wall time of the whole process (its imports included). Issue 8's targets:
 warm <= 5 s, the first run <= 1.5x the warm one. ``--studies`` then times one warm
-``fismc reproduce --studies`` (wall and CPU time), the figure README and ``--help`` quote,
+``fismc reproduce --studies`` (wall and CPU time, after a first one that compiles the
+sampled loops), the figure README and ``--help`` quote, each study's time alone,
 against issue 24's target of 30 s on 2 cores; and, as this machine's speed that day, a
 warm fused run of case 5 in this process, with the studies' time scaled to the speed at
 which the README's table was measured (0.079 s for that run).
@@ -50,6 +51,9 @@ def main():
         first = reproduce(Path(tmp, "out"), env)
         warm = [reproduce(Path(tmp, "out"), env) for _ in range(args.warm)]
         if args.studies:
+            # the first compiles each case's sampled loop (fismc build leaves them): not warm
+            first_studies, _ = timed(["reproduce", "--studies", "--out", str(Path(tmp, "s0"))],
+                                     env)  # fmt: skip
             cpu = resource.getrusage(resource.RUSAGE_CHILDREN)
             studies, _ = timed(["reproduce", "--studies", "--out", str(Path(tmp, "s"))], env)
             after = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -67,15 +71,32 @@ def main():
           "(target <= 1.5)")  # fmt: skip
     if args.studies:
         run = case_run()
+        print(f"fismc reproduce --studies, the first (compiling the sampled loops): "
+              f"{first_studies:.1f} s")  # fmt: skip
         print(f"fismc reproduce --studies, warm: {studies:.1f} s wall, {studies_cpu:.0f} s CPU "
               f"on {os.cpu_count()} cores (target <= 30 s)")  # fmt: skip
         print(f"  this machine today: a warm fused 300-s case 5 in {run:.3f} s; at the "
               f"README's {README_RUN:.3f} s the studies would take "
               f"{studies * README_RUN / run:.1f} s")  # fmt: skip
+        for name, wall in each_study().items():
+            print(f"  {name:12s} {wall:5.1f} s (in this process, warm)")
 
 
 #: A warm fused 300-s run of case 5 when the README's table was measured, s.
 README_RUN = 0.079
+
+
+def each_study():
+    """``study -> wall s`` of each study of ``--studies`` alone, in this process."""
+    from fismc.analysis.studies import STUDIES, run_studies
+
+    out = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for name in STUDIES:
+            start = time.perf_counter()
+            run_studies(tmp, jobs=os.cpu_count() or 1, only=[name])
+            out[name] = time.perf_counter() - start
+    return out
 
 
 def case_run():

@@ -141,17 +141,10 @@ def _table(runs, path, offset, lag):
     """E_x ... E_t of every case from its run, the point offset and the target late."""
     rows = []
     for p, time in runs:
-        E = np.sqrt(np.mean((p + np.reshape(offset, (3, 1)) - _circle(path, time - lag)) ** 2,
+        E = np.sqrt(np.mean((p + np.reshape(offset, (3, 1)) - path.positions(time - lag)) ** 2,
                             axis=1))  # fmt: skip
         rows.append([*E, float(np.sqrt(np.sum(E**2)))])
     return np.array(rows)
-
-
-def _circle(path, time):
-    """The circle's positions at ``time`` (vectorised `fismc.blocks.CirclePath`), 3 x n."""
-    w = path.omega * time
-    return path.centre.reshape(3, 1) + path.radius * np.vstack((np.cos(w), np.sin(w),
-                                                                 np.zeros_like(w)))  # fmt: skip
 
 
 def _runs(horizon, velocities, sampled, reference, workers):
@@ -176,10 +169,21 @@ def _runs(horizon, velocities, sampled, reference, workers):
     return out
 
 
+#: The bounds of the continuous candidates' values: offset (m, each of 3), lag (s).
+_BOUNDS = {"offset": ([-0.1] * 3, [0.1] * 3), "lag": ([0.0], [5.0])}
+
+
 def _fit(settings, runs, paper, path):
-    """The best values of ``settings`` given the runs (``runs[(velocity, sampled)]``)."""
+    """The best values of ``settings`` given the runs (``runs[(velocity, sampled)]``): the
+    grid ones by trying each run, the continuous ones (`_BOUNDS`) by least squares."""
     target = np.log(paper)
-    continuous = [s for s in settings if s in ("offset", "lag")]
+    offset_on, lag_on = "offset" in settings, "lag" in settings
+    low = [v for name in ("offset", "lag") if name in settings for v in _BOUNDS[name][0]]
+    high = [v for name in ("offset", "lag") if name in settings for v in _BOUNDS[name][1]]
+
+    def unpack(theta):
+        return (theta[:3] if offset_on else np.zeros(3)), (theta[-1] if lag_on else 0.0)
+
     best = None
     for (velocity, sampled), grid_runs in runs.items():
         if (velocity and "velocity" not in settings) or (sampled and "sampled" not in settings):
@@ -187,27 +191,17 @@ def _fit(settings, runs, paper, path):
         if grid_runs is None:
             continue
 
-        def unpack(theta):
-            offset = theta[:3] if "offset" in continuous else np.zeros(3)
-            lag = theta[-1] if "lag" in continuous else 0.0
-            return offset, lag
-
         def residual(theta, grid_runs=grid_runs):
             return (np.log(_table(grid_runs, path, *unpack(theta))) - target).ravel()
 
-        size = 3 * ("offset" in continuous) + ("lag" in continuous)
-        if size:
-            low = [-0.1] * (size - ("lag" in continuous)) + [0.0] * ("lag" in continuous)
-            high = [0.1] * (size - ("lag" in continuous)) + [5.0] * ("lag" in continuous)
-            theta = least_squares(residual, np.full(size, 1e-3), bounds=(low, high)).x
-        else:
-            theta = np.zeros(0)
+        theta = (least_squares(residual, np.full(len(low), 1e-3), bounds=(low, high)).x
+                 if low else np.zeros(0))  # fmt: skip
         offset, lag = unpack(theta)
         table = _table(grid_runs, path, offset, lag)
         values = {"velocity": velocity, "sampled": sampled}
-        if "offset" in continuous:
+        if offset_on:
             values["offset"] = tuple(float(v) for v in offset)
-        if "lag" in continuous:
+        if lag_on:
             values["lag"] = float(lag)
         fit = Fit(tuple(settings), values, table, np.log(table) - target)
         if best is None or fit.rms < best.rms:

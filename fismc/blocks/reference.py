@@ -204,6 +204,21 @@ class CirclePath:
             rotation=self.rotation,
         )
 
+    def positions(self, times):
+        """``p_d`` at many times at once, shape (3, len(times)), m.
+
+        Examples
+        --------
+        >>> circle_path().positions(np.array([0.0, 80.0])).round(6)
+        array([[10.72,  0.72],
+               [ 0.  , 10.  ],
+               [ 1.  ,  1.  ]])
+        """
+        w = self.omega * np.asarray(times, dtype=float)
+        return self.centre.reshape(3, 1) + self.radius * np.vstack(
+            (np.cos(w), np.sin(w), np.zeros_like(w))
+        )
+
     @property
     def numbers(self):
         """Radius, centre, omega and the rotation in column order: the ``circle`` input of

@@ -727,13 +727,8 @@ def _integration_times(grid, h):
     return times[order], sample[order], index[order]
 
 
-def _per_sample(ev, h):
-    """Steps of ``h`` per sample period of the loop's discrete blocks (None without any)."""
-    return _samples_every(ev.period, h) or None
-
-
-def _samples_every(period, h):
-    """Steps of ``h`` per sample ``period`` (0 where there is none)."""
+def _per_sample(period, h):
+    """Steps of ``h`` per sample ``period`` of a loop's discrete blocks (0 without any)."""
     if period is None:
         return 0
     per_sample = int(round(period / h))
@@ -753,7 +748,7 @@ def _simulate_events(sys, ev, blocks, grid, x0, params, u_of, options, progress)
                          'solve_ivp would step over their events, not "ivp"')  # fmt: skip
     times, sample, index = _integration_times(grid, options.dt)
     rec = _Recorder(sys, params, options.bound)
-    run = EventRun(ev, blocks, rec, u_of, options, _per_sample(ev, options.dt))
+    run = EventRun(ev, blocks, rec, u_of, options, _per_sample(ev.period, options.dt))
     try:
         stopped = run.through(times, sample, index, x0, progress)
     except SimulationError:
@@ -774,7 +769,7 @@ def _simulate_fixed(sys, ev, grid, x0, params, u_of, options, progress):
     h = options.dt
     times, sample, index = _integration_times(grid, h)
     t_end = times[-1]
-    per_sample = _per_sample(ev, h)
+    per_sample = _per_sample(ev.period, h)
     report = max(1, times.size // 100)
     step = rk4_step if options.method == "rk4" else euler_step
 
@@ -854,7 +849,7 @@ def _simulate_fused(sys, loop, t0, t_end, t_out, x0, params, options, progress, 
     stop = n_steps if failed is None else failed[0] // stages
     p = loop.model.pack(sys, params)
     x, z = np.array(x0, dtype=float), np.zeros(loop.model.nz)
-    per_sample = _samples_every(loop.model.period(sys), h)
+    per_sample = _per_sample(loop.model.period(sys), h)
     size = n_steps // every + 2
     ts, xs, ys = np.zeros(size), np.zeros((size, sys.nstates)), np.zeros((size, sys.noutputs))
     info = np.zeros(3, dtype=np.int64)
