@@ -1,5 +1,5 @@
-"""Command line: ``fismc reproduce``, ``build``, ``simulate``, ``animate``, ``study``, ``fmu``,
-``ssp``."""
+"""Command line: ``fismc reproduce``, ``build``, ``simulate``, ``animate``, ``study``, ``web``,
+``fmu``, ``ssp``."""
 
 import argparse
 import importlib
@@ -184,6 +184,33 @@ def _animate(args):
         write_file(out, lambda path: save_animation(anim, path, progress=progress))
     print(f"wrote {out}")
     return 0
+
+
+def _web(args):
+    from .analysis.folder import OutputFolder
+    from .web import INSTALL_HINT, build_site, zig
+
+    if zig() is None:
+        raise RuntimeError(INSTALL_HINT)
+    settings = {"scenarios": args.scenarios}
+    with OutputFolder(Path(args.out), "web", settings, force=args.force) as folder:
+        with _Progress(unit="model", desc="compiling to WebAssembly") as progress:
+            build_site(folder, args.scenarios, progress=progress)
+        paths = sorted(p for p in folder.iterdir())
+    print(f"{_wrote(args.out, paths)}\nopen {Path(args.out) / 'index.html'} in a browser "
+          "(it needs no server and no network)")  # fmt: skip
+    return 0
+
+
+def _scenarios(text):
+    from .web import SCENARIOS
+
+    keys = [part.strip() for part in text.split(",") if part.strip()]
+    bad = [k for k in keys if k not in SCENARIOS]
+    if bad or not keys:
+        raise argparse.ArgumentTypeError(f"scenarios must be among {','.join(SCENARIOS)}, "
+                                         f"got {text!r}")  # fmt: skip
+    return keys
 
 
 def _param(text):
@@ -613,6 +640,22 @@ def build_parser():
     ani.add_argument("--frames", type=_count, default=120, help="number of frames (default 120)")
     ani.add_argument("--force", action="store_true", help="replace FILE if it exists")
     ani.set_defaults(run=_animate)
+
+    web = sub.add_parser(
+        "web",
+        help="write the classroom page: the model in WebAssembly, no install, no network",
+        description="Write a static folder (index.html, its script, the model compiled to "
+        "WebAssembly) that runs the paper's cases in a browser, from file:// or any static "
+        "host: sliders for the gains, delta, the current and the observer's L, plots, the "
+        "arm in 3-D and Table 3 beside the paper's. Needs zig: pip install 'fismc[web]'.",
+    )
+    web.add_argument("-o", "--out", required=True, metavar="FOLDER", help="the page's folder")
+    web.add_argument("--scenarios", type=_scenarios, default=None, metavar="KEYS",
+                     help="the scenarios to include, e.g. 5,3 (default all: 1,2,3,4,5 and "
+                     "the controllers fismc,pd,pid_smc,no_do)")  # fmt: skip
+    web.add_argument("--force", action="store_true",
+                     help="replace FOLDER, not empty and not fismc's")  # fmt: skip
+    web.set_defaults(run=_web)
 
     from .fmu.blocks import EXPORTABLE
 

@@ -11,7 +11,7 @@ import pytest
 from fmpy.validation import validate_fmu
 
 from fismc import blocks
-from fismc.analysis import table3_metrics
+from fismc.analysis import signal, table3_metrics
 from fismc.fmu import (
     BlockComponent,
     CoSimFmu,
@@ -403,3 +403,21 @@ def test_every_case_fmu_runs_as_simulate_does(fmu_dir, number):
         np.testing.assert_allclose(
             result[label], reference.outputs[row], rtol=0, atol=4e-13 * scale + 1e-14
         )
+
+
+def test_a_case_fmu_carries_its_blocks_tunable_parameters_and_applies_them(fmu_dir):
+    # python-control 0.10.1 gives an interconnection no params of its own: the FMU must
+    # take its blocks'
+    path = export_fmu("case5", fmu_dir / "case5_params.fmu", step=0.01)
+    variables = fmpy.read_model_description(str(path)).modelVariables
+    starts = {v.name: float(v.start) for v in variables if v.variability == "tunable"}
+    assert (starts["Kp[0]"], starts["Kw[5]"], starts["L"], starts["delta"],
+            starts["current_velocity[0]"]) == (10.0, 0.05, 0.1, 0.1, 0.1)  # fmt: skip
+    kp = {f"Kp[{i}]": 12.0 for i in range(6)}
+    result = fmpy.simulate_fmu(str(path), stop_time=1.0, step_size=0.1, output_interval=0.1,
+                               output=["tau[1]"], start_values=kp)  # fmt: skip
+    tau = signal(simulate(case(5, T=1.0), dt=0.01, params={"Kp": 12.0}), "tau")[1]
+    default = signal(simulate(case(5, T=1.0), dt=0.01), "tau")[1]
+    assert np.abs(tau - default).max() > 1e-6 * np.abs(tau).max()  # Kp moves tau
+    # the same RK4 (test above): 4e-13 of the signal's largest value
+    np.testing.assert_allclose(result["tau[1]"], tau, rtol=0, atol=4e-13 * np.abs(tau).max())

@@ -37,10 +37,12 @@ def _lower_bounds(requirements):
 
 def test_the_lowest_constraints_pin_every_dependency_at_its_lower_bound():
     """``.ci/lowest.txt`` is what CI installs for the fast suite: the declared lower bounds
-    of the dependencies and the test tools, each pinned exactly, so a bound that stops
-    passing fails CI instead of a user's fresh install."""
+    of the dependencies, the test tools and the web page's compiler (the extras CI
+    installs), each pinned exactly, so a bound that stops passing fails CI instead of a
+    user's fresh install."""
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
-    declared = _lower_bounds(project["dependencies"] + project["optional-dependencies"]["test"])
+    extras = project["optional-dependencies"]
+    declared = _lower_bounds(project["dependencies"] + extras["test"] + extras["web"])
     pinned = {}
     for line in (ROOT / ".ci" / "lowest.txt").read_text().splitlines():
         line = line.split("#")[0].strip()

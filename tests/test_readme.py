@@ -105,10 +105,10 @@ def commands(block):
 
 def test_the_setup_block_is_what_ci_runs():
     setup, main = blocks("bash")[:2]
-    assert 'pip install -e ".[test]"' in setup and "python -m pytest" in setup
+    assert 'pip install -e ".[test,web]"' in setup and "python -m pytest" in setup
     assert main.strip() == "fismc reproduce --out out/"
     ci = (ROOT / ".ci" / "run").read_text()
-    assert "pip install" in ci and '-e ".[test]"' in ci and "-m pytest" in ci
+    assert "pip install" in ci and '-e ".[test,web]"' in ci and "-m pytest" in ci
     assert "-c .ci/lowest.txt" in ci  # and the fast suite at the lower bounds
 
 

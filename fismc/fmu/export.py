@@ -21,10 +21,9 @@ from pathlib import Path
 import numpy as np
 
 from ..native.build import compiler
-from ..native.reference import REFERENCE_SOURCE
 from .blocks import EXPORTABLE, build_block
 from .description import build_description, model_description, source_files
-from .sources import C_SOURCES, fmu_model, model_source
+from .sources import C_SOURCES, fmu_model, write_sources
 
 __all__ = ["export_fmu", "KINDS", "compile_sources"]
 
@@ -163,10 +162,8 @@ def export_fmu(block, path, kwargs=None, step=0.01, stop_time=300.0, fmi="2", ki
         root = Path(tmp)
         sources = root / "sources"
         sources.mkdir()
-        (sources / "model.c").write_text(model_source(model, token))
-        for name in ("fismc_core.c", "fismc_core.h", "fismc_model.h", f"fmi{fmi}.c"):
-            shutil.copyfile(C_SOURCES / name, sources / name)
-        (sources / "fismc_reference.h").write_text(REFERENCE_SOURCE)
+        write_sources(model, token, sources)
+        shutil.copyfile(C_SOURCES / f"fmi{fmi}.c", sources / f"fmi{fmi}.c")
         for name in _HEADERS[fmi]:
             shutil.copyfile(_fmi_headers() / name, sources / name)
         if fmi == "3":

@@ -9,6 +9,7 @@ Nothing in the FMU calls Python.
 """
 
 import os
+import shutil
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -21,14 +22,17 @@ from ..blocks.parameters import BOUNDS, DESCRIPTIONS
 from ..blocks.reference import MAX_GRID_POINTS, reference_table
 from ..blocks.signals import SIGNALS
 from ..model.disturbances import WINDOWS
-from ..native.reference import reference_functions
+from ..native.reference import REFERENCE_SOURCE, reference_functions
 from ..systems.fused import loop_model
 from ..systems.simulate import SolverOptions
 
-__all__ = ["FmuVariable", "FmuModel", "fmu_model", "model_source", "C_SOURCES", "KINDS"]
+__all__ = ["FmuVariable", "FmuModel", "fmu_model", "model_source", "write_sources", "C_SOURCES",
+           "KINDS"]  # fmt: skip
 
 #: Our FMI sources, next to the generated model.c.
 C_SOURCES = Path(__file__).parent / "c"
+#: The core every build of a model compiles beside its model.c (FMUs, the web page).
+CORE_FILES = ("fismc_core.c", "fismc_core.h", "fismc_model.h")
 #: The kinds of FMI variables, as ``fmu/c/fismc_model.h`` numbers them (``FISMC_KIND_*``).
 KINDS = {"input": 0, "output": 1, "param": 2, "start": 3, "step": 4, "state": 5, "derivative": 6,
          "time": 7}  # fmt: skip
@@ -147,6 +151,16 @@ def _continuous(fn):
     return cs.Function(fn.name(), [t, x, u, r, p], [fn(t, x, u, r, p, cs.SX(0, 1))])
 
 
+def _params(sys):
+    """The params of a block, or of every block of a loop and the loop's own over them
+    (python-control 0.10.1 leaves an interconnection's params empty; later releases merge
+    its blocks' in)."""
+    merged = {}
+    for sub in getattr(sys, "syslist", []):
+        merged.update(sub.params)
+    return {**merged, **sys.params}
+
+
 def _events(sys, horizon):
     """Times in (0, horizon] where a paper disturbance set switches on or off."""
     keys = [model_of(s).key for s in getattr(sys, "syslist", [sys]) if model_of(s) is not None]
@@ -181,7 +195,7 @@ def fmu_model(sys, x0, identifier, description, step=0.01):
         variables.append(FmuVariable(label, "input", i, *_signal(label), start=0.0))
     for i, label in enumerate(sys.output_labels):
         variables.append(FmuVariable(label, "output", i, *_signal(label)))
-    for name, value in sys.params.items():
+    for name, value in _params(sys).items():
         if name not in offsets:
             continue  # a structural choice (continuous_sat) or not the model's (z_init)
         offset, size = offsets[name]
@@ -287,7 +301,7 @@ def model_source(model, token):
         names.update(zip(("ref_pose", "ref_solve", "ref_more"),
                          reference_functions(table.params.m), strict=True))  # fmt: skip
     for name, fn in names.items():
-        gen.add(cs.Function(f"fismc_{name}", fn.sx_in(), fn.call(fn.sx_in())))
+        gen.add(cs.Function(f"fismc_{name}", fn.sx_in(), cs.cse(fn.call(fn.sx_in()))))
     with tempfile.TemporaryDirectory() as tmp:
         gen.generate(tmp + os.sep)
         code = Path(tmp, "model.c").read_text()
@@ -350,3 +364,14 @@ def model_source(model, token):
               "}",
               ""]  # fmt: skip
     return "\n".join(lines) + "\n" + code
+
+
+def write_sources(model, token, folder):
+    """Write ``model.c`` of ``model``, our core (`CORE_FILES`) and the reference's header
+    ``fismc_reference.h`` into ``folder``: what every build of the model compiles, an
+    FMU's (with its FMI wrapper) and the web page's (`fismc.web`)."""
+    folder = Path(folder)
+    (folder / "model.c").write_text(model_source(model, token))
+    for name in CORE_FILES:
+        shutil.copyfile(C_SOURCES / name, folder / name)
+    (folder / "fismc_reference.h").write_text(REFERENCE_SOURCE)

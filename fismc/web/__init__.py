@@ -1,0 +1,8 @@
+"""The classroom in a browser: `build_site` writes a static page that runs the model,
+compiled to WebAssembly, with no install, no server and no network (``fismc web``)."""
+
+from .compiler import INSTALL_HINT, compile_wasm, zig
+from .site import SCENARIOS, SLIDERS, Scenario, Slider, build_site
+
+__all__ = ["build_site", "SCENARIOS", "SLIDERS", "Scenario", "Slider", "compile_wasm", "zig",
+           "INSTALL_HINT"]  # fmt: skip

@@ -1,0 +1,258 @@
+"""`fismc web`: the classroom in a browser, a static folder with the model in WebAssembly.
+
+`build_site` writes ``index.html``, its script and style, ``site.js`` (what the page
+knows of each scenario: its parameters' value references, its outputs, the paper's
+Table 3 row; the arm's D-H table for the 3-D view) and one ``models/<key>.js`` per
+scenario: the WebAssembly module, base64 in a script so that the page also runs from
+``file://``, where browsers refuse to fetch. Every asset is in the folder: no CDN, no
+server, no network.
+
+Each module is the FMU's own C (``model.c`` of `fismc.fmu.sources` and our core, with the
+reference's loop, ``fismc_reference.h``) and the page's driver ``c/web.c``, compiled
+by `fismc.web.compiler` at the step of `simulate` (``SolverOptions().dt``), so the page's
+run of a case is `simulate`'s run of it.
+"""
+
+import base64
+import json
+import os
+import shutil
+import tempfile
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+from .. import __version__
+from ..analysis.metrics import TABLE3_PERIOD
+from ..analysis.paper import PAPER_TABLE3
+from ..fmu.sources import fmu_model, write_sources
+from ..manipulator import Manipulator, paper_arm
+from ..manipulator.bodies import link_segments
+from ..systems.cases import CASES, CONTROLLERS, CaseSpec, case
+from ..systems.simulate import SolverOptions
+from .compiler import INSTALL_HINT, WEB_SOURCES, compile_wasm, zig
+
+__all__ = ["Scenario", "Slider", "SCENARIOS", "SLIDERS", "ASSETS", "build_site"]
+
+#: The page's own files: its HTML, script and style.
+ASSETS = Path(__file__).parent / "assets"
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One choice of the page's menu: a closed loop of `fismc.systems.case`.
+
+    Attributes
+    ----------
+    key : str
+        Its name in the page and in ``models/<key>.js``.
+    label : str
+    group : str
+        The menu's group: ``"case"`` (the paper's five) or ``"controller"`` (one
+        controller on case 5's plant and disturbance).
+    spec : CaseSpec
+    """
+
+    key: str
+    label: str
+    group: str
+    spec: CaseSpec
+
+    @property
+    def paper(self):
+        """The paper's Table 3 row of this scenario, or None."""
+        same = [n for n, s in CASES.items() if s == self.spec]
+        return PAPER_TABLE3[same[0]] if same else None
+
+
+def _scenarios():
+    cases = {str(n): Scenario(str(n), spec.title, "case", spec) for n, spec in CASES.items()}
+    by_controller = [(name, CASES[number]) for name, number in (("fismc", 5), ("pd", 3),
+                                                                ("pid_smc", 4))]  # fmt: skip
+    controllers = {name: Scenario(name, f"{spec.controller.title} (= case {spec.number})",
+                                  "controller", spec) for name, spec in by_controller}  # fmt: skip
+    no_do = CaseSpec(5, CONTROLLERS["fismc"], "B", 0.1, observer=False)
+    controllers["no_do"] = Scenario("no_do", "FISMC without DO", "controller", no_do)
+    return {**cases, **controllers}
+
+
+#: The page's scenarios, by key: the paper's cases 1-5, then each controller on case 5's
+#: plant (delta = 0.1) and disturbance (set B), the FISMC without DO among them.
+SCENARIOS = _scenarios()
+
+
+@dataclass(frozen=True)
+class Slider:
+    """A slider of the page: it sets every entry of the parameters ``params``.
+
+    Attributes
+    ----------
+    name, label, unit : str
+    params : tuple of str
+        The FMU variables it sets (``C1`` sets ``C1[0]`` ... ``C1[5]``).
+    low, high, step : float
+        Its range, inside the parameters' allowed ranges.
+    question : str
+        Its "predict, then try" question (the tutorial's, ``examples/tutorial.ipynb``).
+    """
+
+    name: str
+    label: str
+    unit: str
+    params: tuple
+    low: float
+    high: float
+    step: float
+    question: str
+
+
+#: The sliders, shown for the scenarios that have their parameters.
+SLIDERS = (
+    Slider("C1", "C1, stiffness of the errors' dynamics", "1/s²", ("C1",), 0.5, 16.0, 0.5,
+           "A stiffer loop: predict how C1 = 16 changes E_t and the errors' first seconds, "
+           "then try."),
+    Slider("C2", "C2, damping of the errors' dynamics", "1/s", ("C2",), 0.5, 16.0, 0.5,
+           "C2 damps what C1 stiffens. Predict whether C2 = 1 makes the start overshoot, "
+           "then try."),
+    Slider("Kp", "Kp, FISMC gain on [s^(2/3)]", "rad^(1/3)/s^(4/3)", ("Kp",), 1.0, 20.0, 1.0,
+           "The FISMC's error settles faster and lower than DO-PD's. What does a smaller Kp "
+           "do to its start? Predict, then try Kp = 2."),
+    Slider("Kw", "Kw, FISMC gain on [s^(1/3)]", "rad^(2/3)/s^(8/3)", ("Kw",), 0.01, 0.5, 0.01,
+           "Kw drives the integral part of the sliding law. Predict whether a tenfold Kw "
+           "lowers E_t, then try 0.5."),
+    Slider("eps", "ε, boundary layer of sat", "rad/s", ("eps",), 0.05, 1.0, 0.05,
+           "Inside |s| < ε the switching is smoothed. Predict how a thin layer, ε = 0.05, "
+           "changes the torque's roughness and E_t, then try."),
+    Slider("sigma", "σ, switching gain of DO-PID-SMC", "rad/s²", ("sigma",), 0.05, 2.0, 0.05,
+           "σ must beat what the observer misses. Predict what σ = 0.05 does to E_t, then "
+           "try."),
+    Slider("delta", "δ, model uncertainty of the plant", "1", ("delta",), -0.5, 0.5, 0.05,
+           "δ is how wrong the controller's model of the arm is. Predict how E_t changes from "
+           "δ = 0.1 to 0.5 with the observer, and without it (FISMC without DO), then try."),
+    Slider("current", "current's speed along x", "m/s", ("current_velocity[0]",), 0.0, 0.5,
+           0.01, "The drag grows with |u| u. If the current doubles, does the observer's work "
+           "(E_d) double or grow four times? Predict, then try 0.2 m/s."),
+    Slider("L", "L, the observer's bound on |d''|", "rad/s⁴", ("L",), 0.01, 2.0, 0.01,
+           "A larger L makes the observer's gains larger. Will d_hat meet d sooner or later, "
+           "and will it be smoother or rougher? Predict, then try L = 1.0."),
+)  # fmt: skip
+
+
+def _manifest(scenario, module, model):
+    """What the page knows of one scenario (``site.js``): its module's key and
+    `FmuModel`'s value references and outputs, the paper's row."""
+    by_name = {}
+    for vr, v in enumerate(model.variables):
+        if v.kind == "param":
+            by_name.setdefault(v.name, []).append((vr, v.start))
+            by_name.setdefault(v.name.partition("[")[0], []).append((vr, v.start))
+    params = {}
+    for slider in SLIDERS:
+        found = [by_name[p] for p in slider.params if p in by_name]
+        if found:
+            entries = [e for group in found for e in group]
+            params[slider.name] = {"vrs": [vr for vr, _ in entries], "value": entries[0][1]}
+    outputs = {v.name: v.index for v in model.variables if v.kind == "output"}
+    paper = scenario.paper
+    return {"key": scenario.key, "module": module, "label": scenario.label,
+            "group": scenario.group,
+            "title": scenario.spec.title.replace(f"Case {scenario.spec.number}: ", ""),
+            "observer": scenario.spec.observer, "params": params, "outputs": outputs,
+            "ny": model.ny, "paper": None if paper is None else paper.as_dict()}  # fmt: skip
+
+
+def _arm(arm):
+    """The arm's D-H table and tubes for the page's 3-D view (`arm_segments`' data)."""
+    p = arm.params
+    tubes = [{"link": s.link, "start": list(map(float, s.start)), "axis": list(map(float, s.axis)),
+              "length": float(s.length)} for s in link_segments(p)]  # fmt: skip
+    return {"alpha": list(map(float, p.alpha)), "a": list(map(float, p.a)),
+            "d": list(map(float, p.d)), "tubes": tubes}  # fmt: skip
+
+
+def _first(keys, spec):
+    """The first of ``keys`` whose scenario is the loop ``spec``: the one module of that
+    loop (the controllers' entries share the cases')."""
+    return next(k for k in keys if SCENARIOS[k].spec == spec)
+
+
+def _module(scenario, arm, folder):
+    """Write the C of ``scenario``'s module into ``folder``; returns its `FmuModel`."""
+    c = case(scenario.spec, arm=arm)
+    model = fmu_model(c.system, c.x0, f"fismc_web_{scenario.key}", scenario.label,
+                      SolverOptions().dt)  # fmt: skip
+    write_sources(model, f"fismc-web-{scenario.key}", folder)
+    shutil.copyfile(WEB_SOURCES / "web.c", folder / "web.c")
+    return model
+
+
+def build_site(out, scenarios=None, progress=None):
+    """Write the classroom page into the folder ``out``.
+
+    Parameters
+    ----------
+    out : str or Path
+        The folder (made if missing; the page's files in it are replaced).
+    scenarios : list of str, optional
+        Keys of `SCENARIOS` to include (all by default).
+    progress : callable, optional
+        ``progress(done, total)`` as the modules compile.
+
+    Returns
+    -------
+    Path
+        ``out / "index.html"``.
+
+    Raises
+    ------
+    RuntimeError
+        Without the WebAssembly compiler (the message says what to install).
+    ValueError
+        For an unknown scenario.
+    """
+    if zig() is None:
+        raise RuntimeError(INSTALL_HINT)
+    keys = list(SCENARIOS) if scenarios is None else list(scenarios)
+    unknown = [k for k in keys if k not in SCENARIOS]
+    if unknown or not keys:
+        raise ValueError(f"scenarios must be among {list(SCENARIOS)}, got {keys}")
+    out = Path(out)
+    (out / "models").mkdir(parents=True, exist_ok=True)
+    arm = Manipulator(paper_arm())
+    modules = {key: _first(keys, SCENARIOS[key].spec) for key in keys}
+    if progress is not None:
+        progress(0, len(set(modules.values())))
+    with tempfile.TemporaryDirectory(prefix="fismc_web_") as tmp:
+        folders = {key: Path(tmp, key) for key in dict.fromkeys(modules.values())}
+        models = {}
+        for key, folder in folders.items():
+            folder.mkdir()
+            models[key] = _module(SCENARIOS[key], arm, folder)
+        done = [0]
+
+        def compiled(key):
+            wasm = compile_wasm(folders[key], ["model.c", "fismc_core.c", "web.c"],
+                                folders[key] / f"{key}.wasm")  # fmt: skip
+            text = base64.b64encode(wasm.read_bytes()).decode("ascii")
+            (out / "models" / f"{key}.js").write_text(
+                f'(window.FISMC_WASM = window.FISMC_WASM || {{}})["{key}"] = "{text}";\n'
+            )
+            done[0] += 1
+            if progress is not None:
+                progress(done[0], len(folders))
+
+        with ThreadPoolExecutor(min(len(folders), os.cpu_count() or 1)) as pool:
+            list(pool.map(compiled, folders))
+    site = {"version": __version__, "period": TABLE3_PERIOD, "horizon": 300.0,
+            "scenarios": [_manifest(SCENARIOS[k], modules[k], models[modules[k]]) for k in keys],
+            "sliders": [{"name": s.name, "label": s.label, "unit": s.unit, "low": s.low,
+                         "high": s.high, "step": s.step, "question": s.question}
+                        for s in SLIDERS],
+            "arm": _arm(arm)}  # fmt: skip
+    (out / "site.js").write_text(f"window.FISMC_SITE = {json.dumps(site, indent=1)};\n")
+    for name in ("app.js", "style.css"):
+        shutil.copyfile(ASSETS / name, out / name)
+    scripts = "\n".join(f'<script src="models/{k}.js"></script>' for k in folders)
+    page = (ASSETS / "index.html").read_text().replace("<!-- models -->", scripts)
+    (out / "index.html").write_text(page)
+    return out / "index.html"
