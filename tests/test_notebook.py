@@ -1,24 +1,29 @@
-"""The tutorial notebook runs from top to bottom, every cell as written, and is kept without
-outputs."""
+"""The tutorial notebook and its answer key run from top to bottom, every cell as written,
+and are kept without outputs. The key's cells check the answers they state (``assert``), so
+a model whose answers changed fails here."""
 
 from pathlib import Path
 
 import nbformat
+import pytest
 from nbclient import NotebookClient
 
-NOTEBOOK = Path(__file__).resolve().parents[1] / "examples" / "tutorial.ipynb"
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+NOTEBOOKS = [EXAMPLES / "tutorial.ipynb", EXAMPLES / "tutorial_answers.ipynb"]
 
 
-def test_the_tutorial_is_stored_without_outputs():
-    nb = nbformat.read(NOTEBOOK, as_version=4)
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
+def test_the_notebook_is_stored_without_outputs(path):
+    nb = nbformat.read(path, as_version=4)
     nbformat.validate(nb)
     for cell in nb.cells:
         if cell.cell_type == "code":
             assert cell.outputs == [] and cell.execution_count is None
 
 
-def test_the_tutorial_runs_every_cell_as_written(tmp_path):
-    nb = nbformat.read(NOTEBOOK, as_version=4)
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
+def test_the_notebook_runs_every_cell_as_written(path, tmp_path):
+    nb = nbformat.read(path, as_version=4)
     # the timeout only stops a hung kernel: speed is benchmarks' business, not a test's
     NotebookClient(
         nb, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(tmp_path)}}
@@ -29,3 +34,13 @@ def test_the_tutorial_runs_every_cell_as_written(tmp_path):
     errors = [out for cell in nb.cells if cell.cell_type == "code" for out in cell.outputs
               if out.output_type == "error"]  # fmt: skip
     assert errors == []
+
+
+def _marked(path, mark):
+    cells = nbformat.read(path, as_version=4).cells
+    return [c.source for c in cells if c.cell_type == "markdown" and mark in c.source]
+
+
+def test_the_key_answers_every_question_of_the_tutorial():
+    asked = _marked(NOTEBOOKS[0], "**Question.**")
+    assert len(_marked(NOTEBOOKS[1], "**Answer.**")) == len(asked) == 5
