@@ -13,7 +13,6 @@ installs both and sets FISMC_REQUIRE_BROWSER=1, which makes a skip a failure.
 
 import os
 import re
-import shutil
 from pathlib import Path
 
 import numpy as np
@@ -26,15 +25,12 @@ from fismc.cli import main
 from fismc.manipulator import Manipulator, paper_arm
 from fismc.systems import case, simulate
 from fismc.web import INSTALL_HINT, SCENARIOS, build_site, zig
+from fismc.web.browser import NO_CHROMIUM, chromium, launch
 
 pytestmark = pytest.mark.xdist_group("web")  # one worker builds the page and its browser
 
 #: The issue's bound on Table 3, browser against `simulate` (module docstring).
 RTOL = 1e-9
-#: Chromium's flags on a machine without network (env/machines/python.md).
-CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
-                  "--no-first-run", "--disable-background-networking",
-                  "--disable-component-update", "--disable-sync"]  # fmt: skip
 KEYS = ("E_x", "E_y", "E_z", "E_t", "E_d")
 
 
@@ -60,11 +56,10 @@ def browser():
         from playwright.sync_api import sync_playwright
     except ImportError:
         _unavailable("playwright is not installed (pip install -e '.[test]')")
-    chromium = shutil.which("chromium") or shutil.which("chromium-browser")
-    if chromium is None:
-        _unavailable("no Chromium on PATH (Debian: apt-get install chromium, as .ci/run does)")
+    if chromium() is None:
+        _unavailable(NO_CHROMIUM)
     with sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=chromium, args=CHROMIUM_FLAGS)
+        browser = launch(p)
         yield browser
         browser.close()
 
