@@ -1,6 +1,6 @@
 """Case 5 under actuator saturation: what each torque limit does over the paper's 300 s.
 
-The README's saturation example puts a symmetric clip between the FISMC and the plant.
+The saturation example of docs/blocks.md puts a symmetric clip between the FISMC and the plant.
 This script runs the same loop for several limits and prints, for each, how long the
 commanded torque exceeded it, the largest end-effector error once the start is over
 (t >= 20 s), E_t of eq. (19) and how the run ended.

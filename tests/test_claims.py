@@ -364,13 +364,13 @@ def test_every_quote_stands_in_the_paper():
 
 
 @pytest.mark.slow
-def test_the_readme_claims_table_follows_the_claims_of_our_runs(case_response):
+def test_the_claims_table_of_the_docs_follows_the_claims_of_our_runs(case_response):
     from pathlib import Path
 
     from fismc.analysis.reproduction import case_run
 
     found = cl.claims({n: case_run(n, case_response(n)) for n in range(1, 6)})
-    readme = (Path(__file__).parents[1] / "README.md").read_text()
+    readme = (Path(__file__).parents[1] / "docs" / "reproduction.md").read_text()
     rows = {}
     for line in readme.splitlines():
         cells = [cell.strip() for cell in line.strip().strip("|").split(" | ")]

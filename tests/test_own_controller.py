@@ -1,4 +1,4 @@
-"""A controller of one's own (`examples/own_controller.py`, the README's section): its
+"""A controller of one's own (`examples/own_controller.py`, docs/own-controller.md): its
 compiled law against the same law in numpy, fused, in Table 3, and out as an FMU."""
 
 import importlib.util

@@ -1,9 +1,10 @@
-"""Every code block of the README runs as documented: the horizon, the settings, the files.
+"""Every code block of the README and of the documentation's pages runs as documented: the
+horizon, the settings, the files.
 
-The Python blocks run in order in one namespace, as a reader pastes them, at the horizons
-they state. The shell blocks run, command by command, in a folder of their own (the set-up
-block is the CI's own, checked against ``.ci/run``). The numbers the README quotes from
-``examples/saturation.py`` are what the script prints.
+The Python blocks of a page run in order in one namespace, as a reader pastes them, at
+the horizons they state. The shell blocks run, command by command, in a folder of their
+own (the set-up block is the CI's own, checked against ``.ci/run``). The numbers the
+pages quote from ``examples/saturation.py`` are what the script prints.
 """
 
 import contextlib
@@ -23,34 +24,52 @@ from fismc.analysis import signal
 
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
+DOCS = ROOT / "docs"
+#: The pages with code to run, in the order their Python blocks are numbered.
+PAGES = [README] + [DOCS / f"{name}.md" for name in (
+    "getting-started", "blocks", "simulation", "own-controller", "studies", "fmi",
+    "classroom", "reproduction", "errors")]  # fmt: skip
+#: Everything a user reads: the README and every page of the documentation.
+TEXT = " ".join(" ".join(p.read_text().split()) for p in [README, *sorted(DOCS.glob("*.md"))])
+
+
+def page_blocks(language, page):
+    return re.findall(rf"```{language}\n(.*?)```", page.read_text(), re.S)
 
 
 def blocks(language):
-    return re.findall(rf"```{language}\n(.*?)```", README.read_text(), re.S)
+    """``(page, code)`` of every block of ``language``, page by page."""
+    return [(page, code) for page in PAGES for code in page_blocks(language, page)]
 
 
 @pytest.fixture(scope="module")
 def after(tmp_path_factory):
-    """The README's Python blocks, run in order in one namespace in a folder of their own.
+    """The pages' Python blocks, run in order, a namespace per page, in a folder of their own.
 
     ``after[n]`` is the namespace as block n (from 1) left it, and what it printed.
     """
     folder = tmp_path_factory.mktemp("readme")
-    names, snapshots, previous = {}, {}, Path.cwd()
+    namespaces, snapshots, previous = {}, {}, Path.cwd()
     os.chdir(folder)
     try:
-        for number, code in enumerate(blocks("python"), 1):
+        for number, (page, code) in enumerate(blocks("python"), 1):
+            names = namespaces.setdefault(page, {})  # one namespace per page
             printed = io.StringIO()
             with contextlib.redirect_stdout(printed):
-                exec(compile(code, f"README.md, Python block {number}", "exec"), names)
+                exec(compile(code, f"{page.name}, Python block {number}", "exec"), names)
             snapshots[number] = {**names, "printed": printed.getvalue(), "folder": folder}
     finally:
         os.chdir(previous)
     return snapshots
 
 
-def test_the_readme_has_the_blocks_these_tests_check():
-    python = blocks("python")
+def test_the_readme_is_what_a_first_visit_needs():
+    assert README.stat().st_size < 8 * 1024
+    assert page_blocks("python", README) == []  # the examples are on the pages
+
+
+def test_the_pages_have_the_blocks_these_tests_check():
+    python = [code for _, code in blocks("python")]
     assert len(python) == 5
     assert "simulate(loop, 300.0" in python[0] and "simulate(loop, 300.0" in python[1]
     assert "case(5, T=60.0)" in python[2] and "case(spec, T=10.0)" in python[3]
@@ -104,7 +123,8 @@ def commands(block):
 
 
 def test_the_setup_block_is_what_ci_runs():
-    setup, main = blocks("bash")[:2]
+    setup, main = page_blocks("bash", README)[:2]
+    assert page_blocks("bash", DOCS / "getting-started.md")[:2] == [setup, main]
     assert 'pip install -e ".[test,web]"' in setup and "python -m pytest" in setup
     assert main.strip() == "fismc reproduce --out out/"
     ci = (ROOT / ".ci" / "run").read_text()
@@ -112,7 +132,9 @@ def test_the_setup_block_is_what_ci_runs():
     assert "-c .ci/lowest.txt" in ci  # and the fast suite at the lower bounds
 
 
-SHELL = [line for block in blocks("bash")[1:] for line in commands(block)]
+SETUP = page_blocks("bash", README)[0]
+SHELL = list(dict.fromkeys(line for _, block in blocks("bash") if block != SETUP
+                           for line in commands(block)))  # fmt: skip
 
 
 def test_the_shell_blocks_after_the_setup_are_fismc_commands():
@@ -133,7 +155,7 @@ def test_the_saturation_table_is_what_the_example_prints():
     done = subprocess.run([sys.executable, str(ROOT / "examples" / "saturation.py")],
                           capture_output=True, text=True, check=True)  # fmt: skip
     table = [line for line in done.stdout.splitlines() if line.strip()]
-    quoted = README.read_text()
+    quoted = (DOCS / "blocks.md").read_text()
     assert "\n".join(table) in quoted
 
 
@@ -146,7 +168,7 @@ def test_the_readme_and_help_say_the_same_numbers(command, phrase):
     done = subprocess.run([sys.executable, "-m", "fismc.cli", command, "--help"],
                           capture_output=True, text=True, check=True)  # fmt: skip
     assert phrase in " ".join(done.stdout.split())
-    assert phrase in " ".join(README.read_text().split())
+    assert phrase in TEXT
 
 
 def test_every_document_the_project_cites_is_in_the_repository():

@@ -45,7 +45,7 @@ def _fmi_headers():
 def compile_sources(sources, target, fmi="2"):
     """Compile the FMU's ``sources/`` into the shared library ``target`` with cc.
 
-    The command is the one the README gives:
+    The command is the one the FMI page of the documentation (docs/fmi.md) gives:
     ``cc -O1 -shared -fPIC -I sources -o target sources/model.c sources/fismc_core.c
     sources/fmi2.c -lm`` (``fmi3.c`` for FMI 3.0).
     """

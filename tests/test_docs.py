@@ -1,0 +1,75 @@
+"""The documentation site (``docs/``, extra ``[docs]``): it builds with warnings as errors,
+and every public callable of fismc is in its API reference.
+
+.ci/run builds the site (its notebooks executed) and sets FISMC_DOCS_BUILD to the folder;
+elsewhere the test builds it here, without executing the notebooks.
+"""
+
+import importlib
+import inspect
+import os
+import pkgutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import fismc
+
+DOCS = Path(__file__).resolve().parents[1] / "docs"
+
+
+@pytest.fixture(scope="module")
+def site(tmp_path_factory):
+    built = os.environ.get("FISMC_DOCS_BUILD")
+    if built:
+        return Path(built)
+    pytest.importorskip("sphinx", reason="the documentation needs the [docs] extra")
+    out = tmp_path_factory.mktemp("docs")
+    command = [sys.executable, "-m", "sphinx", "-W", "-q", "-b", "html", "-D",
+               "nb_execution_mode=off", str(DOCS), str(out)]  # fmt: skip
+    done = subprocess.run(command, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr[-3000:]
+    return out
+
+
+def _documented(site):
+    """The objects the site's inventory names (``py:`` domains), imported."""
+    from sphinx.util.inventory import InventoryFile
+
+    inventory = InventoryFile.loads((site / "objects.inv").read_bytes(), uri="").data
+    names = [n for kind, entries in inventory.items() if kind.startswith("py:") for n in entries]
+    found = {}
+    for name in names:
+        module, _, attr = name.rpartition(".")
+        try:
+            found[id(getattr(importlib.import_module(module), attr))] = name
+        except (ImportError, AttributeError, ValueError):
+            continue  # a method, a module: named by their class or page
+    return found
+
+
+@pytest.mark.slow
+def test_every_public_callable_is_in_the_api_reference(site):
+    documented = _documented(site)
+    missing = []
+    for module in ["fismc", *(m.name for m in pkgutil.walk_packages(fismc.__path__, "fismc."))]:
+        mod = importlib.import_module(module)
+        for name in getattr(mod, "__all__", []):
+            obj = getattr(mod, name)
+            if (callable(obj) or inspect.isclass(obj)) and id(obj) not in documented:
+                missing.append(f"{module}.{name}")
+    assert missing == []
+    # and each is on a page that renders its docstring
+    page = (site / "api" / "fismc.systems.cases.html").read_text()
+    assert "The paper’s case" in page or "The paper's case" in page
+
+
+@pytest.mark.slow
+def test_the_blocks_page_tables_every_block_from_the_code(site):
+    page = (site / "blocks.html").read_text()
+    for factory in ("reference_block", "plant_block", "observer_block", "fismc_block",
+                    "pd_block", "pid_smc_block", "sensor_block"):  # fmt: skip
+        assert f"{factory}(" in page
+    assert "d_hat[6]" in page and "current_velocity" in page
