@@ -21,10 +21,11 @@ import pytest
 from fismc.analysis.animation import arm_segments
 from fismc.analysis.metrics import table3_metrics
 from fismc.analysis.paper import PAPER_TABLE3
+from fismc.blocks.parameters import BOUNDS
 from fismc.cli import main
 from fismc.manipulator import Manipulator, paper_arm
 from fismc.systems import case, simulate
-from fismc.web import INSTALL_HINT, SCENARIOS, build_site, zig
+from fismc.web import INSTALL_HINT, SCENARIOS, SLIDERS, build_site, zig
 from fismc.web.browser import NO_CHROMIUM, chromium, launch
 
 pytestmark = pytest.mark.xdist_group("web")  # one worker builds the page and its browser
@@ -207,14 +208,10 @@ def test_without_zig_the_command_says_what_to_install(monkeypatch, tmp_path, cap
 
 def test_unknown_scenarios_are_refused_by_name(capsys):
     with pytest.raises(ValueError, match="scenarios must be among"):
-        build_site("unused", ["6"]) if zig() is not None else _refuse_without_zig()
+        build_site("unused", ["6"])
     with pytest.raises(SystemExit):
         main(["web", "--out", "unused", "--scenarios", "5,7"])
     assert "scenarios must be among 1,2,3,4,5,fismc,pd,pid_smc,no_do" in capsys.readouterr().err
-
-
-def _refuse_without_zig():
-    raise ValueError("scenarios must be among (checked only where zig is)")
 
 
 def test_the_page_names_no_address_outside_its_folder(site):
@@ -262,3 +259,20 @@ def test_every_scenario_of_the_full_page_runs_as_simulate_does(browser, tmp_path
         assert page.refused == [] and page.errors == []
     finally:
         page.close()
+
+
+def test_every_slider_stays_in_its_parameters_range_and_reaches_the_paper_s_value():
+    for slider in SLIDERS:
+        for param in slider.params:
+            low, high, low_open, high_open = BOUNDS[param.partition("[")[0]]
+            assert slider.low > low or (slider.low == low and not low_open), slider.name
+            assert slider.high < high or (slider.high == high and not high_open), slider.name
+    for key, scenario in SCENARIOS.items():
+        loop = case(scenario.spec).system
+        params = {name: value for sub in loop.syslist for name, value in sub.params.items()}
+        for slider in SLIDERS:
+            for param in slider.params:
+                base, _, index = param.partition("[")
+                if base in params:
+                    value = np.ravel(params[base])[int(index.rstrip("]") or 0)]
+                    assert slider.low <= value <= slider.high, (key, param, value)

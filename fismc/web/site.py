@@ -210,12 +210,12 @@ def build_site(out, scenarios=None, progress=None):
     ValueError
         For an unknown scenario.
     """
-    if zig() is None:
-        raise RuntimeError(INSTALL_HINT)
     keys = list(SCENARIOS) if scenarios is None else list(scenarios)
     unknown = [k for k in keys if k not in SCENARIOS]
     if unknown or not keys:
         raise ValueError(f"scenarios must be among {list(SCENARIOS)}, got {keys}")
+    if zig() is None:
+        raise RuntimeError(INSTALL_HINT)
     out = Path(out)
     (out / "models").mkdir(parents=True, exist_ok=True)
     arm = Manipulator(paper_arm())
