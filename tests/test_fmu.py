@@ -421,3 +421,21 @@ def test_a_case_fmu_carries_its_blocks_tunable_parameters_and_applies_them(fmu_d
     assert np.abs(tau - default).max() > 1e-6 * np.abs(tau).max()  # Kp moves tau
     # the same RK4 (test above): 4e-13 of the signal's largest value
     np.testing.assert_allclose(result["tau[1]"], tau, rtol=0, atol=4e-13 * np.abs(tau).max())
+
+
+def test_the_same_export_twice_has_one_token_and_compiles_once(fmu_dir, monkeypatch):
+    first = export_fmu("pd", fmu_dir / "pd_a.fmu", {"C1": 2.5})
+    import fismc.fmu.export as export
+
+    def no_compiler(*args, **kwargs):
+        raise AssertionError("compiled again")
+
+    monkeypatch.setattr(export.subprocess, "run", no_compiler)
+    again = export_fmu("pd", fmu_dir / "pd_b.fmu", {"C1": 2.5})
+    monkeypatch.undo()
+    other = export_fmu("pd", fmu_dir / "pd_c.fmu", {"C1": 2.5}, stop_time=10.0)
+    guid = [fmpy.read_model_description(str(p)).guid for p in (first, again, other)]
+    assert guid[0] == guid[1] != guid[2]
+    with zipfile.ZipFile(first) as a, zipfile.ZipFile(again) as b:
+        so = "binaries/linux64/fismc_pd.so"
+        assert a.read(so) == b.read(so) and guid[0].encode() in a.read(so)

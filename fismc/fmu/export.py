@@ -8,8 +8,10 @@ Exchange and Co-Simulation in one file by default; co-simulation integrates with
 RK4 substeps of the parameter ``step``.
 """
 
+import hashlib
 import html
 import inspect
+import os
 import re
 import shutil
 import subprocess
@@ -20,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..native.build import compiler
+from ..native.build import cache_folder, compiler
 from .blocks import EXPORTABLE, build_block
 from .description import build_description, model_description, source_files
 from .sources import C_SOURCES, fmu_model, write_sources
@@ -32,6 +34,10 @@ KINDS = {"both": ("me", "cs"), "me": ("me",), "cs": ("cs",)}
 #: The FMI headers each version's sources need (from the installed fmpy).
 _HEADERS = {"2": ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"),
             "3": ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h")}  # fmt: skip
+#: The compiler's flags (`compile_sources`).
+_FLAGS = ("-O1", "-shared", "-fPIC")
+#: The token written into the sources before the token is known (`_token`).
+_PLACEHOLDER = "{00000000-0000-0000-0000-000000000000}"
 #: Where the binary goes, by version.
 _PLATFORM = {"2": "linux64", "3": "x86_64-linux"}
 
@@ -47,17 +53,41 @@ def compile_sources(sources, target, fmi="2"):
 
     The command is the one the FMI page of the documentation (docs/fmi.md) gives:
     ``cc -O1 -shared -fPIC -I sources -o target sources/model.c sources/fismc_core.c
-    sources/fmi2.c -lm`` (``fmi3.c`` for FMI 3.0).
+    sources/fmi2.c -lm`` (``fmi3.c`` for FMI 3.0). The library is kept in the cache
+    folder of the native ones (``fmu/``) under the SHA-256 of the sources, the compiler
+    and the flags: the same model exported again is not compiled again.
     """
     cc = compiler()
     if cc is None:
         raise RuntimeError("exporting an FMU needs a C compiler (cc, gcc or $CC): none found")
-    files = [str(Path(sources) / name) for name in source_files(fmi)]
-    command = [cc, "-O1", "-shared", "-fPIC", "-I", str(sources), "-o", str(target), *files, "-lm"]
-    done = subprocess.run(command, capture_output=True, text=True)
-    if done.returncode != 0:
-        tail = "\n".join(done.stderr.strip().splitlines()[-12:])
-        raise RuntimeError(f"{' '.join(command)} failed ({done.returncode}):\n{tail}")
+    sources = Path(sources)
+    files = source_files(fmi)
+    digest = hashlib.sha256(" ".join((cc, *_FLAGS)).encode())
+    for name in sorted(p.name for p in sources.iterdir()):
+        digest.update(name.encode() + b"\0" + (sources / name).read_bytes())
+    cached = cache_folder() / "fmu" / f"{Path(target).stem}-{digest.hexdigest()[:20]}.so"
+    if not cached.exists():
+        cached.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryDirectory(dir=cached.parent, prefix=".build-") as tmp:
+            out = Path(tmp, cached.name)
+            command = [cc, *_FLAGS, "-I", str(sources), "-o", str(out),
+                       *(str(sources / name) for name in files), "-lm"]  # fmt: skip
+            done = subprocess.run(command, capture_output=True, text=True)
+            if done.returncode != 0:
+                tail = "\n".join(done.stderr.strip().splitlines()[-12:])
+                raise RuntimeError(f"{' '.join(command)} failed ({done.returncode}):\n{tail}")
+            os.replace(out, cached)
+    shutil.copyfile(cached, target)
+
+
+def _token(sources, settings):
+    """The FMU's GUID (instantiation token): a UUID of the SHA-256 of its sources (written
+    with `_PLACEHOLDER` in its place) and of the description's ``settings``, so that the
+    same model and settings give the same token, and any change another."""
+    digest = hashlib.sha256(repr(settings).encode())
+    for name in sorted(p.name for p in sources.iterdir()):
+        digest.update(name.encode() + b"\0" + (sources / name).read_bytes())
+    return "{" + str(uuid.UUID(bytes=digest.digest()[:16])) + "}"
 
 
 def _documentation(model, doc, kwargs):
@@ -157,15 +187,17 @@ def export_fmu(block, path, kwargs=None, step=0.01, stop_time=300.0, fmi="2", ki
         description = f"fismc system {sys.name}"
         doc = ""
     model = fmu_model(sys, x0, identifier, description, step)
-    token = "{" + str(uuid.uuid4()) + "}"
     with tempfile.TemporaryDirectory(prefix="fismc_fmu_") as tmp:
         root = Path(tmp)
         sources = root / "sources"
         sources.mkdir()
-        write_sources(model, token, sources)
+        write_sources(model, _PLACEHOLDER, sources)
         shutil.copyfile(C_SOURCES / f"fmi{fmi}.c", sources / f"fmi{fmi}.c")
         for name in _HEADERS[fmi]:
             shutil.copyfile(_fmi_headers() / name, sources / name)
+        token = _token(sources, (fmi, KINDS[kind], float(stop_time)))
+        code = sources / "model.c"
+        code.write_text(code.read_text().replace(_PLACEHOLDER, token))
         if fmi == "3":
             (sources / "buildDescription.xml").write_bytes(build_description(model))
         binaries = root / "binaries" / _PLATFORM[fmi]
