@@ -425,12 +425,12 @@ def test_a_case_fmu_carries_its_blocks_tunable_parameters_and_applies_them(fmu_d
 
 def test_the_same_export_twice_has_one_token_and_compiles_once(fmu_dir, monkeypatch):
     first = export_fmu("pd", fmu_dir / "pd_a.fmu", {"C1": 2.5})
-    import fismc.fmu.export as export
+    import fismc.native.build as build
 
     def no_compiler(*args, **kwargs):
         raise AssertionError("compiled again")
 
-    monkeypatch.setattr(export.subprocess, "run", no_compiler)
+    monkeypatch.setattr(build.subprocess, "run", no_compiler)
     again = export_fmu("pd", fmu_dir / "pd_b.fmu", {"C1": 2.5})
     monkeypatch.undo()
     other = export_fmu("pd", fmu_dir / "pd_c.fmu", {"C1": 2.5}, stop_time=10.0)

@@ -11,10 +11,8 @@ RK4 substeps of the parameter ``step``.
 import hashlib
 import html
 import inspect
-import os
 import re
 import shutil
-import subprocess
 import tempfile
 import uuid
 import zipfile
@@ -22,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..native.build import cache_folder, compiler
+from ..native.build import compile_folder, compiler
 from .blocks import EXPORTABLE, build_block
 from .description import build_description, model_description, source_files
 from .sources import C_SOURCES, fmu_model, write_sources
@@ -60,24 +58,8 @@ def compile_sources(sources, target, fmi="2"):
     cc = compiler()
     if cc is None:
         raise RuntimeError("exporting an FMU needs a C compiler (cc, gcc or $CC): none found")
-    sources = Path(sources)
-    files = source_files(fmi)
-    digest = hashlib.sha256(" ".join((cc, *_FLAGS)).encode())
-    for name in sorted(p.name for p in sources.iterdir()):
-        digest.update(name.encode() + b"\0" + (sources / name).read_bytes())
-    cached = cache_folder() / "fmu" / f"{Path(target).stem}-{digest.hexdigest()[:20]}.so"
-    if not cached.exists():
-        cached.parent.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryDirectory(dir=cached.parent, prefix=".build-") as tmp:
-            out = Path(tmp, cached.name)
-            command = [cc, *_FLAGS, "-I", str(sources), "-o", str(out),
-                       *(str(sources / name) for name in files), "-lm"]  # fmt: skip
-            done = subprocess.run(command, capture_output=True, text=True)
-            if done.returncode != 0:
-                tail = "\n".join(done.stderr.strip().splitlines()[-12:])
-                raise RuntimeError(f"{' '.join(command)} failed ({done.returncode}):\n{tail}")
-            os.replace(out, cached)
-    shutil.copyfile(cached, target)
+    return compile_folder(sources, source_files(fmi), target, [cc, *_FLAGS],
+                          " ".join((cc, *_FLAGS)), "fmu")  # fmt: skip
 
 
 def _token(sources, settings):

@@ -48,7 +48,8 @@ from pathlib import Path
 
 import casadi as cs
 
-__all__ = ["BuildError", "library", "kernel_module", "cache_folder", "compiler"]
+__all__ = ["BuildError", "library", "kernel_module", "cache_folder", "compiler",
+           "compile_folder"]  # fmt: skip
 
 
 class BuildError(RuntimeError):
@@ -355,3 +356,35 @@ def _import(path, key):
         except ImportError:
             return None
     return module if getattr(module, "key", None) == key else None
+
+
+def compile_folder(sources, files, target, prefix, salt, kind):
+    """``target``, a copy of what ``prefix -I sources -o OUT files -lm`` makes of the C
+    ``files`` of the folder ``sources``, built once per content: kept in the cache folder
+    (``kind/``) under the SHA-256 of every file of the folder and of ``salt`` (what else
+    decides the output: the compiler, its version, its flags).
+
+    Raises
+    ------
+    RuntimeError
+        If the compiler fails, with the command and its last lines of errors.
+    """
+    sources = Path(sources)
+    digest = hashlib.sha256(salt.encode())
+    for name in sorted(p.name for p in sources.iterdir()):
+        digest.update(name.encode() + b"\0" + (sources / name).read_bytes())
+    suffix = Path(target).suffix
+    cached = cache_folder() / kind / f"{Path(target).stem}-{digest.hexdigest()[:20]}{suffix}"
+    if not cached.exists():
+        cached.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryDirectory(dir=cached.parent, prefix=".build-") as tmp:
+            out = Path(tmp, cached.name)
+            command = [*prefix, "-I", str(sources), "-o", str(out),
+                       *(str(sources / name) for name in files), "-lm"]  # fmt: skip
+            done = subprocess.run(command, capture_output=True, text=True)
+            if done.returncode != 0:
+                tail = "\n".join(done.stderr.strip().splitlines()[-12:])
+                raise RuntimeError(f"{' '.join(command)} failed ({done.returncode}):\n{tail}")
+            os.replace(out, cached)
+    shutil.copyfile(cached, target)
+    return Path(target)

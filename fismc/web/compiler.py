@@ -9,16 +9,13 @@ unchanged model compiles nothing.
 """
 
 import functools
-import hashlib
 import importlib.util
-import os
 import shutil
 import subprocess
 import sys
-import tempfile
 from pathlib import Path
 
-from ..native.build import cache_folder
+from ..native.build import compile_folder
 
 __all__ = ["WEB_SOURCES", "FLAGS", "INSTALL_HINT", "zig", "zig_version", "compile_wasm"]
 
@@ -74,22 +71,6 @@ def compile_wasm(sources, files, target):
         Without zig (the message says what to install), or if it fails (with its last
         lines of errors).
     """
-    command = _command()
-    sources = Path(sources)
-    digest = hashlib.sha256(" ".join((zig_version(), *FLAGS)).encode())
-    for name in sorted(p.name for p in sources.iterdir()):
-        digest.update(name.encode() + b"\0" + (sources / name).read_bytes())
-    cached = cache_folder() / "web" / f"{Path(target).stem}-{digest.hexdigest()[:20]}.wasm"
-    if not cached.exists():
-        cached.parent.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryDirectory(dir=cached.parent, prefix=".build-") as tmp:
-            out = Path(tmp, cached.name)
-            run = [*command, "cc", *FLAGS, "-I", str(sources), "-o", str(out),
-                   *(str(sources / f) for f in files), "-lm"]  # fmt: skip
-            done = subprocess.run(run, capture_output=True, text=True)
-            if done.returncode != 0:
-                tail = "\n".join(done.stderr.strip().splitlines()[-12:])
-                raise RuntimeError(f"{' '.join(run)} failed ({done.returncode}):\n{tail}")
-            os.replace(out, cached)
-    shutil.copyfile(cached, target)
-    return Path(target)
+    command = [*_command(), "cc", *FLAGS]
+    return compile_folder(sources, files, target, command, " ".join((zig_version(), *FLAGS)),
+                          "web")  # fmt: skip
