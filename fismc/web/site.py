@@ -143,9 +143,9 @@ def _manifest(scenario, module, model):
     `FmuModel`'s value references and outputs, the paper's row."""
     by_name = {}
     for vr, v in enumerate(model.variables):
-        if v.kind == "param":
-            by_name.setdefault(v.name, []).append((vr, v.start))
-            by_name.setdefault(v.name.partition("[")[0], []).append((vr, v.start))
+        if v.kind == "param":  # "C1[0]" sets one entry; the slider "C1" sets all
+            for name in dict.fromkeys((v.name, v.name.partition("[")[0])):
+                by_name.setdefault(name, []).append((vr, v.start))
     params = {}
     for slider in SLIDERS:
         found = [by_name[p] for p in slider.params if p in by_name]
