@@ -1,11 +1,11 @@
 """The classroom page's speed: a 300-s run of case 5 in headless Chromium against
 `simulate` (fused, compiled natively) in this process, and what building the page costs.
 
-Prints: the time to build a page of case 5 (its WebAssembly module cached after the first
-build), the browser's first run (V8 compiles the module's hot code then), and the median
-of ``--runs`` runs at distinct gains (Kp = 10, 10.5, ...; a repeated input would time
-the same work) in the browser and in `simulate`, and their ratio. Issue 26 asks for
-"well under a second" in the browser.
+Prints: the time to build the whole page and its size (its WebAssembly modules cached
+after the first build), the browser's first run (V8 compiles the module's hot code
+then), and the median of ``--runs`` runs at distinct gains (Kp = 10, 10.5, ...; a
+repeated input would time the same work) in the browser and in `simulate`, and their
+ratio. Issue 26 asks for "well under a second" in the browser.
 
 Run: ``python benchmarks/web.py [--runs N]`` (needs the [web] extra, playwright and a
 Chromium on PATH).
@@ -40,8 +40,9 @@ def main():
         native.append(time.perf_counter() - start)
     with tempfile.TemporaryDirectory() as tmp:
         start = time.perf_counter()
-        build_site(tmp, ["5"])
+        build_site(tmp)  # every scenario: the page fismc web writes
         built = time.perf_counter() - start
+        size = sum(f.stat().st_size for f in Path(tmp).rglob("*") if f.is_file())
         with sync_playwright() as p:
             browser = launch(p)
             page = browser.new_page()
@@ -51,7 +52,8 @@ def main():
             inside = [page.evaluate(RUN, kp) for kp in gains[1:]]
             browser.close()
     web, here = statistics.median(inside), statistics.median(native)
-    print(f"build a page of case 5:   {built:5.1f} s (its module cached after the first)")
+    print(f"build the whole page:     {built:5.1f} s, {size / 1e6:.1f} MB (modules cached "
+          "after the first build)")  # fmt: skip
     print(f"300 s of case 5, browser: {web:.3f} s median of {args.runs} (first run {first:.3f} s)")
     print(f"300 s of case 5, simulate: {here:.3f} s median (fused, native)")
     print(f"browser / simulate: {web / here:.2f}x")
