@@ -17,7 +17,6 @@ import control as ct
 import numpy as np
 
 from ..manipulator.inverse_kinematics import IKError
-from ..manipulator.kinematics import dh_vector
 from ..model.path import POSE
 from ..native.reference import ReferenceSetting, reference_kernel
 from .declaration import declare_horizon, declare_time_function, own
@@ -313,8 +312,7 @@ def _floor_per_radian(params):
     ``16 eps reach``. A joint that has turned 1000 rad (2e5 s of the paper's circle) takes
     sin and cos of arguments whose last bit is 2e-13 rad, 1e-12 m at the paper arm's
     10.7-m reach; the IK asks for ``max(tol, floor max(1, |q|))``."""
-    reach = np.abs(params.a).sum() + np.abs(params.d).sum() + params.tool_length
-    return 16 * np.finfo(float).eps * float(reach)
+    return 16 * np.finfo(float).eps * params.chain.reach
 
 
 def reference_block(
@@ -377,7 +375,7 @@ def reference_block(
         )
     weights = np.ones(6) if m >= 6 else np.array([1.0, 1, 1, 0, 0, 0])
     circle = path.numbers if isinstance(path, CirclePath) else None
-    setting = ReferenceSetting(circle, weights, dh_vector(p), tol, _floor_per_radian(p))
+    setting = ReferenceSetting(circle, weights, p.chain.vector, tol, _floor_per_radian(p))
     kernel = reference_kernel(m)
     times = np.arange(0.0, horizon + grid, grid)
     seeds = np.empty((times.size, m))

@@ -11,7 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Segment", "LinkBodies", "link_segments", "link_bodies", "skew"]
+__all__ = ["Segment", "Strip", "LinkBodies", "link_segments", "link_bodies", "assemble_bodies",
+           "skew"]  # fmt: skip
 
 
 def skew(v):
@@ -99,6 +100,10 @@ class LinkBodies:
     pt_s : ndarray, shape (P,)
         Distance of each point from its segment's start along the axis, m
         (``pt_r = seg_start + pt_s seg_axis``).
+    seg_coef : ndarray, shape (S, 3)
+        Each segment's fluid coefficients per unit length: drag ``½ rho_w C_D D``
+        (kg/m²), the current's acceleration ``rho_w A (1 + C_M)`` and added mass
+        ``rho_w C_M A`` (kg/m), `fismc.model.dynamics`.
 
     Examples
     --------
@@ -124,6 +129,7 @@ class LinkBodies:
     seg_axis: np.ndarray
     seg_points: np.ndarray
     pt_s: np.ndarray
+    seg_coef: np.ndarray
 
 
 def _tube_inertia(mass, r_out, r_in, length, axis):
@@ -164,7 +170,6 @@ def link_bodies(params):
     r_out, r_in = params.radius, params.radius - params.wall
     wall_area = np.pi * (r_out**2 - r_in**2)
     area = np.pi * r_out**2
-    nodes, weights = np.polynomial.legendre.leggauss(params.n_gauss)
 
     mass = np.zeros(m)
     first_moment = np.zeros((m, 3))
@@ -188,44 +193,99 @@ def link_bodies(params):
         inertia[seg.link] += _tube_inertia(seg_mass, r_out, r_in, seg.length, seg.axis)
         inertia[seg.link] += parallel
 
+    coef = _tube_coefficients(params.rho_w, params.C_D, params.C_M, r_out)
+    strips = [Strip(seg.link, seg.start, seg.axis, seg.length, coef) for seg in segments]
+    return assemble_bodies(mass, com, inertia, params.rho_w * params.g * volume, cob, strips,
+                           params.n_gauss)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Strip:
+    """A straight body of strip theory on link ``link``, in the link's frame: from
+    ``start`` along the unit ``axis`` for ``length``, with the fluid coefficients ``coef``
+    per unit length (`LinkBodies.seg_coef`). ``length = 0`` with a zero axis is a body
+    without a direction (a sphere): ``coef`` are then its totals."""
+
+    link: int
+    start: np.ndarray
+    axis: np.ndarray
+    length: float
+    coef: np.ndarray
+
+
+def assemble_bodies(mass, com, inertia, buoyancy, cob, strips, n_gauss):
+    """`LinkBodies` of per-link rigid bodies and buoyancy, and strips for the fluid.
+
+    Parameters
+    ----------
+    mass : ndarray, shape (m,)
+    com : ndarray, shape (m, 3)
+    inertia : ndarray, shape (m, 3, 3)
+        About the centre of mass, in the link frame.
+    buoyancy : ndarray, shape (m,)
+        Buoyant force, N, acting at ``cob`` (m, 3).
+    strips : list of Strip
+    n_gauss : int
+        Gauss-Legendre points per strip.
+
+    Returns
+    -------
+    LinkBodies
+
+    Examples
+    --------
+    >>> b = assemble_bodies(np.ones(1), np.zeros((1, 3)), np.eye(3)[None], np.zeros(1),
+    ...                     np.zeros((1, 3)), [], 4)
+    >>> b.spatial_rb[0, 0, 0], b.pt_w.size
+    (np.float64(1.0), 0)
+    """
+    m = len(mass)
     spatial_rb = np.zeros((m, 6, 6))
     for k in range(m):
         cx = skew(com[k])
         spatial_rb[k] = np.block(
             [[mass[k] * np.eye(3), -mass[k] * cx], [mass[k] * cx, inertia[k] - mass[k] * cx @ cx]]
         )
-
+    nodes, weights = np.polynomial.legendre.leggauss(n_gauss)
     pt_link, pt_r, pt_axis, pt_w, pt_s = [], [], [], [], []
     spatial_am = np.zeros((m, 6, 6))
-    for seg in segments:
-        projector = np.eye(3) - np.outer(seg.axis, seg.axis)
+    for strip in strips:
+        projector = np.eye(3) - np.outer(strip.axis, strip.axis)
+        span = strip.length if strip.length > 0 else 1.0  # a point body: weights add to 1
         for x, w in zip(nodes, weights, strict=True):
-            s = 0.5 * (x + 1.0) * seg.length
+            s = 0.5 * (x + 1.0) * strip.length
             pt_s.append(s)
-            r = seg.start + s * seg.axis
-            weight = 0.5 * w * seg.length
-            pt_link.append(seg.link)
+            r = strip.start + s * strip.axis
+            weight = 0.5 * w * span
+            pt_link.append(strip.link)
             pt_r.append(r)
-            pt_axis.append(seg.axis)
+            pt_axis.append(strip.axis)
             pt_w.append(weight)
-            K = params.rho_w * params.C_M * area * weight * projector
-            spatial_am[seg.link] += _point_spatial_inertia(K, r)
-
+            K = strip.coef[2] * weight * projector
+            spatial_am[strip.link] += _point_spatial_inertia(K, r)
     return LinkBodies(
-        mass=mass,
-        com=com,
-        inertia=inertia,
+        mass=np.asarray(mass, dtype=float),
+        com=np.asarray(com, dtype=float),
+        inertia=np.asarray(inertia, dtype=float),
         spatial_rb=spatial_rb,
         spatial_am=spatial_am,
-        buoyancy=params.rho_w * params.g * volume,
-        cob=cob,
+        buoyancy=np.asarray(buoyancy, dtype=float),
+        cob=np.asarray(cob, dtype=float),
         pt_link=np.array(pt_link, dtype=np.int64).reshape(-1),
         pt_r=np.array(pt_r, dtype=float).reshape(-1, 3),
         pt_axis=np.array(pt_axis, dtype=float).reshape(-1, 3),
         pt_w=np.array(pt_w, dtype=float).reshape(-1),
-        seg_link=np.array([seg.link for seg in segments], dtype=np.int64),
-        seg_start=np.array([seg.start for seg in segments], dtype=float).reshape(-1, 3),
-        seg_axis=np.array([seg.axis for seg in segments], dtype=float).reshape(-1, 3),
-        seg_points=np.full(len(segments), params.n_gauss, dtype=np.int64),
+        seg_link=np.array([strip.link for strip in strips], dtype=np.int64),
+        seg_start=np.array([strip.start for strip in strips], dtype=float).reshape(-1, 3),
+        seg_axis=np.array([strip.axis for strip in strips], dtype=float).reshape(-1, 3),
+        seg_points=np.full(len(strips), n_gauss, dtype=np.int64),
         pt_s=np.array(pt_s, dtype=float).reshape(-1),
+        seg_coef=np.array([strip.coef for strip in strips], dtype=float).reshape(-1, 3),
     )
+
+
+def _tube_coefficients(rho_w, C_D, C_M, r_out):
+    """``(c_drag, c_fk, c_am)`` of a tube of outer radius ``r_out`` (`LinkBodies.seg_coef`),
+    each product in the order the model computed it before it took them as numbers."""
+    area = np.pi * (r_out * r_out)
+    return np.array([0.5 * rho_w * C_D * 2 * r_out, rho_w * area * (1 + C_M), rho_w * C_M * area])

@@ -8,7 +8,7 @@ same way, in one compiled loop (`fismc.native.reference`).
 
 import numpy as np
 
-from .kinematics import compiled_kinematics, dh_vector
+from .kinematics import compiled_kinematics
 
 __all__ = ["ik", "ik_path", "IKError"]
 
@@ -34,10 +34,10 @@ def _newton(params, q0, p_des, R_des, weights, tol, max_iter, damping):
     """Newton-DLS steps (`fismc.model.kinematics.build_inverse_kinematics`) until the weighted
     pose error is below ``tol``; returns ``(q, error norm)``."""
     step = compiled_kinematics(params.m)["ik"]
-    dh = dh_vector(params)
+    chain = params.chain.vector
     q, err = np.asarray(q0, dtype=float), np.inf
     for _ in range(0, max_iter, STEPS):
-        q, err = step(q, p_des, R_des, weights, damping, dh)
+        q, err = step(q, p_des, R_des, weights, damping, chain)
         q, err = q[:, 0], float(err[0, 0])
         if err < tol:
             break

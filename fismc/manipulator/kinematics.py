@@ -1,11 +1,11 @@
-"""Forward kinematics, geometric Jacobian and its derivative (modified D-H, Table 1).
+"""Forward kinematics, geometric Jacobian and its derivative of a serial chain.
 
-``T_{i-1,i} = RotX(alpha_{i-1}) TransX(a_{i-1}) RotZ(theta_i) TransZ(d_i)`` (Craig).
-The end effector is the origin and orientation of the last frame. Twists and
-Jacobians stack (linear; angular) in the base frame.
+``T_{i-1,i} = origin_i RotZ(theta_i)`` (`fismc.manipulator.chain`; modified D-H of
+Table 1 is one way of writing ``origin_i``). The end effector is the chain's tip in the
+last frame. Twists and Jacobians stack (linear; angular) in the base frame.
 
 The expressions are `fismc.model.kinematics`, compiled once per number of
-joints (`fismc.native`); the D-H table is a parameter of the functions.
+joints (`fismc.native`); the chain is a parameter of the functions.
 """
 
 import functools
@@ -56,13 +56,8 @@ def compiled_kinematics(m):
     return _Kinematics(m)
 
 
-def dh_vector(params):
-    """``(alpha, a, d)`` of the D-H table as one vector, as the compiled functions take it."""
-    return np.concatenate((params.alpha, params.a, params.d))
-
-
 def _kinematics(params, q, dq):
-    return compiled_kinematics(params.m)["kinematics"](q, dq, dh_vector(params))
+    return compiled_kinematics(params.m)["kinematics"](q, dq, params.chain.vector)
 
 
 def _as_joints(q, m, name="theta"):
@@ -94,12 +89,12 @@ def frames(params, q):
     ((6, 3, 3), array([10.72,  0.  ,  1.  ]))
     """
     q = _as_joints(q, params.m)
-    R, o = compiled_kinematics(params.m)["frames"](q, dh_vector(params))
+    R, o = compiled_kinematics(params.m)["frames"](q, params.chain.vector)
     return R.reshape(3, params.m, 3).transpose(1, 0, 2), o.T.copy()
 
 
 def end_effector_pose(params, q):
-    """Homogeneous transform (4 x 4) of the end effector (last frame).
+    """Homogeneous transform (4 x 4) of the end effector (the chain's tip).
 
     Parameters
     ----------

@@ -14,8 +14,8 @@ from ..model.layout import arm_layout
 from ..native.binding import NativeFunction
 from ..native.build import library
 from . import inverse_kinematics, kinematics
-from .bodies import link_bodies
 from .parameters import ArmParameters
+from .serial import SerialArm
 
 __all__ = ["Manipulator", "DynamicsTerms", "CURRENT_VELOCITY", "CURRENT_ACCELERATION"]
 
@@ -85,8 +85,9 @@ class Manipulator:
 
     Parameters
     ----------
-    params : ArmParameters
-        Geometry, link bodies and fluid (conventions §3); see `paper_arm`.
+    params : ArmParameters or SerialArm
+        Geometry, link bodies and fluid: a D-H table with tubes (conventions §3; see
+        `paper_arm`), or any serial arm (`SerialArm`, e.g. from its URDF by `from_urdf`).
 
     Examples
     --------
@@ -99,10 +100,12 @@ class Manipulator:
     """
 
     def __init__(self, params):
-        if not isinstance(params, ArmParameters):
-            raise TypeError(f"params must be ArmParameters, got {type(params).__name__}")
+        if not isinstance(params, (ArmParameters, SerialArm)):
+            raise TypeError(
+                f"params must be ArmParameters or SerialArm, got {type(params).__name__}"
+            )
         self.params = params
-        self.bodies = link_bodies(params)
+        self.bodies = params.link_bodies()
         layout, vector = arm_layout(self)
         functions, lib = _compiled(layout)
         self._native = {
@@ -113,6 +116,17 @@ class Manipulator:
     def m(self):
         """Number of joints."""
         return self.params.m
+
+    @property
+    def joint_names(self):
+        """The joints' names (a URDF's, or ``joint1 .. jointm``); signal ``theta[i]`` is
+        joint ``joint_names[i]``."""
+        return self.params.joint_names
+
+    @property
+    def limits(self):
+        """The joints' position, velocity and effort limits (`JointLimits`)."""
+        return self.params.limits
 
     def __repr__(self):
         return f"Manipulator(m={self.m}, strip points={self.bodies.pt_w.size})"

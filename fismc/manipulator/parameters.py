@@ -12,9 +12,13 @@ References
    Observer", Table 1 and Sec. 4.
 """
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from .bodies import link_bodies, link_segments
+from .chain import JointLimits, dh_chain
 
 __all__ = ["ArmParameters", "PRESETS", "paper_arm", "puma560_arm"]
 
@@ -141,6 +145,29 @@ class ArmParameters:
     def m(self):
         """Number of joints."""
         return self.alpha.size
+
+    @functools.cached_property
+    def chain(self):
+        """The kinematic chain of the D-H table (`fismc.manipulator.chain.dh_chain`)."""
+        return dh_chain(self.alpha, self.a, self.d)
+
+    @property
+    def joint_names(self):
+        """``joint1 .. jointm``."""
+        return self.chain.names
+
+    @property
+    def limits(self):
+        """No joint limits (a D-H table gives none)."""
+        return JointLimits.none(self.m)
+
+    def link_bodies(self):
+        """The tubes' mass, inertia and strip points (`fismc.manipulator.bodies`)."""
+        return link_bodies(self)
+
+    def segments(self):
+        """The tubes, in link frames: what a drawing of the arm shows."""
+        return link_segments(self)
 
 
 def paper_arm(**changes):

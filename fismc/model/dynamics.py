@@ -2,7 +2,8 @@
 
 ``M(theta) ddtheta + C(theta, dtheta) dtheta + G(theta) + B(theta) + tau_h = tau``
 (eq. 1 without ``tau_d``), every term on the left-hand side (the torques the
-joints must supply), with conventions §3's model: modified D-H kinematics of Table 1;
+joints must supply), with conventions §3's model: the kinematics of a serial chain (`fismc.model.kinematics`:
+modified D-H of Table 1, or a URDF's joints);
 ``M`` the rigid-body plus added-mass inertia; ``tau_h`` the drag, the
 Froude-Krylov plus added-mass force of the current's acceleration and the
 velocity-product part of the added-mass reaction, ``tau_h = -sum_s J_v(s)^T f(s) w_s``.
@@ -29,7 +30,7 @@ import functools
 import casadi as cs
 import numpy as np
 
-from .kinematics import frame_step
+from .kinematics import CHAIN, frame_step
 from .layout import ArmLayout
 
 __all__ = ["build_dynamics", "mass_and_bias", "UNROLLED_JOINTS"]
@@ -59,18 +60,19 @@ def _normal(e, u):
 
 
 def _forward():
-    """One link outwards: ``(x_prev, (alpha, a, d), q, dq) -> x``, velocities and
-    accelerations with ``ddq = 0``."""
-    x, dh, q, dq = cs.SX.sym("x", _STATE), cs.SX.sym("dh", 3), cs.SX.sym("q"), cs.SX.sym("dq")
+    """One link outwards: ``(x_prev, origin, q, dq) -> x``, velocities and accelerations
+    with ``ddq = 0``; ``origin`` the joint's fixed transform (`CHAIN` numbers)."""
+    x, origin = cs.SX.sym("x", _STATE), cs.SX.sym("origin", CHAIN)
+    q, dq = cs.SX.sym("q"), cs.SX.sym("dq")
     R_prev, o_prev, w, v, al, ac = _unpack(x)
-    R, o = frame_step(R_prev, o_prev, dh[0], dh[1], dh[2], q)
+    R, o = frame_step(R_prev, o_prev, origin, q)
     step = o - o_prev
     v = v + cs.cross(w, step)
     ac = ac + cs.cross(al, step) + cs.cross(w, cs.cross(w, step))
     spin = dq * R[:, 2]
     al = al + cs.cross(w, spin)
     w = w + spin
-    return cs.Function("forward", [x, dh, q, dq], [cs.vertcat(cs.vec(R), o, w, v, al, ac)])
+    return cs.Function("forward", [x, origin, q, dq], [cs.vertcat(cs.vec(R), o, w, v, al, ac)])
 
 
 #: A link's own numbers, in this order: mass, com (3), inertia (9, row-major),
@@ -100,20 +102,22 @@ def _link_wrenches():
 
 
 def _segment_wrench(count):
-    """Strip theory on one tube segment of ``count`` points: ``(x, seg, fluid, u_f, a_f) ->
-    (force; moment)`` the joints must supply, ``seg = (start, axis, s (count), w (count))``.
+    """Strip theory on one segment of ``count`` points: ``(x, seg, u_f, a_f) -> (force;
+    moment)`` the joints must supply, ``seg = (start, axis, s (count), w (count), c_drag,
+    c_fk, c_am)``: per unit length, the drag ``c_drag |u_n| u_n`` (``½ rho_w C_D D``), the
+    current's acceleration ``c_fk P a_f`` (``rho_w A (1 + C_M)``) and the added-mass
+    reaction ``-c_am P a`` (``rho_w C_M A``). An axis of zero makes ``P = I``: a body
+    without a direction (a sphere), its sums weighted to one.
 
     A point at ``r0 + s e`` moves with ``V0 + s V1`` and accelerates with ``A0 + s A1``;
     its normal relative flow is ``u_n = N0 - s N1``, so ``|u_n|^2 = |N0|^2 - 2 s N0.N1 +
     s^2 |N1|^2`` and the sums over the points of ``w |u_n| u_n`` and ``s w |u_n| u_n``
     are ``N0, N1`` times sums of scalars: the per-point work is one speed.
     """
-    x, seg = cs.SX.sym("x", _STATE), cs.SX.sym("seg", 6 + 2 * count)
-    fluid, u_f, a_f = cs.SX.sym("fluid", 5), cs.SX.sym("u_f", 3), cs.SX.sym("a_f", 3)
+    x, seg = cs.SX.sym("x", _STATE), cs.SX.sym("seg", 9 + 2 * count)
+    u_f, a_f = cs.SX.sym("u_f", 3), cs.SX.sym("a_f", 3)
     R, o, wi, vi, ali, aci = _unpack(x)
-    rho_w, c_d, c_m, r_out = fluid[0], fluid[1], fluid[2], fluid[3]
-    area = cs.pi * r_out**2
-    c_drag, c_fk, c_am = 0.5 * rho_w * c_d * 2 * r_out, rho_w * area * (1 + c_m), rho_w * c_m * area
+    c_drag, c_fk, c_am = seg[6 + 2 * count], seg[7 + 2 * count], seg[8 + 2 * count]
     r0, e = R @ seg[:3], R @ seg[3:6]
     V0, V1 = vi + cs.cross(wi, r0), cs.cross(wi, e)
     A0 = aci + cs.cross(ali, r0) + cs.cross(wi, cs.cross(wi, r0))
@@ -134,7 +138,7 @@ def _segment_wrench(count):
     force = c_drag * drag + w0 * G - w1 * H1  # sum of f(s)
     force_s = c_drag * drag_s + w1 * G - w2 * H1  # sum of s f(s)
     moment = cs.cross(o + r0, force) + cs.cross(e, force_s)
-    return cs.Function("segment_wrench", [x, seg, fluid, u_f, a_f], [-cs.vertcat(force, moment)])
+    return cs.Function("segment_wrench", [x, seg, u_f, a_f], [-cs.vertcat(force, moment)])
 
 
 def _projection(k):
@@ -215,11 +219,10 @@ class _Arm:
 
     def __init__(self, layout, arm, q, dq, u_f, a_f):
         self.m, self.layout, self.arm = layout.m, layout, arm
-        self.fluid = arm[layout.index("fluid")]
+        self.g = arm[layout.index("g")]
         x0 = cs.DM.zeros(_STATE)
         x0[:9] = cs.vec(cs.DM.eye(3))
-        dh = self.columns("alpha", "a", "d")
-        self.X = _forward().mapaccum(self.m)(x0, dh, q.T, dq.T)
+        self.X = _forward().mapaccum(self.m)(x0, self.columns("origin"), q.T, dq.T)
         self.u_f, self.a_f = u_f, a_f
         self.reverse = list(range(self.m - 1, -1, -1))
 
@@ -230,14 +233,14 @@ class _Arm:
 
     def wrenches(self):
         """Coriolis, gravity, buoyancy and fluid wrenches per link, 24 x m."""
-        rigid = _link_wrenches().map(self.m)(self.X, self.columns(*_LINK_FIELDS), self.fluid[4])
+        rigid = _link_wrenches().map(self.m)(self.X, self.columns(*_LINK_FIELDS), self.g)
         if not self.layout.seg_link:  # an arm of bare joints: no tube, no fluid
             return cs.vertcat(rigid, cs.DM.zeros(6, self.m))
         count = self.layout.points_per_segment
         segs = _segment_wrench(count).map(len(self.layout.seg_link))
         per_seg = segs(self.X[:, list(self.layout.seg_link)],
-                       self.columns("seg_start", "seg_axis", "pt_s", "pt_w"),
-                       self.fluid, self.u_f, self.a_f)  # fmt: skip
+                       self.columns("seg_start", "seg_axis", "pt_s", "pt_w", "seg_coef"),
+                       self.u_f, self.a_f)  # fmt: skip
         owner = np.zeros((len(self.layout.seg_link), self.m))
         owner[np.arange(owner.shape[0]), list(self.layout.seg_link)] = 1.0
         return cs.vertcat(rigid, per_seg @ cs.sparsify(cs.DM(owner)))

@@ -1,13 +1,16 @@
-"""Forward kinematics of the modified D-H chain (Table 1) as CasADi expressions.
+"""Forward kinematics of a serial chain (`fismc.manipulator.chain`) as CasADi expressions.
 
-``T_{i-1,i} = RotX(alpha_{i-1}) TransX(a_{i-1}) RotZ(theta_i) TransZ(d_i)`` (Craig).
-The end effector is the origin and orientation of the last frame; the
-geometric Jacobian stacks (linear; angular) rows in the base frame.
+``T_{i-1,i} = origin_i RotZ(theta_i)``, with ``origin_i`` a fixed transform: modified
+D-H (Table 1) writes it ``RotX(alpha_{i-1}) TransX(a_{i-1}) TransZ(d_i)``, a URDF joint
+its origin turned onto its axis. The chain is one vector of ``12 (m + 1)`` numbers: each
+joint's rotation (row by row) and translation, then the end effector's (``tip``) in the
+last frame. The geometric Jacobian stacks (linear; angular) rows in the base frame.
 """
 
 import casadi as cs
 
 __all__ = [
+    "CHAIN",
     "frame_step",
     "frames",
     "end_effector",
@@ -18,50 +21,59 @@ __all__ = [
     "build_reference_steps",
 ]
 
-
-def frame_step(R, o, alpha, a, d, q):
-    """Frame ``i``'s world rotation and origin from frame ``i - 1``'s (modified D-H, Table 1).
-
-    ``T_{i-1,i} = RotX(alpha_{i-1}) TransX(a_{i-1}) RotZ(theta_i) TransZ(d_i)``.
-    """
-    ca, sa, ct, st = cs.cos(alpha), cs.sin(alpha), cs.cos(q), cs.sin(q)
-    local = cs.vertcat(
-        cs.horzcat(ct, -st, 0),
-        cs.horzcat(ca * st, ca * ct, -sa),
-        cs.horzcat(sa * st, sa * ct, ca),
-    )
-    return R @ local, o + R @ cs.vertcat(a, -sa * d, ca * d)
+#: Numbers per joint (and for the tip) in the chain vector: rotation (9), translation (3).
+CHAIN = 12
 
 
-def frames(alpha, a, d, q):
+def _fixed(origin):
+    """Rotation and translation of a fixed transform's 12 numbers (`CHAIN`)."""
+    return cs.reshape(origin[:9], 3, 3).T, origin[9:12]
+
+
+def frame_step(R, o, origin, q):
+    """Frame ``i``'s world rotation and origin from frame ``i - 1``'s:
+    ``T_{i-1,i} = origin_i RotZ(theta_i)``, ``origin`` as `CHAIN` numbers."""
+    R0, p0 = _fixed(origin)
+    ct, st = cs.cos(q), cs.sin(q)
+    local = cs.horzcat(R0[:, 0] * ct + R0[:, 1] * st, R0[:, 1] * ct - R0[:, 0] * st, R0[:, 2])
+    return R @ local, o + R @ p0
+
+
+def frames(chain, q):
     """World rotations ``R[i]`` and origins ``o[i]`` of frames 1..m (`frame_step`)."""
     R, o = cs.SX.eye(3), cs.SX.zeros(3, 1)
     Rs, os = [], []
     for i in range(q.shape[0]):
-        R, o = frame_step(R, o, alpha[i], a[i], d[i], q[i])
+        R, o = frame_step(R, o, chain[CHAIN * i : CHAIN * (i + 1)], q[i])
         Rs.append(R)
         os.append(o)
     return Rs, os
 
 
-def end_effector(alpha, a, d, q):
-    """Position, rotation and geometric Jacobian (6 x m) of the end effector."""
-    Rs, os = frames(alpha, a, d, q)
-    p = os[-1]
+def end_effector(chain, q):
+    """Position, rotation and geometric Jacobian (6 x m) of the end effector (the tip)."""
+    m = q.shape[0]
+    Rs, os = frames(chain, q)
+    R_tip, p_tip = _fixed(chain[CHAIN * m : CHAIN * (m + 1)])
+    p = os[-1] + Rs[-1] @ p_tip
     cols = [cs.vertcat(cs.cross(R[:, 2], p - o), R[:, 2]) for R, o in zip(Rs, os, strict=True)]
-    return p, Rs[-1], cs.horzcat(*cols)
+    return p, Rs[-1] @ R_tip, cs.horzcat(*cols)
+
+
+def _chain_symbol(m):
+    return cs.SX.sym("chain", CHAIN * (m + 1))
 
 
 def build_kinematics(m):
-    """``(q, dq, dh) -> (p, R, J, dJ)`` for m-joint chains; ``dh = (alpha, a, d)``.
+    """``(q, dq, chain) -> (p, R, J, dJ)`` for m-joint chains.
 
     ``dJ = sum_j dJ/dq_j dq_j``, the time derivative of ``J`` along ``dq``.
     """
-    q, dq, dh = cs.SX.sym("q", m), cs.SX.sym("dq", m), cs.SX.sym("dh", 3 * m)
-    p, R, J = end_effector(dh[:m], dh[m : 2 * m], dh[2 * m :], q)
+    q, dq, chain = cs.SX.sym("q", m), cs.SX.sym("dq", m), _chain_symbol(m)
+    p, R, J = end_effector(chain, q)
     dJ = cs.reshape(cs.jtimes(cs.reshape(J, 6 * m, 1), q, dq), 6, m)
-    return cs.Function(f"fismc_kinematics_m{m}", [q, dq, dh], [p, R, J, dJ],
-                       ["q", "dq", "dh"], ["p", "R", "J", "dJ"])  # fmt: skip
+    return cs.Function(f"fismc_kinematics_m{m}", [q, dq, chain], [p, R, J, dJ],
+                       ["q", "dq", "chain"], ["p", "R", "J", "dJ"])  # fmt: skip
 
 
 def rotation_log(R):
@@ -83,16 +95,12 @@ def rotation_log(R):
     return cs.if_else(angle < 1e-7, vee, cs.if_else(cs.pi - angle > 1e-6, regular, near_pi))
 
 
-def _dh(dh, m):
-    return dh[:m], dh[m : 2 * m], dh[2 * m :]
-
-
-def _newton_steps(m, q, p_des, R_des, weights, damping, dh, steps):
+def _newton_steps(m, q, p_des, R_des, weights, damping, chain, steps):
     """``steps`` damped least-squares Newton steps on the weighted 6-D pose error
     ``q += J^T (J J^T + damping² I)^-1 e``; returns ``q`` and the error norm there."""
 
     def error(q):
-        p, R, J = end_effector(*_dh(dh, m), q)
+        p, R, J = end_effector(chain, q)
         e = cs.vertcat(p_des - p, rotation_log(R_des @ R.T)) * weights
         return e, J * cs.repmat(weights, 1, m)
 
@@ -102,11 +110,11 @@ def _newton_steps(m, q, p_des, R_des, weights, damping, dh, steps):
     return q, cs.norm_2(error(q)[0])
 
 
-def _rates(m, q, twist, accel, weights, dh):
+def _rates(m, q, twist, accel, weights, chain):
     """``dq = J^-1 twist``, ``ddq = J^-1 (accel - dJ dq)`` on the weighted rows (least
     squares where ``m < 6``, the least-norm rates of a redundant arm where ``m > 6``),
     conventions §4."""
-    _, _, J = end_effector(*_dh(dh, m), q)
+    _, _, J = end_effector(chain, q)
     W = cs.diag(weights)
 
     def solve(b):
@@ -126,42 +134,42 @@ def _reference_symbols(m):
     return {"q": cs.SX.sym("q", m), "p_des": cs.SX.sym("p_des", 3),
             "R_des": cs.SX.sym("R_des", 3, 3), "twist": cs.SX.sym("twist", 6),
             "accel": cs.SX.sym("accel", 6), "weights": cs.SX.sym("weights", 6),
-            "damping": cs.SX.sym("damping"), "dh": cs.SX.sym("dh", 3 * m)}  # fmt: skip
+            "damping": cs.SX.sym("damping"), "chain": _chain_symbol(m)}  # fmt: skip
 
 
 def build_inverse_kinematics(m, steps=4):
-    """``(q, p_des, R_des, weights, damping, dh) -> (q_next, err)``: ``steps`` Newton
+    """``(q, p_des, R_des, weights, damping, chain) -> (q_next, err)``: ``steps`` Newton
     steps (`_newton_steps`) and the weighted pose error norm at ``q_next``."""
     s = _reference_symbols(m)
-    names = ["q", "p_des", "R_des", "weights", "damping", "dh"]
+    names = ["q", "p_des", "R_des", "weights", "damping", "chain"]
     q, err = _newton_steps(m, s["q"], s["p_des"], s["R_des"], s["weights"], s["damping"],
-                           s["dh"], steps)  # fmt: skip
+                           s["chain"], steps)  # fmt: skip
     return cs.Function(f"fismc_ik_m{m}", [s[n] for n in names], [q, err], names,
                        ["q_next", "err"])  # fmt: skip
 
 
 def build_reference_steps(m, steps):
-    """The reference at one pose of its path (conventions §4): ``(q, pose, weights, dh) ->
+    """The reference at one pose of its path (conventions §4): ``(q, pose, weights, chain) ->
     (r, err)``, ``steps`` Newton steps from ``q`` (damping 1e-4), then the rates there;
     ``r = (theta_d, dtheta_d, ddtheta_d)`` and ``err`` the pose error after the steps.
     ``pose`` is laid out as `fismc.model.path.POSE` says."""
     s = _reference_symbols(m)
     pose = cs.SX.sym("pose", 24)
     p_des, R_des, twist, accel = pose[0:3], cs.reshape(pose[3:12], 3, 3), pose[12:18], pose[18:]
-    q, err = _newton_steps(m, s["q"], p_des, R_des, s["weights"], 1e-4, s["dh"], steps)
+    q, err = _newton_steps(m, s["q"], p_des, R_des, s["weights"], 1e-4, s["chain"], steps)
     at = cs.SX.sym("at", m)  # the rates differentiate J along dq: a function of a symbol
-    rates = cs.Function("rates", [at, pose, s["weights"], s["dh"]],
-                        _rates(m, at, twist, accel, s["weights"], s["dh"]))  # fmt: skip
-    dq, ddq = rates(q, pose, s["weights"], s["dh"])
-    names = ["q", "pose", "weights", "dh"]
-    return cs.Function(f"fismc_reference_steps{steps}_m{m}", [s["q"], pose, s["weights"], s["dh"]],
+    rates = cs.Function("rates", [at, pose, s["weights"], s["chain"]],
+                        _rates(m, at, twist, accel, s["weights"], s["chain"]))  # fmt: skip
+    dq, ddq = rates(q, pose, s["weights"], s["chain"])
+    names = ["q", "pose", "weights", "chain"]
+    return cs.Function(f"fismc_reference_steps{steps}_m{m}", [s["q"], pose, s["weights"], s["chain"]],
                        [cs.vertcat(q, dq, ddq), err], names, ["r", "err"])  # fmt: skip
 
 
 def build_frames(m):
-    """``(q, dh) -> (R, o)``: the world rotation of every frame (3 x 3m, side by side) and
-    its origin (3 x m)."""
-    q, dh = cs.SX.sym("q", m), cs.SX.sym("dh", 3 * m)
-    Rs, os = frames(*_dh(dh, m), q)
-    return cs.Function(f"fismc_frames_m{m}", [q, dh], [cs.horzcat(*Rs), cs.horzcat(*os)],
-                       ["q", "dh"], ["R", "o"])  # fmt: skip
+    """``(q, chain) -> (R, o)``: the world rotation of every frame (3 x 3m, side by side)
+    and its origin (3 x m)."""
+    q, chain = cs.SX.sym("q", m), _chain_symbol(m)
+    Rs, os = frames(chain, q)
+    return cs.Function(f"fismc_frames_m{m}", [q, chain], [cs.horzcat(*Rs), cs.horzcat(*os)],
+                       ["q", "chain"], ["R", "o"])  # fmt: skip

@@ -2,7 +2,8 @@
 
 A compiled model depends on the arm's *structure* only: the number of joints,
 the link of each tube segment and the number of strip points on each.
-Everything else (D-H table, link bodies, strip points, fluid constants) is a
+Everything else (the chain's fixed transforms, link bodies, strip points and their
+fluid coefficients, gravity) is a
 parameter vector packed by
 `ArmLayout.pack` in the order of `ArmLayout.fields`, so one library serves
 every arm of the same structure.
@@ -39,9 +40,7 @@ class ArmLayout:
         """``(name, shape)`` of each parameter, in the vector's order."""
         m, n, g = self.m, sum(self.seg_points), len(self.seg_link)
         return (
-            ("alpha", (m,)),
-            ("a", (m,)),
-            ("d", (m,)),
+            ("origin", (m, 12)),  # each joint's fixed transform (fismc.model.kinematics.CHAIN)
             ("mass", (m,)),
             ("com", (m, 3)),
             ("inertia", (m, 3, 3)),
@@ -53,7 +52,8 @@ class ArmLayout:
             ("seg_axis", (g, 3)),
             ("pt_s", (n,)),
             ("pt_w", (n,)),
-            ("fluid", (5,)),  # rho_w, C_D, C_M, outer radius, g
+            ("seg_coef", (g, 3)),  # c_drag, c_fk, c_am (fismc.model.dynamics._segment_wrench)
+            ("g", (1,)),
         )
 
     @property
@@ -141,11 +141,11 @@ def arm_layout(manipulator):
     """``(layout, vector)`` of a `fismc.manipulator.Manipulator`."""
     p, b = manipulator.params, manipulator.bodies
     layout = ArmLayout(p.m, tuple(int(k) for k in b.seg_link), tuple(int(k) for k in b.seg_points))
-    fluid = [p.rho_w, p.C_D, p.C_M, p.radius, p.g]
-    values = dict(alpha=p.alpha, a=p.a, d=p.d, mass=b.mass, com=b.com, inertia=b.inertia,
+    origin = p.chain.vector[: 12 * p.m].reshape(p.m, 12)
+    values = dict(origin=origin, mass=b.mass, com=b.com, inertia=b.inertia,
                   spatial_rb=b.spatial_rb, spatial_am=b.spatial_am, buoyancy=b.buoyancy,
                   cob=b.cob, seg_start=b.seg_start, seg_axis=b.seg_axis, pt_s=b.pt_s,
-                  pt_w=b.pt_w, fluid=fluid)  # fmt: skip
+                  pt_w=b.pt_w, seg_coef=b.seg_coef, g=[p.g])  # fmt: skip
     return layout, layout.pack(values)
 
 

@@ -40,7 +40,6 @@ def end_effector_model(arm):
     m = p.m
 
     def law(t, x, u, params):
-        dh = params["fixed"]
-        return None, end_effector(dh[:m], dh[m : 2 * m], dh[2 * m :], u)[0]
+        return None, end_effector(params["fixed"], u)[0]
 
-    return block_model(f"end_effector_m{m}", 0, m, [], [*p.alpha, *p.a, *p.d], law)
+    return block_model(f"end_effector_m{m}", 0, m, [], p.chain.vector, law)

@@ -40,7 +40,7 @@ _LLP = ctypes.POINTER(ctypes.c_longlong)
 
 _WRAPPERS = """
 static int fismc_ref_setup(fismc_ik* ik, int with_pose, const double* circle,
-                           const double* weights, const double* dh, double tol, double floor) {
+                           const double* weights, const double* chain, double tol, double floor) {
   long long int sz[4], iw = 0, w = 0;
   fismc_work_function works[3] = {FISMC_POSE_FN_work, FISMC_SOLVE_FN_work, FISMC_MORE_FN_work};
   for (int i = 0; i < 3; i++) {
@@ -54,7 +54,7 @@ static int fismc_ref_setup(fismc_ik* ik, int with_pose, const double* circle,
   ik->m = FISMC_M;
   ik->circle = circle;
   ik->weights = weights;
-  ik->dh = dh;
+  ik->chain = chain;
   ik->tol = tol;
   ik->floor = floor;
   ik->iw = (long long int*)malloc(sizeof(long long int) * (size_t)(iw + 1));
@@ -70,22 +70,22 @@ static void fismc_ref_release(fismc_ik* ik) {
 }
 
 CASADI_SYMBOL_EXPORT int fismc_ref_run_grid(int with_pose, const double* circle,
-    const double* weights, const double* dh, double tol, double floor, double grid,
+    const double* weights, const double* chain, double tol, double floor, double grid,
     long long k0, long long k1, const double* poses, double* seeds, double* rates,
     long long* at, double* err) {
   fismc_ik ik;
-  int status = fismc_ref_setup(&ik, with_pose, circle, weights, dh, tol, floor);
+  int status = fismc_ref_setup(&ik, with_pose, circle, weights, chain, tol, floor);
   if (!status) status = fismc_ik_grid(&ik, grid, k0, k1, poses, seeds, rates, at, err);
   fismc_ref_release(&ik);
   return status;
 }
 
 CASADI_SYMBOL_EXPORT int fismc_ref_run_table(int with_pose, const double* circle,
-    const double* weights, const double* dh, double tol, double floor, double grid,
+    const double* weights, const double* chain, double tol, double floor, double grid,
     long long n, const double* seeds, const double* rates, long long n_times,
     const double* times, const double* poses, double* rows, long long* at, double* err) {
   fismc_ik ik;
-  int status = fismc_ref_setup(&ik, with_pose, circle, weights, dh, tol, floor);
+  int status = fismc_ref_setup(&ik, with_pose, circle, weights, chain, tol, floor);
   for (long long k = 0; k < n_times && !status; k++) {
     *at = k;
     status = fismc_ik_at(&ik, grid, n, seeds, rates, times[k], poses + k * FISMC_POSE,
@@ -108,20 +108,20 @@ class ReferenceSetting:
         gives the poses.
     weights : ndarray, shape (6,)
         Rows of the pose error that count.
-    dh : ndarray, shape (3 m,)
-        The arm's ``(alpha, a, d)``.
+    chain : ndarray, shape (12 (m + 1),)
+        The arm's chain (`fismc.manipulator.chain.Chain.vector`).
     tol, floor : float
         Newton stops below ``max(tol, floor max(1, max |seed|))``.
     """
 
     circle: object
     weights: np.ndarray
-    dh: np.ndarray
+    chain: np.ndarray
     tol: float
     floor: float
 
     def __post_init__(self):
-        for name in ("weights", "dh") + (("circle",) if self.circle is not None else ()):
+        for name in ("weights", "chain") + (("circle",) if self.circle is not None else ()):
             object.__setattr__(self, name, np.ascontiguousarray(getattr(self, name), dtype=float))
         if self.circle is not None and self.circle.shape != (CIRCLE,):
             raise ValueError(f"circle must have {CIRCLE} numbers, got {self.circle.shape}")
@@ -227,18 +227,18 @@ class ReferenceKernel:
     @staticmethod
     def _common(setting):
         return (int(setting.circle is not None), _ptr(setting.circle), _ptr(setting.weights),
-                _ptr(setting.dh), setting.tol, setting.floor)  # fmt: skip
+                _ptr(setting.chain), setting.tol, setting.floor)  # fmt: skip
 
     # The same steps where nothing is compiled (c/reference.h, line for line).
 
     def _solve_python(self, setting, seed, pose):
         _, solve, more = self._python
         limit = max(setting.tol, setting.floor * max(1.0, float(np.abs(seed).max())))
-        r, err = solve(seed, pose, setting.weights, setting.dh)
+        r, err = solve(seed, pose, setting.weights, setting.chain)
         for _ in range(MORE_CALLS):
             if err[0, 0] < limit:
                 break
-            r, err = more(r[: self.m, 0].copy(), pose, setting.weights, setting.dh)
+            r, err = more(r[: self.m, 0].copy(), pose, setting.weights, setting.chain)
         return r[:, 0], float(err[0, 0]), limit
 
     def _pose_python(self, setting, t, poses, k):

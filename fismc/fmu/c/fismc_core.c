@@ -165,7 +165,7 @@ fismc_instance* fismc_new(const char* name, int kind, fismc_logger log, void* en
     return NULL;
   }
   fismc_ik ik = {fismc_ref_pose, fismc_ref_solve, fismc_ref_more, fismc_ref_joints,
-                 fismc_ref_circle, fismc_ref_weights, fismc_ref_dh, fismc_ref_tol,
+                 fismc_ref_circle, fismc_ref_weights, fismc_ref_chain, fismc_ref_tol,
                  fismc_ref_floor, inst->iw, inst->w, inst->pose, inst->q};
   inst->ik = ik;
   fismc_reset(inst);

@@ -38,7 +38,7 @@ extern const fismc_variable fismc_variables[];
    (fismc_reference.h), on the circle fismc_ref_circle */
 extern const int fismc_ref_joints, fismc_ref_points;
 extern const double fismc_ref_grid, fismc_ref_horizon, fismc_ref_tol, fismc_ref_floor;
-extern const double fismc_ref_circle[], fismc_ref_weights[], fismc_ref_dh[];
+extern const double fismc_ref_circle[], fismc_ref_weights[], fismc_ref_chain[];
 extern const int fismc_ref_max_points; /* the most grid points an instance may extend to */
 extern const double fismc_ref_seeds[], fismc_ref_rates[];
 
@@ -55,7 +55,7 @@ int fismc_rhs(const double** arg, double** res, long long int* iw, double* w, in
 int fismc_rhs_work(long long int*, long long int*, long long int*, long long int*);
 int fismc_out(const double** arg, double** res, long long int* iw, double* w, int mem);
 int fismc_out_work(long long int*, long long int*, long long int*, long long int*);
-/* the reference's pose(t, circle), solve(q, pose, weights, dh) and more(...) of
+/* the reference's pose(t, circle), solve(q, pose, weights, chain) and more(...) of
    fismc_reference.h */
 int fismc_ref_pose(const double** arg, double** res, long long int* iw, double* w, int mem);
 int fismc_ref_pose_work(long long int*, long long int*, long long int*, long long int*);

@@ -8,9 +8,9 @@
  * It calls three CasADi-generated functions (fismc.model.path, fismc.model.kinematics):
  *   pose(t, circle) -> pose          the path at t, laid out as fismc.model.path.POSE; or
  *                                    NULL, and the caller gives the poses (a Python path)
- *   solve(q, pose, weights, dh) -> (r, err)   two Newton-DLS steps from q, then the rates:
+ *   solve(q, pose, weights, chain) -> (r, err)   two Newton-DLS steps from q, then the rates:
  *                                    r = (theta_d, dtheta_d, ddtheta_d), err after the steps
- *   more(q, pose, weights, dh) -> (r, err)    four steps, then the rates
+ *   more(q, pose, weights, chain) -> (r, err)    four steps, then the rates
  */
 #ifndef FISMC_REFERENCE_H
 #define FISMC_REFERENCE_H
@@ -28,7 +28,7 @@ typedef int (*fismc_ik_function)(const double** arg, double** res, long long int
 typedef struct {
   fismc_ik_function pose, solve, more;
   int m;
-  const double *circle, *weights, *dh; /* pose's second input; the others' last two */
+  const double *circle, *weights, *chain; /* pose's second input; the others' last two */
   /* Newton stops below max(tol, floor max(1, max |seed|)): where the joints have wound far
      from zero, sin and cos carry round-off of about floor per radian */
   double tol, floor;
@@ -62,7 +62,7 @@ static inline int fismc_ik_pose(const fismc_ik* ik, double t, const double* give
 static inline int fismc_ik_solve(const fismc_ik* ik, const double* seed, const double* pose,
                           double* r, double* err) {
   double limit = fismc_ik_limit(ik, seed);
-  const double* arg[4] = {seed, pose, ik->weights, ik->dh};
+  const double* arg[4] = {seed, pose, ik->weights, ik->chain};
   double* res[2] = {r, err};
   if (ik->solve(arg, res, ik->iw, ik->w, 0)) return 2;
   for (int it = 0; it < FISMC_IK_MORE && !(*err < limit); it++) {
