@@ -110,7 +110,7 @@ class HydroBody:
         axis = np.array(self.axis, dtype=float).reshape(-1)
         if axis.shape != (3,) or not np.all(np.isfinite(axis)) or not np.linalg.norm(axis) > 0:
             raise ValueError(f"HydroBody.axis must be a non-zero 3-vector, got {self.axis!r}")
-        set_(self, "axis", tuple(axis / np.linalg.norm(axis)))
+        set_(self, "axis", tuple(float(v) for v in axis / np.linalg.norm(axis)))
         for name in ("centre", "cob"):
             value = getattr(self, name)
             if value is None:
@@ -118,7 +118,7 @@ class HydroBody:
             vec = np.array(value, dtype=float).reshape(-1)
             if vec.shape != (3,) or not np.all(np.isfinite(vec)):
                 raise ValueError(f"HydroBody.{name} must be a finite 3-vector, got {value!r}")
-            set_(self, name, tuple(vec))
+            set_(self, name, tuple(float(v) for v in vec))
         if self.volume is None:
             set_(self, "volume", math.pi * self.radius**2 * self.length)
         if self.cob is None:
