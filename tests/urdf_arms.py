@@ -17,8 +17,9 @@ import pytest
 
 DATA = Path(__file__).parent / "data" / "urdf"
 
-#: Our own files: name -> (file, tip); rpy origins, axes other than z (one unnormalised),
-#: fixed joints at the base, between links and at the tip, a continuous joint.
+#: Our own files: name -> (file, tip link, or None where the tip is the one leaf, named
+#: in `LEAVES`); rpy origins, axes other than z (one unnormalised), fixed joints at the
+#: base, between links and at the tip, a continuous joint.
 OWN = {
     "bent_three_link": (DATA / "bent_three_link.urdf", None),
     "six_link": (DATA / "six_link.urdf", None),
@@ -35,6 +36,10 @@ PUBLIC = {
     "so100": ("so_arm_description/urdf/so100.urdf", None),
     "talos_left_arm": ("talos_data/robots/talos_left_arm.urdf", "gripper_left_base_link"),
 }
+
+#: The one leaf of the files whose tip is found, not given.
+LEAVES = {"bent_three_link": "tool", "six_link": "tool0", "seven_function_arm": "jaw",
+          "xarm7": "link_eef", "z1": "gripperMover", "so100": "jaw"}  # fmt: skip
 
 
 def public_file(name):

@@ -206,12 +206,15 @@ class _Urdf:
             rates.append(np.inf if value == 0 else value)
         return (lower, upper, *rates)
 
-    def path(self, base, tip):
-        """The joints from ``base`` down to ``tip``, in order."""
-        for what, link in (("base", base), ("tip", tip)):
-            if link not in self.links:
+    def check_links(self, **links):
+        """Refuse a link name (``base=...``, ``tip=...``; None passes) the file lacks."""
+        for what, link in links.items():
+            if link is not None and link not in self.links:
                 raise UrdfError(f"{self.file}: {what} {link!r} is not a link of the file; its "
                                 f"links are {', '.join(self.links)}")  # fmt: skip
+
+    def path(self, base, tip):
+        """The joints from ``base`` down to ``tip``, in order."""
         joints, link = [], tip
         while link != base:
             if link not in self.parent_joint:
@@ -354,6 +357,7 @@ def from_urdf(path, *, base=None, tip=None, fluid="sea water", bodies=None, q_st
 
     urdf = _Urdf(path)
     fluid = fluid_of(fluid)
+    urdf.check_links(base=base, tip=tip)
     if base is None:
         if len(urdf.roots) > 1:
             raise UrdfError(f"{urdf.file}: several root links ({', '.join(urdf.roots)}): "
