@@ -13,6 +13,7 @@ from .reference import PathPoint, circle_path, reference_block, start_path
 from .sensor import sensor_block
 from .signals import SIGNALS, labels
 from .switching import sat, sat_power, sig
+from .torque_limit import torque_limit_block
 
 __all__ = [
     "reference_block",
@@ -21,6 +22,7 @@ __all__ = [
     "PathPoint",
     "plant_block",
     "sensor_block",
+    "torque_limit_block",
     "end_effector_block",
     "disturbance_block",
     "current_block",

@@ -9,6 +9,7 @@ import control as ct
 import numpy as np
 
 from ..manipulator import CURRENT_ACCELERATION, CURRENT_VELOCITY
+from ..model.block import zero_model
 from ..model.disturbances import SETS, WINDOWS, current_model, disturbance_model
 from .compiled_system import compiled_system
 from .declaration import declare_time_function, own
@@ -115,8 +116,9 @@ def disturbance_block(disturbance="A", m=6, amplitude=1.0, name="disturbance"):
 
     Parameters
     ----------
-    disturbance : {"A", "B"} or callable
-        A paper set with its window, or ``f(t) -> array of m`` (a pure function of t).
+    disturbance : {"A", "B"}, callable or None
+        A paper set with its window, ``f(t) -> array of m`` (a pure function of t), or
+        None: no disturbance (compiled, for arms of any m).
     m : int
         Number of joints (the paper's sets need 6).
     amplitude : float
@@ -136,6 +138,8 @@ def disturbance_block(disturbance="A", m=6, amplitude=1.0, name="disturbance"):
     (array([0., 0., 0., 0., 0., 0.]), np.float64(0.0844))
     """
     outputs = labels("d_tau", m)
+    if disturbance is None:
+        return compiled_system(zero_model(m), name, {}, None, [], outputs, False)
     if isinstance(disturbance, str):
         if disturbance not in SETS:
             raise ValueError(f"disturbance must be one of {sorted(SETS)} or a callable")
@@ -148,7 +152,7 @@ def disturbance_block(disturbance="A", m=6, amplitude=1.0, name="disturbance"):
         return compiled_system(disturbance_model(disturbance), name, params, None, [], outputs,
                                False)  # fmt: skip
     if not callable(disturbance):
-        raise TypeError("disturbance must be 'A', 'B' or a callable f(t)")
+        raise TypeError("disturbance must be 'A', 'B', a callable f(t) or None")
     if amplitude != 1.0:
         raise ValueError("amplitude scales the paper's sets; scale your f(t) itself")
     fn = disturbance

@@ -24,6 +24,7 @@ BOUNDS = {
     "sigma_dtheta": (0.0, np.inf, False, True),
     "current_velocity": (-np.inf, np.inf, True, True),
     "current_acceleration": (-np.inf, np.inf, True, True),
+    "effort": (0.0, np.inf, True, True),
 }  # fmt: skip
 
 #: The entries a parameter must have, where it is not one per joint.
@@ -77,6 +78,7 @@ DESCRIPTIONS = {
     "sigma_dtheta": ("rad/s", "standard deviation of the sensor's noise on dtheta"),
     "current_velocity": ("m/s", "current velocity u_f in the base frame"),
     "current_acceleration": ("m/s2", "current acceleration a_f in the base frame"),
+    "effort": ("N.m", "torque limit of each joint (a URDF's <limit effort>)"),
 }
 
 

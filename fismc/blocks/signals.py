@@ -32,6 +32,7 @@ _TABLE = [
     Signal("theta_m", "rad", "measured joint angles (sensor block, with noise)"),
     Signal("dtheta_m", "rad/s", "measured joint velocities (sensor block, with noise)"),
     Signal("tau", "N.m", "joint torques tau = M0 U_omega"),
+    Signal("tau_cmd", "N.m", "commanded joint torques, before a torque limit"),
     Signal("Fu", "rad/s2", "F_omega + U_omega, the model part of eq. (6) for the observer"),
     Signal("d_hat", "rad/s2", "estimate of the lumped disturbance (z1 of eq. 8)"),
     Signal("z0", "rad/s", "observer estimate of omega_e (z0 of eq. 8)"),

@@ -20,6 +20,7 @@ from .digital import digital_case
 from .discretize import discretize
 from .evaluation import PRIVATE_API, Evaluator
 from .fused import fused_loop
+from .gains import arm_gains, scaled_gains
 from .linearize import linearize
 from .sampled import SampledDataSystem, interconnect
 from .simulate import METHODS, SimulationError, SolverOptions, simulate
@@ -47,6 +48,8 @@ __all__ = [
     "offset_start",
     "JOINT_ERROR_UNIT",
     "simulate",
+    "arm_gains",
+    "scaled_gains",
     "SolverOptions",
     "SimulationError",
     "METHODS",

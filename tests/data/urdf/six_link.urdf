@@ -34,7 +34,7 @@
     <collision><origin xyz="0 0 0.045" rpy="0 0 0"/><geometry><cylinder radius="0.04" length="0.09"/></geometry></collision>
   </link>
   <joint name="j5" type="revolute"><parent link="link4"/><child link="link5"/>
-    <origin xyz="0 0.09 0.09" rpy="-1.5708 0 0"/><axis xyz="0 0 -1"/>
+    <origin xyz="0 0.09 0.09" rpy="0 0 0.2"/><axis xyz="0 0 -1"/>
     <limit lower="-3.1" upper="3.1" effort="28" velocity="3.1"/></joint>
   <link name="link5">
     <inertial><origin xyz="0 0 0.045" rpy="0 0 0"/><mass value="1.2"/>
