@@ -2,8 +2,8 @@
 
 ``M(theta) ddtheta + C(theta, dtheta) dtheta + G(theta) + B(theta) + tau_h = tau``
 (eq. 1 without ``tau_d``), every term on the left-hand side (the torques the
-joints must supply), with conventions §3's model: the kinematics of a serial chain (`fismc.model.kinematics`:
-modified D-H of Table 1, or a URDF's joints);
+joints must supply), with conventions §3's model: the kinematics of a serial chain
+(`fismc.model.kinematics`: modified D-H of Table 1, or a URDF's joints);
 ``M`` the rigid-body plus added-mass inertia; ``tau_h`` the drag, the
 Froude-Krylov plus added-mass force of the current's acceleration and the
 velocity-product part of the added-mass reaction, ``tau_h = -sum_s J_v(s)^T f(s) w_s``.
@@ -19,7 +19,7 @@ the time to compile it, do not grow with the number of joints. Arms of up to
 fastest. Evaluating the model is O(m^2) (the entries of ``M``), and so are the index
 tables of its C; its code is O(1).
 
-The arm's numbers (D-H table, link bodies, strip points, fluid) are one
+The arm's numbers (the chain, link bodies, strip points, fluid) are one
 parameter vector (`fismc.model.layout`), so a compiled function serves every
 arm of the same structure: the number of joints and which link each strip
 point belongs to.

@@ -162,8 +162,9 @@ def build_reference_steps(m, steps):
                         _rates(m, at, twist, accel, s["weights"], s["chain"]))  # fmt: skip
     dq, ddq = rates(q, pose, s["weights"], s["chain"])
     names = ["q", "pose", "weights", "chain"]
-    return cs.Function(f"fismc_reference_steps{steps}_m{m}", [s["q"], pose, s["weights"], s["chain"]],
-                       [cs.vertcat(q, dq, ddq), err], names, ["r", "err"])  # fmt: skip
+    args = [s["q"], pose, s["weights"], s["chain"]]
+    return cs.Function(f"fismc_reference_steps{steps}_m{m}", args, [cs.vertcat(q, dq, ddq), err],
+                       names, ["r", "err"])  # fmt: skip
 
 
 def build_frames(m):
