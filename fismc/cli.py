@@ -138,13 +138,61 @@ def _reproduce(args):
     return 0
 
 
+def _add_arm_arguments(parser):
+    group = parser.add_argument_group("your own arm (instead of the paper's)")
+    group.add_argument("--arm", type=Path, default=None, metavar="FILE.urdf",
+                       help="a serial arm from its URDF, in sea water "
+                       "(fismc.manipulator.from_urdf); a case runs its controller, gains, "
+                       "observer and delta on it, with the paper's disturbance set only where "
+                       "the arm has 6 joints")  # fmt: skip
+    group.add_argument("--tip", default=None, metavar="LINK",
+                       help="the URDF's end-effector link (default: its one leaf)")  # fmt: skip
+    group.add_argument(
+        "--q-start",
+        type=_angles,
+        default=None,
+        metavar="A,B,...",
+        help="the arm's start angles, rad (default: zero, within the limits)",
+    )
+
+
+def _angles(text):
+    try:
+        return [float(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"angles in rad, comma-separated, got {text!r}") from None
+
+
+def _arm(args):
+    """The Manipulator of ``--arm`` (None: the paper's), the URDF options checked."""
+    if args.arm is None:
+        if args.tip is not None or args.q_start is not None:
+            raise ValueError("--tip and --q-start go with --arm FILE.urdf")
+        return None
+    from .manipulator import from_urdf
+
+    arm = from_urdf(args.arm, tip=args.tip, q_start=args.q_start)
+    if arm.m != 6:
+        print(f"{args.arm}: {arm.m} joints; the paper's disturbance sets have 6, so the case "
+              "runs without one", file=sys.stderr)  # fmt: skip
+    return arm
+
+
+def _case(args, number, **options):
+    """Case ``number`` on the paper's arm, or on ``--arm``'s (`fismc.systems.arm_case`)."""
+    from .systems import arm_case, case
+
+    arm = _arm(args)
+    return case(number, **options) if arm is None else arm_case(number, arm, **options)
+
+
 def _simulate(args):
     from .analysis.folder import check_output_file, write_file
-    from .systems import case, simulate
+    from .systems import simulate
 
     out = check_output_file(args.out or f"case{args.case}.csv", (".csv", ".npz"), args.force)
     options = _solver_options(args)
-    c = case(args.case, T=args.horizon)
+    c = _case(args, args.case, T=args.horizon)
     print(f"{c.title}: {options.method} dt = {options.dt} s", file=sys.stderr)
     r = simulate(c, options=options)
 
@@ -172,12 +220,12 @@ def _animate(args):
     from .analysis.animation import WRITERS, animate, check_writer, save_animation
     from .analysis.folder import check_output_file, write_file
     from .manipulator import Manipulator, paper_arm
-    from .systems import case, simulate
+    from .systems import arm_case, simulate
 
     out = check_output_file(args.out, tuple(WRITERS), args.force)
     check_writer(out)
-    arm = Manipulator(paper_arm())
-    c = case(args.case, arm=arm, T=args.horizon)
+    arm = _arm(args) or Manipulator(paper_arm())
+    c = arm_case(args.case, arm, T=args.horizon)
     print(f"{c.title}: {args.horizon:g} s, {args.frames} frames", file=sys.stderr)
     anim = animate(simulate(c), arm, frames=args.frames, title=c.title)
     with _Progress(unit="frame") as progress:
@@ -192,10 +240,11 @@ def _web(args):
 
     if zig() is None:
         raise RuntimeError(INSTALL_HINT)
-    settings = {"scenarios": args.scenarios}
+    arm = _arm(args)
+    settings = {"scenarios": args.scenarios, "arm": None if args.arm is None else str(args.arm)}
     with OutputFolder(Path(args.out), "web", settings, force=args.force) as folder:
         with _Progress(unit="model", desc="compiling to WebAssembly") as progress:
-            build_site(folder, args.scenarios, progress=progress)
+            build_site(folder, args.scenarios, progress=progress, arm=arm)
         paths = sorted(p for p in folder.iterdir())
     print(f"{_wrote(args.out, paths)}\nopen {Path(args.out) / 'index.html'} in a browser "
           "(it needs no server and no network)")  # fmt: skip
@@ -264,23 +313,22 @@ def _fmu_export(args):
     from .fmu import export_fmu
 
     block, x0, out = _exported(args, ".fmu")
-    if args.loop is not None and args.param:
-        raise ValueError("--param sets a named block's arguments; a --loop brings its own")
+    if args.loop is not None and (args.param or args.arm is not None):
+        raise ValueError("--param and --arm set a named block's; a --loop brings its own")
     path = export_fmu(block, out, dict(args.param) or None, step=args.step, fmi=args.fmi,
-                      kind=args.kind, x0=x0)  # fmt: skip
+                      kind=args.kind, x0=x0, arm=_arm(args))  # fmt: skip
     print(f"wrote {path}")
     return 0
 
 
 def _ssp_export(args):
     from .fmu import export_ssp
-    from .systems import case
 
     loop, x0, out = _exported(args, ".ssp")
     if args.loop is None:
-        loop = case(int(loop.removeprefix("case")), T=args.horizon)
-    elif args.horizon is not None:
-        raise ValueError("--horizon sets a named case's; a --loop brings its own")
+        loop = _case(args, int(loop.removeprefix("case")), T=args.horizon)
+    elif args.horizon is not None or args.arm is not None:
+        raise ValueError("--horizon and --arm set a named case's; a --loop brings its own")
     path = export_ssp(loop, out, x0=x0, step=args.step)
     print(f"wrote {path}")
     return 0
@@ -618,6 +666,7 @@ def build_parser():
     )
     sim.add_argument("--force", action="store_true", help="replace FILE if it exists")
     _add_solver_arguments(sim)
+    _add_arm_arguments(sim)
     sim.set_defaults(run=_simulate)
 
     ani = sub.add_parser(
@@ -639,6 +688,7 @@ def build_parser():
     )
     ani.add_argument("--frames", type=_count, default=120, help="number of frames (default 120)")
     ani.add_argument("--force", action="store_true", help="replace FILE if it exists")
+    _add_arm_arguments(ani)
     ani.set_defaults(run=_animate)
 
     web = sub.add_parser(
@@ -655,6 +705,7 @@ def build_parser():
                      "the controllers fismc,pd,pid_smc,no_do)")  # fmt: skip
     web.add_argument("--force", action="store_true",
                      help="replace FOLDER, not empty and not fismc's")  # fmt: skip
+    _add_arm_arguments(web)
     web.set_defaults(run=_web)
 
     from .fmu.blocks import EXPORTABLE
@@ -690,6 +741,7 @@ def build_parser():
         help="default internal RK4 step of the FMU in s (default 0.01)",
     )
     exp.add_argument("--fmi", choices=("2", "3"), default="2", help="FMI version (default 2)")
+    _add_arm_arguments(exp)
     exp.add_argument(
         "--kind",
         choices=("both", "me", "cs"),
@@ -719,6 +771,7 @@ def build_parser():
                       help="the case's horizon and stop time, s (default 300)")  # fmt: skip
     sexp.add_argument("--step", type=_positive, default=0.01,
                       help="default internal RK4 step of the FMUs in s (default 0.01)")  # fmt: skip
+    _add_arm_arguments(sexp)
     sexp.set_defaults(run=_ssp_export)
     return parser
 

@@ -12,10 +12,13 @@ from fmpy.validation import validate_fmu
 
 from fismc import blocks
 from fismc.analysis import signal, table3_metrics
+from fismc.analysis.animation import arm_segments
 from fismc.blocks.parameters import DESCRIPTIONS
+from fismc.cli import main
 from fismc.fmu import export_fmu
 from fismc.manipulator import Manipulator, from_urdf
 from fismc.systems import (
+    arm_case,
     arm_gains,
     closed_loop,
     fused_loop,
@@ -178,3 +181,55 @@ def test_the_gain_rule_keeps_table_2_without_limits_and_names_a_joint_it_cannot_
         arm_gains(weak)
     with pytest.raises(ValueError, match="error must be a finite angle > 0"):
         arm_gains(arm7, error=0.0)
+
+
+# -- the command line and the drawing ------------------------------------------------------
+
+ARM7 = ["--arm", str(OWN["seven_function_arm"][0]),
+        "--q-start", ",".join(map(str, STARTS["seven_function_arm"]))]  # fmt: skip
+
+
+def test_simulate_on_the_command_line_runs_a_case_on_a_urdf_arm(arm7, tmp_path, capsys):
+    out = tmp_path / "run.csv"
+    assert main(["simulate", "--case", "5", "--horizon", "5", *ARM7, "-o", str(out)]) == 0
+    assert "7 joints; the paper's disturbance sets have 6" in capsys.readouterr().err
+    data = np.loadtxt(out, delimiter=",", skiprows=1)
+    header = out.read_text().splitlines()[0].split(",")
+    r = simulate(arm_case(5, arm7, T=5.0))
+    for label in ("p[0]", "theta[6]", "tau[1]"):
+        np.testing.assert_allclose(data[:, header.index(label)],
+                                   r.outputs[r.output_labels.index(label)], rtol=1e-15)  # fmt: skip
+
+
+def test_fmu_export_of_named_blocks_takes_the_urdf_arm(tmp_path):
+    out = tmp_path / "plant.fmu"
+    assert main(["fmu", "export", "plant", *ARM7, "-o", str(out)]) == 0
+    description = fmpy.read_model_description(str(out))
+    names = {v.name for v in description.modelVariables}
+    assert "tau[6]" in names and "tau[7]" not in names
+    assert "seven_function_arm.urdf" in description.description
+    assert validate_fmu(str(out)) == []
+
+
+def test_urdf_options_without_an_arm_and_a_bad_file_are_one_line_of_error(tmp_path, capsys):
+    with pytest.raises(SystemExit) as stop:
+        main(["simulate", "--case", "5", "--tip", "jaw", "-o", str(tmp_path / "a.csv")])
+    assert stop.value.code == 2 and "--tip and --q-start go with --arm" in capsys.readouterr().err
+    bad = tmp_path / "bad.urdf"
+    bad.write_text("<sdf/>")
+    with pytest.raises(SystemExit) as stop:
+        main(["simulate", "--case", "5", "--arm", str(bad), "-o", str(tmp_path / "b.csv")])
+    err = capsys.readouterr().err
+    assert stop.value.code == 2 and "not a URDF: the root element is <sdf>" in err
+    assert "Traceback" not in err
+
+
+def test_the_drawing_of_a_urdf_arm_joins_its_joints_to_the_tip(arm7, rng):
+    for theta in rng.uniform(-np.pi, np.pi, (3, 7)):
+        ends = arm_segments(arm7, theta)
+        _, o = arm7.frames(theta)
+        joints = np.vstack([np.zeros(3), o, arm7.fk(theta)[:3, 3]])
+        # lines base -> joint 1 -> ... -> joint 7 -> tip, skipping coincident origins
+        path = joints[np.r_[True, np.linalg.norm(np.diff(joints, axis=0), axis=1) > 0]]
+        np.testing.assert_allclose(ends[:, 0], path[:-1], atol=1e-12)
+        np.testing.assert_allclose(ends[:, 1], path[1:], atol=1e-12)

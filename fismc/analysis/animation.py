@@ -18,7 +18,6 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib import animation  # noqa: E402
 
-from ..manipulator.bodies import link_segments  # noqa: E402
 from .metrics import signal  # noqa: E402
 
 __all__ = ["animate", "arm_segments", "save_animation", "check_writer", "offline_player",
@@ -31,7 +30,8 @@ HTML_DPI = 80
 
 
 def arm_segments(arm, theta):
-    """World end points of the arm's tubes at ``theta``: the base column, then every link's.
+    """World end points of the arm's tubes at ``theta``: the base column, then every link's
+    (a D-H arm's tubes, or the lines between a URDF arm's joints, `Manipulator.segments`).
 
     Parameters
     ----------
@@ -54,7 +54,7 @@ def arm_segments(arm, theta):
     """
     R, o = arm.frames(theta)
     tubes = [(np.zeros(3), o[0])]  # the fixed base column, up to frame 1
-    for seg in link_segments(arm.params):
+    for seg in arm.params.segments():
         start = o[seg.link] + R[seg.link] @ seg.start
         tubes.append((start, start + seg.length * (R[seg.link] @ seg.axis)))
     return np.array(tubes)

@@ -5,40 +5,40 @@ CasADi expressions the block runs into the FMU.
 """
 
 import inspect
+from pathlib import Path
 
 import numpy as np
 
 from .. import blocks
-from ..manipulator import THETA0_PAPER, Manipulator, paper_arm
-from ..systems import case
+from ..manipulator import Manipulator, paper_arm
+from ..systems import arm_case
 
 __all__ = ["EXPORTABLE", "build_block"]
 
 
-def _arm():
-    return Manipulator(paper_arm())
+_PAPER_ARM = " (paper's arm, conventions §3)"
 
 
-def _plant(**kw):
-    return blocks.plant_block(_arm(), **kw), np.r_[THETA0_PAPER, np.zeros(6)]
+def _plant(arm, **kw):
+    return blocks.plant_block(arm, **kw), np.r_[arm.params.q_start, np.zeros(arm.m)]
 
 
-def _observer(**kw):
-    obs = blocks.observer_block(6, **kw)
+def _observer(arm, **kw):
+    obs = blocks.observer_block(arm.m, **kw)
     return obs, blocks.observer_initial_state(obs)
 
 
 def _controller(factory):
-    def build(**kw):
-        ctrl = factory(_arm(), **kw)
+    def build(arm, **kw):
+        ctrl = factory(arm, **kw)
         return ctrl, np.zeros(ctrl.nstates)
 
     return build
 
 
 def _case(number):
-    def build():
-        c = case(number)
+    def build(arm):
+        c = arm_case(number, arm)
         return c.system, c.x0
 
     return build
@@ -54,7 +54,7 @@ def _arguments(factory):
 EXPORTABLE = {
     "plant": (
         _plant,
-        "underwater manipulator plant of eq. (2) (paper's arm, conventions §3)",
+        "underwater manipulator plant of eq. (2)" + _PAPER_ARM,
         _arguments(blocks.plant_block),
     ),
     "observer": (
@@ -74,7 +74,7 @@ EXPORTABLE = {
 }
 
 
-def build_block(name, kwargs=None):
+def build_block(name, kwargs=None, arm=None):
     """``(block, x0, description)`` of an exportable block.
 
     Parameters
@@ -83,6 +83,8 @@ def build_block(name, kwargs=None):
         One of `EXPORTABLE`.
     kwargs : dict, optional
         Arguments of the block's factory.
+    arm : Manipulator, optional
+        The paper's arm by default (a case on another arm: `fismc.systems.arm_case`).
 
     Returns
     -------
@@ -109,5 +111,9 @@ def build_block(name, kwargs=None):
     if unknown:
         takes = ", ".join(accepted) if accepted else "none (set its parameters instead)"
         raise ValueError(f"{name} has no argument {unknown[0]!r}; it takes {takes}")
-    block, x0 = factory(**kwargs)
+    arm = Manipulator(paper_arm()) if arm is None else arm
+    block, x0 = factory(arm, **kwargs)
+    source = getattr(arm.params, "source", "")  # a URDF's
+    if source:
+        description = description.replace(_PAPER_ARM, f" (the arm of {Path(source).name})")
     return block, np.asarray(x0, dtype=float), description

@@ -101,7 +101,7 @@ initialization: a value outside its range is an error whose message names it.</p
 
 
 def export_fmu(block, path, kwargs=None, step=0.01, stop_time=300.0, fmi="2", kind="both",
-               x0=None):  # fmt: skip
+               x0=None, arm=None):  # fmt: skip
     """Write a block (or a closed loop) as an FMU that runs without Python.
 
     Parameters
@@ -129,6 +129,8 @@ def export_fmu(block, path, kwargs=None, step=0.01, stop_time=300.0, fmi="2", ki
     x0 : array_like, optional
         Initial state of a system (zeros by default; `initial_state` of a case);
         a named block brings its own.
+    arm : Manipulator, optional
+        The arm of a named block (the paper's by default; e.g. `fismc.manipulator.from_urdf`).
 
     Returns
     -------
@@ -154,13 +156,13 @@ def export_fmu(block, path, kwargs=None, step=0.01, stop_time=300.0, fmi="2", ki
     if kind not in KINDS:
         raise ValueError(f"kind must be one of {sorted(KINDS)}, got {kind!r}")
     if isinstance(block, str):
-        sys, x0, description = build_block(block, kwargs)  # bad arguments fail here, clearly
+        sys, x0, description = build_block(block, kwargs, arm)  # bad arguments fail here
         identifier = f"fismc_{block}"
         factory = EXPORTABLE[block][0]
         doc = inspect.getdoc(factory) or ""
     else:
-        if kwargs:
-            raise ValueError("kwargs go with a block's name; set a system's params instead")
+        if kwargs or arm is not None:
+            raise ValueError("kwargs and arm go with a block's name; a system brings its own")
         sys = block
         x0 = np.zeros(sys.nstates) if x0 is None else np.asarray(x0, dtype=float).reshape(-1)
         if x0.shape != (sys.nstates,):

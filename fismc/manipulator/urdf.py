@@ -34,7 +34,16 @@ __all__ = ["UrdfError", "from_urdf"]
 
 class UrdfError(ValueError):
     """A URDF that does not describe an arm fismc can model; the message names the file
-    and the link or joint."""
+    and the link or joint.
+
+    Examples
+    --------
+    >>> try:
+    ...     from_urdf('<robot name="r"><link name="a"/></robot>')
+    ... except UrdfError as exc:
+    ...     print(exc)
+    <URDF text>: no joint below link 'a': nothing moves
+    """
 
 
 def _floats(text, count, what):
@@ -365,6 +374,8 @@ def from_urdf(path, *, base=None, tip=None, fluid="sea water", bodies=None, q_st
         base = urdf.roots[0]
     if tip is None:
         leaves = urdf.leaves(base)
+        if not leaves:
+            raise UrdfError(f"{urdf.file}: no joint below link {base!r}: nothing moves")
         if len(leaves) != 1:
             raise UrdfError(f"{urdf.file}: the links below {base!r} end in several leaves "
                             f"({', '.join(sorted(leaves))}): give tip= one of them")  # fmt: skip

@@ -1,5 +1,6 @@
 """The paper's five cases (conventions §5) as ready-to-simulate closed loops."""
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -17,6 +18,7 @@ __all__ = [
     "COMPARED",
     "CASES",
     "case",
+    "arm_case",
     "case_title",
     "controller_gains",
     "initial_state",
@@ -67,8 +69,8 @@ class CaseSpec:
     number : int
     controller : ControllerSpec
         Its gains for this case are ``controller.gains[number]``.
-    disturbance : str or callable
-        ``"A"``, ``"B"`` (with their windows) or ``f(t) -> d_tau``.
+    disturbance : str, callable or None
+        ``"A"``, ``"B"`` (with their windows), ``f(t) -> d_tau``, or None (none).
     delta : float
         Relative model uncertainty of the plant.
     observer : bool
@@ -99,8 +101,14 @@ class CaseSpec:
         return (
             f"Case {self.number}: {self.controller.title} "
             f"{'with' if self.observer else 'without'} DO, delta = {self.delta:g}, "
-            f"disturbance set {self.disturbance if isinstance(self.disturbance, str) else 'f(t)'}"
+            + self._disturbance_text()
         )
+
+    def _disturbance_text(self):
+        if self.disturbance is None:
+            return "no disturbance"
+        name = self.disturbance if isinstance(self.disturbance, str) else "f(t)"
+        return f"disturbance set {name}"
 
 
 def _comparator_gains():
@@ -250,6 +258,34 @@ def case(number, arm=None, T=None, path=None, reference=None):
         name=f"case{spec.number}",
     )
     return Case(spec.number, system, initial_state(system), float(T), spec.title, spec)
+
+
+def arm_case(number, arm, T=None):
+    """Case ``number`` (or a `CaseSpec`) on ``arm``, whatever its number of joints: its
+    controller, gains, observer, delta and horizon; the paper's disturbance set where the
+    arm has the 6 joints it is written for, none otherwise.
+
+    Parameters
+    ----------
+    number : int or CaseSpec
+    arm : Manipulator
+    T : float, optional
+
+    Returns
+    -------
+    Case
+
+    Examples
+    --------
+    >>> from fismc.manipulator import from_urdf
+    >>> from fismc.manipulator.urdf import TWO_LINKS
+    >>> arm_case(5, from_urdf(TWO_LINKS, q_start=[0.3, 0.8]), T=1.0).title
+    'Case 5: FISMC with DO, delta = 0.1, no disturbance'
+    """
+    spec = _spec(number)
+    if arm.m != 6 and isinstance(spec.disturbance, str):
+        spec = dataclasses.replace(spec, disturbance=None)
+    return case(spec, arm=arm, T=T)
 
 
 def case_title(number):

@@ -35,7 +35,18 @@ SCALES = (1.0, 0.7, 0.5, 0.35, 0.25, 0.18, 0.125, 0.09, 0.0625)
 
 
 def scaled_gains(k, base=None):
-    """``base`` (Table 2's case 5 by default) slowed ``k`` times in time (`TIME_EXPONENTS`).
+    """``base`` slowed ``1 / k`` times in time: each gain times ``k ** TIME_EXPONENTS[name]``.
+
+    Parameters
+    ----------
+    k : float
+        The time scale, > 0 (< 1: slower).
+    base : dict, optional
+        FISMC gains; Table 2's case 5 by default.
+
+    Returns
+    -------
+    dict
 
     Examples
     --------

@@ -27,8 +27,7 @@ from ..analysis.metrics import TABLE3_PERIOD
 from ..analysis.paper import PAPER_TABLE3
 from ..fmu.sources import fmu_model, write_sources
 from ..manipulator import Manipulator, paper_arm
-from ..manipulator.bodies import link_segments
-from ..systems.cases import CASES, CONTROLLERS, CaseSpec, case
+from ..systems.cases import CASES, CONTROLLERS, CaseSpec, arm_case
 from ..systems.simulate import SolverOptions
 from .compiler import INSTALL_HINT, WEB_SOURCES, compile_wasm, zig
 
@@ -138,9 +137,9 @@ SLIDERS = (
 )  # fmt: skip
 
 
-def _manifest(scenario, module, model):
+def _manifest(scenario, module, model, paper_arm=True):
     """What the page knows of one scenario (``site.js``): its module's key and
-    `FmuModel`'s value references and outputs, the paper's row."""
+    `FmuModel`'s value references and outputs, the paper's row (on the paper's arm)."""
     by_name = {}
     for vr, v in enumerate(model.variables):
         if v.kind == "param":  # "C1[0]" sets one entry; the slider "C1" sets all
@@ -153,7 +152,7 @@ def _manifest(scenario, module, model):
             entries = [e for group in found for e in group]
             params[slider.name] = {"vrs": [vr for vr, _ in entries], "value": entries[0][1]}
     outputs = {v.name: v.index for v in model.variables if v.kind == "output"}
-    paper = scenario.paper
+    paper = scenario.paper if paper_arm else None
     return {"key": scenario.key, "module": module, "label": scenario.label,
             "group": scenario.group,
             "title": scenario.spec.title.replace(f"Case {scenario.spec.number}: ", ""),
@@ -162,12 +161,14 @@ def _manifest(scenario, module, model):
 
 
 def _arm(arm):
-    """The arm's D-H table and tubes for the page's 3-D view (`arm_segments`' data)."""
+    """The arm's chain, joint names and tubes for the page's 3-D view (`arm_segments`' data):
+    each joint's fixed transform as the chain's 12 numbers (`fismc.model.kinematics.CHAIN`)."""
     p = arm.params
     tubes = [{"link": s.link, "start": list(map(float, s.start)), "axis": list(map(float, s.axis)),
-              "length": float(s.length)} for s in link_segments(p)]  # fmt: skip
-    return {"alpha": list(map(float, p.alpha)), "a": list(map(float, p.a)),
-            "d": list(map(float, p.d)), "tubes": tubes}  # fmt: skip
+              "length": float(s.length)} for s in p.segments()]  # fmt: skip
+    origins = p.chain.vector[: 12 * arm.m].reshape(arm.m, 12)
+    return {"m": arm.m, "joints": list(arm.joint_names), "origins": origins.tolist(),
+            "tubes": tubes}  # fmt: skip
 
 
 def _first(keys, spec):
@@ -178,7 +179,7 @@ def _first(keys, spec):
 
 def _module(scenario, arm, folder):
     """Write the C of ``scenario``'s module into ``folder``; returns its `FmuModel`."""
-    c = case(scenario.spec, arm=arm)
+    c = arm_case(scenario.spec, arm)
     model = fmu_model(c.system, c.x0, f"fismc_web_{scenario.key}", scenario.label,
                       SolverOptions().dt)  # fmt: skip
     write_sources(model, f"fismc-web-{scenario.key}", folder)
@@ -186,7 +187,7 @@ def _module(scenario, arm, folder):
     return model
 
 
-def build_site(out, scenarios=None, progress=None):
+def build_site(out, scenarios=None, progress=None, arm=None):
     """Write the classroom page into the folder ``out``.
 
     Parameters
@@ -197,6 +198,10 @@ def build_site(out, scenarios=None, progress=None):
         Keys of `SCENARIOS` to include (all by default).
     progress : callable, optional
         ``progress(done, total)`` as the modules compile.
+    arm : Manipulator, optional
+        The paper's by default; another arm (a URDF's) runs each case with its
+        controller, gains, observer and delta (`fismc.systems.arm_case`), on its own
+        default path, without the paper's Table 3 beside it.
 
     Returns
     -------
@@ -218,7 +223,8 @@ def build_site(out, scenarios=None, progress=None):
         raise RuntimeError(INSTALL_HINT)
     out = Path(out)
     (out / "models").mkdir(parents=True, exist_ok=True)
-    arm = Manipulator(paper_arm())
+    paper = arm is None
+    arm = Manipulator(paper_arm()) if paper else arm
     modules = {key: _first(keys, SCENARIOS[key].spec) for key in keys}
     if progress is not None:
         progress(0, len(set(modules.values())))
@@ -244,7 +250,8 @@ def build_site(out, scenarios=None, progress=None):
         with ThreadPoolExecutor(min(len(folders), os.cpu_count() or 1)) as pool:
             list(pool.map(compiled, folders))
     site = {"version": __version__, "period": TABLE3_PERIOD, "horizon": 300.0,
-            "scenarios": [_manifest(SCENARIOS[k], modules[k], models[modules[k]]) for k in keys],
+            "scenarios": [_manifest(SCENARIOS[k], modules[k], models[modules[k]], paper)
+                          for k in keys],
             "sliders": [{"name": s.name, "label": s.label, "unit": s.unit, "low": s.low,
                          "high": s.high, "step": s.step, "question": s.question}
                         for s in SLIDERS],

@@ -96,10 +96,10 @@
     });
     let E_d = null;
     if (run.scenario.observer) {
-      const d = signal(run, "d", 6);
-      const dhat = signal(run, "d_hat", 6);
+      const d = signal(run, "d", SITE.arm.m);
+      const dhat = signal(run, "d_hat", SITE.arm.m);
       let sum = 0;
-      for (let k = 0; k < n; k++) for (let j = 0; j < 6; j++) sum += (dhat[j][k] - d[j][k]) ** 2;
+      for (let k = 0; k < n; k++) for (let j = 0; j < SITE.arm.m; j++) sum += (dhat[j][k] - d[j][k]) ** 2;
       E_d = Math.sqrt(sum / n);
     }
     const E_t = Math.sqrt(E[0] ** 2 + E[1] ** 2 + E[2] ** 2);
@@ -221,16 +221,19 @@
     return [0, 1, 2].map((i) => R[i][0] * v[0] + R[i][1] * v[1] + R[i][2] * v[2]);
   }
 
+  // Frames 1..m of the chain (fismc.manipulator.chain): each joint's fixed transform
+  // (rotation row by row, then translation), then a turn about its z axis.
   function frames(theta) {
-    const { alpha, a, d } = SITE.arm;
+    const { origins } = SITE.arm;
     let R = [[1, 0, 0], [0, 1, 0], [0, 0, 1]];
     let o = [0, 0, 0];
     const Rs = [], os = [];
     for (let i = 0; i < theta.length; i++) {
-      const ca = Math.cos(alpha[i]), sa = Math.sin(alpha[i]);
+      const c = origins[i];
+      const R0 = [[c[0], c[1], c[2]], [c[3], c[4], c[5]], [c[6], c[7], c[8]]];
       const ct = Math.cos(theta[i]), st = Math.sin(theta[i]);
-      const local = [[ct, -st, 0], [ca * st, ca * ct, -sa], [sa * st, sa * ct, ca]];
-      const step = apply(R, [a[i], -sa * d[i], ca * d[i]]);
+      const local = R0.map((row) => [row[0] * ct + row[1] * st, row[1] * ct - row[0] * st, row[2]]);
+      const step = apply(R, [c[9], c[10], c[11]]);
       o = [o[0] + step[0], o[1] + step[1], o[2] + step[2]];
       R = mul(R, local);
       Rs.push(R);
@@ -433,7 +436,7 @@
       if (optgroup.children.length) select.appendChild(optgroup);
     }
     select.value = scenarios["5"] ? "5" : SITE.scenarios[0].key;
-    for (let j = 0; j < 6; j++) $("joint").appendChild(new Option(`${j + 1}`, `${j}`));
+    SITE.arm.joints.forEach((name, j) => $("joint").appendChild(new Option(`${j + 1}: ${name}`, `${j}`)));
     select.addEventListener("change", chooseScenario);
     $("horizon").addEventListener("change", schedule);
     $("run").addEventListener("click", schedule);
