@@ -23,8 +23,8 @@ from fismc.analysis.metrics import table3_metrics
 from fismc.analysis.paper import PAPER_TABLE3
 from fismc.blocks.parameters import BOUNDS
 from fismc.cli import main
-from fismc.manipulator import Manipulator, paper_arm
-from fismc.systems import case, simulate
+from fismc.manipulator import Manipulator, from_urdf, paper_arm
+from fismc.systems import arm_case, case, simulate
 from fismc.web import INSTALL_HINT, SCENARIOS, SLIDERS, build_site, zig
 from fismc.web.browser import NO_CHROMIUM, chromium, launch
 
@@ -192,6 +192,36 @@ def test_bad_values_and_a_diverging_run_stop_with_a_message_that_keeps_the_sampl
     with pytest.raises(RuntimeError) as caught:  # the same RK4 steps leave it at that step
         simulate(case(5, T=T), params={"C1": 1e4})
     assert f"diverged at t = {t_stop:.4f} s: state {state} = " in str(caught.value)
+
+
+@pytest.fixture(scope="module")
+def arm7():
+    from .test_urdf_loops import STARTS
+    from .urdf_arms import OWN
+
+    return from_urdf(OWN["seven_function_arm"][0], q_start=STARTS["seven_function_arm"])
+
+
+def test_the_page_of_a_urdf_arm_runs_its_case_draws_it_and_names_its_joints(
+    browser, arm7, tmp_path_factory, rng
+):
+    if zig() is None:
+        _unavailable(INSTALL_HINT)
+    out = tmp_path_factory.mktemp("site7")
+    build_site(out, ["5"], arm=arm7)
+    page = Page(browser, out)
+    try:
+        _close_to(page.table(), table3_metrics(simulate(arm_case(5, arm7))))
+        assert all(v is None for v in page.table("paper").values())  # not the paper's arm
+        options = page.page.evaluate("[...document.querySelectorAll('#joint option')]"
+                                     ".map(o => o.textContent)")  # fmt: skip
+        assert options == [f"{i + 1}: {n}" for i, n in enumerate(arm7.joint_names)]
+        for theta in rng.uniform(-np.pi, np.pi, (3, 7)):
+            tubes = np.array(page.page.evaluate("t => window.fismc.tubes(t)", theta.tolist()))
+            np.testing.assert_allclose(tubes, arm_segments(arm7, theta), rtol=0, atol=1e-12)
+        assert page.errors == []
+    finally:
+        page.close()
 
 
 def test_without_zig_the_command_says_what_to_install(monkeypatch, tmp_path, capsys):
