@@ -28,7 +28,7 @@ DOCS = ROOT / "docs"
 #: The pages with code to run, in the order their Python blocks are numbered.
 PAGES = [README] + [DOCS / f"{name}.md" for name in (
     "getting-started", "blocks", "simulation", "own-controller", "studies", "fmi",
-    "classroom", "reproduction", "errors")]  # fmt: skip
+    "classroom", "reproduction", "errors", "own-arm")]  # fmt: skip
 #: Everything a user reads: the README and every page of the documentation.
 TEXT = " ".join(" ".join(p.read_text().split()) for p in [README, *sorted(DOCS.glob("*.md"))])
 
@@ -70,10 +70,18 @@ def test_the_readme_is_what_a_first_visit_needs():
 
 def test_the_pages_have_the_blocks_these_tests_check():
     python = [code for _, code in blocks("python")]
-    assert len(python) == 5
+    assert len(python) == 6
     assert "simulate(loop, 300.0" in python[0] and "simulate(loop, 300.0" in python[1]
     assert "case(5, T=60.0)" in python[2] and "case(spec, T=10.0)" in python[3]
-    assert "case(5, T=60.0)" in python[4]
+    assert "case(5, T=60.0)" in python[4] and "arm_case(5, arm, T=60.0)" in python[5]
+
+
+def test_your_own_arm_from_its_urdf_tracks_as_the_page_says(after):
+    printed = after[6]["printed"]
+    assert printed.startswith("7 ('shoulder_yaw', 'shoulder_pitch', 'upper_roll') [400. 400. 250.]")
+    # the page quotes these figures
+    assert "E_t = 0.0011 m, after 10 s: 5.9 um" in printed
+    assert "error of 5.9 µm" in TEXT and "E_t = 1.1 mm" in TEXT
 
 
 def test_the_loop_from_blocks_runs_its_300_s(after):

@@ -169,7 +169,7 @@ def test_the_gain_rule_slows_table_2_until_the_torques_fit(name):
     clipped_rule, error_rule = run(gains)
     assert clipped_paper > 0.0  # Table 2's gains ask for more than the joints have
     assert clipped_rule == 0.0
-    assert error_rule < 1e-3  # with delta = 0.1 and the current: measured below 1e-5 m
+    assert error_rule < 1e-3  # with delta = 0.1 and the current: measured 2.6e-5, 3.2e-5 m
 
 
 def test_the_gain_rule_keeps_table_2_without_limits_and_names_a_joint_it_cannot_help(arm7):

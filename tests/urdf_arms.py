@@ -15,6 +15,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from fismc.manipulator import URDF_EXAMPLES
+
 DATA = Path(__file__).parent / "data" / "urdf"
 
 #: Our own files: name -> (file, tip link, or None where the tip is the one leaf, named
@@ -23,7 +25,7 @@ DATA = Path(__file__).parent / "data" / "urdf"
 OWN = {
     "bent_three_link": (DATA / "bent_three_link.urdf", None),
     "six_link": (DATA / "six_link.urdf", None),
-    "seven_function_arm": (DATA / "seven_function_arm.urdf", None),
+    "seven_function_arm": (URDF_EXAMPLES["seven_function_arm"], None),
 }
 
 #: Public arms in example-robot-data: name -> (file below its robots/ folder, tip).

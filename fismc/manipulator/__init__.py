@@ -8,7 +8,7 @@ from .kinematics import end_effector_pose, frames, jacobian, jacobian_dot
 from .model import CURRENT_ACCELERATION, CURRENT_VELOCITY, DynamicsTerms, Manipulator
 from .parameters import PRESETS, ArmParameters, paper_arm, puma560_arm
 from .serial import SerialArm
-from .urdf import UrdfError, from_urdf
+from .urdf import URDF_EXAMPLES, UrdfError, from_urdf
 
 #: Initial configuration of the paper's arm (conventions §3): end effector at
 #: (10.72, 0, 1) m with the base orientation, on the elbow branch.
@@ -20,6 +20,7 @@ __all__ = [
     "Chain",
     "JointLimits",
     "from_urdf",
+    "URDF_EXAMPLES",
     "Fluid",
     "FLUIDS",
     "HydroBody",

@@ -21,6 +21,7 @@ import math
 import os
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -29,7 +30,11 @@ from .chain import Chain, JointLimits, transform, turn_z_onto
 from .hydro import FLUIDS, box, cylinder, fluid_of, hydro_bodies, sphere
 from .serial import SerialArm
 
-__all__ = ["UrdfError", "from_urdf"]
+__all__ = ["UrdfError", "from_urdf", "URDF_EXAMPLES"]
+
+#: URDF files shipped with fismc, by name: ``seven_function_arm``, a redundant 7-joint
+#: arm for water (about 1.2 m of reach, axes z y z y z y z, a cylinder per link, a jaw).
+URDF_EXAMPLES = {"seven_function_arm": Path(__file__).parent / "data" / "seven_function_arm.urdf"}
 
 
 class UrdfError(ValueError):
