@@ -15,7 +15,8 @@ from fismc.analysis import signal, table3_metrics
 from fismc.analysis.animation import arm_segments
 from fismc.blocks.parameters import DESCRIPTIONS
 from fismc.cli import main
-from fismc.fmu import export_fmu
+from fismc.fmu import cosimulate, export_fmu, read_ssp
+from fismc.fmu.ssp import unprefixed
 from fismc.manipulator import Manipulator, from_urdf
 from fismc.systems import (
     arm_case,
@@ -233,3 +234,23 @@ def test_the_drawing_of_a_urdf_arm_joins_its_joints_to_the_tip(arm7, rng):
         path = joints[np.r_[True, np.linalg.norm(np.diff(joints, axis=0), axis=1) > 0]]
         np.testing.assert_allclose(ends[:, 0], path[:-1], atol=1e-12)
         np.testing.assert_allclose(ends[:, 1], path[1:], atol=1e-12)
+
+
+def test_the_ssp_of_a_urdf_arms_case_goes_to_the_fused_loop_at_first_order(arm7, tmp_path):
+    """Co-simulation holds each signal over its step h: a first-order method, whose
+    distance to the fused loop halves with h (tests/test_ssp.py); a wrong connection or a
+    lost parameter of the 7-joint arm would not shrink."""
+    T = 2.0
+    path = tmp_path / "case5.ssp"
+    assert main(["ssp", "export", "case5", *ARM7, "--horizon", str(T), "-o", str(path)]) == 0
+    reference = simulate(arm_case(5, arm7, T=T), dt=5e-4, t_out=0.005)
+    labels = [f"theta[{i}]" for i in range(7)] + [f"p[{i}]" for i in range(3)]
+
+    def error(h):
+        r = unprefixed(cosimulate(read_ssp(path), T, h))
+        return max(np.abs(np.interp(reference.time, r.time, r.outputs[r.output_labels.index(s)])
+                          - reference.outputs[reference.output_labels.index(s)]).max()
+                   for s in labels)  # fmt: skip
+
+    e1, e2 = error(0.01), error(0.005)
+    assert 1.7 < e1 / e2 < 2.3, (e1, e2)

@@ -128,6 +128,31 @@ class Manipulator:
         """The joints' position, velocity and effort limits (`JointLimits`)."""
         return self.params.limits
 
+    def joint_table(self):
+        """Each joint's index, name, python-control signals and limits, as a text table.
+
+        Examples
+        --------
+        >>> from fismc.manipulator import from_urdf
+        >>> from fismc.manipulator.urdf import TWO_LINKS
+        >>> print(from_urdf(TWO_LINKS, fluid=None).joint_table())
+        i  joint     signals                    lower rad  upper rad  velocity rad/s  effort N m
+        0  shoulder  theta[0] dtheta[0] tau[0]      -3         3            2             80
+        1  elbow     theta[1] dtheta[1] tau[1]     -2.5       2.5           2             40
+        """
+        lim = self.limits
+        rows = [("i", "joint", "signals", "lower rad", "upper rad", "velocity rad/s", "effort N m")]
+        for i, name in enumerate(self.joint_names):
+            numbers = (lim.lower[i], lim.upper[i], lim.velocity[i], lim.effort[i])
+            rows.append((str(i), name, f"theta[{i}] dtheta[{i}] tau[{i}]",
+                         *(f"{v:g}" for v in numbers)))  # fmt: skip
+        widths = [max(len(r[k]) for r in rows) for k in range(len(rows[0]))]
+        lines = []
+        for r in rows:
+            cells = [r[k].ljust(w) if k < 3 else r[k].center(w) for k, w in enumerate(widths)]
+            lines.append("  ".join(cells).rstrip())
+        return "\n".join(lines)
+
     def __repr__(self):
         return f"Manipulator(m={self.m}, strip points={self.bodies.pt_w.size})"
 
