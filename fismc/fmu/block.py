@@ -32,7 +32,7 @@ from fmpy.fmi2 import (
 from fmpy.fmi3 import FMU3Model, FMU3Slave
 
 from .cosim import Stop, checked_inputs, checked_step
-from .signals import REAL, Signals, flat_labels, refuse_unsupported, size
+from .signals import REAL, NameMap, Signals, block_name, flat_labels, refuse_unsupported, size
 
 __all__ = ["FmuError", "FmuSystem", "FmuEvent", "FmuEvents", "fmu_block", "CoSimFmu", "read_fmu"]
 
@@ -101,13 +101,22 @@ def read_fmu(path):
         raise FmuError(f"{path}: cannot read modelDescription.xml: {exc}") from exc
 
 
+def names_of(md):
+    """The `NameMap` of a model description's variables (made once per description)."""
+    if not hasattr(md, "fismc_names"):
+        md.fismc_names = NameMap(v.name for v in md.modelVariables)
+    return md.fismc_names
+
+
 def _named(md, path, names):
-    """The FMU's variables of these names; an `FmuError` names the first missing one."""
+    """The FMU's variables of these names (the FMU's or their signal names); an `FmuError`
+    names the first missing one."""
     by_name = {v.name: v for v in md.modelVariables}
-    missing = [n for n in names if n not in by_name]
+    mapped = names_of(md)
+    missing = [n for n in names if mapped.fmu(n) not in by_name]
     if missing:
         raise FmuError(f"{path}: no variable named {missing[0]!r}")
-    return [by_name[n] for n in names]
+    return [by_name[mapped.fmu(n)] for n in names]
 
 
 def _signals(path, md, variables, what, keyword):
@@ -116,7 +125,7 @@ def _signals(path, md, variables, what, keyword):
     message = refuse_unsupported(path, variables, what)
     if message:
         raise FmuError(f"{message}; list the others with {keyword}=[...]")
-    return Signals(variables, md.fmiVersion)
+    return Signals(variables, md.fmiVersion, names_of(md))
 
 
 def _chosen(path, md, names, causality, keyword):
@@ -499,19 +508,22 @@ def _model_exchange_block(path, md, name, start_values, outputs, inputs):
     nx = md.numberOfContinuousStates
     into = _chosen(path, md, inputs, "input", "inputs")
     out = _chosen(path, md, outputs, "output", "outputs")
+    names = names_of(md)
     continuous = Signals(
         [v for v in into.variables if v.type in REAL and v.variability == "continuous"],
         md.fmiVersion,
+        names,
     )
     discrete = Signals(
         [v for v in into.variables if not (v.type in REAL and v.variability == "continuous")],
         md.fmiVersion,
+        names,
     )
-    # fmt: skip
-    states = [lbl for d in md.derivatives for lbl in flat_labels(d.variable.derivative)]
+    states = [lbl for d in md.derivatives for lbl in flat_labels(d.variable.derivative, names)]
     if len(states) != nx:
         raise FmuError(f"{path}: {len(states)} state derivatives for {nx} continuous states")
-    fmu, unzipdir = _load(path, md, "me", name or md.modelName)
+    name = name or block_name(md.modelName)
+    fmu, unzipdir = _load(path, md, "me", name)
     _instantiate(path, fmu, unzipdir)
     events = FmuEvents(path, fmu, md, dict(start_values or {}), discrete)
     try:
@@ -546,12 +558,13 @@ def _model_exchange_block(path, md, name, start_values, outputs, inputs):
     sys = FmuSystem(
         dynamics if nx else None,
         output,
-        name=name or md.modelName,
+        name=name,
         inputs=continuous.labels + discrete.labels,
         outputs=out.labels,
         states=states if nx else None,
     )
     sys.x0 = x0
+    sys.fmu_names = _renamed(names, [*into.variables, *out.variables], md)
     sys.fmu_events = events if events.active else None
     sys.fmu_source = (str(path), name, dict(start_values or {}), outputs, inputs)
     weakref.finalize(sys, _release, fmu, unzipdir)
@@ -585,6 +598,12 @@ class FmuSystem(ct.NonlinearIOSystem):
     def __reduce__(self):
         return _rebuilt, self.fmu_source
 
+    def __repr__(self):
+        return _repr_names(super().__repr__(), self.fmu_names)
+
+    def __str__(self):
+        return _repr_names(super().__str__(), self.fmu_names)
+
     def __copy__(self):  # a copy in this process shares the instance (python-control copies)
         new = object.__new__(type(self))
         new.__dict__.update(self.__dict__)
@@ -592,6 +611,21 @@ class FmuSystem(ct.NonlinearIOSystem):
 
     def __deepcopy__(self, memo):
         return self.__copy__()
+
+
+def _renamed(names, variables, md):
+    """``{FMU name: signal name}`` of the block's signals and states that python-control
+    could not take as they are (`fismc.fmu.signals.NameMap`)."""
+    used = {v.name for v in variables} | {d.variable.derivative.name for d in md.derivatives}
+    return {k: v for k, v in names.renamed().items() if k in used}
+
+
+def _repr_names(text, renamed):
+    """A block's repr, with its renamed signals (FMU name -> signal name) after it."""
+    if not renamed:
+        return text
+    pairs = ", ".join(f"{k!r} -> {v!r}" for k, v in renamed.items())
+    return f"{text}\nFMU names: {pairs}"
 
 
 def _rebuilt(path, name, start_values, outputs=None, inputs=None):
@@ -656,7 +690,7 @@ class CoSimFmu:
         if md.coSimulation is None:
             raise FmuError(f"{self.path}: the FMU has no Co-Simulation interface")
         self.md = md
-        self.name = name or md.modelName
+        self.name = name or block_name(md.modelName)
         self.start_values = dict(start_values or {})
         _named(md, self.path, list(self.start_values))  # names checked now
         self._inputs = _chosen(self.path, md, inputs, "input", "inputs")
@@ -664,13 +698,18 @@ class CoSimFmu:
         self.input_labels, self.output_labels = self._inputs.labels, self._outputs.labels
         self.held_inputs = [lbl for v in self._inputs.variables
                             if v.variability != "continuous" or v.type not in REAL
-                            for lbl in flat_labels(v)]  # fmt: skip
+                            for lbl in flat_labels(v, names_of(md))]  # fmt: skip
+        self.fmu_names = _renamed(names_of(md), [*self._inputs.variables,
+                                                 *self._outputs.variables], md)  # fmt: skip
         self._v = "fmi3" if md.fmiVersion == "3.0" else "fmi2"
         self._fail = _failure(self.path)
         self._fmu, self._unzipdir = _load(self.path, md, "cs", self.name)
         _instantiate(self.path, self._fmu, self._unzipdir)
         self._finalizer = weakref.finalize(self, _release, self._fmu, self._unzipdir)
         self._fresh = True
+
+    def __repr__(self):
+        return _repr_names(f"CoSimFmu({str(self.path)!r}, name={self.name!r})", self.fmu_names)
 
     def _open(self):
         if not self._finalizer.alive:

@@ -7,13 +7,20 @@ true where the value is above 0.5. An FMI 3.0 array ``y`` of shape ``(2, 3)`` is
 six signals ``y[0]`` ... ``y[5]``, row-major, its shape taken from the model description
 (a dimension given by a structural parameter takes that parameter's start value).
 String, Binary and Clock variables are refused where they would become signals.
+
+Names: python-control keeps ``.`` for ``system.signal``, so a variable named
+``Input.TLiquid`` (every Modelica library model's are) becomes the signal
+``Input_TLiquid``; every other character (brackets, ``der(x)``, quotes, spaces) stays.
+The mapping is one-to-one over all of an FMU's variables (`NameMap`): where the renamed
+name is another variable's, a suffix ``_2``, ``_3``, ... tells them apart. A block
+shows its mapping in its repr, and takes either name wherever it takes one.
 """
 
 import math
 
 import numpy as np
 
-__all__ = ["REAL", "Signals", "flat_labels", "refuse_unsupported"]
+__all__ = ["REAL", "Signals", "NameMap", "block_name", "flat_labels", "refuse_unsupported"]
 
 #: FMI types and the fmpy accessor suffix that reads and writes them.
 _FMI2 = {"Real": "Real", "Integer": "Integer", "Enumeration": "Integer", "Boolean": "Boolean"}
@@ -58,12 +65,71 @@ def size(variable):
     return math.prod(getattr(variable, "shape", None) or ())
 
 
-def flat_labels(variable):
-    """The signal names of a variable: its name, or ``name[i]`` for each array entry."""
+def block_name(name):
+    """A python-control system name from an FMU's model name: ``.`` becomes ``_``.
+
+    Examples
+    --------
+    >>> block_name("Modelica.Blocks.Math.Add")
+    'Modelica_Blocks_Math_Add'
+    """
+    return str(name).replace(".", "_")
+
+
+class NameMap:
+    """FMU variable name <-> python-control signal name, one-to-one over an FMU.
+
+    Parameters
+    ----------
+    names : iterable of str
+        Every variable name of the FMU, in its description's order.
+
+    Examples
+    --------
+    >>> names = NameMap(["Input.TLiquid", "Input_TLiquid", "der(x)", "'a b'"])
+    >>> names.signal("Input.TLiquid"), names.signal("Input_TLiquid"), names.signal("der(x)")
+    ('Input_TLiquid_2', 'Input_TLiquid', 'der(x)')
+    >>> names.fmu("Input_TLiquid_2")
+    'Input.TLiquid'
+    """
+
+    def __init__(self, names):
+        names = list(names)
+        taken = {n for n in names if "." not in n}  # names that stay as they are
+        self._to_signal = {}
+        for name in names:
+            if "." not in name:
+                self._to_signal[name] = name
+                continue
+            base = candidate = name.replace(".", "_")
+            k = 2
+            while candidate in taken:
+                candidate, k = f"{base}_{k}", k + 1
+            taken.add(candidate)
+            self._to_signal[name] = candidate
+        self._to_fmu = {v: k for k, v in self._to_signal.items()}
+
+    def signal(self, name):
+        """The python-control name of FMU variable ``name``."""
+        return self._to_signal.get(name, name)
+
+    def fmu(self, name):
+        """The FMU variable of a python-control name (or of an FMU name, as it is)."""
+        return self._to_fmu.get(name, name)
+
+    def renamed(self):
+        """``{FMU name: signal name}`` of the variables whose names changed."""
+        return {k: v for k, v in self._to_signal.items() if k != v}
+
+
+def flat_labels(variable, names=None):
+    """The signal names of a variable: its name, or ``name[i]`` for each array entry;
+    renamed by ``names`` (a `NameMap`) where python-control needs it."""
+    name = variable.name if names is None else names.signal(variable.name)
     shape = getattr(variable, "shape", None)
     if not shape:
-        return [variable.name]
-    return [f"{variable.name}[{i}]" for i in range(math.prod(shape))]
+        return [name]
+    return [f"{name}[{i}]" for i in range(math.prod(shape))]
 
 
 def refuse_unsupported(path, variables, what):
@@ -83,6 +149,8 @@ class Signals:
     ----------
     variables : list of fmpy.model_description.ModelVariable
     version : {"2.0", "3.0"}
+    names : NameMap, optional
+        The signal names of the FMU's variables (their own by default).
 
     Attributes
     ----------
@@ -91,11 +159,11 @@ class Signals:
     variables : list
     """
 
-    def __init__(self, variables, version):
+    def __init__(self, variables, version, names=None):
         self.variables = list(variables)
         self.version = version
         accessors = _FMI2 if version == "2.0" else _FMI3
-        self.labels = [lbl for v in self.variables for lbl in flat_labels(v)]
+        self.labels = [lbl for v in self.variables for lbl in flat_labels(v, names)]
         self._groups = {}  # accessor -> (refs, positions in the vector, variables, sizes)
         position = 0
         for v in self.variables:

@@ -24,7 +24,7 @@ from pathlib import Path
 import control as ct
 import numpy as np
 
-from .block import CoSimFmu, FmuError, read_fmu
+from .block import CoSimFmu, FmuError, names_of, read_fmu
 from .cosim import block_states
 from .description import _version
 from .export import export_fmu
@@ -285,12 +285,15 @@ def _component(path, archive, tmp, element, source, wired, values):
         raise FmuError(f"{path}: component {element} has no FMU at {source}") from exc
     start = {k.partition(".")[2]: v for k, v in values.items() if k.partition(".")[0] == element}
     fmu = CoSimFmu(fmu_path, name=element, start_values=start)
-    missing = [label for label in fmu.input_labels if (element, label) not in wired]
+    names = names_of(fmu.md)  # the connectors are the FMU's own names
+    connector = {label: names.fmu(label) for label in fmu.input_labels}
+    missing = [label for label in fmu.input_labels if (element, connector[label]) not in wired]
     if missing:
         fmu.close()
-        raise FmuError(f"{path}: input {missing[0]!r} of {element} is connected to nothing")
-    fmu.input_labels = [wired[(element, label)] for label in fmu.input_labels]
-    fmu.output_labels = [f"{element}.{label}" for label in fmu.output_labels]
+        raise FmuError(f"{path}: input {connector[missing[0]]!r} of {element} is connected "
+                       "to nothing")  # fmt: skip
+    fmu.input_labels = [wired[(element, connector[label])] for label in fmu.input_labels]
+    fmu.output_labels = [f"{element}.{names.fmu(label)}" for label in fmu.output_labels]
     return fmu
 
 

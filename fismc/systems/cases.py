@@ -277,9 +277,9 @@ def arm_case(number, arm, T=None):
 
     Examples
     --------
-    >>> from fismc.manipulator import from_urdf
-    >>> from fismc.manipulator.urdf import TWO_LINKS
-    >>> arm_case(5, from_urdf(TWO_LINKS, q_start=[0.3, 0.8]), T=1.0).title
+    >>> from fismc.manipulator import URDF_EXAMPLES, from_urdf
+    >>> arm = from_urdf(URDF_EXAMPLES["seven_function_arm"], q_start=[0, 0.6, 0, 1.2, 0, 0.8, 0])
+    >>> arm_case(5, arm, T=1.0).title
     'Case 5: FISMC with DO, delta = 0.1, no disturbance'
     """
     spec = _spec(number)
