@@ -60,6 +60,16 @@ MODELS = {
             ("y_b", 11, B, "output", "discrete", None, {}),
         ],
     ),
+    "modes": dict(
+        variables=[
+            ("gain", 0, R, "input", "discrete", 2.5, {}),
+            ("y", 1, R, "output", "discrete", None, {}),
+            ("x", 2, R, "output", "continuous", 0.0, {"initial": "exact"}),
+            ("mode", 3, INT, "input", "discrete", 1, {}),
+            ("on", 4, B, "input", "discrete", True, {}),
+            ("der(x)", 5, R, "local", "continuous", None, {"derivative": 2}),
+        ],
+    ),
     "state_space": dict(
         versions=("3.0",),
         variables=[
@@ -94,7 +104,7 @@ def _initial(causality, variability, start, extra):
 
 
 def _attributes(name, vr, causality, variability, start, extra):
-    attrs = (f'name="{name}" valueReference="{vr}" causality="{causality}" '
+    attrs = (f'name={quoteattr(name)} valueReference="{vr}" causality="{causality}" '
              f'variability="{variability}"')  # fmt: skip
     initial = _initial(causality, variability, start, extra)
     return attrs + (f' initial="{initial}"' if initial else "")
@@ -105,7 +115,7 @@ def _initially_unknown(variable):
     return (causality == "output" or "derivative" in extra) and extra.get("initial") != "exact"
 
 
-def _fmi2(name, spec, kinds, token):
+def _fmi2(name, spec, kinds, token, model_name):
     rows, index = [], {}
     for k, (vname, vr, typ, causality, variability, start, extra) in enumerate(spec["variables"]):
         index[vr] = k + 1
@@ -129,7 +139,7 @@ def _fmi2(name, spec, kinds, token):
     interfaces = "".join(f'<{_INTERFACES[k]} modelIdentifier="{name}"/>' for k in kinds)
     return (
         '<?xml version="1.0" encoding="UTF-8"?>\n'
-        f'<fmiModelDescription fmiVersion="2.0" modelName="{name}" guid="{token}" '
+        f'<fmiModelDescription fmiVersion="2.0" modelName={quoteattr(model_name)} guid="{token}" '
         f'generationTool="fismc tests" numberOfEventIndicators="{spec.get("nz", 0)}" '
         f'variableNamingConvention="structured">{interfaces}<ModelVariables>'
         f"{''.join(rows)}</ModelVariables><ModelStructure>{structure}</ModelStructure>"
@@ -137,7 +147,7 @@ def _fmi2(name, spec, kinds, token):
     )
 
 
-def _fmi3(name, spec, kinds, token):
+def _fmi3(name, spec, kinds, token, model_name):
     rows = []
     variables = [("time", 99, R, "independent", "continuous", None, {}), *spec["variables"]]
     if "indicator" in spec:
@@ -171,21 +181,30 @@ def _fmi3(name, spec, kinds, token):
     interfaces = "".join(f'<{_INTERFACES[k]} modelIdentifier="{name}"{extra[k]}/>' for k in kinds)
     return (
         '<?xml version="1.0" encoding="UTF-8"?>\n'
-        f'<fmiModelDescription fmiVersion="3.0" modelName="{name}" instantiationToken="{token}" '
+        f'<fmiModelDescription fmiVersion="3.0" modelName={quoteattr(model_name)} '
+        f'instantiationToken="{token}" '
         f'generationTool="fismc tests" variableNamingConvention="structured">{interfaces}'
         f"<ModelVariables>{''.join(rows)}</ModelVariables>"
         f"<ModelStructure>{structure}</ModelStructure></fmiModelDescription>"
     )
 
 
-def build(name, version, folder, kinds=("me", "cs"), extra_variables=()):
+def build(name, version, folder, kinds=("me", "cs"), extra_variables=(), model_name=None,
+          renames=None, starts=None):  # fmt: skip
     """Build the FMU ``name`` for FMI ``version`` ("2.0" or "3.0") in ``folder``; returns
     its path. ``extra_variables`` go into the description only (e.g. a String input, which
-    an importer must refuse before any call)."""
+    an importer must refuse before any call). ``model_name`` is the description's
+    ``modelName`` (a Modelica library path, say; the C identifier stays ``name``),
+    ``renames`` gives variables other names, as other tools write them (``{"u_c":
+    "Input.TLiquid"}``), and ``starts`` other start values (``{"k": 1}``)."""
     if shutil.which("gcc") is None:
         raise RuntimeError("gcc is needed to build the test FMUs")
     spec = dict(MODELS[name])
-    spec["variables"] = [*spec["variables"], *extra_variables]
+    renames, starts = dict(renames or {}), dict(starts or {})
+    spec["variables"] = [
+        (renames.get(v[0], v[0]), v[1], v[2], v[3], v[4], starts.get(v[0], v[5]), v[6])
+        for v in [*spec["variables"], *extra_variables]
+    ]
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     v = version[0]
@@ -194,11 +213,12 @@ def build(name, version, folder, kinds=("me", "cs"), extra_variables=()):
     subprocess.run(["gcc", "-shared", "-fPIC", "-O2", f"-I{include}", str(HERE / f"fmi{v}.c"),
                     str(HERE / f"{name}.c"), "-o", str(lib), "-lm"], check=True)  # fmt: skip
     token = "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, f"fismc-tests/{name}/{version}")) + "}"
-    xml = (_fmi2 if v == "2" else _fmi3)(name, spec, kinds, token)
+    xml = (_fmi2 if v == "2" else _fmi3)(name, spec, kinds, token, model_name or name)
     platform = "linux64" if v == "2" else "x86_64-linux"
     suffix = "".join(kinds) + (
         "_" + "_".join(e[0] for e in extra_variables) if extra_variables else ""
-    )
+    ) + ("_" + uuid.uuid5(uuid.NAMESPACE_URL, repr((model_name, renames, starts))).hex[:8]
+         if model_name or renames or starts else "")  # fmt: skip
     fmu = folder / f"{name}_fmi{v}_{suffix}.fmu"
     with zipfile.ZipFile(fmu, "w") as z:
         z.writestr("modelDescription.xml", xml)

@@ -102,10 +102,8 @@ def read_fmu(path):
 
 
 def names_of(md):
-    """The `NameMap` of a model description's variables (made once per description)."""
-    if not hasattr(md, "fismc_names"):
-        md.fismc_names = NameMap(v.name for v in md.modelVariables)
-    return md.fismc_names
+    """The `NameMap` of a model description's variables (the same for every call)."""
+    return NameMap(v.name for v in md.modelVariables)
 
 
 def _named(md, path, names):
@@ -422,7 +420,8 @@ class FmuEvents:
         self.nz = md.numberOfEventIndicators
         # fmpy reads FMI 2.0's completedIntegratorStepNotNeeded into this, negated
         self.needs_step = bool(md.modelExchange.needsCompletedIntegratorStep)
-        self.pending = np.zeros(discrete.size)  # the discrete inputs last loaded
+        self.pending = discrete.starts()  # the discrete inputs last loaded: at first, the
+        # description's start values (an enumeration's 0 may be no legal value)
         self.applied = None  # and those set at the last event
         self.next_time = math.inf
         self.fresh = True
@@ -564,6 +563,7 @@ def _model_exchange_block(path, md, name, start_values, outputs, inputs):
         states=states if nx else None,
     )
     sys.x0 = x0
+    sys.u0 = np.concatenate((continuous.starts(), discrete.starts()))
     sys.fmu_names = _renamed(names, [*into.variables, *out.variables], md)
     sys.fmu_events = events if events.active else None
     sys.fmu_source = (str(path), name, dict(start_values or {}), outputs, inputs)
@@ -574,7 +574,9 @@ def _model_exchange_block(path, md, name, start_values, outputs, inputs):
 class FmuSystem(ct.NonlinearIOSystem):
     """A Model-Exchange FMU as a block (`fmu_block`).
 
-    Its inputs are the FMU's continuous inputs, then its discrete ones. A block whose
+    Its inputs are the FMU's continuous inputs, then its discrete ones; ``u0`` holds their
+    start values from the description, which `fismc.systems.simulate` gives the block
+    where no inputs are given (a discrete input's 0 may be no legal value). A block whose
     FMU has events (``fmu_events``: event indicators, time events, step events or
     discrete inputs) runs with them in `fismc.systems.simulate` (fixed-step methods):
     a sign change of an indicator within a step is located by bisection to

@@ -180,6 +180,21 @@ class Signals:
             position += n
         self.size = position
 
+    def starts(self):
+        """The variables' start values from the description, as the vector `set` takes
+        (``true``/``false`` as 1/0; an array's entries row-major; 0 where none is given)."""
+        out = []
+        for v in self.variables:
+            n = size(v)
+            text = v.start
+            if text is None:
+                out.extend([0.0] * n)
+                continue
+            words = str(text).replace(",", " ").split()
+            values = [1.0 if w == "true" else 0.0 if w == "false" else float(w) for w in words]
+            out.extend(values if len(values) == n else values[:1] * n)
+        return np.array(out, dtype=float)
+
     def _function(self, verb, accessor):
         return f"fmi{self.version[0]}{verb}{accessor}"
 

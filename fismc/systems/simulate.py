@@ -174,8 +174,9 @@ def _labelled(sys, time, outputs, states, inputs, params, message=None):
 def _input_fn(sys, inputs, timepts):
     """``u(t)`` from constant, callable or time-series inputs (python-control's forms)."""
     n = sys.ninputs
-    if inputs is None:
-        zero = np.zeros(n)
+    if inputs is None:  # an imported FMU's start values (FmuSystem.u0), else zeros
+        start = np.asarray(getattr(sys, "u0", np.zeros(n)), dtype=float).reshape(-1)
+        zero = start if start.shape == (n,) else np.zeros(n)
         return lambda t: zero
     if callable(inputs):
         first = np.asarray(inputs(float(timepts[0])), dtype=float).reshape(-1)
@@ -328,7 +329,8 @@ def simulate(
         an array of shape (ninputs, number of time points) over the output times
         (or over ``timepts``), or a list of one entry per input, each a constant or
         an array over the time points; interpolated linearly in between as
-        python-control does; zeros by default. Aliases: ``U``.
+        python-control does; zeros by default (an imported FMU block's start values,
+        its ``u0``). Aliases: ``U``.
     initial_state : array_like or float, optional
         Initial state, one value per state or one for all (zeros by default).
         Aliases: ``X0``, ``x0``.

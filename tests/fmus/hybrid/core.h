@@ -98,6 +98,9 @@ static bool core_vector(Core *c, Vector what, double *v, size_t n) {
     return true;
 }
 
+/* a model may refuse a value (an enumeration's illegal one): it defines model_accepts */
+bool model_accepts(unsigned vr, double value) __attribute__((weak));
+
 /* values of a list of value references, one copy loop for every type */
 #define CORE_ACCESS(NAME, CTYPE, KIND, FIELD, CONVERT_IN, CONVERT_OUT)                     \
     static bool NAME(Core *c, const unsigned vr[], size_t nvr, CTYPE v[], size_t nv, bool set) { \
@@ -108,6 +111,7 @@ static bool core_vector(Core *c, Vector what, double *v, size_t n) {
             if (!model_variable(vr[i], &kind, &first, &count) || kind != KIND) return false; \
             if (j + count > nv) return false;                                               \
             for (size_t e = 0; e < count; e++, j++) {                                       \
+                if (set && model_accepts && !model_accepts(vr[i], (double)v[j])) return false; \
                 if (set) c->s.FIELD[first + e] = CONVERT_IN(v[j]);                          \
                 else v[j] = CONVERT_OUT(c->s.FIELD[first + e]);                             \
             }                                                                               \
