@@ -71,8 +71,8 @@ def test_a_modelica_library_fmu_comes_in_as_model_exchange_with_its_own_names(fm
     for s in (0.5, 1.0, 1.5, 2.0):
         rows += [(s, *_feed(s - 1e-6)), (s, *_feed(s))]
     names = ["time", "Input.TLiquid", "der(Input.flow)", "'mode k'", "with space"]
-    table = np.array([(a, b, c, int(d), bool(e)) for a, b, c, d, e in rows],
-                     dtype=list(zip(names, (float, float, float, np.int32, bool), strict=True)))  # fmt: skip
+    types = list(zip(names, (float, float, float, np.int32, bool), strict=True))
+    table = np.array([(a, b, c, int(d), bool(e)) for a, b, c, d, e in rows], dtype=types)
     theirs = fmpy.simulate_fmu(str(path), fmi_type="ModelExchange", stop_time=2.0,
                                output_interval=0.01, input=table, output=["body_x"])  # fmt: skip
     at = np.searchsorted(theirs["time"], t + 1e-9, side="right") - 1  # after an event
