@@ -60,6 +60,19 @@ MODELS = {
             ("y_b", 11, B, "output", "discrete", None, {}),
         ],
     ),
+    "chatter": dict(
+        nz=1,
+        variables=[
+            ("x", 0, R, "local", "continuous", 1.0, {"initial": "exact"}),
+            ("der(x)", 1, R, "local", "continuous", None, {"derivative": 0}),
+            ("y", 2, R, "output", "continuous", None, {}),
+            ("nan_at", 3, R, "parameter", "fixed", 1e300, {}),
+            ("nan_derivative_at", 4, R, "parameter", "fixed", 1e300, {}),
+            ("nan_output_at", 5, R, "parameter", "fixed", 1e300, {}),
+            ("s", 6, INT, "output", "discrete", None, {}),
+        ],
+        indicator=("z", 7),
+    ),
     "modes": dict(
         variables=[
             ("gain", 0, R, "input", "discrete", 2.5, {}),

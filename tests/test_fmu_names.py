@@ -2,13 +2,15 @@
 quotes, spaces) and discrete inputs whose zero is no legal value; built in C here
 (tests/hybrid_fmus.py) and run beside fmpy."""
 
+import time
+
 import control as ct
 import fmpy
 import numpy as np
 import pytest
 
 from fismc.fmu import BlockComponent, CoSimFmu, FmuError, cosimulate, fmu_block
-from fismc.systems import simulate
+from fismc.systems import SimulationError, simulate
 
 from .hybrid_fmus import build
 
@@ -136,3 +138,49 @@ def test_a_start_value_given_by_the_user_wins_and_an_illegal_input_is_named(fmus
     np.testing.assert_allclose(r.outputs[block.output_labels.index("x")][-1], 5.0, rtol=1e-12)
     with pytest.raises(Exception, match=r"fmi3SetInt32 failed for 'mode'"):
         simulate(block, 1.0, x0=block.x0, inputs=[2.5, 0.0, 1.0], dt=0.01)
+
+
+# -- events that cannot be simulated, values that are not numbers -------------------------
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_a_chattering_indicator_stops_the_run_with_a_message_keeping_the_samples(fmus, version):
+    block = fmu_block(fmus("chatter", version), kind="me")
+    started = time.perf_counter()
+    with pytest.raises(SimulationError, match=r"chatter_?\w* chatters or its events accumulate "
+                       r"\(Zeno\) at t = 1(\.0\d*)? s: 50 events \(indicator 0\)") as caught:  # fmt: skip
+        simulate(block, 3.0, x0=block.x0, dt=0.01)
+    assert time.perf_counter() - started < 10.0  # was: no end
+    r = caught.value.response
+    assert r.time[-1] == pytest.approx(1.0, abs=0.011) and r.time[0] == 0.0
+    np.testing.assert_allclose(r.outputs[0], 1.0 - r.time, atol=1e-9)  # x = 1 - t to there
+    assert len(r.events) >= 50 and {e.kind for e in r.events} == {"state"}
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_a_zeno_ball_is_stopped_where_its_bounces_accumulate_not_below_the_floor(fmus, version):
+    """e = 0.5 and no rest: the bounces accumulate at t* = sqrt(2 h0 / g) (1 + 2e / (1 - e))
+    = 1.35457 s, as fmpy's CVode keeps the ball at 0; ours stops there, h >= 0 to the end."""
+    block = fmu_block(fmus("bouncing_ball", version), kind="me", start_values={"v_min": 0.0})
+    with pytest.raises(SimulationError, match="accumulate") as caught:
+        simulate(block, 3.0, x0=block.x0, dt=0.01, t_out=0.001)
+    t_star = np.sqrt(2 / 9.81) * (1 + 2 * 0.5 / (1 - 0.5))
+    assert caught.value.time == pytest.approx(t_star, abs=1e-6)
+    h = caught.value.response.outputs[0]
+    assert h.min() > -1e-9
+
+
+@pytest.mark.parametrize(
+    ("parameter", "message"),
+    [("nan_at", r"event indicator 0 is nan at t = 0\.5"),
+     ("nan_derivative_at", r"gave the derivative of x = nan at t = 0\.5"),
+     ("nan_output_at", r"gave output y = nan at t = 0\.5")],
+)  # fmt: skip
+def test_a_nan_indicator_derivative_or_output_is_an_error_naming_it(fmus, parameter, message):
+    block = fmu_block(fmus("chatter", "2.0"), kind="me", start_values={parameter: 0.5})
+    with pytest.raises(SimulationError, match=message) as caught:
+        simulate(block, 0.9, x0=block.x0, dt=0.01, t_out=0.1)
+    assert caught.value.time == pytest.approx(0.5, abs=0.011)
+    r = caught.value.response  # the samples up to the last before it, the state x = 1 - t
+    np.testing.assert_allclose(r.time, [0.0, 0.1, 0.2, 0.3, 0.4], atol=1e-12)
+    np.testing.assert_allclose(r.states[0], 1.0 - r.time, atol=1e-12)

@@ -548,11 +548,19 @@ def _model_exchange_block(path, md, name, start_values, outputs, inputs):
         load(t, x, u)
         dx = np.zeros(nx)
         _call(path, derivatives_call, derivatives, _ptr(dx), nx)
-        return dx
+        return _finite(dx, states, "the derivative of", derivatives_call, t)
 
     def output(t, x, u, params):
         load(t, x, u)
-        return out.get(fmu, fail)
+        return _finite(out.get(fmu, fail), out.labels, "output", "its outputs", t)
+
+    def _finite(values, labels, what, call, t):
+        """``values``, or an `FmuError` naming the first NaN or infinite one."""
+        if not np.all(np.isfinite(values)):
+            i = int(np.flatnonzero(~np.isfinite(values))[0])
+            raise FmuError(f"{path}: {call} gave {what} {labels[i]} = {values[i]} at "
+                           f"t = {t:.9g} s")  # fmt: skip
+        return values
 
     sys = FmuSystem(
         dynamics if nx else None,

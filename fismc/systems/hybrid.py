@@ -17,6 +17,14 @@ time), and the continuous states it re-initializes replace the loop's. Every eve
 listed in ``response.events`` (`fismc.fmu.FmuEvent`). An FMU that asks to stop ends
 the run there: the response keeps a last sample at that time, with ``success`` True
 and a message that says who asked and when.
+
+Events no fixed-step loop can pass end the run with a `SimulationError` that keeps what
+was computed: **chattering** (an indicator that each event sends back over zero, the
+time advancing by the event tolerance) and **Zeno** accumulation (events ever closer,
+as a ball that bounces without a rest), both seen as `MAX_CLOSE_EVENTS` events of one
+FMU in a row each less than `MIN_EVENT_ADVANCE` steps after the last; and an event
+indicator that is NaN or infinite. The message names the FMU, the indicator, the time
+and the count.
 """
 
 import math
@@ -25,7 +33,8 @@ import numpy as np
 
 from .stepping import euler_step, rk4_step
 
-__all__ = ["EVENT_TOLERANCE", "MAX_EVENTS_AT_ONE_TIME", "event_blocks", "EventRun"]
+__all__ = ["EVENT_TOLERANCE", "MAX_EVENTS_AT_ONE_TIME", "MAX_CLOSE_EVENTS", "MIN_EVENT_ADVANCE",
+           "event_blocks", "EventRun"]  # fmt: skip
 
 #: The width, s, to which a state event is located within a step.
 EVENT_TOLERANCE = 1e-10
@@ -33,6 +42,13 @@ EVENT_TOLERANCE = 1e-10
 #: The most rounds of events at one instant (an event that changes a discrete input of
 #: another FMU is one more round) before the loop is said not to settle.
 MAX_EVENTS_AT_ONE_TIME = 100
+
+#: Events of one FMU in a row, each less than `MIN_EVENT_ADVANCE` steps after the last,
+#: that end a run as chattering or Zeno.
+MAX_CLOSE_EVENTS = 50
+
+#: The advance, in steps of ``dt``, below which an event counts as close to the last.
+MIN_EVENT_ADVANCE = 1e-6
 
 
 def event_blocks(sys):
@@ -68,6 +84,8 @@ class EventRun:
         self.h, self.per_sample = options.dt, per_sample
         self.step = rk4_step if options.method == "rk4" else euler_step
         self.t, self.events = None, []
+        self.loaded = None  # the time the FMUs were last loaded at
+        self.pace = {}  # block -> (time of its last event, events close in a row, since)
 
     def _f(self, s, y):
         return self.ev.evaluate(s, y, self.u_of(s))[0]
@@ -75,11 +93,42 @@ class EventRun:
     def _at(self, t, x):
         """Evaluate the loop at ``(t, x)``, which loads every FMU there."""
         u = self.u_of(t)
+        self.loaded = t
         dx, y = self.ev.evaluate(t, x, u, with_outputs=True)
         return dx, y, u
 
     def _indicators(self):
-        return [events.indicators() for _, events, _ in self.blocks]
+        """The indicators of every FMU at the point last loaded; a NaN or infinite one is
+        an error that names it."""
+        out = []
+        for name, events, _ in self.blocks:
+            z = events.indicators()
+            bad = np.flatnonzero(~np.isfinite(z))
+            if bad.size:
+                i = int(bad[0])
+                raise RuntimeError(f"{name}: event indicator {i} is {z[i]} at t = "
+                                   f"{self.loaded:.9g} s")  # fmt: skip
+            out.append(z)
+        return out
+
+    def _paced(self, b, t, due):
+        """Count block ``b``'s event at ``t``; chattering or Zeno (module) is an error."""
+        name = self.blocks[b][0]
+        last, close, since = self.pace.get(b, (-math.inf, 0, t))
+        if t - last < MIN_EVENT_ADVANCE * self.h:
+            close += 1
+        else:
+            close, since = 0, t
+        self.pace[b] = (t, close, since)
+        if close + 1 >= MAX_CLOSE_EVENTS:
+            which = sorted({i for _, kind, i in due if kind == "state"})
+            what = f"indicator {which[0]}" if which else f"its {due[0][1]} events"
+            raise RuntimeError(
+                f"{name} chatters or its events accumulate (Zeno) at t = {t:.9g} s: "
+                f"{close + 1} events ({what}) in {t - since:.3g} s, each less than "
+                f"{MIN_EVENT_ADVANCE * self.h:.3g} s after the last "
+                "(fismc.systems.hybrid.MAX_CLOSE_EVENTS); no fixed-step run passes it"
+            )
 
     def _record(self, t, name, kind, indicator=None):
         from ..fmu.block import FmuEvent  # the FMU package builds on this one
@@ -94,6 +143,7 @@ class EventRun:
             name, events, states = self.blocks[b]
             for _, kind, indicator in (d for d in due if d[0] == b):
                 self._record(t, name, kind, indicator)
+            self._paced(b, t, [d for d in due if d[0] == b])
             after, stop = events.handle(t)
             if events.nx:
                 x[states] = after
