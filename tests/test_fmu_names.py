@@ -2,8 +2,6 @@
 quotes, spaces) and discrete inputs whose zero is no legal value; built in C here
 (tests/hybrid_fmus.py) and run beside fmpy."""
 
-import time
-
 import control as ct
 import fmpy
 import numpy as np
@@ -146,15 +144,13 @@ def test_a_start_value_given_by_the_user_wins_and_an_illegal_input_is_named(fmus
 @pytest.mark.parametrize("version", VERSIONS)
 def test_a_chattering_indicator_stops_the_run_with_a_message_keeping_the_samples(fmus, version):
     block = fmu_block(fmus("chatter", version), kind="me")
-    started = time.perf_counter()
-    with pytest.raises(SimulationError, match=r"chatter_?\w* chatters or its events accumulate "
-                       r"\(Zeno\) at t = 1(\.0\d*)? s: 50 events \(indicator 0\)") as caught:  # fmt: skip
-        simulate(block, 3.0, x0=block.x0, dt=0.01)
-    assert time.perf_counter() - started < 10.0  # was: no end
+    message = r"chatter_?\w* chatters or its events accumulate \(Zeno\) at t = 1(\.0\d*)? s: "
+    with pytest.raises(SimulationError, match=message + r"50 events \(indicator 0\)") as caught:
+        simulate(block, 3.0, x0=block.x0, dt=0.01)  # was: no end, 1e-10 s an event
     r = caught.value.response
     assert r.time[-1] == pytest.approx(1.0, abs=0.011) and r.time[0] == 0.0
     np.testing.assert_allclose(r.outputs[0], 1.0 - r.time, atol=1e-9)  # x = 1 - t to there
-    assert len(r.events) >= 50 and {e.kind for e in r.events} == {"state"}
+    assert 50 <= len(r.events) <= 60 and {e.kind for e in r.events} == {"state"}
 
 
 @pytest.mark.parametrize("version", VERSIONS)
