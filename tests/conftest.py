@@ -83,3 +83,21 @@ def oscillator_me_fmu(tmp_path_factory):
         z.write(here / "oscillator.xml", "modelDescription.xml")
         z.write(lib, "binaries/linux64/oscillator.so")
     return fmu
+
+
+@pytest.fixture(scope="session")
+def fmus(tmp_path_factory):
+    """``fmus(name, version, **options)``: the path of one of tests/hybrid_fmus.py's FMUs,
+    built once a session for each set of options."""
+    from .hybrid_fmus import build
+
+    folder = tmp_path_factory.mktemp("hybrid_fmus")
+    done = {}
+
+    def get(name, version, **options):
+        key = (name, version, repr(sorted(options.items())))
+        if key not in done:
+            done[key] = build(name, version, folder / str(len(done)), **options)
+        return done[key]
+
+    return get

@@ -73,6 +73,24 @@ MODELS = {
         ],
         indicator=("z", 7),
     ),
+    "robertson": dict(
+        nz=1,
+        variables=[
+            ("y1", 0, R, "output", "continuous", 1.0, {"initial": "exact"}),
+            ("y2", 1, R, "output", "continuous", 0.0, {"initial": "exact"}),
+            ("y3", 2, R, "output", "continuous", 0.0, {"initial": "exact"}),
+            ("der(y1)", 3, R, "local", "continuous", None, {"derivative": 0}),
+            ("der(y2)", 4, R, "local", "continuous", None, {"derivative": 1}),
+            ("der(y3)", 5, R, "local", "continuous", None, {"derivative": 2}),
+            ("k1", 6, R, "parameter", "fixed", 0.04, {}),
+            ("k2", 7, R, "parameter", "fixed", 3e7, {}),
+            ("k3", 8, R, "parameter", "fixed", 1e4, {}),
+            ("level", 9, R, "parameter", "fixed", 0.9, {}),
+            ("crossings", 10, INT, "output", "discrete", None, {}),
+            ("converted", 11, B, "output", "discrete", None, {}),
+        ],
+        indicator=("z", 12),
+    ),
     "modes": dict(
         variables=[
             ("gain", 0, R, "input", "discrete", 2.5, {}),

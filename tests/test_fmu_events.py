@@ -20,24 +20,8 @@ from fismc.fmu.block import MAX_EVENT_ITERATIONS
 from fismc.systems import interconnect, simulate
 from fismc.systems.hybrid import EVENT_TOLERANCE
 
-from .hybrid_fmus import build
-
 VERSIONS = ["2.0", "3.0"]
 G, E, V_MIN = 9.81, 0.5, 0.1  # the bouncing ball's parameters (bouncing_ball.c)
-
-
-@pytest.fixture(scope="module")
-def fmus(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("hybrid_fmus")
-    done = {}
-
-    def get(name, version, **options):
-        key = (name, version, repr(sorted(options.items())))
-        if key not in done:
-            done[key] = build(name, version, folder / str(len(done)), **options)
-        return done[key]
-
-    return get
 
 
 def _bounces(h0=1.0):
@@ -169,12 +153,20 @@ def test_a_second_run_starts_the_fmu_afresh_and_the_block_pickles(fmus):
     )
 
 
-def test_events_need_a_fixed_step_method_and_a_loop_that_settles(fmus, monkeypatch):
+def test_events_need_a_solver_that_finds_them_and_a_loop_that_settles(fmus, monkeypatch):
     ball = fmu_block(fmus("bouncing_ball", "2.0"), kind="me")
+    with pytest.raises(ValueError, match=r"ivp_method must be one of \('BDF', 'Radau'.*'Euler'"):
+        simulate(ball, 1.0, x0=ball.x0, method="ivp", ivp_method="Euler")
+    with pytest.raises(ValueError, match="solve_ivp_kwargs do not apply to a loop with FMU"):
+        simulate(ball, 1.0, x0=ball.x0, method="ivp", solve_ivp_kwargs={"first_step": 1e-3})
+    sampler = ct.nlsys(None, lambda t, x, u, p: u, inputs=["h"], outputs=["held"], dt=0.1)
+    loop = interconnect([ball, sampler], inputs=0, outputs=["held"], check_unused=False)
     with pytest.raises(
-        ValueError, match=r'FMU blocks with events \(bouncing_ball\) run with method="rk4"'
+        ValueError,
+        match=r"sampled-data loop with FMU events \(bouncing_ball\) "
+        r'runs with method="rk4" or "euler", not "ivp"',
     ):
-        simulate(ball, 1.0, x0=ball.x0, method="ivp")
+        simulate(loop, 1.0, x0=ball.x0, method="ivp")
     fmu = ball.fmu_events.fmu
     monkeypatch.setattr(fmu, "newDiscreteStates", lambda: (True, False, False, False, False, 0.0))
     with pytest.raises(Exception, match=f"fmi2NewDiscreteStates asks for new discrete states "

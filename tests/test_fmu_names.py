@@ -10,8 +10,6 @@ import pytest
 from fismc.fmu import BlockComponent, CoSimFmu, FmuError, cosimulate, fmu_block
 from fismc.systems import SimulationError, simulate
 
-from .hybrid_fmus import build
-
 VERSIONS = ["2.0", "3.0"]
 
 #: The feedthrough model's variables as a Modelica tool might name them; "body.x" becomes
@@ -22,20 +20,6 @@ RENAMES = {"u_c": "Input.TLiquid", "u_d": "der(Input.flow)", "k": "'mode k'", "b
 SIGNALS = {"Input.TLiquid": "Input_TLiquid", "der(Input.flow)": "der(Input_flow)",
            "Output.y[1]": "Output_y[1]", "body.x": "body_x_2", "der(body.x)": "der(body_x)",
            "gain.k": "gain_k"}  # fmt: skip
-
-
-@pytest.fixture(scope="module")
-def fmus(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("named_fmus")
-    done = {}
-
-    def get(name, version, **options):
-        key = (name, version, repr(sorted(options.items())))
-        if key not in done:
-            done[key] = build(name, version, folder / str(len(done)), **options)
-        return done[key]
-
-    return get
 
 
 def modelica(fmus, version):

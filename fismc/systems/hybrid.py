@@ -1,4 +1,5 @@
-"""Events of Model-Exchange FMU blocks inside `simulate`'s fixed-step loop.
+"""Events of Model-Exchange FMU blocks inside `simulate`'s loops: fixed-step, and
+variable-step for stiff models (`VariableStepRun`, ``method="ivp"``).
 
 Any loop that `simulate` takes can hold FMU blocks with events (`fismc.fmu.FmuSystem`
 with ``fmu_events``). The loop is integrated with the same RK4 (or Euler) steps of
@@ -25,6 +26,13 @@ as a ball that bounces without a rest), both seen as `MAX_CLOSE_EVENTS` events o
 FMU in a row each less than `MIN_EVENT_ADVANCE` steps after the last; and an event
 indicator that is NaN or infinite. The message names the FMU, the indicator, the time
 and the count.
+
+A stiff FMU (rates decades apart, as chemistry or a stiff spring) makes the fixed step
+diverge; ``method="ivp", ivp_method="BDF"`` (or "Radau") runs the loop with SciPy's
+implicit solvers instead, the events found on each accepted step as above
+(`VariableStepRun`). SciPy's solvers are chosen over SUNDIALS' CVode, which fmpy ships,
+because they need no further dependency, give a dense output to locate events on and are
+public API; CVode is reached only through fmpy's internals.
 """
 
 import math
@@ -34,7 +42,7 @@ import numpy as np
 from .stepping import euler_step, rk4_step
 
 __all__ = ["EVENT_TOLERANCE", "MAX_EVENTS_AT_ONE_TIME", "MAX_CLOSE_EVENTS", "MIN_EVENT_ADVANCE",
-           "event_blocks", "EventRun"]  # fmt: skip
+           "IVP_SOLVERS", "event_blocks", "EventRun", "VariableStepRun"]  # fmt: skip
 
 #: The width, s, to which a state event is located within a step.
 EVENT_TOLERANCE = 1e-10
@@ -171,18 +179,19 @@ class EventRun:
                            f"{MAX_EVENTS_AT_ONE_TIME} rounds "
                            "(fismc.systems.hybrid.MAX_EVENTS_AT_ONE_TIME)")  # fmt: skip
 
-    def _locate(self, t, x, dx, dt, z0):
-        """The first time in ``(t, t + dt]`` where an indicator leaves its region: ``(t_e,
-        x_e, due)``, the FMUs loaded at ``t_e``."""
+    def _locate(self, t, dt, state_at, z0):
+        """The first time in ``(t, t + dt]`` where an indicator leaves its region, the state
+        ``d`` after ``t`` being ``state_at(d)``: ``(t_e, x_e, due, evaluated)``, the FMUs
+        loaded at ``t_e``."""
         regions0 = [_regions(z) for z in z0]
         lo, hi = 0.0, dt
         while hi - lo > EVENT_TOLERANCE:
             mid = 0.5 * (lo + hi)
-            self._at(t + mid, self.step(self._f, t, x, mid, dx))
+            self._at(t + mid, state_at(mid))
             changed = any(np.any(_regions(z) != r)
                           for z, r in zip(self._indicators(), regions0, strict=True))  # fmt: skip
             lo, hi = (lo, mid) if changed else (mid, hi)
-        x_e = self.step(self._f, t, x, hi, dx)
+        x_e = state_at(hi)
         evaluated = self._at(t + hi, x_e)
         due = [(b, "state", int(i))
                for b, (z, r) in enumerate(zip(self._indicators(), regions0, strict=True))
@@ -241,7 +250,11 @@ class EventRun:
                 crossed = any(np.any(_regions(a) != _regions(b))
                               for a, b in zip(z0, z1, strict=True))  # fmt: skip
                 if crossed:
-                    t, x, due, evaluated = self._locate(t, x, dx, dt, z0)
+
+                    def state_at(d, t=t, x=x, dx=dx):
+                        return self.step(self._f, t, x, d, dx)
+
+                    t, x, due, evaluated = self._locate(t, dt, state_at, z0)
                     z1 = None
                 else:
                     t, x, due = t1, x1, []
@@ -267,3 +280,126 @@ class EventRun:
             if progress is not None and j % report == 0:
                 progress(t, times[-1])
         return None
+
+
+#: The `scipy.integrate` solvers a loop with FMU events can take (``ivp_method``).
+IVP_SOLVERS = ("BDF", "Radau", "LSODA", "RK45", "RK23", "DOP853")
+
+
+class VariableStepRun(EventRun):
+    """A run of a loop with FMU events by a variable-step `scipy.integrate` solver
+    (``method="ivp"``; ``ivp_method`` "BDF" or "Radau" for stiff models), as CVode runs an
+    FMU in fmpy: the solver steps freely up to the next time event (or the end), each
+    accepted step is checked for state, step and input events, a state event is located
+    on the step's dense output to `EVENT_TOLERANCE`, and the solver starts afresh after
+    every event. Samples come from the dense output; one at an event's time, or at a
+    step's end, shows the loop after its events."""
+
+    def __init__(self, ev, blocks, rec, u_of, options, max_steps):
+        super().__init__(ev, blocks, rec, u_of, options, 0)
+        if options.ivp_method not in IVP_SOLVERS:
+            raise ValueError(f"ivp_method must be one of {IVP_SOLVERS} for a loop with FMU "
+                             f"events, got {options.ivp_method!r}")  # fmt: skip
+        import scipy.integrate
+
+        self.solver = getattr(scipy.integrate, options.ivp_method)
+        self.tolerances = {"rtol": options.ivp_rtol, "atol": options.ivp_atol}
+        self.max_steps = max_steps
+
+    def _record_until(self, grid, i, until, dense):
+        """Record the samples ``grid[i:]`` before ``until`` from ``dense``; the next
+        index. The FMUs are left loaded at the last sample (reload before going on)."""
+        while i < grid.size and grid[i] < until and not _same(grid[i], until):
+            x = dense(grid[i])
+            _, y, u = self._at(grid[i], x)
+            self.rec.add(grid[i], y, x, u)
+            i += 1
+        return i
+
+    def through(self, grid, x0, progress):
+        """Run over the output times ``grid``; returns the message of a stop request, or
+        None."""
+        blocks, t_end = self.blocks, grid[-1]
+        t = self.t = grid[0]
+        for _, events, _ in blocks:
+            events.start(t)
+        x = np.array(x0, dtype=float)
+        x, _, y, u, stopped = self._settle(t, x, [], self._at(t, x))
+        self.sampled, self.steps = 0, 0
+        while not stopped:
+            if self.sampled < grid.size and _same(grid[self.sampled], t):
+                self.rec.add(t, y, x, u)
+                self.sampled += 1
+            if t >= t_end:
+                return None
+            next_time = min((events.next_time for _, events, _ in blocks), default=math.inf)
+            if next_time < t and not _same(next_time, t):
+                late = next(name for name, events, _ in blocks if events.next_time == next_time)
+                raise RuntimeError(f"{late} asks for a time event at t = {next_time:g} s, "
+                                   f"before the time reached ({t:g} s)")  # fmt: skip
+            bound = min(max(next_time, t), t_end)
+            if bound > t:
+                t, x, due, evaluated, stopped = self._solve(t, x, bound, grid, progress)
+            else:
+                due, evaluated, stopped = [], self._at(t, x), None
+            if stopped:
+                return self._stopped(t, evaluated[1], x, evaluated[2], stopped)
+            due += [(b, "time", None) for b, (_, events, _) in enumerate(blocks)
+                    if _same(events.next_time, t)]  # fmt: skip
+            x, _, y, u, stopped = self._settle(t, x, due, evaluated)
+        return self._stopped(t, y, x, u, stopped)
+
+    def _solve(self, t, x, bound, grid, progress):
+        """Steps of the solver from ``(t, x)`` towards ``bound`` until an event is due, an
+        input changed or ``bound`` is reached; records the samples on the way. Returns
+        ``(t, x, due, evaluated, stopped)`` there (`_settle`'s arguments, and the name of
+        an FMU that asks to stop in ``completedIntegratorStep``)."""
+        z0 = self._indicators()  # at (t, x): the solver loads the FMUs elsewhere
+        solver = self.solver(self._f, t, x, bound, max_step=self.h, **self.tolerances)
+        name = self.solver.__name__
+        due = []
+        while not due:
+            t_prev = solver.t
+            message = solver.step()
+            self.steps += 1
+            if solver.status == "failed":
+                raise RuntimeError(f"{name} failed at t = {solver.t:.9g} s: {message}")
+            if self.steps > self.max_steps:
+                raise RuntimeError(
+                    f"{name} took {self.max_steps:.0e} steps to t = {solver.t:.9g} s (the "
+                    f"step there {solver.step_size:.2g} s): the loop is stiffer than the "
+                    "solver, or chatters"
+                )
+            dense = solver.dense_output()
+            evaluated = self._at(solver.t, solver.y)
+            z1 = self._indicators()
+            if any(np.any(_regions(a) != _regions(b)) for a, b in zip(z0, z1, strict=True)):
+                t, x, due, evaluated = self._locate(
+                    t_prev, solver.t - t_prev, lambda d, s=t_prev, f=dense: f(s + d), z0
+                )
+            else:
+                t, x, z0 = solver.t, solver.y.copy(), z1
+            before = self.sampled
+            self.sampled = self._record_until(grid, before, t, dense)
+            if self.sampled > before:
+                evaluated = self._at(t, x)  # the FMUs back at the step's end
+            self.t = t
+            # the step ends at the event, if one came (as fmpy's CVode loop has it)
+            for b, (block, events, _) in enumerate(self.blocks):
+                enter, stop = events.completed_step()
+                if stop:
+                    self._record(t, block, "stop")
+                    return t, x, due, evaluated, block
+                if enter:
+                    due.append((b, "step", None))
+            self.rec.check(t, x)
+            if solver.status == "finished" or any(e.input_changed() for _, e, _ in self.blocks):
+                break
+            if progress is not None and self.steps % 100 == 0:
+                progress(t, grid[-1])
+        return t, x, due, evaluated, None
+
+
+def _same(a, b):
+    """Whether two times are one (to 1e-12 relative)."""
+    return abs(a - b) <= 1e-12 * max(1.0, abs(b))

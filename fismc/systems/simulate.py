@@ -30,7 +30,7 @@ import numpy as np
 from ..blocks.declaration import horizon
 from .evaluation import Evaluator, discrete, owned_params
 from .fused import FusedLoop, fused_loop
-from .hybrid import EventRun, event_blocks
+from .hybrid import EventRun, VariableStepRun, event_blocks
 from .run_params import check_run_params
 from .stepping import euler_step, rk4_step
 
@@ -68,7 +68,9 @@ class SolverOptions:
     bound : float
         A state whose magnitude exceeds this counts as diverged.
     ivp_method : str
-        ``solve_ivp`` method for ``"ivp"``.
+        ``solve_ivp`` method for ``"ivp"``; "BDF" or "Radau" for a stiff model. A loop
+        with FMU events takes one of `fismc.systems.hybrid.IVP_SOLVERS`, which finds
+        their events on every accepted step.
     ivp_rtol, ivp_atol : float
         ``solve_ivp`` tolerances for ``"ivp"`` (scipy's own defaults, 1e-3 and
         1e-6, leave errors of order 1e-3).
@@ -411,6 +413,9 @@ def simulate(
         with Evaluator(sys, params) as ev:
             blocks = event_blocks(sys)
             if blocks:
+                if solve_ivp_kwargs is not None:
+                    raise ValueError("solve_ivp_kwargs do not apply to a loop with FMU events: "
+                                     "give ivp_method, ivp_rtol and ivp_atol")  # fmt: skip
                 response = _simulate_events(sys, ev, blocks, grid, x0, params, u_of, options,
                                             progress)  # fmt: skip
             elif discrete(sys):
@@ -743,27 +748,32 @@ def _per_sample(period, h):
 
 
 def _simulate_events(sys, ev, blocks, grid, x0, params, u_of, options, progress):
-    """The fixed-step loop with the events of FMU blocks (`fismc.systems.hybrid`)."""
-    if options.method == "ivp":
-        names = ", ".join(name for name, _, _ in blocks)
-        raise ValueError(f'FMU blocks with events ({names}) run with method="rk4" or "euler": '
-                         'solve_ivp would step over their events, not "ivp"')  # fmt: skip
-    times, sample, index = _integration_times(grid, options.dt)
+    """A loop with the events of FMU blocks (`fismc.systems.hybrid`): fixed steps, or a
+    variable-step solver with ``method="ivp"``."""
     rec = _Recorder(sys, params, options.bound)
-    run = EventRun(ev, blocks, rec, u_of, options, _per_sample(ev.period, options.dt))
+    if options.method == "ivp":
+        if ev.period is not None:
+            names = ", ".join(name for name, _, _ in blocks)
+            raise ValueError(f"a sampled-data loop with FMU events ({names}) runs with "
+                             'method="rk4" or "euler", not "ivp"')  # fmt: skip
+        run = VariableStepRun(ev, blocks, rec, u_of, options, IVP_MAX_STEPS)
+        times = (grid,)
+    else:
+        run = EventRun(ev, blocks, rec, u_of, options, _per_sample(ev.period, options.dt))
+        times = _integration_times(grid, options.dt)
     try:
-        stopped = run.through(times, sample, index, x0, progress)
+        stopped = run.through(*times, x0, progress)
     except SimulationError:
         raise
     except Exception as exc:
-        error = rec.fail(run.t if run.t is not None else times[0], exc)
+        error = rec.fail(run.t if run.t is not None else grid[0], exc)
         error.response.events = run.events
         raise error from exc
     response = rec.response(stopped)
     response.success = True  # a stop the FMU asks for is a regular end (FMI)
     response.events = run.events
     if progress is not None:
-        progress(times[-1], times[-1])
+        progress(grid[-1], grid[-1])
     return response
 
 

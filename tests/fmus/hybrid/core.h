@@ -101,6 +101,14 @@ static bool core_vector(Core *c, Vector what, double *v, size_t n) {
 /* a model may refuse a value (an enumeration's illegal one): it defines model_accepts */
 bool model_accepts(unsigned vr, double value) __attribute__((weak));
 
+/* the nominal values of the states (a solver's absolute tolerance scales with them): 1,
+ * unless the model defines model_nominals */
+void model_nominals(double *x) __attribute__((weak));
+static void core_nominals(double *x, size_t nx) {
+    for (size_t i = 0; i < nx; i++) x[i] = 1.0;
+    if (model_nominals) model_nominals(x);
+}
+
 /* values of a list of value references, one copy loop for every type */
 #define CORE_ACCESS(NAME, CTYPE, KIND, FIELD, CONVERT_IN, CONVERT_OUT)                     \
     static bool NAME(Core *c, const unsigned vr[], size_t nvr, CTYPE v[], size_t nv, bool set) { \

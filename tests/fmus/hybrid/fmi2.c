@@ -99,7 +99,7 @@ fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t nx) {
            : refuse(c, "fmi2GetContinuousStates: wrong number of states");
 }
 fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real x[], size_t nx) {
-    for (size_t i = 0; i < nx; i++) x[i] = 1.0;
+    core_nominals(x, nx);
     return fmi2OK;
 }
 

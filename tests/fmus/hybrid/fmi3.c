@@ -159,7 +159,7 @@ fmi3Status fmi3GetContinuousStates(fmi3Instance c, fmi3Float64 x[], size_t nx) {
            : refuse(c, "fmi3GetContinuousStates: wrong number of states");
 }
 fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance c, fmi3Float64 x[], size_t nx) {
-    for (size_t i = 0; i < nx; i++) x[i] = 1.0;
+    core_nominals(x, nx);
     return fmi3OK;
 }
 fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance c, size_t *n) { *n = NZ; return fmi3OK; }
