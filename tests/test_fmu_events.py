@@ -388,3 +388,29 @@ def test_scheduled_execution_is_named_as_unsupported(fmus):
     for kind in ("auto", "cs"):
         with pytest.raises(FmuError, match="only Scheduled Execution .* fismc does not support"):
             fmu_block(path, kind=kind)
+
+
+# -- a cascade: one FMU's event changes another's discrete input at the same instant -------
+@pytest.mark.parametrize("method", ["rk4", "ivp"])
+@pytest.mark.parametrize("stair_first", [True, False])
+def test_an_event_in_one_fmu_reaches_the_next_fmus_discrete_inputs_at_that_instant(
+    fmus, method, stair_first
+):
+    """stair.counter = floor(t) + 1 feeds the feedthrough's discrete u_d (der(x) = u_d)
+    and k (y_k = 2 k): each time event of the stair is an input event of the feedthrough
+    at the same time, whichever comes first in the loop, so x(5) = 1 + 2 + 3 + 4 + 5 = 15
+    exactly (a step late would lose dt at each of the four steps)."""
+    stair = fmu_block(fmus("stair", "3.0"), kind="me", name="stair")
+    feed = fmu_block(fmus("feedthrough", "2.0"), kind="me", name="feed")
+    blocks = [stair, feed] if stair_first else [feed, stair]
+    loop = ct.interconnect(blocks, connections=[["feed.u_d", "stair.counter"],
+                                                ["feed.k", "stair.counter"]],
+                           inplist=["feed.u_c", "feed.b"], outlist=["feed.x", "feed.y_k"],
+                           outputs=["x", "y_k"], check_unused=False)  # fmt: skip
+    r = simulate(loop, 5.0, x0=feed.x0, inputs=[0.0, 0.0], dt=0.05, t_out=0.05,
+                 method=method, ivp_method="RK45", ivp_rtol=1e-12, ivp_atol=1e-12)  # fmt: skip
+    np.testing.assert_allclose(r.outputs[0, -1], 15.0, rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(r.outputs[1], 2 * (np.floor(r.time + 1e-9) + 1))
+    for k in range(1, 6):
+        at = [(e.block, e.kind) for e in r.events if e.time == float(k)]
+        assert ("stair", "time") in at and ("feed", "input") in at
