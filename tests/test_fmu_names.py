@@ -7,7 +7,7 @@ import fmpy
 import numpy as np
 import pytest
 
-from fismc.fmu import BlockComponent, CoSimFmu, FmuError, cosimulate, fmu_block
+from fismc.fmu import BlockComponent, CoSimFmu, FmuError, TableComponent, cosimulate, fmu_block
 from fismc.systems import SimulationError, simulate
 
 VERSIONS = ["2.0", "3.0"]
@@ -164,3 +164,38 @@ def test_a_nan_indicator_derivative_or_output_is_an_error_naming_it(fmus, parame
     r = caught.value.response  # the samples up to the last before it, the state x = 1 - t
     np.testing.assert_allclose(r.time, [0.0, 0.1, 0.2, 0.3, 0.4], atol=1e-12)
     np.testing.assert_allclose(r.states[0], 1.0 - r.time, atol=1e-12)
+
+
+# -- tables from other tools -----------------------------------------------------------------
+def _rows(*rows, names=("time", "u", "p")):
+    return np.array(list(rows), dtype=[(n, object if n == "s" else float) for n in names])
+
+
+@pytest.mark.parametrize(
+    ("rows", "message"),
+    [
+        (_rows((0.0, 1.0, 2.0), (1.0, np.nan, 2.0)), r"signal 'u' is nan in row 1 \(1 s\)"),
+        (_rows((0.0, 1.0, np.inf)), r"signal 'p' is inf in row 0 \(0 s\)"),
+        (_rows((0.0, 1.0, 2.0), (np.nan, 1.0, 2.0)), "the times must be finite"),
+        (_rows((0.0, 1.0, 2.0), (2.0, 1.0, 2.0), (1.0, 1.0, 2.0)),
+         r"must not decrease; row 2 \(1 s\) comes after 2 s"),
+        (_rows((0.0, "abc"), names=("time", "s")), "signal 's' is not numbers"),
+        (np.zeros(3), "structured array: time, then at least one signal"),
+    ],
+)  # fmt: skip
+def test_a_table_with_a_value_that_is_not_a_finite_number_is_refused_by_name(rows, message):
+    with pytest.raises(ValueError, match=message):
+        TableComponent(rows)
+
+
+def test_a_table_refuses_a_time_or_step_that_is_not_finite_and_positive():
+    table = TableComponent(_rows((0.0, 1.0, 2.0), (1.0, 3.0, 2.0)), hold=["p"])
+    for t0 in (np.nan, np.inf):
+        with pytest.raises(ValueError, match=f"the time of table must be finite, got {t0}"):
+            table.reset(t0)
+    for h in (-0.1, 0.0, np.nan):
+        with pytest.raises(ValueError, match=r"communication step of table must be finite and > 0"):
+            table.do_step(0.0, h)
+    table.reset(0.0)
+    table.do_step(0.0, 0.25)
+    np.testing.assert_array_equal(table.outputs(), [1.5, 2.0])  # u interpolated, p held

@@ -31,7 +31,7 @@ from fmpy.fmi2 import (
 )
 from fmpy.fmi3 import FMU3Model, FMU3Slave
 
-from .cosim import Stop, checked_inputs, checked_step
+from .cosim import Stop, checked_inputs, checked_step, checked_time
 from .signals import REAL, NameMap, Signals, block_name, flat_labels, refuse_unsupported, size
 
 __all__ = ["FmuError", "FmuSystem", "FmuEvent", "FmuEvents", "fmu_block", "CoSimFmu", "read_fmu"]
@@ -728,6 +728,7 @@ class CoSimFmu:
 
     def reset(self, t0=0.0):
         """Back to the start: reset, start values, initialization at ``t0``."""
+        t0 = checked_time(self.name, t0)
         fmu, path = self._open(), self.path
         if not self._fresh:
             _call(path, f"{self._v}Reset", fmu.reset)

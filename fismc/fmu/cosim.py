@@ -69,7 +69,8 @@ class BlockComponent:
         self.reset()
 
     def reset(self, t0=0.0):
-        self.t, self.x, self.u = t0, self.x0.copy(), np.zeros(self.sys.ninputs)
+        self.t = checked_time(self.name, t0)
+        self.x, self.u = self.x0.copy(), np.zeros(self.sys.ninputs)
 
     def set_inputs(self, u):
         self.u = checked_inputs(self.name, u, self.sys.ninputs)
@@ -129,12 +130,24 @@ class TableComponent:
         unknown = [lbl for lbl in hold if lbl not in self.output_labels]
         if unknown:
             raise ValueError(f"hold: the table has no signal {unknown[0]!r}")
-        self.values = np.column_stack([np.asarray(table[n], dtype=float) for n in names[1:]])
+        columns = []
+        for n in names[1:]:
+            try:
+                column = np.asarray(table[n], dtype=float)
+            except (TypeError, ValueError) as exc:
+                raise ValueError(f"table: signal {n!r} is not numbers ({exc})") from None
+            bad = np.flatnonzero(~np.isfinite(column))
+            if bad.size:
+                k = int(bad[0])
+                raise ValueError(f"table: signal {n!r} is {column[k]} in row {k} "
+                                 f"({self.time[k]:g} s); every value must be finite")  # fmt: skip
+            columns.append(column)
+        self.values = np.column_stack(columns)
         self.held = np.array([lbl in hold for lbl in self.output_labels])
         self.reset()
 
     def reset(self, t0=0.0):
-        self.t = t0
+        self.t = checked_time(self.name, t0)
 
     def set_inputs(self, u):
         checked_inputs(self.name, u, 0)
@@ -151,7 +164,8 @@ class TableComponent:
         return row
 
     def do_step(self, t, h):
-        self.t = t + h
+        checked_step(self.name, h)
+        self.t = checked_time(self.name, t) + h
 
 
 def checked_inputs(name, u, n):
@@ -160,6 +174,13 @@ def checked_inputs(name, u, n):
     if u.shape != (n,):
         raise ValueError(f"{name} takes {n} inputs, got {u.size}")
     return u
+
+
+def checked_time(name, t):
+    """``t`` as a float, or a `ValueError` naming the component unless it is finite."""
+    if not np.isfinite(t):
+        raise ValueError(f"the time of {name} must be finite, got {t}")
+    return float(t)
 
 
 def checked_step(name, h):
