@@ -13,6 +13,7 @@ from fismc.cli import main
 from fismc.fmu import (
     BlockComponent,
     FmuError,
+    SspError,
     cosimulate,
     export_ssp,
     fmpy_master,
@@ -34,14 +35,14 @@ def ssp(tmp_path_factory):
     return export_ssp(case(5, T=T), tmp_path_factory.mktemp("ssp") / "case5.ssp")
 
 
-def _rezip(source, target, edit):
-    """A copy of the package with ``SystemStructure.ssd`` edited (text -> text)."""
+def _rezip(source, target, edit, member="SystemStructure.ssd"):
+    """A copy of the package with ``member`` edited (text -> text)."""
     with zipfile.ZipFile(source) as old, zipfile.ZipFile(target, "w") as new:
         for item in old.infolist():
             data = old.read(item.filename)
-            if item.filename == "SystemStructure.ssd":
+            if item.filename == member:
                 data = edit(data.decode()).encode()
-            new.writestr(item, data)
+            new.writestr(item, data, compress_type=zipfile.ZIP_DEFLATED)
     return target
 
 
@@ -202,6 +203,61 @@ def test_read_ssp_refuses_what_it_does_not_read(edit, message, ssp, tmp_path):
     assert edit(text) != text  # the edit found its place
     with pytest.raises(FmuError, match=message):
         read_ssp(_rezip(ssp, tmp_path / "edited.ssp", edit))
+
+
+_WIRE = (
+    '<ssd:Connection startElement="controller" startConnector="tau[0]" endElement="plant" '
+    'endConnector="tau[0]" />'
+)
+_SSV = "resources/case5.ssv"
+
+
+@pytest.mark.parametrize(
+    ("member", "edit", "message"),
+    [
+        ("SystemStructure.ssd", lambda x: x.replace(_WIRE, _WIRE.replace('endConnector="tau[0]"',
+                                                                         'endConnector="tau[9]"')),
+         r"the connection controller.tau\[0\] -> plant.tau\[9\] ends at 'tau\[9\]', which is "
+         r"not an input of plant \(its inputs: .*tau\[0\]"),
+        ("SystemStructure.ssd", lambda x: x.replace(_WIRE, _WIRE.replace('startConnector="tau[0]"',
+                                                                         'startConnector="tau[7]"')),
+         r"controller.tau\[7\] -> plant.tau\[0\] starts at 'tau\[7\]', which is not an output "
+         "of controller"),
+        ("SystemStructure.ssd", lambda x: x.replace(_WIRE, _WIRE.replace('startConnector="tau[0]" ',
+                                                                         "")),
+         r"the connection controller.None -> plant.tau\[0\] names no connector at its start"),
+        ("SystemStructure.ssd", lambda x: x.replace(_WIRE, _WIRE.replace('"controller"', '"pump"')),
+         r"pump.tau\[0\] -> plant.tau\[0\] names the element 'pump', which is not a component"),
+        ("SystemStructure.ssd", lambda x: x.replace(_WIRE, _WIRE + _WIRE.replace(
+            'startElement="controller"', 'startElement="reference"').replace(
+            'startConnector="tau[0]"', 'startConnector="theta_d[0]"')),
+         r"input plant.tau\[0\] is wired twice: controller.tau\[0\] -> plant.tau\[0\] and "
+         r"reference.theta_d\[0\] -> plant.tau\[0\]"),
+        ("SystemStructure.ssd", lambda x: x.replace('<ssd:Component name="current"',
+                                                    '<ssd:Component name="disturbance"'),
+         "two components are named 'disturbance'"),
+        ("SystemStructure.ssd", lambda x: x.replace(' source="resources/current.fmu"', ""),
+         "a component has no source \\(name 'current', source None\\)"),
+        ("SystemStructure.ssd", lambda x: x[:-40], "cannot read SystemStructure.ssd"),
+        (_SSV, lambda x: x.replace('<ssv:Real value="1.0" />', '<ssv:Real value="abc" />', 1),
+         "resources/case5.ssv: parameter disturbance.amplitude has the value 'abc', which is "
+         "not a number"),
+        (_SSV, lambda x: x.replace('<ssv:Real value="1.0" />', '<ssv:Real value="nan" />', 1),
+         "parameter disturbance.amplitude is nan, not finite"),
+        (_SSV, lambda x: x.replace('<ssv:Real value="1.0" />', '<ssv:Integer value="1" />', 1),
+         "parameter disturbance.amplitude is not Real"),
+        (_SSV, lambda x: x.replace("</ssv:ParameterSet>", "<!--" + " " * 33 * 2**20 + "-->"
+                                   "</ssv:ParameterSet>"),
+         r"resources/case5.ssv is larger than 32 MiB \(fismc.fmu.ssp.MAX_SSP_XML_BYTES\)"),
+    ],
+)  # fmt: skip
+def test_read_ssp_refuses_a_malformed_package_naming_file_element_and_value(
+    member, edit, message, ssp, tmp_path
+):
+    text = zipfile.ZipFile(ssp).read(member).decode()
+    assert edit(text) != text  # the edit found its place
+    with pytest.raises(SspError, match=message):
+        read_ssp(_rezip(ssp, tmp_path / "edited.ssp", edit, member))
 
 
 def test_not_an_ssp_is_refused(tmp_path):

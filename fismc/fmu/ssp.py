@@ -29,7 +29,12 @@ from .cosim import block_states
 from .description import _version
 from .export import export_fmu
 
-__all__ = ["export_ssp", "read_ssp", "unprefixed", "fmpy_master", "SSP_NS"]
+__all__ = ["export_ssp", "read_ssp", "SspError", "unprefixed", "fmpy_master", "SSP_NS",
+           "MAX_SSP_XML_BYTES"]  # fmt: skip
+
+#: The largest ``.ssd`` or ``.ssv`` `read_ssp` reads, bytes (parsing takes tens of times
+#: its size in memory); an FMU inside is bounded as any FMU (`fismc.fmu.block`).
+MAX_SSP_XML_BYTES = 32 * 2**20
 
 #: The SSP 1.0 namespaces.
 SSP_NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -38,6 +43,17 @@ SSP_NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
 _FMU_TYPE = "application/x-fmu-sharedlibrary"
 for _prefix, _uri in SSP_NS.items():  # the prefixes the written XML uses
     ET.register_namespace(_prefix, _uri)
+
+
+class SspError(FmuError):
+    """An SSP package `read_ssp` cannot read or does not support; the message names the
+    file, the element and the value.
+
+    Examples
+    --------
+    >>> issubclass(SspError, FmuError)
+    True
+    """
 
 
 def _q(prefix, tag):
@@ -204,10 +220,15 @@ def read_ssp(path, parameters=None):
 
     Raises
     ------
-    FmuError
+    SspError
         For what this reader does not do (nested systems, connections with a
         transformation or from the system's own connectors, components that are not
-        FMUs), an input connected to nothing, or a parameter no component has.
+        FMUs, parameters that are not Real), and for a malformed package: an XML file
+        larger than `MAX_SSP_XML_BYTES` or broken, two components of one name, a
+        connection to an element or connector that does not exist or without a
+        connector, an input wired twice or to nothing, a parameter value that is not a
+        finite number, a parameter no component has. Each names the file, the element
+        and the value.
 
     Examples
     --------
@@ -221,19 +242,20 @@ def read_ssp(path, parameters=None):
     """
     path = Path(path)
     if not zipfile.is_zipfile(path):
-        raise FmuError(f"{path} is not an SSP: not a zip archive")
+        raise SspError(f"{path} is not an SSP: not a zip archive")
     with zipfile.ZipFile(path) as archive:
         sources, wired, values = _structure(path, archive)
         values.update(parameters or {})
         unknown = sorted(k for k in values if k.partition(".")[0] not in sources)
         if unknown:
-            raise FmuError(f"{path}: no component has the parameter {unknown[0]!r}")
+            raise SspError(f"{path}: no component has the parameter {unknown[0]!r}")
         tmp = tempfile.mkdtemp(prefix="fismc_ssp_")
         components = []
         try:
             for element, source in sources.items():
                 components.append(_component(path, archive, Path(tmp), element, source,
-                                             wired, values))  # fmt: skip
+                                             values))  # fmt: skip
+            _wire(path, components, wired)
         except BaseException:
             for fmu in components:
                 fmu.close()
@@ -243,58 +265,110 @@ def read_ssp(path, parameters=None):
     return components
 
 
-def _structure(path, archive):
-    """``(element -> FMU member, (element, input) -> "element.output", parameter values)``."""
+def _xml(path, archive, member, what):
+    """The root element of the XML ``member`` of the archive, read within
+    `MAX_SSP_XML_BYTES`; an `SspError` naming it if it is missing, too large or broken."""
     try:
-        root = ET.fromstring(archive.read("SystemStructure.ssd"))
-    except (KeyError, ET.ParseError) as exc:
-        raise FmuError(f"{path}: cannot read SystemStructure.ssd: {exc}") from exc
+        info = archive.getinfo(member)
+    except KeyError:
+        raise SspError(f"{path}: {what} {member} is not in the package") from None
+    with archive.open(info) as f:  # the header's size may lie: read one byte past the bound
+        data = f.read(MAX_SSP_XML_BYTES + 1)
+    if len(data) > MAX_SSP_XML_BYTES:
+        raise SspError(f"{path}: {member} is larger than {MAX_SSP_XML_BYTES / 2**20:.0f} MiB "
+                       "(fismc.fmu.ssp.MAX_SSP_XML_BYTES)")  # fmt: skip
+    try:
+        return ET.fromstring(data)
+    except ET.ParseError as exc:
+        raise SspError(f"{path}: cannot read {member}: {exc}") from None
+
+
+def _structure(path, archive):
+    """``(element -> FMU member, {(element, input): (connection, "element.output")},
+    parameter values)``."""
+    root = _xml(path, archive, "SystemStructure.ssd", "the system structure")
     system = root.find("ssd:System", SSP_NS)
     if system is None:
-        raise FmuError(f"{path}: SystemStructure.ssd has no System")
+        raise SspError(f"{path}: SystemStructure.ssd has no System")
     values = {}
     for binding in system.findall("ssd:ParameterBindings/ssd:ParameterBinding", SSP_NS):
         values.update(_bound(path, archive, binding))
     sources = {}
     elements = system.find("ssd:Elements", SSP_NS)
     for element in [] if elements is None else elements:
-        name = element.get("name")
+        name, source = element.get("name"), element.get("source")
         if element.tag != _q("ssd", "Component") or element.get("type", _FMU_TYPE) != _FMU_TYPE:
-            raise FmuError(f"{path}: element {name!r} is not an FMU component (nested systems "
+            raise SspError(f"{path}: element {name!r} is not an FMU component (nested systems "
                            "are not read)")  # fmt: skip
-        sources[name] = element.get("source")
+        if not name or not source:
+            raise SspError(f"{path}: a component has no {'name' if not name else 'source'} "
+                           f"(name {name!r}, source {source!r})")  # fmt: skip
+        if name in sources:
+            raise SspError(f"{path}: two components are named {name!r}")
+        sources[name] = source
     wired = {}
     for c in system.findall("ssd:Connections/ssd:Connection", SSP_NS):
-        start, end = c.get("startElement"), c.get("endElement")
-        link = f"{start}.{c.get('startConnector')} -> {end}.{c.get('endConnector')}"
+        ends = [c.get(k) for k in ("startElement", "startConnector", "endElement",
+                                   "endConnector")]  # fmt: skip
+        start, start_connector, end, end_connector = ends
+        link = f"{start}.{start_connector} -> {end}.{end_connector}"
         if start is None or end is None:
-            raise FmuError(f"{path}: the connection {link} is from or to the system's own "
+            raise SspError(f"{path}: the connection {link} is from or to the system's own "
                            "connectors")  # fmt: skip
+        if start_connector is None or end_connector is None:
+            raise SspError(f"{path}: the connection {link} names no connector at its "
+                           f"{'start' if start_connector is None else 'end'}")  # fmt: skip
+        for element in (start, end):
+            if element not in sources:
+                raise SspError(f"{path}: the connection {link} names the element {element!r}, "
+                               "which is not a component of the system")  # fmt: skip
         if len(c):
-            raise FmuError(f"{path}: the connection {link} has a transformation")
-        wired[(end, c.get("endConnector"))] = f"{start}.{c.get('startConnector')}"
+            raise SspError(f"{path}: the connection {link} has a transformation")
+        if (end, end_connector) in wired:
+            raise SspError(f"{path}: input {end}.{end_connector} is wired twice: "
+                           f"{wired[(end, end_connector)][0]} and {link}")  # fmt: skip
+        wired[(end, end_connector)] = (link, f"{start}.{start_connector}")
     return sources, wired, values
 
 
-def _component(path, archive, tmp, element, source, wired, values):
-    """The `CoSimFmu` of one element, its signals named as `read_ssp` says."""
+def _component(path, archive, tmp, element, source, values):
+    """The `CoSimFmu` of one element, its outputs named ``element.connector``."""
     fmu_path = tmp / f"{element}.fmu"
     try:
-        fmu_path.write_bytes(archive.read(source))
-    except KeyError as exc:
-        raise FmuError(f"{path}: component {element} has no FMU at {source}") from exc
+        info = archive.getinfo(source)
+    except KeyError:
+        raise SspError(f"{path}: component {element} has no FMU at {source}") from None
+    with archive.open(info) as f, open(fmu_path, "wb") as out:
+        shutil.copyfileobj(f, out)  # streamed: the FMU's own bounds apply when it is read
     start = {k.partition(".")[2]: v for k, v in values.items() if k.partition(".")[0] == element}
     fmu = CoSimFmu(fmu_path, name=element, start_values=start)
     names = names_of(fmu.md)  # the connectors are the FMU's own names
-    connector = {label: names.fmu(label) for label in fmu.input_labels}
-    missing = [label for label in fmu.input_labels if (element, connector[label]) not in wired]
-    if missing:
-        fmu.close()
-        raise FmuError(f"{path}: input {connector[missing[0]]!r} of {element} is connected "
-                       "to nothing")  # fmt: skip
-    fmu.input_labels = [wired[(element, connector[label])] for label in fmu.input_labels]
     fmu.output_labels = [f"{element}.{names.fmu(label)}" for label in fmu.output_labels]
     return fmu
+
+
+def _wire(path, components, wired):
+    """Name each input of ``components`` by the output wired to it (``element.connector``),
+    so that `cosimulate` follows the SSD's connections; an `SspError` for a connection to
+    a connector that no component has, or an input connected to nothing."""
+    connectors = {fmu.name: [names_of(fmu.md).fmu(label) for label in fmu.input_labels]
+                  for fmu in components}  # fmt: skip
+    outputs = {label for fmu in components for label in fmu.output_labels}
+    for (end, connector), (link, start) in wired.items():
+        if connector not in connectors[end]:
+            raise SspError(f"{path}: the connection {link} ends at {connector!r}, which is "
+                           f"not an input of {end} (its inputs: "
+                           f"{', '.join(connectors[end]) or 'none'})")  # fmt: skip
+        if start not in outputs:
+            element, _, connector = start.partition(".")
+            raise SspError(f"{path}: the connection {link} starts at {connector!r}, which "
+                           f"is not an output of {element}")  # fmt: skip
+    for fmu in components:
+        missing = [c for c in connectors[fmu.name] if (fmu.name, c) not in wired]
+        if missing:
+            raise SspError(f"{path}: input {missing[0]!r} of {fmu.name} is connected to "
+                           "nothing")  # fmt: skip
+        fmu.input_labels = [wired[(fmu.name, c)][1] for c in connectors[fmu.name]]
 
 
 def _bound(path, archive, binding):
@@ -302,19 +376,28 @@ def _bound(path, archive, binding):
     prefix = binding.get("prefix", "")
     source = binding.get("source")
     if source is not None:
-        try:
-            sets = [ET.fromstring(archive.read(source))]
-        except (KeyError, ET.ParseError) as exc:
-            raise FmuError(f"{path}: cannot read the parameter values {source}: {exc}") from exc
+        sets, where = [_xml(path, archive, source, "the parameter values")], source
     else:
         sets = binding.findall("ssd:ParameterValues/ssv:ParameterSet", SSP_NS)
+        where = "SystemStructure.ssd"
     out = {}
     for parameter_set in sets:
         for p in parameter_set.findall("ssv:Parameters/ssv:Parameter", SSP_NS):
-            real = p.find("ssv:Real", SSP_NS)
+            name, real = p.get("name"), p.find("ssv:Real", SSP_NS)
+            if not name:
+                raise SspError(f"{path}: {where}: a parameter has no name")
             if real is None:
-                raise FmuError(f"{path}: parameter {p.get('name')} is not Real")
-            out[prefix + p.get("name")] = float(real.get("value"))
+                raise SspError(f"{path}: {where}: parameter {name} is not Real (only Real "
+                               "parameters are read)")  # fmt: skip
+            text = real.get("value")
+            try:
+                value = float(text)
+            except (TypeError, ValueError):
+                raise SspError(f"{path}: {where}: parameter {name} has the value {text!r}, "
+                               "which is not a number") from None  # fmt: skip
+            if not np.isfinite(value):
+                raise SspError(f"{path}: {where}: parameter {name} is {text}, not finite")
+            out[prefix + name] = value
     return out
 
 
