@@ -1,6 +1,7 @@
 """Fig. 2 as an SSP 1.0 package of FMUs: the schema, the blocks, the wiring, the parameter
 values, fmpy's SSP master and ours, and what the communication step's hold explains."""
 
+import xml.etree.ElementTree as ET
 import zipfile
 
 import fmpy
@@ -20,6 +21,7 @@ from fismc.fmu import (
     read_ssp,
     unprefixed,
 )
+from fismc.fmu.ssp import SSP_NS, _value
 from fismc.native.build import compiler
 from fismc.systems import case, simulate
 
@@ -191,9 +193,6 @@ def test_read_ssp_takes_parameters_from_the_bindings_then_the_call(ssp):
         (lambda x: x.replace('endElement="plant" endConnector="tau[0]" />',
                              'endElement="plant" endConnector="tau[0]"><ssc:LinearTransformation'
                              ' factor="2" /></ssd:Connection>'), "has a transformation"),
-        (lambda x: x.replace('<ssd:Connection startElement="controller" startConnector="tau[0]"'
-                             ' endElement="plant" endConnector="tau[0]" />', ""),
-         r"input 'tau\[0\]' of plant is connected to nothing"),
         (lambda x: x.replace('startElement="controller" startConnector="tau[0]" ', ""),
          "from or to the system's own connectors"),
     ],
@@ -241,11 +240,16 @@ _SSV = "resources/case5.ssv"
         ("SystemStructure.ssd", lambda x: x[:-40], "cannot read SystemStructure.ssd"),
         (_SSV, lambda x: x.replace('<ssv:Real value="1.0" />', '<ssv:Real value="abc" />', 1),
          "resources/case5.ssv: parameter disturbance.amplitude has the value 'abc', which is "
-         "not a number"),
+         "not a Real"),
         (_SSV, lambda x: x.replace('<ssv:Real value="1.0" />', '<ssv:Real value="nan" />', 1),
          "parameter disturbance.amplitude is nan, not finite"),
-        (_SSV, lambda x: x.replace('<ssv:Real value="1.0" />', '<ssv:Integer value="1" />', 1),
-         "parameter disturbance.amplitude is not Real"),
+        (_SSV, lambda x: x.replace('<ssv:Real value="1.0" />', '<ssv:String value="1" />', 1),
+         "parameter disturbance.amplitude is String: only Real, Integer, Boolean parameters"),
+        ("SystemStructure.ssd", lambda x: x.replace(
+            '<ssd:ParameterBinding source="resources/case5.ssv" />',
+            '<ssd:ParameterBinding source="resources/case5.ssv"><ssd:ParameterMapping '
+            'source="resources/m.ssm" /></ssd:ParameterBinding>'),
+         r"has a ParameterMapping \(\.ssm\), which is not read"),
         (_SSV, lambda x: x.replace("</ssv:ParameterSet>", "<!--" + " " * 33 * 2**20 + "-->"
                                    "</ssv:ParameterSet>"),
          r"resources/case5.ssv is larger than 32 MiB \(fismc.fmu.ssp.MAX_SSP_XML_BYTES\)"),
@@ -258,6 +262,40 @@ def test_read_ssp_refuses_a_malformed_package_naming_file_element_and_value(
     assert edit(text) != text  # the edit found its place
     with pytest.raises(SspError, match=message):
         read_ssp(_rezip(ssp, tmp_path / "edited.ssp", edit, member))
+
+
+def test_an_input_connected_to_nothing_keeps_its_start_value_and_parameters_of_every_type(
+    ssp, tmp_path
+):
+    """As the SSP standard has it (libcosim's demo.ssp leaves inputs unconnected); the
+    .ssv's Integer and Boolean parameters are start values of their types."""
+    edited = _rezip(ssp, tmp_path / "unwired.ssp", lambda x: x.replace(_WIRE, ""))
+    components = {c.name: c for c in read_ssp(edited)}
+    try:
+        plant = components["plant"]
+        assert "controller.tau[0]" not in plant.input_labels
+        assert plant.input_labels[0] == "controller.tau[1]"
+        assert len(plant.input_labels) == 5 + 6 + 3 + 3  # tau but one, d_tau, u_f, a_f
+    finally:
+        for c in components.values():
+            c.close()
+    typed = tmp_path / "typed.ssv"
+    typed.write_text(
+        '<ssv:ParameterSet xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues"'
+        ' version="1.0" name="p"><ssv:Parameters>'
+        '<ssv:Parameter name="a.n"><ssv:Integer value="3"/></ssv:Parameter>'
+        '<ssv:Parameter name="a.on"><ssv:Boolean value="true"/></ssv:Parameter>'
+        '<ssv:Parameter name="a.bad"><ssv:Boolean value="yes"/></ssv:Parameter>'
+        '<ssv:Parameter name="a.s"><ssv:String value="x"/></ssv:Parameter>'
+        "</ssv:Parameters></ssv:ParameterSet>"
+    )
+    parameters = ET.fromstring(typed.read_text()).findall(".//ssv:Parameter", SSP_NS)
+    assert _value("n", parameters[0]) == 3 and type(_value("n", parameters[0])) is int
+    assert _value("on", parameters[1]) is True
+    with pytest.raises(SspError, match="bad has the value 'yes', which is not a Boolean"):
+        _value("bad", parameters[2])
+    with pytest.raises(SspError, match="s is String: only Real, Integer, Boolean parameters"):
+        _value("s", parameters[3])
 
 
 def test_not_an_ssp_is_refused(tmp_path):

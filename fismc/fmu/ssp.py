@@ -202,7 +202,8 @@ def read_ssp(path, parameters=None):
     """The components of an SSP 1.0 package, for `fismc.fmu.cosimulate`.
 
     Every component of the system becomes a `CoSimFmu` named after it, its start
-    values set from the system's parameter bindings (then from ``parameters``).
+    values set from the system's parameter bindings, then from its own, then from
+    ``parameters``. An input connected to nothing keeps its start value.
     Signals are named ``element.connector``: an output by its own, an input by the
     output it is connected to, so that `cosimulate` wires the SSD's connections.
 
@@ -248,13 +249,15 @@ def read_ssp(path, parameters=None):
         values.update(parameters or {})
         unknown = sorted(k for k in values if k.partition(".")[0] not in sources)
         if unknown:
-            raise SspError(f"{path}: no component has the parameter {unknown[0]!r}")
+            raise SspError(f"{path}: no component has the parameter {unknown[0]!r}"
+                           + ("" if "." in unknown[0] else " (a parameter of the system's own "
+                              "connectors, which are not read)"))  # fmt: skip
         tmp = tempfile.mkdtemp(prefix="fismc_ssp_")
         components = []
         try:
             for element, source in sources.items():
                 components.append(_component(path, archive, Path(tmp), element, source,
-                                             values))  # fmt: skip
+                                             wired, values))  # fmt: skip
             _wire(path, components, wired)
         except BaseException:
             for fmu in components:
@@ -291,6 +294,10 @@ def _structure(path, archive):
     if system is None:
         raise SspError(f"{path}: SystemStructure.ssd has no System")
     values = {}
+    for binding in root.iter(_q("ssd", "ParameterBinding")):
+        if binding.find("ssd:ParameterMapping", SSP_NS) is not None:
+            raise SspError(f"{path}: a parameter binding has a ParameterMapping (.ssm), "
+                           "which is not read")  # fmt: skip
     for binding in system.findall("ssd:ParameterBindings/ssd:ParameterBinding", SSP_NS):
         values.update(_bound(path, archive, binding))
     sources = {}
@@ -306,6 +313,8 @@ def _structure(path, archive):
         if name in sources:
             raise SspError(f"{path}: two components are named {name!r}")
         sources[name] = source
+        for binding in element.findall("ssd:ParameterBindings/ssd:ParameterBinding", SSP_NS):
+            values.update({f"{name}.{k}": v for k, v in _bound(path, archive, binding).items()})
     wired = {}
     for c in system.findall("ssd:Connections/ssd:Connection", SSP_NS):
         ends = [c.get(k) for k in ("startElement", "startConnector", "endElement",
@@ -331,7 +340,7 @@ def _structure(path, archive):
     return sources, wired, values
 
 
-def _component(path, archive, tmp, element, source, values):
+def _component(path, archive, tmp, element, source, wired, values):
     """The `CoSimFmu` of one element, its outputs named ``element.connector``."""
     fmu_path = tmp / f"{element}.fmu"
     try:
@@ -341,7 +350,11 @@ def _component(path, archive, tmp, element, source, values):
     with archive.open(info) as f, open(fmu_path, "wb") as out:
         shutil.copyfileobj(f, out)  # streamed: the FMU's own bounds apply when it is read
     start = {k.partition(".")[2]: v for k, v in values.items() if k.partition(".")[0] == element}
-    fmu = CoSimFmu(fmu_path, name=element, start_values=start)
+    inputs = [v.name for v in read_fmu(fmu_path).modelVariables if v.causality == "input"]
+    connected = [name for name in inputs if (element, name) in wired]  # the rest keep
+    # their start values, as the standard has it
+    fmu = CoSimFmu(fmu_path, name=element, start_values=start,
+                   inputs=None if connected == inputs else connected)  # fmt: skip
     names = names_of(fmu.md)  # the connectors are the FMU's own names
     fmu.output_labels = [f"{element}.{names.fmu(label)}" for label in fmu.output_labels]
     return fmu
@@ -350,7 +363,7 @@ def _component(path, archive, tmp, element, source, values):
 def _wire(path, components, wired):
     """Name each input of ``components`` by the output wired to it (``element.connector``),
     so that `cosimulate` follows the SSD's connections; an `SspError` for a connection to
-    a connector that no component has, or an input connected to nothing."""
+    a connector that no component has."""
     connectors = {fmu.name: [names_of(fmu.md).fmu(label) for label in fmu.input_labels]
                   for fmu in components}  # fmt: skip
     outputs = {label for fmu in components for label in fmu.output_labels}
@@ -364,10 +377,6 @@ def _wire(path, components, wired):
             raise SspError(f"{path}: the connection {link} starts at {connector!r}, which "
                            f"is not an output of {element}")  # fmt: skip
     for fmu in components:
-        missing = [c for c in connectors[fmu.name] if (fmu.name, c) not in wired]
-        if missing:
-            raise SspError(f"{path}: input {missing[0]!r} of {fmu.name} is connected to "
-                           "nothing")  # fmt: skip
         fmu.input_labels = [wired[(fmu.name, c)][1] for c in connectors[fmu.name]]
 
 
@@ -383,22 +392,33 @@ def _bound(path, archive, binding):
     out = {}
     for parameter_set in sets:
         for p in parameter_set.findall("ssv:Parameters/ssv:Parameter", SSP_NS):
-            name, real = p.get("name"), p.find("ssv:Real", SSP_NS)
+            name = p.get("name")
             if not name:
                 raise SspError(f"{path}: {where}: a parameter has no name")
-            if real is None:
-                raise SspError(f"{path}: {where}: parameter {name} is not Real (only Real "
-                               "parameters are read)")  # fmt: skip
-            text = real.get("value")
-            try:
-                value = float(text)
-            except (TypeError, ValueError):
-                raise SspError(f"{path}: {where}: parameter {name} has the value {text!r}, "
-                               "which is not a number") from None  # fmt: skip
-            if not np.isfinite(value):
-                raise SspError(f"{path}: {where}: parameter {name} is {text}, not finite")
-            out[prefix + name] = value
+            out[prefix + name] = _value(f"{path}: {where}: parameter {name}", p)
     return out
+
+
+#: The parameter types `read_ssp` reads: the value's text -> the start value.
+_BOOLEAN = {"true": True, "false": False, "1": True, "0": False}
+_TYPES = {"Real": float, "Integer": int, "Boolean": _BOOLEAN.__getitem__}
+
+
+def _value(what, parameter):
+    """The start value of an ``ssv:Parameter``; an `SspError` starting with ``what`` for
+    a type not read or a value that is not one of its type."""
+    typed = [child for child in parameter if child.tag.rpartition("}")[2] in _TYPES]
+    if not typed:
+        kinds = ", ".join(child.tag.rpartition("}")[2] for child in parameter) or "no value"
+        raise SspError(f"{what} is {kinds}: only {', '.join(_TYPES)} parameters are read")
+    kind, text = typed[0].tag.rpartition("}")[2], typed[0].get("value")
+    try:
+        value = _TYPES[kind](text)
+    except (TypeError, ValueError, KeyError):
+        raise SspError(f"{what} has the value {text!r}, which is not a {kind}") from None
+    if kind == "Real" and not np.isfinite(value):
+        raise SspError(f"{what} is {text}, not finite")
+    return value
 
 
 def unprefixed(response):
