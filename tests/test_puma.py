@@ -40,7 +40,9 @@ def test_named_configurations_and_the_start(puma):
     assert np.linalg.cond(puma.jacobian(arm.q_start)) < 10  # measured 6.6
     with pytest.raises(ValueError, match="q_start 'qx' is not one of the configurations"):
         puma560_arm(q_start="qx")
-    with pytest.raises(ValueError, match=r"configurations\['qr'\] must have 6 entries"):
+    with pytest.raises(
+        ValueError, match=r"configurations\['qr'\] must be 6 finite angles, got \[0, 1\]"
+    ):
         puma560_arm(configurations={"qr": [0, 1]})
 
 

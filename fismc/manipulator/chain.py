@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Chain", "JointLimits", "dh_chain", "transform", "turn_z_onto"]
+__all__ = ["Chain", "JointLimits", "dh_chain", "transform", "turn_z_onto", "named_configurations"]
 
 
 def transform(R=None, p=None):
@@ -172,3 +172,24 @@ class JointLimits:
         """No limits on ``m`` joints."""
         inf = np.full(m, np.inf)
         return cls(-inf, inf, inf, inf)
+
+
+def named_configurations(configurations, q_start, m):
+    """``(configurations, q_start)`` of an arm of ``m`` joints: each named configuration
+    as ``m`` finite angles, and the start configuration (a name among them, angles, or
+    None) as angles or None; a `ValueError` names a bad one."""
+
+    def angles(name, value):
+        q = np.array(value, dtype=float).reshape(-1)
+        if q.shape != (m,) or not np.all(np.isfinite(q)):
+            raise ValueError(f"{name} must be {m} finite angles, got {value}")
+        return q
+
+    named = {str(k): angles(f"configurations[{k!r}]", v) for k, v in dict(configurations).items()}
+    if isinstance(q_start, str):
+        if q_start not in named:
+            raise ValueError(
+                f"q_start {q_start!r} is not one of the configurations {sorted(named)}"
+            )
+        return named, named[q_start]
+    return named, None if q_start is None else angles("q_start", q_start)

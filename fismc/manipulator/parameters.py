@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .bodies import link_bodies, link_segments
-from .chain import JointLimits, dh_chain
+from .chain import JointLimits, dh_chain, named_configurations
 
 __all__ = ["ArmParameters", "PRESETS", "paper_arm", "puma560_arm"]
 
@@ -129,17 +129,9 @@ class ArmParameters:
         if int(self.n_gauss) != self.n_gauss or self.n_gauss < 1:
             raise ValueError(f"n_gauss must be an integer >= 1, got {self.n_gauss}")
         set_(self, "n_gauss", int(self.n_gauss))
-        named = {str(k): _vector(f"configurations[{k!r}]", v, m)
-                 for k, v in dict(self.configurations).items()}  # fmt: skip
+        named, q_start = named_configurations(self.configurations, self.q_start, m)
         set_(self, "configurations", named)
-        if isinstance(self.q_start, str):
-            if self.q_start not in named:
-                raise ValueError(
-                    f"q_start {self.q_start!r} is not one of the configurations {sorted(named)}"
-                )
-            set_(self, "q_start", named[self.q_start])
-        elif self.q_start is not None:
-            set_(self, "q_start", _vector("q_start", self.q_start, m))
+        set_(self, "q_start", q_start)
 
     @property
     def m(self):

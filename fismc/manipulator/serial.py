@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .bodies import LinkBodies, Segment
-from .chain import Chain, JointLimits
+from .chain import Chain, JointLimits, named_configurations
 
 __all__ = ["SerialArm"]
 
@@ -72,24 +72,9 @@ class SerialArm:
         set_(self, "drawing", tuple(self.drawing))
         if not all(isinstance(s, Segment) for s in self.drawing):
             raise TypeError("drawing must be Segments")
-        named = {}
-        for name, value in dict(self.configurations).items():
-            q = np.asarray(value, dtype=float).reshape(-1)
-            if q.shape != (self.m,) or not np.all(np.isfinite(q)):
-                raise ValueError(f"configurations[{name!r}] must be {self.m} finite angles")
-            named[str(name)] = q
+        named, q_start = named_configurations(self.configurations, self.q_start, self.m)
         set_(self, "configurations", named)
-        if isinstance(self.q_start, str):
-            if self.q_start not in named:
-                raise ValueError(
-                    f"q_start {self.q_start!r} is not one of the configurations {sorted(named)}"
-                )
-            set_(self, "q_start", named[self.q_start])
-        elif self.q_start is not None:
-            q = np.asarray(self.q_start, dtype=float).reshape(-1)
-            if q.shape != (self.m,) or not np.all(np.isfinite(q)):
-                raise ValueError(f"q_start must be {self.m} finite angles, got {self.q_start}")
-            set_(self, "q_start", q)
+        set_(self, "q_start", q_start)
 
     @property
     def m(self):
