@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = ["Segment", "Strip", "LinkBodies", "link_segments", "link_bodies", "assemble_bodies",
-           "skew"]  # fmt: skip
+           "strip_coefficients", "tube_coefficients", "skew"]  # fmt: skip
 
 
 def skew(v):
@@ -193,7 +193,7 @@ def link_bodies(params):
         inertia[seg.link] += _tube_inertia(seg_mass, r_out, r_in, seg.length, seg.axis)
         inertia[seg.link] += parallel
 
-    coef = _tube_coefficients(params.rho_w, params.C_D, params.C_M, r_out)
+    coef = tube_coefficients(params.rho_w, params.C_D, params.C_M, r_out)
     strips = [Strip(seg.link, seg.start, seg.axis, seg.length, coef) for seg in segments]
     return assemble_bodies(mass, com, inertia, params.rho_w * params.g * volume, cob, strips,
                            params.n_gauss)  # fmt: skip
@@ -284,8 +284,14 @@ def assemble_bodies(mass, com, inertia, buoyancy, cob, strips, n_gauss):
     )
 
 
-def _tube_coefficients(rho_w, C_D, C_M, r_out):
-    """``(c_drag, c_fk, c_am)`` of a tube of outer radius ``r_out`` (`LinkBodies.seg_coef`),
-    each product in the order the model computed it before it took them as numbers."""
-    area = np.pi * (r_out * r_out)
-    return np.array([0.5 * rho_w * C_D * 2 * r_out, rho_w * area * (1 + C_M), rho_w * C_M * area])
+def strip_coefficients(rho_w, C_D, C_M, width, area):
+    """``(c_drag, c_fk, c_am)`` of a strip body (`LinkBodies.seg_coef`): per unit length,
+    of a cross-section of drag width ``width`` and area ``area``; for a body without a
+    direction (a sphere), its totals, of its drag area and volume."""
+    return np.array([0.5 * rho_w * C_D * width, rho_w * area * (1 + C_M), rho_w * C_M * area])
+
+
+def tube_coefficients(rho_w, C_D, C_M, r_out):
+    """`strip_coefficients` of a circular cross-section of outer radius ``r_out``, each
+    product in the order the model computed it before it took them as numbers."""
+    return strip_coefficients(rho_w, C_D, C_M, 2 * r_out, np.pi * (r_out * r_out))

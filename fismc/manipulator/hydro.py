@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .bodies import Strip
+from .bodies import Strip, strip_coefficients, tube_coefficients
 
 __all__ = ["Fluid", "HydroBody", "FLUIDS", "fluid_of", "cylinder", "box", "sphere", "hydro_bodies"]
 
@@ -125,18 +125,19 @@ class HydroBody:
             set_(self, "cob", self.centre)
 
 
-def tube_coefficients(rho, C_D, C_M, radius):
-    """``(c_drag, c_fk, c_am)`` per unit length of a circular cross-section of ``radius``."""
-    area = math.pi * radius * radius
-    return np.array([0.5 * rho * C_D * 2 * radius, rho * area * (1 + C_M), rho * C_M * area])
+def _tube(fluid, axis, centre, radius, length, C_D=None, C_M=None):
+    """The strip of a circular cross-section of ``radius`` along the unit ``axis`` for
+    ``length``, centred at ``centre``; the fluid's coefficients unless given."""
+    C_D = fluid.C_D if C_D is None else C_D
+    C_M = fluid.C_M if C_M is None else C_M
+    coef = tube_coefficients(fluid.density, C_D, C_M, radius)
+    return Strip(-1, centre - 0.5 * length * axis, axis, length, coef)
 
 
 def cylinder(fluid, R, centre, radius, length):
     """A cylinder along the z axis of ``R`` centred at ``centre``: ``(strip, volume, centre)``."""
-    axis = R[:, 2]
-    strip = Strip(-1, centre - 0.5 * length * axis, axis, length,
-                  tube_coefficients(fluid.density, fluid.C_D, fluid.C_M, radius))  # fmt: skip
-    return strip, math.pi * radius * radius * length, centre
+    strip = _tube(fluid, R[:, 2], centre, radius, length)
+    return strip, np.pi * (radius * radius) * length, centre
 
 
 def box(fluid, R, centre, size):
@@ -145,18 +146,15 @@ def box(fluid, R, centre, size):
     others = np.delete(np.asarray(size, dtype=float), k)
     axis, length = R[:, k], float(size[k])
     area, width = float(others[0] * others[1]), float(others.mean())
-    rho = fluid.density
-    coef = np.array([0.5 * rho * fluid.C_D * width, rho * area * (1 + fluid.C_M),
-                     rho * fluid.C_M * area])  # fmt: skip
+    coef = strip_coefficients(fluid.density, fluid.C_D, fluid.C_M, width, area)
     return Strip(-1, centre - 0.5 * length * axis, axis, length, coef), area * length, centre
 
 
 def sphere(fluid, centre, radius):
     """A sphere: a body without a direction, its coefficients its totals."""
     volume = 4.0 / 3.0 * math.pi * radius**3
-    rho = fluid.density
-    coef = np.array([0.5 * rho * fluid.C_D * math.pi * radius * radius,
-                     rho * volume * (1 + fluid.C_M), rho * fluid.C_M * volume])  # fmt: skip
+    coef = strip_coefficients(fluid.density, fluid.C_D, fluid.C_M, math.pi * radius * radius,
+                              volume)  # fmt: skip
     return Strip(-1, centre, np.zeros(3), 0.0, coef), volume, centre
 
 
@@ -166,12 +164,9 @@ def hydro_bodies(body, fluid):
     for b in body if isinstance(body, (list, tuple)) else [body]:
         if not isinstance(b, HydroBody):
             raise TypeError(f"bodies values must be HydroBody, got {type(b).__name__}")
-        C_D = fluid.C_D if b.C_D is None else b.C_D
-        C_M = fluid.C_M if b.C_M is None else b.C_M
-        axis = np.array(b.axis)
-        start = np.array(b.centre) - 0.5 * b.length * axis
-        coef = tube_coefficients(fluid.density, C_D, C_M, b.radius)
-        out.append((Strip(-1, start, axis, b.length, coef), b.volume, np.array(b.cob)))
+        strip = _tube(fluid, np.array(b.axis), np.array(b.centre), b.radius, b.length, b.C_D,
+                      b.C_M)  # fmt: skip
+        out.append((strip, b.volume, np.array(b.cob)))
     return out
 
 
