@@ -125,12 +125,10 @@ class _Urdf:
     """The links and joints of a URDF document, checked as a tree."""
 
     def __init__(self, source):
-        self.file = source if not str(source).lstrip().startswith("<") else "<URDF text>"
+        text = str(source).lstrip().startswith("<")
+        self.file = "<URDF text>" if text else source
         try:
-            if str(source).lstrip().startswith("<"):
-                root = ET.fromstring(str(source))
-            else:
-                root = ET.parse(os.fspath(source)).getroot()
+            root = ET.fromstring(str(source)) if text else ET.parse(os.fspath(source)).getroot()
         except FileNotFoundError:
             raise UrdfError(f"{self.file}: no such file") from None
         except ET.ParseError as exc:
@@ -178,7 +176,7 @@ class _Urdf:
         what = f"{self.file}: joint {name!r}"
         if not name:
             raise UrdfError(f"{self.file}: a <joint> has no name")
-        if name in getattr(self, "joints", {}):
+        if name in self.joints:
             raise UrdfError(f"{what} is defined twice")
         kind = node.get("type")
         if kind not in _KINDS:
@@ -476,30 +474,30 @@ def _geometry_bodies(urdf, name, fluid):
         shape = None if geometry is None or not len(geometry) else geometry[0]
         if shape is None:
             raise UrdfError(f"{what} has no <geometry>")
-        R, centre = T[:3, :3], T[:3, 3]
-        if shape.tag == "cylinder":
-            sizes = [_number(shape, key, f"{what} <cylinder>") for key in ("radius", "length")]
-        elif shape.tag == "box":
-            sizes = list(_floats(shape.get("size", ""), 3, f"{what} <box size>"))
-        elif shape.tag == "sphere":
-            sizes = [_number(shape, "radius", f"{what} <sphere>")]
-        elif shape.tag == "mesh":
+        if shape.tag == "mesh":
             raise UrdfError(
                 f"{what} is a mesh ({shape.get('filename')}), whose volume and shape fismc "
                 f"cannot read: give bodies={{{name!r}: HydroBody(radius=..., length=..., "
                 "axis=..., centre=...)}} for it, in the link's frame (or fluid=None)"
             )
-        else:
+        if shape.tag not in _SHAPES:
             raise UrdfError(f"{what} has an unknown geometry <{shape.tag}>")
+        read, body = _SHAPES[shape.tag]
+        sizes = read(shape, f"{what} <{shape.tag}>")
         if not all(v > 0 for v in sizes):
             raise UrdfError(f"{what}: its <{shape.tag}> must have sizes > 0, got {sizes}")
-        if shape.tag == "cylinder":
-            out.append(cylinder(fluid, R, centre, *sizes))
-        elif shape.tag == "box":
-            out.append(box(fluid, R, centre, sizes))
-        else:
-            out.append(sphere(fluid, centre, *sizes))
+        out.append(body(fluid, T[:3, :3], T[:3, 3], sizes))
     return out
+
+
+#: URDF collision geometry: tag -> (its sizes from the element, its body in the water).
+_SHAPES = {
+    "cylinder": (lambda node, what: [_number(node, key, what) for key in ("radius", "length")],
+                 lambda fluid, R, centre, sizes: cylinder(fluid, R, centre, *sizes)),
+    "box": (lambda node, what: list(_floats(node.get("size", ""), 3, f"{what} size")), box),
+    "sphere": (lambda node, what: [_number(node, "radius", what)],
+               lambda fluid, R, centre, sizes: sphere(fluid, centre, *sizes)),
+}  # fmt: skip
 
 
 def _check_inertia(arm, file):
