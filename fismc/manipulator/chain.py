@@ -93,15 +93,18 @@ class Chain:
         return self.origins.shape[0]
 
     @functools.cached_property
-    def vector(self):
-        """The chain as the compiled functions take it: for each joint and then the tip,
-        its rotation (row by row) and its translation, 12 numbers each."""
-        rows = [
-            np.concatenate((T[:3, :3].reshape(-1), T[:3, 3])) for T in (*self.origins, self.tip)
-        ]
-        out = np.concatenate(rows)
+    def rows(self):
+        """For each joint and then the tip, its rotation (row by row) and its translation:
+        ``(m + 1, 12)`` (`fismc.model.kinematics.CHAIN`)."""
+        out = np.array([np.concatenate((T[:3, :3].reshape(-1), T[:3, 3]))
+                        for T in (*self.origins, self.tip)])  # fmt: skip
         out.flags.writeable = False
         return out
+
+    @property
+    def vector(self):
+        """The chain as the compiled functions take it: `rows`, one after the other."""
+        return self.rows.reshape(-1)
 
     @property
     def reach(self):

@@ -141,8 +141,7 @@ def arm_layout(manipulator):
     """``(layout, vector)`` of a `fismc.manipulator.Manipulator`."""
     p, b = manipulator.params, manipulator.bodies
     layout = ArmLayout(p.m, tuple(int(k) for k in b.seg_link), tuple(int(k) for k in b.seg_points))
-    origin = p.chain.vector[: 12 * p.m].reshape(p.m, 12)
-    values = dict(origin=origin, mass=b.mass, com=b.com, inertia=b.inertia,
+    values = dict(origin=p.chain.rows[:-1], mass=b.mass, com=b.com, inertia=b.inertia,
                   spatial_rb=b.spatial_rb, spatial_am=b.spatial_am, buoyancy=b.buoyancy,
                   cob=b.cob, seg_start=b.seg_start, seg_axis=b.seg_axis, pt_s=b.pt_s,
                   pt_w=b.pt_w, seg_coef=b.seg_coef, g=[p.g])  # fmt: skip

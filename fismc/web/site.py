@@ -137,7 +137,7 @@ SLIDERS = (
 )  # fmt: skip
 
 
-def _manifest(scenario, module, model, paper_arm=True):
+def _manifest(scenario, module, model, on_paper_arm=True):
     """What the page knows of one scenario (``site.js``): its module's key and
     `FmuModel`'s value references and outputs, the paper's row (on the paper's arm)."""
     by_name = {}
@@ -152,7 +152,7 @@ def _manifest(scenario, module, model, paper_arm=True):
             entries = [e for group in found for e in group]
             params[slider.name] = {"vrs": [vr for vr, _ in entries], "value": entries[0][1]}
     outputs = {v.name: v.index for v in model.variables if v.kind == "output"}
-    paper = scenario.paper if paper_arm else None
+    paper = scenario.paper if on_paper_arm else None
     return {"key": scenario.key, "module": module, "label": scenario.label,
             "group": scenario.group,
             "title": scenario.spec.title.replace(f"Case {scenario.spec.number}: ", ""),
@@ -166,8 +166,7 @@ def _arm(arm):
     p = arm.params
     tubes = [{"link": s.link, "start": list(map(float, s.start)), "axis": list(map(float, s.axis)),
               "length": float(s.length)} for s in p.segments()]  # fmt: skip
-    origins = p.chain.vector[: 12 * arm.m].reshape(arm.m, 12)
-    return {"m": arm.m, "joints": list(arm.joint_names), "origins": origins.tolist(),
+    return {"m": arm.m, "joints": list(arm.joint_names), "origins": p.chain.rows[:-1].tolist(),
             "tubes": tubes}  # fmt: skip
 
 
