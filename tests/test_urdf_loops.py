@@ -31,7 +31,7 @@ from fismc.systems import (
     simulate_batch,
 )
 from fismc.systems.fused import FusedLoop
-from fismc.systems.gains import TIME_EXPONENTS
+from fismc.systems.gains import SCALES, TIME_EXPONENTS
 
 from .urdf_arms import OWN
 
@@ -155,6 +155,9 @@ def test_the_gain_rule_slows_table_2_until_the_torques_fit(name):
         arm.limits, effort=effort)))  # fmt: skip
     rule = arm_gains(tight)
     assert rule["k"] < 1.0 and np.all(rule["peak"] <= effort)
+    # the largest scale that fits: Table 2 at the scale before it asks for too much
+    faster = SCALES[SCALES.index(rule["k"]) - 1]
+    assert arm_gains(tight, base=scaled_gains(faster))["k"] < 1.0
     gains = {k: v for k, v in rule.items() if k not in ("k", "peak")}
 
     def run(g):

@@ -17,11 +17,12 @@ every joint keeps every ``|tau_i|`` within ``effort_i`` over ``horizon`` s of th
 default path. The runs are fused: a few tenths of a second each.
 """
 
+import dataclasses
+
 import numpy as np
 
 from .. import blocks
-from .cases import initial_state
-from .closed_loop import closed_loop
+from .cases import CONTROLLERS, CaseSpec, case
 from .simulate import simulate
 
 __all__ = ["arm_gains", "scaled_gains", "TIME_EXPONENTS", "SCALES"]
@@ -58,20 +59,14 @@ def scaled_gains(k, base=None):
     return {name: value * k ** TIME_EXPONENTS[name] for name, value in base.items()}
 
 
-def _peak_torques(arm, gains, error, horizon):
-    """The largest ``|tau_i|`` of the nominal loop with ``gains``, started ``error`` off."""
-    loop = closed_loop(
-        reference=blocks.reference_block(arm, horizon=horizon),
-        plant=blocks.plant_block(arm),
-        controller=blocks.fismc_block(arm, **gains),
-        observer=blocks.observer_block(arm.m),
-        disturbance=blocks.disturbance_block(None, arm.m),
-        current=blocks.current_block(),
-        end_effector=blocks.end_effector_block(arm),
-    )
-    x0 = initial_state(loop)
-    x0[[i for i, s in enumerate(loop.state_labels) if s.startswith("plant_theta[")]] += error
-    r = simulate(loop, horizon, x0=x0)
+def _peak_torques(arm, gains, error, horizon, reference):
+    """The largest ``|tau_i|`` of the nominal loop with ``gains`` (a `CaseSpec` of FISMC
+    + DO, delta = 0, no disturbance), started ``error`` off the path of ``reference``."""
+    fismc = dataclasses.replace(CONTROLLERS["fismc"], gains={0: gains})
+    c = case(CaseSpec(0, fismc, None, 0.0, horizon=horizon), arm, reference=reference)
+    x0 = c.x0.copy()
+    x0[[i for i, s in enumerate(c.system.state_labels) if s.startswith("plant_theta[")]] += error
+    r = simulate(c.system, horizon, x0=x0)
     rows = [i for i, s in enumerate(r.output_labels) if s.startswith("tau[")]
     return np.abs(r.outputs[rows]).max(axis=1)
 
@@ -116,9 +111,10 @@ def arm_gains(arm, error=0.05, horizon=20.0, base=None):
     effort = arm.limits.effort
     if not np.any(np.isfinite(effort)):
         return {**scaled_gains(1.0, base), "k": 1.0, "peak": None}
+    reference = blocks.reference_block(arm, horizon=horizon)  # one path for every trial
     for k in SCALES:
         gains = scaled_gains(k, base)
-        peak = _peak_torques(arm, gains, error, horizon)
+        peak = _peak_torques(arm, gains, error, horizon, reference)
         if np.all(peak <= effort):
             return {**gains, "k": k, "peak": peak}
     i = int(np.argmax(peak / effort))
