@@ -80,6 +80,11 @@ def _regions(z):
     return z > 0
 
 
+def _crossed(z0, z1):
+    """Whether any indicator of any FMU changed its region from ``z0`` to ``z1``."""
+    return any(np.any(_regions(a) != _regions(b)) for a, b in zip(z0, z1, strict=True))
+
+
 class EventRun:
     """One run of a loop with FMU events, sample by sample into a `_Recorder`.
 
@@ -135,8 +140,18 @@ class EventRun:
                 f"{name} chatters or its events accumulate (Zeno) at t = {t:.9g} s: "
                 f"{close + 1} events ({what}) in {t - since:.3g} s, each less than "
                 f"{MIN_EVENT_ADVANCE * self.h:.3g} s after the last "
-                "(fismc.systems.hybrid.MAX_CLOSE_EVENTS); no fixed-step run passes it"
+                "(fismc.systems.hybrid.MAX_CLOSE_EVENTS); no run passes it"
             )
+
+    def _next_time(self, t, eps):
+        """The FMUs' next time event; an error naming one that asks for a time more than
+        ``eps`` before ``t``."""
+        next_time = min((events.next_time for _, events, _ in self.blocks), default=math.inf)
+        if next_time < t - eps:
+            late = next(name for name, events, _ in self.blocks if events.next_time == next_time)
+            raise RuntimeError(f"{late} asks for a time event at t = {next_time:g} s, "
+                               f"before the time reached ({t:g} s)")  # fmt: skip
+        return next_time
 
     def _record(self, t, name, kind, indicator=None):
         from ..fmu.block import FmuEvent  # the FMU package builds on this one
@@ -188,9 +203,7 @@ class EventRun:
         while hi - lo > EVENT_TOLERANCE:
             mid = 0.5 * (lo + hi)
             self._at(t + mid, state_at(mid))
-            changed = any(np.any(_regions(z) != r)
-                          for z, r in zip(self._indicators(), regions0, strict=True))  # fmt: skip
-            lo, hi = (lo, mid) if changed else (mid, hi)
+            lo, hi = (lo, mid) if _crossed(z0, self._indicators()) else (mid, hi)
         x_e = state_at(hi)
         evaluated = self._at(t + hi, x_e)
         due = [(b, "state", int(i))
@@ -233,11 +246,7 @@ class EventRun:
             eps = 1e-9 * h
             while t < target - eps:
                 dt = h if whole and t == t_grid else target - t
-                next_time = min((events.next_time for _, events, _ in blocks), default=math.inf)
-                if next_time < t - eps:
-                    late = next(name for name, events, _ in blocks if events.next_time == next_time)
-                    raise RuntimeError(f"{late} asks for a time event at t = {next_time:g} s, "
-                                       f"before the time reached ({t:g} s)")  # fmt: skip
+                next_time = self._next_time(t, eps)
                 timed = next_time <= t + dt + eps
                 if timed:
                     dt = max(next_time - t, 0.0)
@@ -247,9 +256,7 @@ class EventRun:
                 t1 = max(next_time, t) if timed else target
                 evaluated = self._at(t1, x1)
                 z1 = self._indicators()
-                crossed = any(np.any(_regions(a) != _regions(b))
-                              for a, b in zip(z0, z1, strict=True))  # fmt: skip
-                if crossed:
+                if _crossed(z0, z1):
 
                     def state_at(d, t=t, x=x, dx=dx):
                         return self.step(self._f, t, x, d, dx)
@@ -332,11 +339,7 @@ class VariableStepRun(EventRun):
                 self.sampled += 1
             if t >= t_end:
                 return None
-            next_time = min((events.next_time for _, events, _ in blocks), default=math.inf)
-            if next_time < t and not _same(next_time, t):
-                late = next(name for name, events, _ in blocks if events.next_time == next_time)
-                raise RuntimeError(f"{late} asks for a time event at t = {next_time:g} s, "
-                                   f"before the time reached ({t:g} s)")  # fmt: skip
+            next_time = self._next_time(t, 1e-12 * max(1.0, abs(t)))
             bound = min(max(next_time, t), t_end)
             if bound > t:
                 t, x, due, evaluated, stopped = self._solve(t, x, bound, grid, progress)
@@ -373,7 +376,7 @@ class VariableStepRun(EventRun):
             dense = solver.dense_output()
             evaluated = self._at(solver.t, solver.y)
             z1 = self._indicators()
-            if any(np.any(_regions(a) != _regions(b)) for a, b in zip(z0, z1, strict=True)):
+            if _crossed(z0, z1):
                 t, x, due, evaluated = self._locate(
                     t_prev, solver.t - t_prev, lambda d, s=t_prev, f=dense: f(s + d), z0
                 )
