@@ -187,6 +187,30 @@ def test_read_ssp_takes_parameters_from_the_bindings_then_the_call(ssp):
         read_ssp(ssp, parameters={"pump.delta": 0.3})
 
 
+def test_the_systems_bindings_take_precedence_over_a_components_own(ssp, tmp_path):
+    """SSP 1.0 §5: a binding at a higher level of the hierarchy wins."""
+    own = ('<ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues>'
+           '<ssv:ParameterSet xmlns:ssv="http://ssp-standard.org/SSP1/'
+           'SystemStructureParameterValues" version="1.0" name="own"><ssv:Parameters>'
+           '<ssv:Parameter name="amplitude"><ssv:Real value="0.5" /></ssv:Parameter>'
+           "</ssv:Parameters></ssv:ParameterSet></ssd:ParameterValues></ssd:ParameterBinding>"
+           "</ssd:ParameterBindings>")  # fmt: skip
+    component = '<ssd:Connector name="amplitude" kind="parameter"><ssc:Real /></ssd:Connector>'
+    both = _rezip(ssp, tmp_path / "both.ssp",
+                  lambda x: x.replace(component + "</ssd:Connectors>",
+                                      component + "</ssd:Connectors>" + own))  # fmt: skip
+    system = ('<ssv:Parameter name="disturbance.amplitude"><ssv:Real value="1.0" />'
+              "</ssv:Parameter>")  # fmt: skip
+    alone = _rezip(both, tmp_path / "alone.ssp", lambda x: x.replace(system, ""), _SSV)
+    for package, amplitude in ((both, 1.0), (alone, 0.5)):
+        components = {c.name: c for c in read_ssp(package)}
+        try:
+            assert components["disturbance"].start_values["amplitude"] == amplitude
+        finally:
+            for c in components.values():
+                c.close()
+
+
 @pytest.mark.parametrize(
     ("edit", "message"),
     [

@@ -202,8 +202,8 @@ def read_ssp(path, parameters=None):
     """The components of an SSP 1.0 package, for `fismc.fmu.cosimulate`.
 
     Every component of the system becomes a `CoSimFmu` named after it, its start
-    values set from the system's parameter bindings, then from its own, then from
-    ``parameters``. An input connected to nothing keeps its start value.
+    values set from its own parameter bindings, then the system's (which take precedence,
+    SSP 1.0 §5), then ``parameters``. An input connected to nothing keeps its start value.
     Signals are named ``element.connector``: an output by its own, an input by the
     output it is connected to, so that `cosimulate` wires the SSD's connections.
 
@@ -298,8 +298,6 @@ def _structure(path, archive):
         if binding.find("ssd:ParameterMapping", SSP_NS) is not None:
             raise SspError(f"{path}: a parameter binding has a ParameterMapping (.ssm), "
                            "which is not read")  # fmt: skip
-    for binding in system.findall("ssd:ParameterBindings/ssd:ParameterBinding", SSP_NS):
-        values.update(_bound(path, archive, binding))
     sources = {}
     elements = system.find("ssd:Elements", SSP_NS)
     for element in [] if elements is None else elements:
@@ -315,6 +313,9 @@ def _structure(path, archive):
         sources[name] = source
         for binding in element.findall("ssd:ParameterBindings/ssd:ParameterBinding", SSP_NS):
             values.update({f"{name}.{k}": v for k, v in _bound(path, archive, binding).items()})
+    # the system's bindings over the components' own: the higher level takes precedence
+    for binding in system.findall("ssd:ParameterBindings/ssd:ParameterBinding", SSP_NS):
+        values.update(_bound(path, archive, binding))
     wired = {}
     for c in system.findall("ssd:Connections/ssd:Connection", SSP_NS):
         ends = [c.get(k) for k in ("startElement", "startConnector", "endElement",
