@@ -706,11 +706,11 @@ class CoSimFmu:
         self._inputs = _chosen(self.path, md, inputs, "input", "inputs")
         self._outputs = _chosen(self.path, md, outputs, "output", "outputs")
         self.input_labels, self.output_labels = self._inputs.labels, self._outputs.labels
+        names = names_of(md)
         self.held_inputs = [lbl for v in self._inputs.variables
                             if v.variability != "continuous" or v.type not in REAL
-                            for lbl in flat_labels(v, names_of(md))]  # fmt: skip
-        self.fmu_names = _renamed(names_of(md), [*self._inputs.variables,
-                                                 *self._outputs.variables], md)  # fmt: skip
+                            for lbl in flat_labels(v, names)]  # fmt: skip
+        self.fmu_names = _renamed(names, [*self._inputs.variables, *self._outputs.variables], md)
         self._v = "fmi3" if md.fmiVersion == "3.0" else "fmi2"
         self._fail = _failure(self.path)
         self._fmu, self._unzipdir = _load(self.path, md, "cs", self.name)
