@@ -117,8 +117,8 @@ def test_the_paper_arm_as_a_urdf_gives_table_3(paper_pair, number):
     urdf, _ = paper_pair
     ours = table3_metrics(simulate(case(number, arm=urdf, T=60.0)))
     theirs = table3_metrics(simulate(case(number, T=60.0)))
-    # cases 2-5 agree to 5e-13 (measured); the observer of case 1 amplifies round-off
-    # to 2e-7 (tests/test_golden.py: up to 8.5e-7 under a change of the arithmetic)
+    # cases 2-5 agree to 2.1e-13 (measured); the observer of case 1 amplifies round-off
+    # to 3.5e-10 (tests/test_golden.py: up to 8.5e-7 under a change of the arithmetic)
     rel = 1e-6 if number == 1 else 1e-11
     for key in ("E_x", "E_y", "E_z", "E_t", "E_d"):
         if getattr(theirs, key) is not None:
