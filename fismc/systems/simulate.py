@@ -757,12 +757,12 @@ def _simulate_events(sys, ev, blocks, grid, x0, params, u_of, options, progress)
             raise ValueError(f"a sampled-data loop with FMU events ({names}) runs with "
                              'method="rk4" or "euler", not "ivp"')  # fmt: skip
         run = VariableStepRun(ev, blocks, rec, u_of, options, IVP_MAX_STEPS)
-        times = (grid,)
+        steps = (grid,)  # the solver chooses its own
     else:
         run = EventRun(ev, blocks, rec, u_of, options, _per_sample(ev.period, options.dt))
-        times = _integration_times(grid, options.dt)
+        steps = _integration_times(grid, options.dt)
     try:
-        stopped = run.through(*times, x0, progress)
+        stopped = run.through(*steps, x0, progress)
     except SimulationError:
         raise
     except Exception as exc:
