@@ -194,8 +194,11 @@ def _fit(settings, runs, paper, path):
         def residual(theta, grid_runs=grid_runs):
             return (np.log(_table(grid_runs, path, *unpack(theta))) - target).ravel()
 
-        theta = (least_squares(residual, np.full(len(low), 1e-3), bounds=(low, high)).x
-                 if low else np.zeros(0))  # fmt: skip
+        theta = np.zeros(len(low))  # the values as specified: a fit is never worse than them
+        if low:
+            found = least_squares(residual, np.full(len(low), 1e-3), bounds=(low, high)).x
+            if np.sum(residual(found) ** 2) < np.sum(residual(theta) ** 2):
+                theta = found
         offset, lag = unpack(theta)
         table = _table(grid_runs, path, offset, lag)
         values = {"velocity": velocity, "sampled": sampled}
