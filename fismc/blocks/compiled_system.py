@@ -5,6 +5,7 @@ import numpy as np
 
 from ..native.binding import block_functions
 from .declaration import declare_model, own
+from .parameters import check_params
 
 __all__ = ["compiled_system"]
 
@@ -25,7 +26,13 @@ def compiled_system(model, name, params, states, inputs, outputs, depends):
 
     ``p`` is packed from the params python-control passes, again whenever their
     values differ from the last packed ones (a dict changed in place included).
+
+    Raises
+    ------
+    ValueError
+        For a param outside the range ``model``'s law declares (``model.bounds``).
     """
+    check_params(params, model.bounds)
     rhs, out = block_functions(model)
     memo = [None, None]
 

@@ -114,9 +114,18 @@ def nominal(arm, inp):
 
 
 def gains(m, **values):
-    """Check the gains (named `ValueError` on bad ones) and broadcast each to m entries."""
+    """Each gain broadcast to m entries (a named `ValueError` for a wrong size or a value
+    that is not a finite number).
+
+    No range is checked here: a block checks its params against the ranges its law
+    declares when it is made (`fismc.blocks.compiled_system.compiled_system`, from
+    ``BlockModel.bounds``), so ``Kp = -5`` of a law of your own that declares no range
+    is taken, and the same on fismc's FISMC is refused.
+    """
     vectors = {name: joint_vector(name, value, m) for name, value in values.items()}
-    check_params(vectors)
+    for name, vector in vectors.items():
+        if not np.all(np.isfinite(vector)):
+            raise ValueError(f"{name} must be finite, got {vector}")
     return vectors
 
 
@@ -138,14 +147,18 @@ def compiled_controller(model, m, name, states, outputs, params, reads):
     return compiled_system(model, name, params, st, inputs, out, {"tau": INPUT_SIGNALS, **reads})
 
 
-def controller_system(arm, name, dynamics, output, states, outputs, params, reads):
+def controller_system(arm, name, dynamics, output, states, outputs, params, reads,
+                      bounds=None):  # fmt: skip
     """A controller ``NonlinearIOSystem`` of Python functions, with the shared inputs and
     ``tau, Fu`` first (a controller of your own; see `split_inputs` and `nominal`).
 
     ``reads`` declares, for each output signal but ``tau`` (which reads every
     input), the input signals it reads at the same instant (its direct
-    feedthrough); outputs not named are states.
+    feedthrough); outputs not named are states. ``bounds`` declares the allowed
+    ranges of ``params`` (name -> ``(low, high, low excluded, high excluded)``),
+    checked now and for values given at run time; default none.
     """
+    check_params(params, bounds or {})
     inputs, out, st = _labels(arm.m, states, outputs)
     system = ct.nlsys(
         dynamics if states else None,
@@ -156,4 +169,4 @@ def controller_system(arm, name, dynamics, output, states, outputs, params, read
         outputs=out,
         states=st,
     )
-    return own(system, {"tau": INPUT_SIGNALS, **reads})
+    return own(system, {"tau": INPUT_SIGNALS, **reads}, bounds or {})

@@ -13,7 +13,8 @@ a loop in an order where every input is final. It is declared, never guessed:
 
 `feedthrough` gives the matrix for any system, an interconnected one included
 (the paths through its blocks). fismc's own blocks are also marked as
-`owned`: their params follow the rules of `fismc.blocks.parameters`.
+`owned` (they know every param they read), and a block declares the allowed
+ranges of its params (`bounds_of`: its law's, `fismc.model.block.BlockModel.bounds`).
 """
 
 from dataclasses import dataclass, field
@@ -31,6 +32,7 @@ __all__ = [
     "feedthrough",
     "owned",
     "own",
+    "bounds_of",
     "declare_horizon",
     "horizon",
     "subsystems",
@@ -46,6 +48,7 @@ _HORIZON = "fismc_horizon"
 _MODEL = "fismc_model"
 _TIME_FUNCTION = "fismc_time_function"
 _DISCRETIZED = "fismc_discretized"
+_BOUNDS = "fismc_bounds"
 
 
 def _base(label):
@@ -94,10 +97,24 @@ def declare_feedthrough(sys, depends):
     return sys
 
 
-def own(sys, depends):
-    """Mark ``sys`` as a fismc block (its params follow our rules) and declare its feedthrough."""
+def own(sys, depends, bounds=None):
+    """Mark ``sys`` as a fismc block (it knows every param it reads), declare its
+    feedthrough and, where it has no `BlockModel`, the ranges of its params (`bounds_of`)."""
     setattr(sys, _OWNED, True)
+    if bounds is not None:
+        setattr(sys, _BOUNDS, dict(bounds))
     return declare_feedthrough(sys, depends)
+
+
+def bounds_of(sys):
+    """The allowed ranges of the params of ``sys``: name -> ``(low, high, low excluded,
+    high excluded)``, as its law declares them (`fismc.model.block.BlockModel.bounds`,
+    or `own`'s ``bounds``); empty for a block that declares none (a user's own)."""
+    declared = getattr(sys, _BOUNDS, None)
+    if declared is not None:
+        return declared
+    model = model_of(sys)
+    return model.bounds if model is not None else {}
 
 
 def owned(sys):

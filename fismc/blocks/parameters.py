@@ -1,5 +1,8 @@
-"""Rules for the block parameters, declared once and checked by every block.
+"""Rules for the block parameters: each law's ranges, checked by its blocks.
 
+The ranges belong to the law that reads the parameter (``BlockModel.bounds``;
+fismc's laws declare the paper's, `fismc.model.ranges.BOUNDS`): a block of
+your own with a ``Kp`` of its own is ruled by its own law, not by the paper's.
 Blocks keep their tunable values in python-control ``params`` (merged into one
 dict by ``ct.interconnect``), so every name is unique across the blocks of a
 loop. `check_params` raises a `ValueError` that names the parameter and its
@@ -9,26 +12,9 @@ for the values a user passes at run time.
 
 import numpy as np
 
-__all__ = ["BOUNDS", "RULES", "DESCRIPTIONS", "check_params", "joint_vector", "as_numbers"]
+from ..model.ranges import BOUNDS, SHAPES
 
-
-#: name -> (low, high, low excluded, high excluded): the allowed range of every entry.
-BOUNDS = {
-    **{name: (0.0, np.inf, True, True)
-       for name in ("C1", "C2", "Kp", "Kw", "eps", "sigma", "lambda0", "lambda1", "lambda2", "L")},
-    "alpha2": (0.0, 1.0, True, True),
-    "varpi2": (1.0, 2.0, True, True),
-    "delta": (-1.0, np.inf, True, True),
-    "amplitude": (0.0, np.inf, False, True),
-    "sigma_theta": (0.0, np.inf, False, True),
-    "sigma_dtheta": (0.0, np.inf, False, True),
-    "current_velocity": (-np.inf, np.inf, True, True),
-    "current_acceleration": (-np.inf, np.inf, True, True),
-    "effort": (0.0, np.inf, True, True),
-}  # fmt: skip
-
-#: The entries a parameter must have, where it is not one per joint.
-SHAPES = {"current_velocity": (3,), "current_acceleration": (3,)}
+__all__ = ["BOUNDS", "RULES", "rule", "DESCRIPTIONS", "check_params", "joint_vector", "as_numbers"]
 
 
 def _range_text(low, high, low_open, high_open):
@@ -39,9 +25,11 @@ def _range_text(low, high, low_open, high_open):
     return f"in {'(' if low_open else '['}{low:g}, {high:g}{')' if high_open else ']'}"
 
 
-def _rule(name):
-    low, high, low_open, high_open = BOUNDS[name]
-    shape = SHAPES.get(name)
+def rule(bound, shape=None):
+    """``(test on the array value, allowed range as text)`` of the range ``bound``
+    (``(low, high, low excluded, high excluded)``, `fismc.model.ranges`), for a value
+    of ``shape`` if given."""
+    low, high, low_open, high_open = bound
 
     def test(v):
         if shape is not None and v.shape != shape:
@@ -50,12 +38,12 @@ def _rule(name):
         below = v < high if high_open else v <= high
         return bool(np.all(above & below))
 
-    text = _range_text(*BOUNDS[name])
+    text = _range_text(*bound)
     return test, text if shape is None else f"a {text} {shape[0]}-vector"
 
 
 #: name -> (test on the array value, allowed range as text)
-RULES = {name: _rule(name) for name in BOUNDS}
+RULES = {name: rule(bound, SHAPES.get(name)) for name, bound in BOUNDS.items()}
 
 #: name -> (SI unit, description), for reports and FMU variables.
 DESCRIPTIONS = {
@@ -82,13 +70,17 @@ DESCRIPTIONS = {
 }
 
 
-def check_params(params):
-    """Raise `ValueError` for any known parameter outside its range (or NaN).
+def check_params(params, bounds=None):
+    """Raise `ValueError` for any parameter outside its range (or NaN).
 
     Parameters
     ----------
     params : dict
-        Name -> value; names without a rule in `RULES` are not checked.
+        Name -> value; names without a range are not checked.
+    bounds : dict, optional
+        Name -> ``(low, high, low excluded, high excluded)``: the ranges that the law
+        reading ``params`` declares (``BlockModel.bounds``). Default: the paper's
+        (`BOUNDS`), for fismc's own laws.
 
     Examples
     --------
@@ -97,11 +89,12 @@ def check_params(params):
     ...
     ValueError: alpha2 must be in (0, 1), got [1.2]
     """
+    rules = RULES if bounds is None else {n: rule(b) for n, b in bounds.items()}
     for name, value in params.items():
-        if name not in RULES:
+        if name not in rules:
             continue
         arr = np.atleast_1d(as_numbers(name, value))
-        test, allowed = RULES[name]
+        test, allowed = rules[name]
         if not np.all(np.isfinite(arr)) or not test(arr):
             raise ValueError(f"{name} must be {allowed}, got {arr}")
 

@@ -10,6 +10,7 @@ import math
 import control as ct
 import numpy as np
 
+from ..model.ranges import paper_bounds
 from .declaration import own
 from .parameters import check_params
 from .signals import labels
@@ -81,4 +82,4 @@ def sensor_block(m, Ts, horizon, sigma_theta=0.0, sigma_dtheta=0.0, seed=0, name
         dt=Ts,
         name=name,
     )
-    return own(blk, {"theta_m": ["theta"], "dtheta_m": ["dtheta"]})
+    return own(blk, {"theta_m": ["theta"], "dtheta_m": ["dtheta"]}, paper_bounds(sigmas))

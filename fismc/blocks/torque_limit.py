@@ -4,6 +4,7 @@ import casadi as cs
 import numpy as np
 
 from ..model.block import block_model
+from ..model.ranges import paper_bounds
 from .compiled_system import compiled_system
 from .parameters import check_params, joint_vector
 from .signals import labels
@@ -49,6 +50,7 @@ def torque_limit_block(arm, effort=None, name="torque_limit"):
     def law(t, x, u, p):
         return None, cs.fmin(cs.fmax(u, -p["effort"]), p["effort"])
 
-    model = block_model(f"torque_limit_m{m}", 0, m, [("effort", m)], [], law)
+    model = block_model(f"torque_limit_m{m}", 0, m, [("effort", m)], [], law,
+                        paper_bounds(["effort"]))  # fmt: skip
     return compiled_system(model, name, {"effort": effort}, None, labels("tau_cmd", m),
                            labels("tau", m), True)  # fmt: skip

@@ -18,7 +18,7 @@ import casadi as cs
 import numpy as np
 
 from ..blocks.declaration import model_of
-from ..blocks.parameters import BOUNDS, DESCRIPTIONS
+from ..blocks.parameters import DESCRIPTIONS
 from ..blocks.reference import MAX_GRID_POINTS, reference_table
 from ..blocks.signals import SIGNALS
 from ..model.disturbances import WINDOWS
@@ -190,6 +190,7 @@ def fmu_model(sys, x0, identifier, description, step=0.01):
     """
     rhs, out, models, reference = _functions(sys)
     offsets = _tunables(sys, models)
+    ranges = {name: bound for _, model in models for name, bound in model.bounds.items()}
     variables = []
     for i, label in enumerate(sys.input_labels):
         variables.append(FmuVariable(label, "input", i, *_signal(label), start=0.0))
@@ -200,7 +201,7 @@ def fmu_model(sys, x0, identifier, description, step=0.01):
             continue  # a structural choice (continuous_sat) or not the model's (z_init)
         offset, size = offsets[name]
         unit, desc = DESCRIPTIONS.get(name, ("1", name))
-        bounds = BOUNDS.get(name, (-np.inf, np.inf, True, True))
+        bounds = ranges.get(name, (-np.inf, np.inf, True, True))  # the law's own ranges
         arr = np.broadcast_to(np.asarray(value, dtype=float), (size,))
         if np.ndim(value) == 0:
             variables.append(FmuVariable(name, "param", offset, unit, desc, float(value), size,

@@ -9,7 +9,7 @@ python-control block calls the compiled functions; the fused loop
 (`fismc.systems.fused`) calls the same expressions inside one function.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as cs
 import numpy as np
@@ -36,6 +36,9 @@ class BlockModel:
         ``(t, x, u, p) -> dx`` (None for a static block).
     out : casadi.Function
         ``(t, x, u, p) -> y``.
+    bounds : dict
+        The allowed ranges of the law's params, name -> ``(low, high, low excluded,
+        high excluded)`` (`fismc.model.ranges`); a param without one is not checked.
     """
 
     key: str
@@ -46,6 +49,7 @@ class BlockModel:
     fixed: np.ndarray
     rhs: object
     out: object
+    bounds: dict = field(default_factory=dict)
 
     @property
     def np(self):
@@ -65,7 +69,7 @@ class BlockModel:
 _FUNCTIONS = {}
 
 
-def block_model(key, nx, nu, params, fixed, law):
+def block_model(key, nx, nu, params, fixed, law, bounds=None):
     """A `BlockModel` from ``law(t, x, u, p) -> (dx or None, y)``.
 
     The functions are built once per ``key``: blocks of one structure share them.
@@ -81,13 +85,15 @@ def block_model(key, nx, nu, params, fixed, law):
     law : callable
         Gets SX symbols ``t``, ``x``, ``u`` and a dict ``p`` of name -> SX
         column of the param's size; returns SX columns.
+    bounds : dict, optional
+        The allowed ranges of the params (`BlockModel.bounds`); default none.
     """
     fixed = np.asarray(fixed, dtype=float).reshape(-1)
     params = tuple((name, int(size)) for name, size in params)
     if key not in _FUNCTIONS:
         _FUNCTIONS[key] = _functions(key, nx, nu, params, fixed.size, law)
     rhs, out = _FUNCTIONS[key]
-    return BlockModel(key, nx, nu, out.size1_out(0), params, fixed, rhs, out)
+    return BlockModel(key, nx, nu, out.size1_out(0), params, fixed, rhs, out, dict(bounds or {}))
 
 
 def _functions(key, nx, nu, params, n_fixed, law):

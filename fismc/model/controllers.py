@@ -12,12 +12,13 @@ from .block import block_model
 from .dynamics import mass_and_bias
 from .layout import arm_layout
 from .linalg import spd_solve
+from .ranges import paper_bounds
 from .switching import sat, sat_power
 
 __all__ = ["controller_model", "fismc_model", "pd_model", "pid_smc_model", "surface_rate"]
 
 
-def controller_model(kind, arm, params, nx, law):
+def controller_model(kind, arm, params, nx, law, bounds=None):
     """A controller `BlockModel` from its law, e.g. a controller of your own.
 
     Parameters
@@ -35,6 +36,9 @@ def controller_model(kind, arm, params, nx, law):
         has ``theta_d, dtheta_d, ddtheta_d, theta, dtheta, d_hat, theta_e,
         omega_e``; ``p`` the params by name; ``F = F_omega`` of eq. (6). The
         block outputs ``tau = M0 U``, ``Fu = F + U`` and the extra outputs.
+    bounds : dict, optional
+        The allowed ranges of the law's params, name -> ``(low, high, low excluded,
+        high excluded)``; default none (the paper's ranges rule only the paper's laws).
 
     Returns
     -------
@@ -55,7 +59,7 @@ def controller_model(kind, arm, params, nx, law):
         return dx, cs.vertcat(M0 @ U, F + U, *extra)
 
     key = f"{kind}_{layout.key}"
-    return block_model(key, nx, 6 * m + 6, params, vector, full)
+    return block_model(key, nx, 6 * m + 6, params, vector, full, bounds)
 
 
 def surface_rate(theta_e, omega_e, C1, C2, alpha2, varpi2):
@@ -84,7 +88,7 @@ def fismc_model(arm):
         return dx, U, (s, w, integral)
 
     params = [(n, m) for n in names] + [("continuous_sat", 1)]
-    return controller_model("fismc", arm, params, 2 * m, law)
+    return controller_model("fismc", arm, params, 2 * m, law, paper_bounds(names))
 
 
 def pd_model(arm):
@@ -93,7 +97,8 @@ def pd_model(arm):
     def law(x, e, p, F):
         return None, -p["C2"] * e["omega_e"] - p["C1"] * e["theta_e"] - e["d_hat"] - F, ()
 
-    return controller_model("pd", arm, [("C1", arm.m), ("C2", arm.m)], 0, law)
+    return controller_model("pd", arm, [("C1", arm.m), ("C2", arm.m)], 0, law,
+                            paper_bounds(("C1", "C2")))  # fmt: skip
 
 
 def pid_smc_model(arm):
@@ -105,5 +110,6 @@ def pid_smc_model(arm):
              - p["sigma"] * sat(s, p["eps"], p["continuous_sat"]))  # fmt: skip
         return e["theta_e"], U, (s, x)
 
-    params = [(n, arm.m) for n in ("C1", "C2", "sigma", "eps")] + [("continuous_sat", 1)]
-    return controller_model("pid_smc", arm, params, arm.m, law)
+    names = ("C1", "C2", "sigma", "eps")
+    params = [(n, arm.m) for n in names] + [("continuous_sat", 1)]
+    return controller_model("pid_smc", arm, params, arm.m, law, paper_bounds(names))

@@ -4,6 +4,7 @@
 import casadi as cs
 
 from .block import block_model
+from .ranges import paper_bounds
 
 __all__ = ["SETS", "WINDOWS", "set_expression", "disturbance_model", "current_model"]
 
@@ -49,7 +50,8 @@ def disturbance_model(name):
     def law(t, x, u, p):
         return None, p["amplitude"] * set_expression(name, t)
 
-    return block_model(f"disturbance_{name}", 0, 0, [("amplitude", 1)], [], law)
+    return block_model(f"disturbance_{name}", 0, 0, [("amplitude", 1)], [], law,
+                       paper_bounds(["amplitude"]))  # fmt: skip
 
 
 def current_model():
@@ -60,4 +62,4 @@ def current_model():
         return None, cs.vertcat(p["current_velocity"], p["current_acceleration"])
 
     params = [("current_velocity", 3), ("current_acceleration", 3)]
-    return block_model("current", 0, 0, params, [], law)
+    return block_model("current", 0, 0, params, [], law, paper_bounds(dict(params)))

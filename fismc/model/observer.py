@@ -9,6 +9,7 @@ Per joint, with ``omega_e = dtheta - dtheta_d``:
 import casadi as cs
 
 from .block import block_model
+from .ranges import paper_bounds
 from .switching import sig
 
 __all__ = ["observer_model", "OBSERVER_PARAMS"]
@@ -28,4 +29,5 @@ def observer_model(m):
         v1 = -lam1 * L**0.5 * sig(z1 - v0, 0.5) + z2
         return cs.vertcat(v0 + u[2 * m :], v1, -lam2 * L * cs.sign(z2 - v1)), x
 
-    return block_model(f"observer_m{m}", 3 * m, 3 * m, [(n, m) for n in OBSERVER_PARAMS], [], law)
+    return block_model(f"observer_m{m}", 3 * m, 3 * m, [(n, m) for n in OBSERVER_PARAMS], [], law,
+                       paper_bounds(OBSERVER_PARAMS))  # fmt: skip

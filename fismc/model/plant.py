@@ -12,6 +12,7 @@ from .dynamics import mass_and_bias
 from .kinematics import end_effector
 from .layout import arm_layout
 from .linalg import spd_solve
+from .ranges import paper_bounds
 
 __all__ = ["plant_model", "end_effector_model"]
 
@@ -31,7 +32,8 @@ def plant_model(arm):
         d = (d_tau - delta * spd_solve(M0, tau)) / (1.0 + delta)
         return cs.vertcat(dq, ddq), cs.vertcat(q, dq, d)
 
-    return block_model(f"plant_{layout.key}", 2 * m, 2 * m + 6, [("delta", 1)], vector, law)
+    return block_model(f"plant_{layout.key}", 2 * m, 2 * m + 6, [("delta", 1)], vector, law,
+                       paper_bounds(["delta"]))  # fmt: skip
 
 
 def end_effector_model(arm):

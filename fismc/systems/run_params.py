@@ -3,16 +3,17 @@
 python-control merges every block's ``params`` into one dict and passes the
 values a caller gives at run time to every block. fismc's own blocks
 (`fismc.blocks.declaration.owned`) know their parameters, so a value for one
-of them must pass `fismc.blocks.parameters.RULES` and have the shape of the
-block's own value; a name that no block of an all-fismc system declares is a
-typo and refused. Other systems' values go through as python-control passes
-them, unchecked.
+of them must be finite, have the shape of the block's own value and lie in the
+range the block's law declares (`fismc.blocks.declaration.bounds_of`: the
+paper's for fismc's laws, a user's law's own or none); a name that no block of
+an all-fismc system declares is a typo and refused. Other systems' values go
+through as python-control passes them, unchecked.
 """
 
 import control as ct
 import numpy as np
 
-from ..blocks.declaration import owned, subsystems
+from ..blocks.declaration import bounds_of, owned, subsystems
 from ..blocks.parameters import as_numbers, check_params
 
 __all__ = ["check_run_params"]
@@ -64,14 +65,14 @@ lambda2, varpi2, z_init
             continue  # a foreign block may read it, as python-control passes it
         for block in owners:
             if owned(block):
-                _check_value(name, value, block.params[name])
+                _check_value(name, value, block.params[name], bounds_of(block))
 
 
-def _check_value(name, value, like):
+def _check_value(name, value, like, bounds):
     arr = as_numbers(name, value)
     shape = np.shape(like)
     if arr.shape not in ((), shape):
         raise ValueError(f"{name} must be a scalar or have shape {shape}, got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} must be finite, got {value!r}")
-    check_params({name: arr})
+    check_params({name: arr}, bounds)
