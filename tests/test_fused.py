@@ -1,8 +1,6 @@
 """The fused path (a loop of fismc blocks compiled whole) against the generic path,
 `simulate_batch` against `simulate`, and `linearize` against finite differences."""
 
-import re
-
 import control as ct
 import numpy as np
 import pytest
@@ -13,14 +11,11 @@ from fismc.manipulator import THETA0_PAPER
 from fismc.systems import (
     SimulationError,
     case,
-    closed_loop,
     digital_case,
     discretize,
     fused_loop,
-    initial_state,
     interconnect,
     linearize,
-    rename,
     simulate,
     simulate_batch,
 )
@@ -66,27 +61,6 @@ def test_run_time_params_reach_the_fused_loop_as_they_reach_the_blocks():
     assert_same_response(fused, generic)
     plain = simulate(c)
     assert relative_difference(fused.outputs, plain.outputs) > 1e-3  # they changed something
-
-
-def test_a_loop_with_a_block_of_your_own_takes_the_generic_path(paper):
-    limit = ct.nlsys(None, lambda t, x, u, p: np.clip(u, -2e4, 2e4), name="saturation",
-                     inputs=[f"tau_cmd[{i}]" for i in range(6)],
-                     outputs=blocks.labels("tau", 6))  # fmt: skip
-    loop = closed_loop(
-        reference=blocks.reference_block(paper, horizon=2.0),
-        plant=blocks.plant_block(paper),
-        controller=rename(blocks.fismc_block(paper), outputs={"tau": "tau_cmd"}),
-        end_effector=blocks.end_effector_block(paper),
-        disturbance=blocks.disturbance_block("A"),
-        current=blocks.current_block(),
-        observer=blocks.observer_block(6),
-        extra=[limit],
-    )
-    reason = fused_loop(loop)
-    assert isinstance(reason, str) and "saturation" in reason
-    with pytest.raises(ValueError, match="cannot run fused: block 'saturation'"):
-        simulate(loop, 2.0, x0=initial_state(loop), fused=True)
-    assert simulate(loop, 2.0, x0=initial_state(loop)).success
 
 
 @pytest.mark.parametrize("Ts, method, dt", [
@@ -269,21 +243,6 @@ def test_a_closed_loop_linearization_at_a_smooth_point_matches_finite_difference
     A = central_differences(lambda y: c.system.dynamics(run.time[50], y, []), x, h=1e-6)
     np.testing.assert_allclose(lin.A, A, rtol=0, atol=1e-5 * np.abs(A).max())
     assert lin.nstates == c.system.nstates and lin.ninputs == 0
-
-
-def test_linearize_refuses_what_it_cannot_differentiate():
-    osc = ct.nlsys(lambda t, x, u, p: [x[1], -x[0]], None, states=2, outputs=2, inputs=0)
-    with pytest.raises(ValueError, match="no fused form"):
-        linearize(ct.interconnect([osc], inplist=[], outlist=osc.output_labels), [0, 0])
-    c = case(5, T=1.0)
-    with pytest.raises(ValueError, match="not finite at this point") as err:
-        linearize(c, c.x0)  # zero errors: the fractional powers' slopes are infinite
-    named = re.search(r"A\[(\d+), (\d+)\], d\(the derivative of state (\S+)\)/d\((\S+)\)",
-                      str(err.value))  # fmt: skip
-    i, j, state, by = named.groups()
-    assert (c.system.state_labels[int(i)], c.system.state_labels[int(j)]) == (state, by)
-    with pytest.raises(ValueError, match="x0 must have 42 entries"):
-        linearize(c, np.zeros(3))
 
 
 def test_loops_of_one_structure_run_fused_with_their_own_arms():

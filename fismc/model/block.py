@@ -56,14 +56,20 @@ class BlockModel:
         return sum(size for _, size in self.params) + self.fixed.size
 
     def pack(self, values):
-        """``p`` from a dict of param values (scalars broadcast to their size)."""
-        parts = [np.broadcast_to(np.asarray(values[name], dtype=float), (size,)).reshape(-1)
-                 for name, size in self.params]  # fmt: skip
+        """``p`` from a dict of param values (scalars broadcast to their size, arrays of
+        that size in row order)."""
+        parts = [_entries(values[name], size) for name, size in self.params]
         return np.concatenate(parts + [self.fixed])
 
     def functions(self):
         """The CasADi functions, ``rhs`` first where there is one."""
         return [f for f in (self.rhs, self.out) if f is not None]
+
+
+def _entries(value, size):
+    """A param's ``size`` entries: a scalar broadcast, an array of that size in row order."""
+    arr = np.asarray(value, dtype=float)
+    return arr.reshape(-1) if arr.size == size else np.broadcast_to(arr, (size,)).reshape(-1)
 
 
 _FUNCTIONS = {}

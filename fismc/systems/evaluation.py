@@ -26,7 +26,7 @@ import contextlib
 import control as ct
 import numpy as np
 
-from ..blocks.declaration import feedthrough, owned, subsystems
+from ..blocks.declaration import feedthrough, owned, subsystems, time_function, time_table
 
 __all__ = ["Evaluator", "PRIVATE_API", "discrete", "owned_params", "shared_period", "update_params"]
 
@@ -311,6 +311,29 @@ class Evaluator:
         self.held = np.zeros(yi)
         self.output_map = _Linear(sys.output_map)
         self.input_map = _Linear(sys.input_map)
+        self._tables = {}  # id(node) -> (time -> row index, rows): `prefetch`
+
+    def prefetch(self, times):
+        """Tabulate the blocks that are functions of time (the reference) at ``times``, the
+        times a run will evaluate the loop at, in one call each (their IK at many times
+        at once); an evaluation at another time calls the block as before."""
+        if self.generic:
+            return
+        times = np.asarray(times, dtype=float)
+        for n in self.nodes:
+            if time_function(n.sys) is not None:
+                rows, failed = time_table(n.sys)(times)
+                kept = times if failed is None else times[: failed[0]]
+                self._tables[id(n)] = ({float(t): i for i, t in enumerate(kept)}, rows)
+
+    def _out(self, n, t, x, u):
+        """A block's outputs: from its `prefetch` table where it has ``t``."""
+        table = self._tables.get(id(n))
+        if table is not None:
+            i = table[0].get(t)
+            if i is not None:
+                return table[1][i]
+        return n.sys._out(t, x, u)
 
     def __enter__(self):
         return self
@@ -397,7 +420,7 @@ class Evaluator:
             u_n = n.inputs(base, y_sub)
             if final:
                 u_sub[n.us] = u_n
-            y = n.sys._out(t, x[n.xs], u_n)
+            y = self._out(n, t, x[n.xs], u_n)
             if mask is None:
                 y_sub[n.ys] = y
             else:

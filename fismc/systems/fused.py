@@ -11,8 +11,12 @@ steps ask for, with the same compiled code the generic path calls (the reference
 in one call, `fismc.native.reference`). Both paths do
 the same floating-point operations, so they agree to the last bit in practice.
 
-Any other loop (a block of your own, an imported FMU, a discrete block) has
-no fused form; `fused_loop` says why.
+A block of your own (a ``ct.nlsys`` of Python functions) joins the fused loop
+where CasADi can trace its functions (`fismc.systems.traced`): it is then
+compiled with the rest. Any other loop (a block whose functions cannot be
+traced, an imported FMU, a discrete block of Python functions) has no fused
+form; `fused_loop` says why, and `block_paths` says how each block of a run
+was evaluated.
 """
 
 import functools
@@ -25,11 +29,13 @@ import control as ct
 import numpy as np
 
 from ..blocks.declaration import discretized, model_of, time_function, time_table
+from ..model.block import BlockModel
 from ..native.stepper import FusedStepper
 from .evaluation import Evaluator, discrete
 from .stepping import euler_step, rk4_step
+from .traced import traced_model
 
-__all__ = ["LoopModel", "FusedLoop", "fused_loop", "loop_model"]
+__all__ = ["LoopModel", "FusedLoop", "block_paths", "fused_loop", "loop_model"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -79,11 +85,8 @@ class LoopModel:
         """``p`` of the loop ``sys`` (of this structure): every block's params merged with
         ``params``, then the blocks' distinct fixed numbers (one arm's, shared by the
         blocks of that arm), all from ``sys``'s own blocks."""
-        models = [(i, _model(sys.syslist[i])) for i, _ in self.models]
-        parts = [model.pack({**sys.syslist[i].params, **(params or {})})[: -model.fixed.size
-                 or None] for i, model in models]  # fmt: skip
         period = [np.array([self.period(sys)])] if self.nz else []
-        return np.concatenate(parts + _distinct_fixed(models) + period)
+        return np.concatenate([pack_params(sys, self.models, params)] + period)
 
     def table(self, sys, times):
         """The time blocks' outputs at ``times`` (1-D), one row per time.
@@ -146,14 +149,67 @@ def _distinct_fixed(models):
 
 def _period(sys):
     """The sample period of a sampled-data loop's discrete blocks (one for all)."""
-    return next(discretized(s).dt for s in sys.syslist if discretized(s) is not None)
+    return next(float(s.dt) for s in sys.syslist if discrete(s))
 
 
 def _model(sub):
     """The `BlockModel` of a block, or of the continuous block a discrete one was made from
-    (`fismc.systems.discretize`), or None."""
+    (`fismc.systems.discretize`): fismc's own, or a foreign block's traced one; or None."""
+    block = _source(sub)
+    model = model_of(block)
+    if model is None and time_function(block) is None:
+        traced = traced_model(block)
+        model = traced if isinstance(traced, BlockModel) else None
+    return model
+
+
+def _source(sub):
+    """The block whose equations ``sub`` runs: itself, or the continuous block it was
+    discretised from."""
     made = discretized(sub)
-    return model_of(made.source) if made is not None else model_of(sub)
+    return made.source if made is not None else sub
+
+
+def _ours(sub):
+    return model_of(_source(sub)) is not None or time_function(sub) is not None
+
+
+def block_paths(sys, compiled):
+    """How each block of ``sys`` is evaluated in a run.
+
+    Parameters
+    ----------
+    sys : control.InputOutputSystem
+    compiled : bool or collection of str
+        True: the loop ran fused; else the names of the blocks that ran in compiled
+        segments (`fismc.systems.partial`), none on the generic path.
+
+    Returns
+    -------
+    dict
+        Block name -> ``"fused"`` (fismc's equations, in the loop's compiled code),
+        ``"traced"`` (a foreign block's functions traced by CasADi, `fismc.systems.traced`,
+        and compiled with them), ``"compiled"`` (its own compiled functions, called
+        from Python one block at a time) or ``"python"`` (its Python functions).
+
+    Examples
+    --------
+    >>> from fismc.systems import case
+    >>> paths = block_paths(case(5, T=1.0).system, True)
+    >>> paths["plant"], paths["reference"]
+    ('fused', 'fused')
+    >>> block_paths(case(5, T=1.0).system, ())["plant"]
+    'compiled'
+    """
+    subs = sys.syslist if isinstance(sys, ct.InterconnectedSystem) else [sys]
+    paths = {}
+    for sub in subs:
+        if compiled is True or sub.name in compiled:
+            paths[sub.name] = "fused" if _ours(sub) else "traced"
+        else:
+            ours = model_of(_source(sub)) is not None or time_function(sub) is not None
+            paths[sub.name] = "compiled" if ours else "python"
+    return paths
 
 
 def _reason(sys):
@@ -165,16 +221,14 @@ def _reason(sys):
     for sub in sys.syslist:
         if isinstance(sub, ct.InterconnectedSystem):
             return f"block {sub.name!r} is itself an interconnection"
-        if discrete(sub) and (discretized(sub) is None or _model(sub) is None):
-            return (f"block {sub.name!r} is a discrete block not made by "
-                    "fismc.systems.discretize from a fismc block")  # fmt: skip
         if _model(sub) is None and time_function(sub) is None:
-            return f"block {sub.name!r} is not a fismc block with compiled equations"
+            why = traced_model(_source(sub))
+            return f"block {sub.name!r} is not a fismc block, and cannot be compiled: {why}"
     return None
 
 
 def _structure_key(sys):
-    parts = [repr([(_model(s).key if _model(s) else ("time", s.noutputs),
+    parts = [repr([(_model(s).key if _model(s) else ("time", s.noutputs), discrete(s),
                     discretized(s) and discretized(s).method, s.nstates, s.ninputs, s.noutputs)
                    for s in sys.syslist])]  # fmt: skip
     models = [m for m in map(_model, sys.syslist) if m is not None]
@@ -204,12 +258,11 @@ def loop_model(sys):
     """
     reason = _reason(sys)
     if reason is not None:
-        raise ValueError(f"{sys.name} has no fused form: {reason}")
+        raise _NoFusedForm(sys.name, reason)
     ev = Evaluator(sys)
     ev.close()
     if ev.generic:
-        raise ValueError(f"{sys.name} has no fused form: its declared feedthrough has a cycle")
-    index = {id(n): k for k, n in enumerate(ev.nodes)}
+        raise _NoFusedForm(sys.name, "its declared feedthrough has a cycle (an algebraic loop)")
     models, timed, held, nr, nz = [], [], {}, 0, 0
     for k, sub in enumerate(sys.syslist):
         if _model(sub) is not None:
@@ -221,48 +274,24 @@ def loop_model(sys):
             timed.append((k, slice(nr, nr + sub.noutputs)))
             nr += sub.noutputs
     if held and ev.live is None:
-        raise ValueError(f"{sys.name} has no fused form: its discrete blocks form an "
-                         "algebraic loop at the sampling instants")  # fmt: skip
-    fixed = [f.tobytes() for f in _distinct_fixed(models)]
-    n_tune = [model.np - model.fixed.size for _, model in models]
-    n_fixed = [len(f) // 8 for f in fixed]
-    t, x = cs.SX.sym("t"), cs.SX.sym("x", sys.nstates)
-    u, r = cs.SX.sym("u", sys.ninputs), cs.SX.sym("r", nr)
-    p, z = cs.SX.sym("p", sum(n_tune) + sum(n_fixed) + bool(nz)), cs.SX.sym("z", nz)
-    starts = np.cumsum([sum(n_tune)] + n_fixed)
-    p_of, k0 = {}, 0
-    for (k, model), n in zip(models, n_tune, strict=True):
-        j = fixed.index(model.fixed.tobytes())
-        p_of[k] = cs.vertcat(p[k0 : k0 + n], p[int(starts[j]) : int(starts[j]) + n_fixed[j]])
-        k0 += n
-    r_of, model_at = dict(timed), dict(models)
-    base = _apply(ev.input_map, [u[i] for i in range(sys.ninputs)]) if sys.ninputs else None
+        raise _NoFusedForm(sys.name, "its discrete blocks form an algebraic loop at the "
+                           "sampling instants")  # fmt: skip
+    sym = _Symbols(sys, ev, models, bool(nz))
+    t, x, u, p = sym.t, sym.x, sym.u, sym.p
+    r, z = cs.SX.sym("r", nr), cs.SX.sym("z", nz)
+    r_of, model_at, p_of, index = dict(timed), sym.model_at, sym.p_of, sym.index
 
     def signals(plan, holding):
         """Every block's outputs and inputs, in the order of ``plan``; with ``holding``,
         the discrete blocks' outputs are ``z``."""
         y = [cs.SX(0.0)] * ev.n_sub_outputs
-
-        def inputs(node):
-            got = _apply(node.wiring, y)
-            if base is not None:
-                rows = range(node.us.start, node.us.stop)
-                got = [base[i] + g for i, g in zip(rows, got, strict=True)]
-            return cs.vertcat(*got) if got else cs.SX(0, 1)
-
         if holding:
             for k, zs in held.items():
                 y[ev.nodes[k].ys] = [z[i] for i in range(zs.start, zs.stop)]
         for node, mask in plan:
             k = index[id(node)]
-            if k in r_of:
-                values = r[r_of[k]]
-            else:
-                values = model_at[k].out(t, x[node.xs], inputs(node), p_of[k])
-            for j, row in enumerate(range(node.ys.start, node.ys.stop)):
-                if mask is None or mask[j]:
-                    y[row] = values[j]
-        return y, [inputs(node) for node in ev.nodes]
+            _put(y, node, mask, r[r_of[k]] if k in r_of else sym.outputs(node, y))
+        return y, [sym.inputs(node, y) for node in ev.nodes]
 
     y, u_sub = signals(ev.hold, True)
     dx = []
@@ -281,6 +310,71 @@ def loop_model(sys):
                      models, timed)  # fmt: skip
 
 
+def _put(y, node, mask, values):
+    """Write a block's output ``values`` into the loop's signals ``y`` (a list), the
+    entries of ``mask`` only where one is given (`Evaluator`'s schedule)."""
+    for j, row in enumerate(range(node.ys.start, node.ys.stop)):
+        if mask is None or mask[j]:
+            y[row] = values[j]
+
+
+class _Symbols:
+    """The symbols of a loop's functions, ``t, x, u`` and ``p`` (every block's params, then
+    their distinct fixed numbers, then ``extra`` entries), and each block's share of ``p``.
+
+    ``models`` are ``(index in sys.syslist, BlockModel)``; `pack_params` packs ``p``.
+    """
+
+    def __init__(self, sys, ev, models, extra=0):
+        self.ev, self.index = ev, {id(n): k for k, n in enumerate(ev.nodes)}
+        self.model_at = dict(models)
+        fixed = [f.tobytes() for f in _distinct_fixed(models)]
+        n_tune = [model.np - model.fixed.size for _, model in models]
+        n_fixed = [len(f) // 8 for f in fixed]
+        self.t, self.x = cs.SX.sym("t"), cs.SX.sym("x", sys.nstates)
+        self.u = cs.SX.sym("u", sys.ninputs)
+        self.p = p = cs.SX.sym("p", sum(n_tune) + sum(n_fixed) + extra)
+        starts = np.cumsum([sum(n_tune)] + n_fixed)
+        self.p_of, k0 = {}, 0
+        for (k, model), n in zip(models, n_tune, strict=True):
+            j = fixed.index(model.fixed.tobytes())
+            self.p_of[k] = cs.vertcat(_entries(p, k0, n), _entries(p, int(starts[j]), n_fixed[j]))
+            k0 += n
+        u = self.u
+        self.base = _apply(ev.input_map, [u[i] for i in range(u.shape[0])]) if u.shape[0] else None
+
+    def inputs(self, node, y):
+        """A block's inputs from the signals ``y`` (a list) and the loop's inputs."""
+        got = _apply(node.wiring, y)
+        if self.base is not None:
+            rows = range(node.us.start, node.us.stop)
+            got = [self.base[i] + g for i, g in zip(rows, got, strict=True)]
+        return cs.vertcat(*got) if got else cs.SX(0, 1)
+
+    def outputs(self, node, y):
+        k = self.index[id(node)]
+        return self.model_at[k].out(self.t, self.x[node.xs], self.inputs(node, y), self.p_of[k])
+
+    def rhs(self, node, u_node):
+        k = self.index[id(node)]
+        return self.model_at[k].rhs(self.t, self.x[node.xs], u_node, self.p_of[k])
+
+
+def _entries(p, start, n):
+    """``p[start : start + n]`` as a column (a slice of a 1x1 SX can come out a row)."""
+    return p[start : start + n] if n else cs.SX(0, 1)
+
+
+def pack_params(sys, models, params=None):
+    """``p`` of `_Symbols` for the loop ``sys``: the params of the blocks ``models`` (by
+    index in ``sys.syslist``) merged with ``params``, then their distinct fixed numbers
+    (one arm's, shared by the blocks of that arm), all from ``sys``'s own blocks."""
+    models = [(i, _model(sys.syslist[i])) for i, _ in models]
+    parts = [model.pack({**sys.syslist[i].params, **(params or {})})[: -model.fixed.size
+             or None] for i, model in models]  # fmt: skip
+    return np.concatenate(parts + _distinct_fixed(models))
+
+
 def _sample(ev, index, held, model_at, p_of, signals, symbols):
     """``sample(t, x, u, r, p) -> (x_next, z)`` (`LoopModel.sample`), as the generic path
     samples (`fismc.systems.evaluation.Evaluator.sample`): every block live, then each
@@ -292,7 +386,10 @@ def _sample(ev, index, held, model_at, p_of, signals, symbols):
         for k in sorted(held, key=lambda k: held[k].start):
             node, made = ev.nodes[k], discretized(ev.nodes[k].sys)
             z += y[node.ys]
-            if node.nstates:
+            if node.nstates and made is None:  # a traced discrete block: its own map
+                x_k = model_at[k].rhs(t, x[node.xs], u_sub[index[id(node)]], p_of[k])
+                x_next[node.xs] = [x_k[i] for i in range(node.nstates)]
+            elif node.nstates:
                 step = rk4_step if made.method == "rk4" else euler_step
                 f = functools.partial(_held_rhs, model_at[k], u_sub[index[id(node)]], p_of[k])
                 x_k = step(f, t, x[node.xs], p[p.shape[0] - 1])
@@ -349,11 +446,22 @@ def fused_loop(sys):
         return reason
     key = _structure_key(sys)
     if key not in _CACHE:
-        _CACHE[key] = _compiled(key, sys)
+        try:
+            _CACHE[key] = _compiled(key, sys)
+        except _NoFusedForm as exc:
+            _CACHE[key] = exc.reason
     loop = _CACHE[key]
     if loop is None:
         return "no C compiler: the model runs in CasADi's virtual machine"
     return loop
+
+
+class _NoFusedForm(ValueError):
+    """`loop_model`'s refusal of a loop, with the reason alone."""
+
+    def __init__(self, name, reason):
+        super().__init__(f"{name} has no fused form: {reason}")
+        self.reason = reason
 
 
 _CACHE = {}

@@ -22,15 +22,18 @@ Which systems it takes, and how:
 """
 
 import collections
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, replace
+from fractions import Fraction
 
 import control as ct
 import numpy as np
 
-from ..blocks.declaration import horizon
-from .evaluation import Evaluator, discrete, owned_params
-from .fused import FusedLoop, fused_loop
+from ..blocks.declaration import horizon, subsystems
+from .evaluation import Evaluator, discrete, owned_params, shared_period
+from .fused import FusedLoop, block_paths, fused_loop
 from .hybrid import EventRun, VariableStepRun, event_blocks
+from .partial import partial_evaluator
 from .run_params import check_run_params
 from .stepping import euler_step, rk4_step
 
@@ -38,6 +41,7 @@ __all__ = [
     "SolverOptions",
     "SimulationError",
     "simulate",
+    "default_step",
     "METHODS",
     "MAX_STEPS",
     "MAX_RESPONSE_BYTES",
@@ -62,7 +66,10 @@ class SolverOptions:
     dt : float
         Step of the fixed-step methods, s: steps of ``dt`` from the start, cut short
         where an output time (or the final time) falls between two. With ``"ivp"``
-        it is the largest step ``solve_ivp`` may take.
+        it is the largest step ``solve_ivp`` may take. Where `simulate` is not given
+        a ``dt``, a loop with discrete blocks (a sampled-data loop) runs at the
+        largest step up to 0.05 s that divides their sample period and ``t_out``
+        (`default_step`); the response's ``options`` says which.
     t_out : float
         Output sampling period, s (0.1 s, as the paper's metrics).
     bound : float
@@ -360,7 +367,10 @@ def simulate(
     control.TimeResponseData
         Outputs (always 2-D), states and inputs at the time points, or at ``0, t_out,
         ..., T`` from a final time. The fixed-step methods take steps of ``dt`` and cut a
-        step short where an output time falls inside it: T is kept exactly.
+        step short where an output time falls inside it: T is kept exactly. Two
+        attributes beyond python-control's: ``options``, the `SolverOptions` the run
+        took (its ``dt`` where `default_step` chose it), and ``blocks``, how each block
+        ran (`fismc.systems.fused.block_paths`: fused, traced, compiled or python).
 
     Raises
     ------
@@ -404,13 +414,13 @@ def simulate(
     x0 = _initial(sys, x0)
     t0, t_end, every = grid[0], grid[-1], _on_steps(grid, options.dt)
     inputs = _no_inputs(inputs)
-    loop = _fused(sys, options, inputs, every)
+    loop, ev = _fused(sys, options, inputs, every), None
     if loop is not None:
         response = _simulate_fused(sys, loop, t0, t_end, every * options.dt, x0, params, options,
                                    progress)  # fmt: skip
     else:
         u_of = _input_fn(sys, inputs, np.asarray(T, dtype=float) if np.ndim(T) else grid)
-        with Evaluator(sys, params) as ev:
+        with _evaluator(sys, params, options) as ev:
             blocks = event_blocks(sys)
             if blocks:
                 if solve_ivp_kwargs is not None:
@@ -431,6 +441,8 @@ def simulate(
         response.return_x = bool(return_x)
     if squeeze is not None:
         response.squeeze = bool(squeeze)
+    response.options = options  # the step taken, where simulate chose it
+    response.blocks = block_paths(sys, loop is not None or getattr(ev, "compiled", ()))
     return response
 
 
@@ -491,6 +503,8 @@ def _setup(sys, T, x0, options, solver, runs=1):
         raise ValueError("timepts must be given: time points, or a final time > 0")
     if options is None:
         options = SolverOptions(**solver)
+        if "dt" not in solver:
+            options = replace(options, dt=default_step(sys, options))
     elif solver:
         raise ValueError(f"give either options or solver keywords, not both: {sorted(solver)}")
     grid = _output_times(T, options)
@@ -734,15 +748,46 @@ def _integration_times(grid, h):
     return times[order], sample[order], index[order]
 
 
+def default_step(sys, options):
+    """The step `simulate` takes where it is given no ``dt``: ``options.dt`` (0.05 s), or,
+    for a continuous loop with discrete blocks, the largest step up to it that divides
+    their sample period and the output period ``options.t_out``.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> from fismc.systems import interconnect
+    >>> plant = ct.nlsys(lambda t, x, u, p: -x + u, None, states=1, inputs="u", outputs="y")
+    >>> ctrl = ct.nlsys(None, lambda t, x, u, p: -u, inputs="y", outputs="u", dt=0.03)
+    >>> loop = interconnect([plant, ctrl], inputs=0, outputs="y")
+    >>> round(default_step(loop, SolverOptions()), 12)  # 0.01 divides 0.03 and 0.1
+    0.01
+    """
+    if discrete(sys) or options.method == "ivp":
+        return options.dt
+    blocks = [s for s in subsystems(sys) if not isinstance(s, ct.InterconnectedSystem)]
+    period = shared_period(blocks)
+    if period is None or period is True:
+        return options.dt
+    a, b = (Fraction(v).limit_denominator(10**9) for v in (period, options.t_out))
+    common = Fraction(math.gcd(a.numerator * b.denominator, b.numerator * a.denominator),
+                      a.denominator * b.denominator)  # fmt: skip
+    return float(common / math.ceil(common / Fraction(options.dt).limit_denominator(10**9)))
+
+
 def _per_sample(period, h):
     """Steps of ``h`` per sample ``period`` of a loop's discrete blocks (0 without any)."""
     if period is None:
         return 0
     per_sample = int(round(period / h))
     if per_sample < 1 or abs(period / h - per_sample) > 1e-9 * per_sample:
+        fits = [period / k for k in range(max(1, math.ceil(period / h - 1e-9)), 10**6)][:3]
         raise ValueError(
             f"the sample period {period:g} s of the discrete blocks must be a "
-            f"multiple of dt = {h:g} s"
+            f"multiple of dt = {h:g} s: a step that divides it, such as dt = "
+            + ", ".join(f"{f:.6g}" for f in fits)
+            + " s, works (or give no dt: "
+            "fismc.systems.simulate.default_step)"
         )
     return per_sample
 
@@ -791,6 +836,7 @@ def _simulate_fixed(sys, ev, grid, x0, params, u_of, options, progress):
     rec = _Recorder(sys, params, options.bound)
     x = x0.copy()
     t = times[0]
+    ev.prefetch(_stage_times(times, index, h, options.method == "rk4"))
     try:
         for j, t in enumerate(times):
             u = u_of(t)
@@ -816,6 +862,24 @@ def _simulate_fixed(sys, ev, grid, x0, params, u_of, options, progress):
     if progress is not None:
         progress(t_end, t_end)
     return rec.response()
+
+
+def _stage_times(times, index, h, rk4):
+    """Every time `_simulate_fixed` evaluates the loop at: each of ``times`` and, for RK4,
+    ``t + 0.5 h_j`` and ``t + h_j`` of each step, computed as `rk4_step` computes them."""
+    steps = np.diff(times)
+    whole = (index[:-1] >= 0) & (index[1:] == index[:-1] + 1)
+    steps[whole] = h
+    if not rk4:
+        return times
+    return np.concatenate((times, times[:-1] + 0.5 * steps, times[:-1] + steps))
+
+
+def _evaluator(sys, params, options):
+    """The `Evaluator` of a run on the generic path: a `PartialEvaluator` (the compiled
+    blocks in segments, `fismc.systems.partial`) where it applies, unless ``fused=False``."""
+    partial = None if options.fused is False else partial_evaluator(sys, params)
+    return partial if partial is not None else Evaluator(sys, params)
 
 
 def _fused(sys, options, inputs, every):
