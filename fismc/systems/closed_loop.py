@@ -182,7 +182,10 @@ def closed_loop(
     paper = [disturbance, current, reference, observer, controller, plant, end_effector]
     names = tuple(b.name for b in paper)
     if names != PAPER_BLOCKS:
-        raise ValueError(f"blocks must be named {list(PAPER_BLOCKS)}, got {list(names)}")
+        wrong = [f"{role} is named {got!r}" for role, got in zip(PAPER_BLOCKS, names, strict=True)
+                 if role != got]  # fmt: skip
+        raise ValueError(f"blocks must be named {list(PAPER_BLOCKS)}: {', '.join(wrong)}; "
+                         "give the factory name=..., or rename(block, name=...)")  # fmt: skip
     blocks = paper + list(extra)
     clash = sorted({b.name for b in blocks if [c.name for c in blocks].count(b.name) > 1})
     if clash:

@@ -71,7 +71,6 @@ def digital_case(number, Ts, sigma_theta=0.0, sigma_dtheta=0.0, seed=0, arm=None
                 reads = {lbl.partition("[")[0] for lbl in sub.input_labels}
                 sub = rename(sub, inputs={b: f"{b}_m" for b in ("theta", "dtheta") if b in reads})
             sub = discretize(sub, Ts)
-            sub.name = sub.name.removesuffix("_d")
         blocks.append(sub)
     if noisy:
         m = next(b for b in blocks if b.name == "plant").nstates // 2

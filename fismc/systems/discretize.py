@@ -10,7 +10,7 @@ from .stepping import advance
 __all__ = ["discretize"]
 
 
-def discretize(sys, dt, method="rk4"):
+def discretize(sys, dt, method="rk4", name=None):
     """Turn a continuous system into a python-control discrete-time system.
 
     The state map is one RK4 (or Euler) step of length ``dt`` with the input
@@ -23,11 +23,15 @@ def discretize(sys, dt, method="rk4"):
     dt : float
         Sample period, s, > 0.
     method : {"rk4", "euler"}
+    name : str, optional
+        The discrete block's name; by default the system's own, so that it keeps
+        its place in `fismc.systems.closed_loop` (``"controller"`` stays the
+        controller).
 
     Returns
     -------
     control.NonlinearIOSystem
-        Discrete-time (``dt``), with the same signals and parameters.
+        Discrete-time (``dt``), with the same name, signals and parameters.
 
     Examples
     --------
@@ -58,7 +62,7 @@ def discretize(sys, dt, method="rk4"):
         update,
         output,
         dt=dt,
-        name=f"{sys.name}_d",
+        name=sys.name if name is None else name,
         params=dict(sys.params),
         inputs=sys.input_labels,
         outputs=sys.output_labels,
