@@ -21,6 +21,7 @@ import numpy as np
 import pytest
 
 from fismc.analysis import signal
+from fismc.blocks.controller_io import ERRORS_AND_ESTIMATE, compiled_controller, gains
 
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
@@ -70,14 +71,16 @@ def test_the_readme_is_what_a_first_visit_needs():
 
 def test_the_pages_have_the_blocks_these_tests_check():
     python = [code for _, code in blocks("python")]
-    assert len(python) == 6
+    assert len(python) == 9
     assert "simulate(loop, 300.0" in python[0] and "simulate(loop, 300.0" in python[1]
     assert "case(5, T=60.0)" in python[2] and "case(spec, T=10.0)" in python[3]
-    assert "case(5, T=60.0)" in python[4] and "arm_case(5, arm, T=60.0)" in python[5]
+    assert "bounds=" in python[4] and "computed_torque" in python[5]
+    assert "discretize(" in python[6]
+    assert "case(5, T=60.0)" in python[7] and "arm_case(5, arm, T=60.0)" in python[8]
 
 
 def test_your_own_arm_from_its_urdf_tracks_as_the_page_says(after):
-    printed = after[6]["printed"]
+    printed = after[9]["printed"]
     assert printed.startswith("7 ('shoulder_yaw', 'shoulder_pitch', 'upper_roll') [400. 400. 250.]")
     # the page quotes these figures
     assert "E_t = 0.0011 m, after 10 s: 5.9 um" in printed
@@ -118,10 +121,35 @@ def test_your_own_controller_runs_fused_for_its_10_s(after):
     assert np.all(np.isfinite(signal(response, "p")))
 
 
+def test_a_law_of_ones_own_declares_its_own_ranges(after):
+    model = after[5]["model"]
+    assert model.bounds == {"Ki": (0.0, 10.0, False, False)}
+    block = after[4]["pid_block"]
+    with pytest.raises(ValueError, match=r"Ki must be in \[0, 10\], got \[20\. "):
+        compiled_controller(
+            model,
+            6,
+            "controller",
+            ("integral",),
+            ("integral",),
+            gains(6, C1=4.0, C2=4.0, Ki=20.0),
+            {"Fu": ERRORS_AND_ESTIMATE},
+        )
+    assert block(after[5]["arm"], Ki=-1.0).params["Ki"][0] == -1.0  # its own law: no range
+
+
+def test_the_computed_torque_and_the_digital_controller_run(after):
+    ct_run = after[6]["ct_run"]
+    assert ct_run.time[-1] == pytest.approx(10.0) and ct_run.success
+    run = after[7]["run"]
+    assert run.time[-1] == pytest.approx(60.0) and run.success
+    assert run.options.dt == 0.01 and run.blocks["controller"] == "fused"
+
+
 def test_the_cosimulation_with_the_plant_fmu_runs_its_60_s(after):
-    response = after[5]["response"]
+    response = after[8]["response"]
     assert response.time[-1] == pytest.approx(60.0) and response.success
-    assert (after[5]["folder"] / "plant.fmu").is_file()
+    assert (after[8]["folder"] / "plant.fmu").is_file()
     assert np.all(np.isfinite(signal(response, "p")))
 
 
