@@ -79,7 +79,14 @@ def _build(sys, ev, name):
     fns, plans = [], []
     for j, plan in enumerate(_plans(ev)):
         parts = []
-        for node, mask, _ in plan.steps:
+        # the Python blocks that read nothing (the reference) first: they split no run
+        steps = sorted(
+            plan.steps,
+            key=lambda step: (
+                not (step[0].sys.ninputs == 0 and sym.index[id(step[0])] not in compiled)
+            ),
+        )
+        for node, mask, _ in steps:
             k = sym.index[id(node)]
             if k not in compiled:
                 parts.append(("py", k, mask))
