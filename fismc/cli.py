@@ -381,7 +381,9 @@ def _study_folder(args):
     """The `OutputFolder` of a study: ``--out``, checked before any work, its settings the
     command's arguments."""
     from .analysis.folder import OutputFolder
+    from .systems.cluster import check_scheduler
 
+    check_scheduler(args.scheduler, args.address)  # before any work: --address needs dask
     settings = {k: v for k, v in vars(args).items() if k not in ("run", "command")}
     return OutputFolder(Path(args.out), "study", settings, force=args.force)
 
@@ -417,9 +419,11 @@ def _sensitivity(args):
     print(f"sensitivity of case {args.case} over {args.horizon:g} s, then the fit of the "
           "paper's table", file=sys.stderr)  # fmt: skip
     with _Progress() as progress:
-        result = sensitivity(args.case, args.horizon, progress=progress)
+        result = sensitivity(args.case, args.horizon, progress=progress,
+                             scheduler=args.scheduler, address=args.address)  # fmt: skip
     with _Progress(unit="set of runs") as progress:
-        fit = identify(args.horizon, progress=progress)
+        fit = identify(args.horizon, progress=progress, scheduler=args.scheduler,
+                       address=args.address)  # fmt: skip
     with folder as partial:
         paths = write_sensitivity(result, partial, fit)
     reach = [n for n in result.ranking() if result.reaches(n)]
@@ -456,7 +460,8 @@ def _settling(args):
     print(f"fismc study settling: {args.points} scales x 3 controllers, {args.horizon:g} s each",
           file=sys.stderr)  # fmt: skip
     with _Progress(unit="controller") as progress:
-        result = settling(scales, args.horizon, args.band, progress=progress)
+        result = settling(scales, args.horizon, args.band, progress=progress,
+                          scheduler=args.scheduler, address=args.address)  # fmt: skip
     with folder as partial:
         paths = write_settling(result, partial)
     print(f"{result.verdict()}\n{_wrote(args.out, paths)}")
@@ -472,7 +477,8 @@ def _sampled(args):
     with _Progress() as progress:
         result = sampled_data(periods, args.horizon, *args.noise, seed=args.seed,
                               settle=args.settle, jobs=args.jobs or os.cpu_count() or 1,
-                              progress=progress)  # fmt: skip
+                              progress=progress, scheduler=args.scheduler,
+                              address=args.address)  # fmt: skip
     with folder as partial:
         paths = write_sampled_data(result, partial)
     state = "stopped by Ctrl-C: the finished runs; " if result.interrupted else ""
@@ -497,7 +503,7 @@ def _build(args):
 
 def _add_study_arguments(parser, horizon, case=True, minimum=None):
     """What every study takes: the case (if it runs one), the horizon of a run (at least
-    ``minimum`` s), the output folder."""
+    ``minimum`` s), the output folder, where its runs go."""
     if case:
         parser.add_argument("--case", type=int, choices=range(1, 6), default=5)
 
@@ -510,6 +516,11 @@ def _add_study_arguments(parser, horizon, case=True, minimum=None):
                         help=f"s (default {horizon:g})")  # fmt: skip
     parser.add_argument("-o", "--out", required=True, metavar="DIR")
     parser.add_argument("--force", action="store_true", help="replace DIR")
+    parser.add_argument("--scheduler", choices=("local", "dask"), default="local",
+                        help="run here, or on Dask workers (the same results)")  # fmt: skip
+    parser.add_argument("--address", default=None,
+                        help="a Dask scheduler, tcp://HOST:PORT (with --scheduler dask; "
+                        "a LocalCluster without it)")  # fmt: skip
 
 
 def _add_cases_argument(parser):
@@ -599,8 +610,6 @@ def build_parser():
     mc.add_argument("--initial-error", type=float, default=0.0,
                     help="start offsets up to SCALE x 0.05 rad per joint (default 0)")  # fmt: skip
     mc.add_argument("--seed", type=int, default=0)
-    mc.add_argument("--scheduler", choices=("local", "dask"), default="local")
-    mc.add_argument("--address", default=None, help="a Dask scheduler, tcp://HOST:PORT")
     mc.add_argument("--only", type=int, default=None, help="rerun just this run index")
     mc.set_defaults(run=_study)
     sens = studies.add_parser(

@@ -159,7 +159,7 @@ def test_local_dask_workers_are_forked_only_from_a_single_thread_outside_jupyter
     import sys
     import threading
 
-    from fismc.analysis.montecarlo import _start_method
+    from fismc.systems.cluster import start_method as _start_method
 
     monkeypatch.setattr(sys, "platform", "linux")
     monkeypatch.delitem(sys.modules, "ipykernel", raising=False)

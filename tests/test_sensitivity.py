@@ -112,8 +112,9 @@ def test_cli_study_sensitivity_lists_what_it_wrote(tmp_path, capsys, monkeypatch
 
     module, found = sys.modules["fismc.analysis.sensitivity"], sys.modules[identify.__module__]
     monkeypatch.setattr(module, "SETTINGS", {"lag": SETTINGS["lag"], "dt": SETTINGS["dt"]})
-    monkeypatch.setattr(found, "identify", lambda horizon, progress: identify(
-        horizon, velocities=(0.0,), candidates=("offset",), progress=progress))  # fmt: skip
+    monkeypatch.setattr(found, "identify", lambda horizon, progress, **where: identify(
+        horizon, velocities=(0.0,), candidates=("offset",), progress=progress,
+        **where))  # fmt: skip
     out = tmp_path / "s"
     assert main(["study", "sensitivity", "--horizon", "3", "--out", str(out)]) == 0
     text = capsys.readouterr().out

@@ -28,6 +28,7 @@ from scipy.optimize import least_squares
 from ..blocks import circle_path, reference_block
 from ..manipulator import Manipulator, paper_arm
 from ..systems import case, digital_case, simulate_batch
+from ..systems.cluster import using
 from .csvfile import write_rows
 from .metrics import TABLE3_PERIOD, sample_indices, signal
 from .paper import PAPER_TABLE3
@@ -147,7 +148,7 @@ def _table(runs, path, offset, lag):
     return np.array(rows)
 
 
-def _runs(horizon, velocities, sampled, reference, workers):
+def _runs(horizon, velocities, sampled, reference, workers, scheduler="local"):
     """``velocity -> [(p, time)] of cases 1-5`` (None where a case lost the arm): every
     case started at each initial velocity (every joint), sampled or not; one batch of
     runs per case."""
@@ -162,7 +163,8 @@ def _runs(horizon, velocities, sampled, reference, workers):
             x0 = c.x0.copy()
             x0[rows] += v
             starts.append(x0)
-        responses = simulate_batch(c, params=[{}] * len(velocities), x0=starts, workers=workers)
+        responses = simulate_batch(c, params=[{}] * len(velocities), x0=starts, workers=workers,
+                                   scheduler=scheduler)  # fmt: skip
         for v, r in zip(velocities, responses, strict=True):
             if out[v] is not None:
                 out[v] = out[v] + [_sampled(r)] if r.success else None  # lost: no fit uses it
@@ -213,7 +215,7 @@ def _fit(settings, runs, paper, path):
 
 
 def identify(horizon=300.0, velocities=VELOCITIES, candidates=CANDIDATES, workers=None,
-             progress=None):  # fmt: skip
+             progress=None, scheduler="local", address=None):  # fmt: skip
     """Fit the candidate settings, alone and in pairs, to the paper's Table 3.
 
     Parameters
@@ -229,6 +231,10 @@ def identify(horizon=300.0, velocities=VELOCITIES, candidates=CANDIDATES, worker
         Threads of the runs.
     progress : callable, optional
         ``progress(done, total)`` after the continuous runs and after the sampled ones.
+    scheduler : {"local", "dask"}
+        This process, or Dask workers (`fismc.systems.cluster`): the same numbers.
+    address : str, optional
+        A Dask scheduler (``tcp://HOST:PORT``); a ``LocalCluster`` is started without one.
 
     Returns
     -------
@@ -254,11 +260,13 @@ def identify(horizon=300.0, velocities=VELOCITIES, candidates=CANDIDATES, worker
     velocities = velocities if "velocity" in candidates else (0.0,)
     modes = (False, True) if "sampled" in candidates else (False,)
     runs = {}
-    for done, sampled in enumerate(modes, 1):
-        for v, cases in _runs(horizon, velocities, sampled, reference, workers).items():
-            runs[(v, sampled)] = cases
-        if progress is not None:
-            progress(done, len(modes))
+    with using(scheduler, address):
+        for done, sampled in enumerate(modes, 1):
+            for v, cases in _runs(horizon, velocities, sampled, reference, workers,
+                                  scheduler).items():  # fmt: skip
+                runs[(v, sampled)] = cases
+            if progress is not None:
+                progress(done, len(modes))
     paper = np.array([[getattr(PAPER_TABLE3[n], k) for k in KEYS] for n in CASES])
     combos = [()] + [(c,) for c in candidates] + list(itertools.combinations(candidates, 2))
     path = circle_path()

@@ -10,14 +10,13 @@ distributed workers (``"dask"``, a ``LocalCluster`` or the cluster at ``address`
 import csv
 import functools
 import math
-import sys
-import threading
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..systems import JOINT_ERROR_UNIT, BatchInterrupted, offset_start, simulate_batch
 from ..systems import case as make_case
+from ..systems.cluster import check_scheduler, dask_map
 from .metrics import control_metrics, table3_metrics
 
 __all__ = [
@@ -220,8 +219,7 @@ def montecarlo(runs, horizon=60.0, case=5, delta=(0.0, 0.2), current=(0.0, 0.2),
                          f"are kept in memory, about 1 kB each), got {runs!r}")  # fmt: skip
     if not (math.isfinite(horizon) and horizon > 0):
         raise ValueError(f"horizon must be a finite time > 0 in s, got {horizon!r}")
-    if scheduler not in ("local", "dask"):
-        raise ValueError(f"scheduler must be 'local' or 'dask', got {scheduler!r}")
+    check_scheduler(scheduler, address)
     if not (math.isfinite(initial_error) and initial_error >= 0):
         raise ValueError(f"initial_error must be >= 0, got {initial_error!r}")
     ranges = (_range("delta", delta), _range("current", current), _range("amplitude", amplitude))
@@ -252,45 +250,21 @@ def montecarlo(runs, horizon=60.0, case=5, delta=(0.0, 0.2), current=(0.0, 0.2),
     return MonteCarloResult(rows, settings, interrupted)
 
 
-def _start_method():
-    """How to start local Dask workers: ``"fork"`` where it is safe, else ``"spawn"``.
-
-    Forked workers start with fismc imported and its compiled loop loaded (0.1 s
-    instead of 2 s: spawned workers import everything anew). Fork is safe only from
-    a process with one thread, on Linux, and not from a Jupyter kernel (whose
-    sockets a child must not inherit); anywhere else the workers are spawned.
-    """
-    if not sys.platform.startswith("linux") or threading.active_count() > 1:
-        return "spawn"
-    return "spawn" if "ipykernel" in sys.modules else "fork"
-
-
 def _on_dask(rows, chunks, args, seed, ranges, initial_error, address, progress, runs):
     """The chunks as Dask tasks; their rows are appended to ``rows`` as they finish."""
-    try:
-        from dask.distributed import Client, LocalCluster, as_completed
-    except ImportError:
-        raise RuntimeError('scheduler "dask" needs dask.distributed: pip install '
-                           '"fismc[cluster]"') from None  # fmt: skip
-    cluster = None
-    if not address:
-        import dask
 
-        with dask.config.set({"distributed.worker.multiprocessing-method": _start_method()}):
-            cluster = LocalCluster(processes=True, threads_per_worker=1)
-    with Client(address or cluster) as client:
-        futures = [client.submit(_run_chunk, *args, indices, seed, ranges, initial_error, 1,
-                                 pure=False) for indices in chunks]  # fmt: skip
-        try:
-            for future in as_completed(futures):
-                rows += future.result()
-                if progress is not None:
-                    progress(len(rows), runs)
-        except KeyboardInterrupt:
-            client.cancel(futures)
-            raise
-    if cluster is not None:
-        cluster.close()
+    def arrived(_, chunk_rows):
+        rows.extend(chunk_rows)
+        if progress is not None:
+            progress(len(rows), runs)
+
+    dask_map(_chunk_on_a_worker, [(*args, indices, seed, ranges, initial_error)
+                                  for indices in chunks], address, on_result=arrived)  # fmt: skip
+
+
+def _chunk_on_a_worker(task):
+    """`_run_chunk` of one Dask task, on one thread of its worker."""
+    return _run_chunk(*task, 1)
 
 
 def quantiles(values):

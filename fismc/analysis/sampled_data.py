@@ -20,6 +20,7 @@ import numpy as np
 from ..blocks import check_params, reference_block
 from ..manipulator import Manipulator, paper_arm
 from ..systems import COMPARED, CONTROLLERS, SimulationError, case, digital_case, simulate
+from ..systems.cluster import check_scheduler, dask_map
 from .colours import COLOURS
 from .csvfile import write_rows
 from .metrics import signal, table3_metrics
@@ -114,8 +115,14 @@ class SampledDataResult:
         return np.array([r["Ts"] for r in rows]), np.array([r[name] for r in rows], float)
 
 
+def _task(rest, task):
+    """`_run` of one Dask task."""
+    return _run(*task, *rest)
+
+
 def sampled_data(periods=PERIODS, horizon=60.0, sigma_theta=0.0, sigma_dtheta=0.0, seed=0,
-                 settle=10.0, band=0.01, jobs=1, progress=None):  # fmt: skip
+                 settle=10.0, band=0.01, jobs=1, progress=None, scheduler="local",
+                 address=None):  # fmt: skip
     """E_t and the ±0.01 m band against the sample period, for each controller.
 
     Parameters
@@ -137,6 +144,11 @@ def sampled_data(periods=PERIODS, horizon=60.0, sigma_theta=0.0, sigma_dtheta=0.
         Processes (1: in this one).
     progress : callable, optional
         ``progress(done, total)`` after each run.
+    scheduler : {"local", "dask"}
+        This process (with ``jobs``), or Dask workers (`fismc.systems.cluster`): the
+        same numbers.
+    address : str, optional
+        A Dask scheduler (``tcp://HOST:PORT``); a ``LocalCluster`` is started without one.
 
     Returns
     -------
@@ -154,6 +166,7 @@ def sampled_data(periods=PERIODS, horizon=60.0, sigma_theta=0.0, sigma_dtheta=0.
     if not periods or not all(math.isfinite(Ts) and Ts > 0 for Ts in periods):
         raise ValueError(f"periods must be sample periods > 0 in s, got {periods!r}")
     check_params({"sigma_theta": sigma_theta, "sigma_dtheta": sigma_dtheta})
+    check_scheduler(scheduler, address)
     if not 0 <= settle < horizon:
         raise ValueError(f"settle must be in [0, horizon = {horizon:g}) s, got {settle!r}")
     if periods[-1] > horizon - settle:
@@ -171,7 +184,15 @@ def sampled_data(periods=PERIODS, horizon=60.0, sigma_theta=0.0, sigma_dtheta=0.
     slowest_first = sorted(tasks, key=lambda task: task[1] or np.inf)
     try:
         noisy = sigma_theta > 0 or sigma_dtheta > 0
-        if jobs == 1:
+
+        def arrived(_, row):
+            rows.append(row)
+            if progress is not None:
+                progress(len(rows), len(tasks))
+
+        if scheduler == "dask":
+            dask_map(_task, slowest_first, address, shared=(rest,), on_result=arrived)
+        elif jobs == 1:
             for task in slowest_first:
                 rows.append(_run(*task, *rest))
                 if progress is not None:

@@ -24,6 +24,7 @@ from ..blocks import reference_block
 from ..manipulator import Manipulator, paper_arm
 from ..systems import SolverOptions, simulate
 from ..systems import case as make_case
+from ..systems.cluster import check_scheduler, dask_map
 from .identification import check_horizon
 from .metrics import sample_indices, signal
 from .paper import PAPER_TABLE3
@@ -116,6 +117,11 @@ def _metrics(response, lag=0.0, period=0.1):
     e = p[:, idx] - p_d[:, np.maximum(idx - shift, 0)]
     E = np.sqrt(np.sum(e**2, axis=1) / n)
     return dict(zip(KEYS, (*E, float(np.sqrt(np.sum(E**2)))), strict=True))
+
+
+def _metrics_of(run, key):
+    """``run.metrics(name, value)`` of one Dask task."""
+    return run.metrics(*key)
 
 
 class _Runner:
@@ -212,7 +218,8 @@ class SensitivityResult:
                       key=lambda n: -abs(self.high[n]["E_z"] - self.low[n]["E_z"]))  # fmt: skip
 
 
-def sensitivity(case=5, horizon=PAPER_HORIZON, settings=None, progress=None):
+def sensitivity(case=5, horizon=PAPER_HORIZON, settings=None, progress=None, scheduler="local",
+                address=None):  # fmt: skip
     """Derivatives of Table 3 with respect to the model's settings, and E_z scans.
 
     Parameters
@@ -225,6 +232,10 @@ def sensitivity(case=5, horizon=PAPER_HORIZON, settings=None, progress=None):
         Names of `SETTINGS` (all by default).
     progress : callable, optional
         ``progress(done, total)`` after each run.
+    scheduler : {"local", "dask"}
+        This process, or Dask workers (`fismc.systems.cluster`): the same numbers.
+    address : str, optional
+        A Dask scheduler (``tcp://HOST:PORT``); a ``LocalCluster`` is started without one.
 
     Returns
     -------
@@ -241,19 +252,27 @@ def sensitivity(case=5, horizon=PAPER_HORIZON, settings=None, progress=None):
     if unknown:
         raise ValueError(f"settings must be among {sorted(SETTINGS)}, got {unknown}")
     check_horizon(horizon)
+    check_scheduler(scheduler, address)
     run = _Runner(case, horizon)
     base = run.metrics("dt", SETTINGS["dt"].ours)
     wanted = list(dict.fromkeys((name, v) for name in names
                                 for v in (*SETTINGS[name].step_values, *SETTINGS[name].scan)
                                 if v != SETTINGS[name].ours))  # fmt: skip
     found = {}
-    # two runs at once: the compiled steps release the GIL
-    with ThreadPoolExecutor(max_workers=2) as pool:
-        futures = {pool.submit(run.metrics, *key): key for key in wanted}
-        for done, future in enumerate(as_completed(futures), 1):
-            found[futures[future]] = future.result()
-            if progress is not None:
-                progress(done, len(wanted))
+
+    def arrived(k, metrics):
+        found[wanted[k]] = metrics
+        if progress is not None:
+            progress(len(found), len(wanted))
+
+    if scheduler == "dask":
+        dask_map(_metrics_of, wanted, address, shared=(run,), on_result=arrived)
+    else:
+        # two runs at once: the compiled steps release the GIL
+        with ThreadPoolExecutor(max_workers=2) as pool:
+            futures = {pool.submit(run.metrics, *key): k for k, key in enumerate(wanted)}
+            for future in as_completed(futures):
+                arrived(futures[future], future.result())
 
     def at(name, value):
         return base if value == SETTINGS[name].ours else found[(name, value)]

@@ -63,6 +63,7 @@ from scipy.integrate import solve_ivp
 from ..blocks import reference_block
 from ..manipulator import Manipulator, paper_arm
 from ..systems import COMPARED, CONTROLLERS, JOINT_ERROR_UNIT, case, offset_start, simulate_batch
+from ..systems.cluster import using
 from .colours import COLOURS
 from .csvfile import write_rows
 from .metrics import settling_time, signal
@@ -480,13 +481,14 @@ def _starts(c, scales, reference):
     return starts, s0
 
 
-def _runs(spec, scales, horizon, reference):
+def _runs(spec, scales, horizon, reference, scheduler):
     c = case(spec, T=horizon, reference=reference)
     starts, s0 = _starts(c, scales, reference)
-    return c, s0, simulate_batch(c, params=[{}] * len(scales), x0=starts)
+    return c, s0, simulate_batch(c, params=[{}] * len(scales), x0=starts, scheduler=scheduler)
 
 
-def settling(scales=None, horizon=60.0, band=0.01, progress=None, controllers=None):
+def settling(scales=None, horizon=60.0, band=0.01, progress=None, controllers=None,
+             scheduler="local", address=None):  # fmt: skip
     """Settling times of FISMC, DO-PD and DO-PID-SMC against the initial error, and T_max.
 
     Parameters
@@ -503,6 +505,10 @@ def settling(scales=None, horizon=60.0, band=0.01, progress=None, controllers=No
     controllers : dict, optional
         ``name -> case`` (a number or a `fismc.systems.CaseSpec`) of the controllers to
         start; by default the FISMC's, DO-PD's and DO-PID-SMC's cases (5, 3, 4).
+    scheduler : {"local", "dask"}
+        This process, or Dask workers (`fismc.systems.cluster`): the same numbers.
+    address : str, optional
+        A Dask scheduler (``tcp://HOST:PORT``); a ``LocalCluster`` is started without one.
 
     Returns
     -------
@@ -522,31 +528,32 @@ def settling(scales=None, horizon=60.0, band=0.01, progress=None, controllers=No
     controllers = dict(COMPARED if controllers is None else controllers)
     reference = reference_block(Manipulator(paper_arm()), horizon=horizon)
     rows, bound = [], None
-    for done, (name, spec) in enumerate(controllers.items(), 1):
-        c, s0, responses = _runs(spec, scales, horizon, reference)
-        gains = c.spec.gains
-        fismc = c.spec.controller.name == "fismc"
-        # DO-PD has no boundary layer of its own: its s is measured against PID-SMC's
-        eps = np.asarray(gains.get("eps", CONTROLLERS["pid_smc"].gains[4]["eps"]), float)
-        eps = eps.reshape(-1, 1)
-        for k, start, r in zip(scales, s0, responses, strict=True):
-            time = np.asarray(r.time)
-            e = np.linalg.norm(signal(r, "p") - signal(r, "p_d"), axis=0)
-            s = np.abs(_surface(r, c.spec.controller.name, gains)) / eps
-            own = settling_bound(gains, start) if fismc else None
-            if own is not None and (bound is None or own.total > bound.total):
-                bound = own
-            nan = float("nan")
-            rows.append({"controller": name, "scale": float(k),
-                         "initial_error": float(k * JOINT_ERROR_UNIT),
-                         "s0": float(np.abs(start).max()), "success": bool(r.success),
-                         "layer_time": settling_time(time, s.max(axis=0), 1.0),
-                         "reach_bound": own.reaching if own else nan,
-                         "settle_time": settling_time(time, e, band),
-                         "T_max": own.total if own else nan,
-                         "peak_error": float(e.max())})  # fmt: skip
-        if progress is not None:
-            progress(done, len(controllers))
+    with using(scheduler, address):  # one Dask client for the three batches
+        for done, (name, spec) in enumerate(controllers.items(), 1):
+            c, s0, responses = _runs(spec, scales, horizon, reference, scheduler)
+            gains = c.spec.gains
+            fismc = c.spec.controller.name == "fismc"
+            # DO-PD has no boundary layer of its own: its s is measured against PID-SMC's
+            eps = np.asarray(gains.get("eps", CONTROLLERS["pid_smc"].gains[4]["eps"]), float)
+            eps = eps.reshape(-1, 1)
+            for k, start, r in zip(scales, s0, responses, strict=True):
+                time = np.asarray(r.time)
+                e = np.linalg.norm(signal(r, "p") - signal(r, "p_d"), axis=0)
+                s = np.abs(_surface(r, c.spec.controller.name, gains)) / eps
+                own = settling_bound(gains, start) if fismc else None
+                if own is not None and (bound is None or own.total > bound.total):
+                    bound = own
+                nan = float("nan")
+                rows.append({"controller": name, "scale": float(k),
+                             "initial_error": float(k * JOINT_ERROR_UNIT),
+                             "s0": float(np.abs(start).max()), "success": bool(r.success),
+                             "layer_time": settling_time(time, s.max(axis=0), 1.0),
+                             "reach_bound": own.reaching if own else nan,
+                             "settle_time": settling_time(time, e, band),
+                             "T_max": own.total if own else nan,
+                             "peak_error": float(e.max())})  # fmt: skip
+            if progress is not None:
+                progress(done, len(controllers))
     return SettlingResult(rows, bound, float(band), float(horizon))
 
 

@@ -10,7 +10,6 @@ Both run in one compiled loop (`fismc.native.reference`), the one the FMUs run; 
 circle path is evaluated there too, any other path in Python first.
 """
 
-import functools
 from dataclasses import dataclass, field
 
 import control as ct
@@ -32,6 +31,33 @@ __all__ = [
     "ReferenceTable",
     "reference_table",
 ]
+
+
+class _Kept:
+    """``table([t])``'s row at ``t``, every time asked kept (up to 2^16 of them, 8 MB: 300 s
+    of RK4 at dt = 0.01 s), so that runs of one reference block on the same grid compute
+    its IK once. It pickles without what it kept (a block sent to a Dask worker)."""
+
+    LIMIT = 1 << 16
+
+    def __init__(self, table):
+        self.table, self.kept = table, {}
+
+    def __call__(self, t):
+        y = self.kept.get(t)
+        if y is None:
+            rows, failed = self.table([t])
+            if failed is not None:
+                raise failed[1]
+            y = rows[0]
+            y.flags.writeable = False
+            if len(self.kept) >= self.LIMIT:
+                self.kept.pop(next(iter(self.kept)))
+            self.kept[t] = y
+        return y
+
+    def __getstate__(self):
+        return {"table": self.table, "kept": {}}
 
 
 @dataclass(frozen=True)
@@ -406,16 +432,7 @@ def reference_block(
                 "(reference_block(horizon=...), case(n, T=...))"))  # fmt: skip
         return rows, None
 
-    # every time asked is kept (2^16 of them, 8 MB: 300 s of RK4 at dt = 0.01 s), so that
-    # runs of one reference block on the same grid compute its IK once
-    @functools.lru_cache(maxsize=1 << 16)
-    def at(t):
-        rows, failed = table([t])
-        if failed is not None:
-            raise failed[1]
-        y = rows[0]
-        y.flags.writeable = False
-        return y
+    at = _Kept(table)
 
     def output(t, x, u, params):
         return at(float(t))  # a pure function of t: RK4 asks twice at each midpoint

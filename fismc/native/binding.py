@@ -18,7 +18,7 @@ import threading
 import casadi as cs
 import numpy as np
 
-from .build import kernel_module, library
+from .build import kernel_module, library, recipe
 
 __all__ = ["NativeFunction", "block_functions"]
 
@@ -40,7 +40,9 @@ class NativeFunction:
     (a vector is a column; a matrix is in column order, as CasADi writes it).
     `vector` returns the first output alone, flat. An input is a number or an
     array; one that is already a contiguous float64 array is read in place.
-    Calls from several threads take turns.
+    Calls from several threads take turns. It pickles as its function and the recipe
+    of its library (`fismc.native.build.recipe`): another process loads the library
+    from its cache, or builds it once, so that blocks travel to Dask workers.
 
     Examples
     --------
@@ -53,6 +55,7 @@ class NativeFunction:
 
     def __init__(self, fn, lib=None, fixed=None):
         self.fn = fn
+        self._recipe = recipe(lib)
         self.name = fn.name()
         self.in_shapes = [(fn.size1_in(i), fn.size2_in(i)) for i in range(fn.n_in())]
         self.out_shapes = [(fn.size1_out(i), fn.size2_out(i)) for i in range(fn.n_out())]
@@ -69,6 +72,10 @@ class NativeFunction:
         module = None if lib is None else kernel_module()
         self._kernel = None if module is None else self._bind(lib, module)
         self._lock = threading.Lock()
+
+    def __reduce__(self):
+        fixed = {self.fn.name_in(i): v for i, v in self._fixed.items()}
+        return _restored, (self.fn, self._recipe, fixed)
 
     def _bind(self, lib, module):
         c = getattr(lib, self.name)
@@ -133,6 +140,21 @@ class NativeFunction:
         out = out if isinstance(out, tuple) else (out,)
         return tuple(np.array(cs.DM(o)).reshape(shape, order="F")
                      for o, shape in zip(out, self.out_shapes, strict=True))  # fmt: skip
+
+
+def _restored(fn, how, fixed):
+    """A `NativeFunction` unpickled: its library loaded (or built) by its recipe."""
+    return NativeFunction(fn, None if how is None else _library(*how), fixed)
+
+
+def _library(name, functions, extra, fast, prepare):
+    key = (name, tuple(f.serialize() for f in functions), extra, fast, prepare)
+    if key not in _LOADED:
+        _LOADED[key] = library(name, functions, extra, fast, prepare)
+    return _LOADED[key]
+
+
+_LOADED = {}
 
 
 @functools.cache

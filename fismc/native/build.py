@@ -249,7 +249,16 @@ def library(name, functions, extra="", fast=False, prepare=None):
         prepared = functions if prepare is None else [prepare(fn) for fn in functions]
         _compile(_source(name, prepared, key, extra), path, flags)
 
-    return _load_or_build(name, path, lambda: _load(path, name, key), build)
+    lib = _load_or_build(name, path, lambda: _load(path, name, key), build)
+    if lib is not None:  # how to load it again, in another process (`recipe`)
+        lib.fismc_recipe = (name, list(functions), extra, fast, prepare)
+    return lib
+
+
+def recipe(lib):
+    """What `library` was called with to give ``lib``: ``library(*recipe(lib))`` loads it
+    in another process (a Dask worker) from the cache, or builds it there; None for None."""
+    return None if lib is None else lib.fismc_recipe
 
 
 #: Straight-line code of more operations than this gets a warning of its cost before

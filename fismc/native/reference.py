@@ -171,6 +171,9 @@ class ReferenceKernel:
         else:
             self._python = [NativeFunction(fn) for fn in (pose, solve, more)]
 
+    def __reduce__(self):
+        return reference_kernel, (self.m,)  # one per process, as `reference_kernel` gives
+
     def grid(self, setting, grid, seeds, rates, k0, k1, poses=None):
         """Points ``k0 <= k < k1`` of the seed grid, in place: ``seeds[k]`` (theta_d) and
         ``rates[k]`` (dtheta_d) at ``t = k grid``, each from the point before it

@@ -5,7 +5,8 @@ from concurrent.futures import ThreadPoolExecutor, wait
 
 import numpy as np
 
-from .fused import FusedLoop, fused_loop
+from .cluster import check_scheduler, dask_map
+from .fused import FusedLoop, block_paths, fused_loop
 from .run_params import check_run_params
 from .simulate import (
     SimulationError,
@@ -66,13 +67,16 @@ class BatchInterrupted(KeyboardInterrupt):
 
 
 def simulate_batch(sys, T=None, params=None, x0=None, options=None, workers=None, progress=None,
-                   **solver):  # fmt: skip
+                   scheduler="local", address=None, **solver):  # fmt: skip
     """Simulate ``sys`` once per parameter dict; the runs share one compiled loop.
 
-    A loop of fismc blocks (`fismc.systems.fused`) runs each member in C, on
-    ``workers`` threads at once (the compiled calls release the GIL, nothing is
-    pickled); each member equals ``simulate(sys, T, params=p, x0=x)``. Any other
-    system is simulated member by member with `simulate`.
+    A loop that runs fused (`fismc.systems.fused`: fismc's blocks and blocks of yours
+    that CasADi traces) runs each member in C, on ``workers`` threads at once (the
+    compiled calls release the GIL, nothing is pickled); each member equals
+    ``simulate(sys, T, params=p, x0=x)``. Any other system is simulated member by
+    member with `simulate` (partly fused where it can be). With ``scheduler="dask"``
+    the runs go to Dask workers in chunks, the system sent to each worker once
+    (`fismc.systems.cluster`); the responses are those of the local run, bit for bit.
 
     Parameters
     ----------
@@ -88,7 +92,12 @@ def simulate_batch(sys, T=None, params=None, x0=None, options=None, workers=None
     workers : int, optional
         Threads (the number of CPUs by default).
     progress : callable, optional
-        Called as ``progress(done, total)`` after each run.
+        Called as ``progress(done, total)`` after each run (each chunk, on Dask).
+    scheduler : {"local", "dask"}
+        This process, or Dask workers.
+    address : str, optional
+        A Dask scheduler (``tcp://HOST:PORT``); without one, the client already open in
+        this process or a ``LocalCluster`` started for the batch.
     **solver
         `SolverOptions` fields.
 
@@ -119,6 +128,7 @@ def simulate_batch(sys, T=None, params=None, x0=None, options=None, workers=None
     if not isinstance(params, (list, tuple)) or not all(isinstance(p, dict) for p in params):
         raise TypeError("params must be a list of dicts, one per run")
     n = len(params)
+    check_scheduler(scheduler, address)
     workers = (os.cpu_count() or 1) if workers is None else workers
     if isinstance(workers, bool) or not (isinstance(workers, int) and workers >= 1):
         raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
@@ -127,6 +137,8 @@ def simulate_batch(sys, T=None, params=None, x0=None, options=None, workers=None
     for p in params:
         check_run_params(sys, p)
     starts = _starts(sys, x0, n)
+    if scheduler == "dask":
+        return _on_dask(sys, T, params, starts, options, address, progress)
     loop = fused_loop(sys) if options.method != "ivp" and options.fused is not False else None
     if every is None and isinstance(loop, FusedLoop):
         loop = "the output times are not on the steps of dt"
@@ -141,12 +153,48 @@ def simulate_batch(sys, T=None, params=None, x0=None, options=None, workers=None
     t_out = every * options.dt
     table = _fused_table(sys, loop, t0, t_end, t_out, options)  # one, read by every run
 
+    paths = block_paths(sys, True)
+
     def one(k):
-        return _simulate_fused(sys, loop, t0, t_end, t_out, starts[k], params[k], options, None,
-                               table)  # fmt: skip
+        response = _simulate_fused(sys, loop, t0, t_end, t_out, starts[k], params[k], options,
+                                   None, table)  # fmt: skip
+        response.options, response.blocks = options, paths  # as `simulate` gives them
+        return response
 
     with ThreadPoolExecutor(max_workers=workers) as pool:
         return _each(n, progress, one, pool)
+
+
+def _on_dask(sys, T, params, starts, options, address, progress):
+    """The runs in chunks on Dask workers (about 32 chunks), in the order of ``params``."""
+    n = len(params)
+    size = max(1, n // 32)
+    chunks = [range(k, min(k + size, n)) for k in range(0, n, size)]
+    out = [None] * n
+
+    def arrived(i, responses):
+        for k, response in zip(chunks[i], responses, strict=True):
+            out[k] = response
+        if progress is not None:
+            progress(sum(r is not None for r in out), n)
+
+    tasks = [(T, [params[k] for k in c], np.array([starts[k] for k in c]), options)
+             for c in chunks]  # fmt: skip
+    try:
+        dask_map(_chunk_on_a_worker, tasks, address, shared=(sys,), on_result=arrived)
+    except KeyboardInterrupt:
+        raise BatchInterrupted(out) from None
+    except Exception as exc:
+        failed = next(k for k, r in enumerate(out) if r is None)
+        raise BatchError(f"a chunk of runs on Dask failed: {type(exc).__name__}: {exc}", out,
+                         failed) from exc  # fmt: skip
+    return out
+
+
+def _chunk_on_a_worker(sys, task):
+    """One chunk of a batch, on one thread of a Dask worker."""
+    T, params, starts, options = task
+    return simulate_batch(sys, T, params=params, x0=starts, options=options, workers=1)
 
 
 def _starts(sys, x0, n):
