@@ -155,7 +155,10 @@ class PartialEvaluator(Evaluator):
 
     def __init__(self, ev, segments, models, compiled, params=None):  # noqa: D107
         self.__dict__.update(ev.__dict__)  # the schedule and saved params of ``ev``
-        self._segments = dict(zip(map(id, _plans(ev)), segments, strict=True))
+        self._segments = {id(plan): (
+            [(True, part[1].vector, None) if part[0] == "c" else (False, self.nodes[part[1]],
+             part[2]) for part in seg.parts], seg.tail)
+            for plan, seg in zip(_plans(ev), segments, strict=True)}  # fmt: skip
         self._models = models
         self.compiled = [self.nodes[k].sys.name for k in compiled]
         self._python_states = [n for k, n in enumerate(self.nodes)
@@ -187,21 +190,19 @@ class PartialEvaluator(Evaluator):
 
     def _run(self, t, x, u, plan):
         """The signals after ``plan``, and the compiled blocks' ``dx/dt``."""
-        segments = self._segments[id(plan)]
+        steps, tail = self._segments[id(plan)]
         base = self.input_map(u) if u.size else None
-        y_sub = np.zeros(self.n_sub_outputs)
+        y_sub, p = np.zeros(self.n_sub_outputs), self._p
         for n in self.held_nodes if plan.held else ():
             y_sub[n.ys] = self.held[n.ys]
-        x = np.ascontiguousarray(x, dtype=float)
-        for part in segments.parts:
-            if part[0] == "c":
-                y_sub = part[1].vector(t, x, u, self._p, y_sub)
+        for compiled, step, mask in steps:
+            if compiled:  # a run of compiled blocks, one call
+                y_sub = step(t, x, u, p, y_sub)
+                continue
+            y = self._out(step, t, x[step.xs], step.inputs(base, y_sub))
+            if mask is None:
+                y_sub[step.ys] = y
             else:
-                n, mask = self.nodes[part[1]], part[2]
-                y = self._out(n, t, x[n.xs], n.inputs(base, y_sub))
-                if mask is None:
-                    y_sub[n.ys] = y
-                else:
-                    y_sub[n.ys][mask] = y[mask]
-        y_sub, dx = segments.tail(t, x, u, self._p, y_sub)
+                y_sub[step.ys][mask] = y[mask]
+        y_sub, dx = tail(t, x, u, p, y_sub)
         return y_sub.reshape(-1), dx.reshape(-1)
