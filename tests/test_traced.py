@@ -11,7 +11,7 @@ import pytest
 from fismc import blocks
 from fismc.blocks.signals import labels
 from fismc.manipulator import Manipulator, paper_arm
-from fismc.systems import closed_loop, initial_state, rename, simulate
+from fismc.systems import SimulationError, closed_loop, initial_state, rename, simulate
 from fismc.systems.fused import fused_loop
 from fismc.systems.traced import clip, traced_model
 
@@ -190,7 +190,7 @@ def test_a_block_that_cannot_be_traced_runs_in_python_and_the_loop_says_why():
     assert "cannot be traced by CasADi" in why
     run = simulate(loop, 0.5, x0=initial_state(loop))
     assert run.blocks["saturation"] == "python" and run.blocks["plant"] == "fused"
-    assert run.blocks["reference"] == "compiled"  # tabulated, between the segments
+    assert run.blocks["reference"] == "fused"  # tabulated, as on the fused path
     with pytest.raises(ValueError, match="cannot run fused: block 'saturation'"):
         simulate(loop, 0.5, x0=initial_state(loop), fused=True)
 
@@ -222,3 +222,51 @@ def test_a_traced_block_with_a_matrix_param_packs_it_by_rows():
     for values in ({"K": K, "b": b}, {"K": -K.T.reshape(2, 3), "b": b}):
         y = model.out(0.0, [], u, model.pack(values)).full().ravel()
         np.testing.assert_array_equal(y, values["K"] @ u + b)
+
+
+def test_a_python_block_that_raises_stops_the_run_where_the_generic_path_stops():
+    """Called back from the C steps, a block's exception ends the run at its time with the
+    response so far, as on the generic path; Ctrl-C inside it is Ctrl-C."""
+
+    def fails_late(t, x, u, p):
+        if t > 0.7:
+            raise ArithmeticError("the actuator table ends at 0.7 s")
+        return np.clip(np.asarray(u, float), -p["limit"], p["limit"])
+
+    loop = _loop(extra=[_saturation(fails_late)])
+    x0 = initial_state(loop)
+    caught = {}
+    for fused in (None, False):
+        with pytest.raises(SimulationError) as info:
+            simulate(loop, T, x0=x0, fused=fused)
+        caught[fused] = info.value
+    assert isinstance(caught[None].__cause__, ArithmeticError)
+    assert caught[None].time == caught[False].time == pytest.approx(0.7, abs=0.05)
+    assert "the actuator table ends at 0.7 s" in str(caught[None])
+    np.testing.assert_array_equal(caught[None].response.outputs, caught[False].response.outputs)
+
+    def interrupted(t, x, u, p):
+        if t > 0.3:
+            raise KeyboardInterrupt
+        return np.asarray(u, float)
+
+    with pytest.raises(KeyboardInterrupt):
+        simulate(_loop(extra=[_saturation(interrupted)]), T, x0=x0)
+
+
+def test_runs_of_one_segmented_library_in_two_threads_keep_their_own_blocks():
+    """Two loops of one structure whose Python blocks differ (limits 1x and 0.5x), run at
+    once in two threads: each run is its own, as alone (the callback is the library's, so
+    runs take turns)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    def clip_at(scale):
+        return python_only(lambda t, x, u, p: np.clip(u, -scale * LIMIT, scale * LIMIT))
+
+    loops = [_loop(extra=[_saturation(clip_at(s))]) for s in (1.0, 0.5)]
+    alone = [simulate(lp, 1.0, x0=initial_state(lp)) for lp in loops]
+    with ThreadPoolExecutor(2) as pool:
+        together = list(pool.map(lambda lp: simulate(lp, 1.0, x0=initial_state(lp)), loops * 2))
+    for a, b in zip(alone * 2, together, strict=True):
+        np.testing.assert_array_equal(a.outputs, b.outputs)
+    assert not np.array_equal(alone[0].outputs, alone[1].outputs)

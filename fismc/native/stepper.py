@@ -7,6 +7,7 @@ GIL: runs in several threads proceed in parallel.
 """
 
 import ctypes
+import threading
 from pathlib import Path
 
 import casadi as cs
@@ -14,7 +15,7 @@ import numpy as np
 
 from .build import library
 
-__all__ = ["FusedStepper", "STEPPER_SOURCE"]
+__all__ = ["CALLBACK", "FusedStepper", "SegmentedStepper", "STEPPER_SOURCE"]
 
 #: The integrator's C source.
 STEPPER_SOURCE = (Path(__file__).parent / "c" / "stepper.c").read_text()
@@ -91,3 +92,107 @@ def _common_subexpressions(fn):
     """``fn`` with its common subexpressions computed once (CasADi's ``cse``)."""
     args = fn.sx_in()
     return cs.Function(fn.name(), args, cs.cse(fn.call(args)), fn.name_in(), fn.name_out())
+
+
+#: ``callback(block, kind, t, x, y, dx) -> int``: a Python block's outputs written into
+#: the signals ``y`` (kind 0), or its ``dx/dt`` into ``dx`` (kind 1); nonzero if it failed.
+CALLBACK = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_int, ctypes.c_int, ctypes.c_double,
+                            ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p)  # fmt: skip
+
+
+class SegmentedStepper(FusedStepper):
+    """The fused loop's integrator over a loop cut at blocks that run in Python.
+
+    The loop's signals ``y`` (every block's outputs) go through ``calls`` in order:
+    ``("segment", fn)``, ``fn(t, x, r, p, y) -> y``, a run of compiled blocks; or
+    ``("python", j)``, block ``j`` called back into Python (`CALLBACK`, kind 0). Then
+    ``tail_rhs(t, x, r, p, y) -> (dx, y)`` (or ``tail_both``, which gives the loop's
+    outputs as well) and, for the Python blocks with states (``python_states``), their
+    ``dx/dt`` (kind 1). The integrator of ``c/stepper.c`` runs these in place of a fused
+    loop's ``rhs`` and ``both``.
+
+    Parameters
+    ----------
+    name : str
+    calls : list
+    tail_rhs, tail_both : casadi.Function
+    python_states : list of int
+    """
+
+    def __init__(self, name, calls, tail_rhs, tail_both, python_states):  # noqa: D107
+        self.nx, self.nr = tail_rhs.size1_in(1), tail_rhs.size1_in(2)
+        self.ny, self.nz, ny_sub = tail_both.size1_out(2), 0, tail_rhs.size1_in(4)
+        functions = [fn for kind, fn in calls if kind == "segment"] + [tail_rhs, tail_both]
+        functions = [cs.Function(f"{name}_{k}", fn.sx_in(), fn.call(fn.sx_in()))
+                     for k, fn in enumerate(functions)]  # fmt: skip
+        names = iter(fn.name() for fn in functions)
+        steps = []
+        for kind, what in calls:
+            if kind == "segment":
+                steps.append(f"  a[4] = y; r[0] = spare; if ({next(names)}(a, r, iw, w, 0)) "
+                             "return 1; swap = y; y = spare; spare = swap;")  # fmt: skip
+            else:
+                steps.append(f"  if (fismc_cb({what}, 0, *arg[0], arg[1], y, 0)) return 1;")
+        rhs_name, both_name = next(names), next(names)
+        after = "".join(f"  if (fismc_cb({j}, 1, *arg[0], arg[1], y, res[0])) return 1;\n"
+                        for j in python_states)  # fmt: skip
+        work = "".join(f"  {fn.name()}_work(&a, &r, &i, &v); if (a > *sz_arg) *sz_arg = a; "
+                       "if (r > *sz_res) *sz_res = r; if (i > *sz_iw) *sz_iw = i; "
+                       "if (v > *sz_w) *sz_w = v;\n" for fn in functions)  # fmt: skip
+        glue = f"""
+typedef int (*fismc_callback)(int, int, double, const double*, double*, double*);
+static fismc_callback fismc_cb = 0;
+CASADI_SYMBOL_EXPORT void fismc_set_callback(fismc_callback cb) {{ fismc_cb = cb; }}
+static int {name}_chain(const casadi_real** arg, casadi_real** res, casadi_int* iw,
+                        casadi_real* w, int both) {{
+  casadi_real ya[{max(ny_sub, 1)}], yb[{max(ny_sub, 1)}];
+  casadi_real *y = ya, *spare = yb, *swap;
+  for (int k = 0; k < {ny_sub}; k++) ya[k] = 0.0;
+  const casadi_real* a[5] = {{arg[0], arg[1], arg[2], arg[3], y}};
+  casadi_real* r[3];
+  (void)swap;
+{chr(10).join(steps)}
+  a[4] = y; r[0] = res[0]; r[1] = spare; r[2] = both ? res[1] : 0;
+  if ((both ? {both_name}(a, r, iw, w, 0) : {rhs_name}(a, r, iw, w, 0))) return 1;
+  y = spare;
+{after}  return 0;
+}}
+static int {name}_glue_work(casadi_int* sz_arg, casadi_int* sz_res, casadi_int* sz_iw,
+                            casadi_int* sz_w) {{
+  casadi_int a, r, i, v;
+  *sz_arg = 5; *sz_res = 3; *sz_iw = 0; *sz_w = 0;
+{work}  return 0;
+}}
+static int {name}_glue_rhs(const casadi_real** arg, casadi_real** res, casadi_int* iw,
+                           casadi_real* w, int mem) {{ return {name}_chain(arg, res, iw, w, 0); }}
+static int {name}_glue_both(const casadi_real** arg, casadi_real** res, casadi_int* iw,
+                            casadi_real* w, int mem) {{ return {name}_chain(arg, res, iw, w, 1); }}
+static int {name}_glue_sample(const casadi_real** arg, casadi_real** res, casadi_int* iw,
+                              casadi_real* w, int mem) {{ return 0; }}
+"""
+        extra = glue + "".join(f"#define fused_{part} {name}_glue_{part}\n"
+                               f"#define fused_{part}_work {name}_glue_work\n"
+                               for part in ("rhs", "both", "sample"))  # fmt: skip
+        extra += f"#define NX {self.nx}\n#define NY {self.ny}\n#define NR {self.nr}\n"
+        lib = library(name, functions, extra + STEPPER_SOURCE, prepare=_common_subexpressions)
+        self.available = lib is not None
+        self._lock = threading.Lock()
+        if lib is not None:
+            self._run = lib.fismc_run
+            self._run.restype = ctypes.c_int
+            self._run.argtypes = [ctypes.c_int, _LL, _LL, _LL, _LL, _LL, ctypes.c_double,
+                                  ctypes.c_double, ctypes.c_double, _D, _D, _D, _D, _D, _D, _D,
+                                  ctypes.POINTER(_LL)]  # fmt: skip
+            self._set = lib.fismc_set_callback
+            self._set.argtypes = [CALLBACK]
+            self._set.restype = None
+
+    def run_with(self, callback, *args):
+        """`FusedStepper.run` with ``callback`` (a `CALLBACK`) for the Python blocks; runs of
+        one library take turns (the callback is the library's)."""
+        with self._lock:
+            self._set(callback)
+            try:
+                return self.run(*args)
+            finally:
+                self._set(CALLBACK())

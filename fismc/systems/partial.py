@@ -1,33 +1,40 @@
 """Partial fusion: the compiled blocks of a loop run together, around the Python blocks.
 
 A loop with a block whose functions CasADi cannot trace (`fismc.systems.traced`: a
-Python ``max``, a branch on a value, an FMU) has no fused form. Its other blocks
-need not pay for it one by one: `PartialEvaluator` evaluates the schedule of
-`fismc.systems.evaluation.Evaluator` in segments, each maximal run of compiled
-blocks (fismc's, and foreign ones traced) one compiled call, the Python blocks
-(and the blocks that are functions of time, such as the reference) between them,
-and every compiled block's ``dx/dt`` in the last call. It is a drop-in for the
-`Evaluator` in every solver of `fismc.systems.simulate` (fixed step, ``"ivp"``,
-sampled data): the segments do the same floating-point operations as the blocks'
-own compiled functions, so the run equals the generic path's to the last bit.
+Python ``max``, a branch on a value, a table) has no fused form. Its other blocks
+need not pay for it one by one. The schedule of `fismc.systems.evaluation.Evaluator`
+is cut at the Python blocks into segments, each maximal run of compiled blocks
+(fismc's, and foreign ones traced) one compiled call, and every compiled block's
+``dx/dt`` in the last one:
 
-A loop of one structure (blocks, wiring) shares one compiled library of
-segments, built once.
+- `SegmentedLoop`: a continuous loop on the fixed-step methods runs in C as a fused
+  loop does (`fismc.native.stepper.SegmentedStepper`: RK4, the output sampling, the
+  reference tabulated once), and calls the Python blocks back at each stage;
+- `PartialEvaluator`: anywhere else (``"ivp"``, a sampled-data loop), the segments
+  are called from Python, a drop-in for the `Evaluator` in every solver of
+  `fismc.systems.simulate`.
+
+Both do the same floating-point operations as the blocks' own compiled functions
+and the generic path's steps, so a run equals the generic path's to the last bit. A
+loop of one structure (blocks, wiring) shares one compiled library, built once.
 """
 
+import ctypes
 import hashlib
 
 import casadi as cs
 import control as ct
 import numpy as np
 
+from ..blocks.declaration import time_function
 from ..native.binding import NativeFunction
 from ..native.build import library
+from ..native.stepper import CALLBACK, SegmentedStepper
 from .evaluation import Evaluator, discrete
-from .fused import _model, _put, _structure_key, _Symbols, pack_params
+from .fused import LoopModel, _apply, _model, _put, _structure_key, _Symbols, pack_params
 from .hybrid import event_blocks
 
-__all__ = ["PartialEvaluator", "partial_evaluator"]
+__all__ = ["PartialEvaluator", "SegmentedLoop", "partial_evaluator", "segmented_loop"]
 
 
 class _Segments:
@@ -206,3 +213,171 @@ class PartialEvaluator(Evaluator):
                 y_sub[step.ys][mask] = y[mask]
         y_sub, dx = tail(t, x, u, p, y_sub)
         return y_sub.reshape(-1), dx.reshape(-1)
+
+
+class _CutModel:
+    """What `fismc.systems.simulate` asks of a fused loop's model, for a loop cut at its
+    Python blocks: its params (`pack`), its time blocks' table (`table`), no sampling."""
+
+    nz = 0
+    table = LoopModel.table
+
+    def __init__(self, models, timed, nr):
+        self.models, self.timed, self.nr = models, timed, nr
+
+    def pack(self, sys, params=None):
+        return pack_params(sys, self.models, params)
+
+    def period(self, sys):
+        return None
+
+
+class SegmentedLoop:
+    """A continuous loop cut at its Python blocks, integrated in C
+    (`fismc.native.stepper.SegmentedStepper`), the Python blocks called back at each
+    stage. It runs where a `FusedLoop` runs (`fismc.systems.simulate`).
+
+    Attributes
+    ----------
+    model : _CutModel
+    stepper : _Callback
+        Its ``run`` runs the stepper with this loop's blocks called back; ``error`` is
+        what one of them raised, if one did.
+    compiled : list of str
+        The blocks in compiled code (the others are called back).
+    """
+
+    def __init__(self, sys, segmented, python):
+        self.model = segmented.model
+        self.compiled = [s.name for k, s in enumerate(sys.syslist) if k not in python]
+        ev = Evaluator(sys)
+        ev.close()
+        self.stepper = _Callback(segmented, ev.nodes, sys.nstates)
+
+
+class _Segmented:
+    """A loop structure's `SegmentedStepper`, the mask of each Python block's call, the
+    number of signals, and its `_CutModel`."""
+
+    def __init__(self, stepper, masks, n_signals, model):
+        self.stepper, self.masks, self.n_signals, self.model = stepper, masks, n_signals, model
+
+
+class _Callback:
+    """The callback of one loop's Python blocks, and the stepper it is handed to."""
+
+    def __init__(self, segmented, nodes, nx):
+        self._segmented, self._nodes, self._nx, self.error = segmented, nodes, nx, None
+        self._views = {}
+        self._callback = CALLBACK(self._call)
+
+    def _call(self, j, kind, t, x, y, dx):
+        try:
+            node, mask = self._nodes[j], self._segmented.masks.get(j)
+            x, y = self._view(x, self._nx), self._view(y, self._segmented.n_signals)
+            u = node.inputs(None, y)
+            if kind == 0:
+                out = node.sys._out(t, x[node.xs], u)
+                if mask is None:
+                    y[node.ys] = out
+                else:
+                    y[node.ys][mask] = np.asarray(out)[mask]
+            else:
+                self._view(dx, self._nx)[node.xs] = node.sys._rhs(t, x[node.xs], u)
+            return 0
+        except BaseException as exc:  # noqa: BLE001 - raised by the caller after the run
+            self.error = exc
+            return 1
+
+    def _view(self, address, n):
+        """The float64 array at ``address``: the stepper's few buffers, kept for a run."""
+        view = self._views.get(address)
+        if view is None:
+            view = np.ctypeslib.as_array((ctypes.c_double * n).from_address(address))
+            self._views[address] = view
+        return view
+
+    def run(self, *args):
+        self.error, self._views = None, {}
+        try:
+            return self._segmented.stepper.run_with(self._callback, *args)
+        finally:
+            self._views = {}
+
+
+_SEGMENTED = {}
+
+
+def segmented_loop(sys):
+    """The `SegmentedLoop` of ``sys``, or None where it does not apply: a continuous loop
+    without external inputs, with at least one compiled block (fismc's, or a foreign one
+    traced) and at least one Python block, no FMU events and no feedthrough cycle."""
+    if not isinstance(sys, ct.InterconnectedSystem) or sys.ninputs or event_blocks(sys):
+        return None
+    if any(discrete(s) or isinstance(s, ct.InterconnectedSystem) for s in sys.syslist):
+        return None
+    ev = Evaluator(sys)
+    ev.close()
+    timed = [k for k, s in enumerate(sys.syslist) if _model(s) is None and time_function(s)]
+    python = {k for k, s in enumerate(sys.syslist) if _model(s) is None and k not in timed}
+    if ev.generic or not python or len(python) + len(timed) == len(sys.syslist):
+        return None
+    key = _key(sys, ev)
+    if key not in _SEGMENTED:
+        _SEGMENTED[key] = _segmented(sys, ev, timed, python, f"fismc_segmented_{key}")
+    if _SEGMENTED[key] is None:
+        return None
+    return SegmentedLoop(sys, _SEGMENTED[key], python)
+
+
+def _segmented(sys, ev, timed, python, name):
+    models = [(k, _model(sub)) for k, sub in enumerate(sys.syslist) if _model(sub) is not None]
+    sym = _Symbols(sys, ev, models)
+    spans, nr = {}, 0
+    for k in timed:
+        spans[k] = slice(nr, nr + sys.syslist[k].noutputs)
+        nr += sys.syslist[k].noutputs
+    r, y_in = cs.SX.sym("r", nr), cs.SX.sym("y", ev.n_sub_outputs)
+    args = [sym.t, sym.x, r, sym.p, y_in]
+
+    def outputs(node, y):
+        k = sym.index[id(node)]
+        return r[spans[k]] if k in spans else sym.outputs(node, y)
+
+    steps = sorted(
+        ev._hold.steps,
+        key=lambda step: not (step[0].sys.ninputs == 0 and sym.index[id(step[0])] in python),
+    )
+    calls, run, masks = [], None, {}
+    y = [y_in[i] for i in range(ev.n_sub_outputs)]
+    for node, mask, _ in steps:
+        k = sym.index[id(node)]
+        if k in python:
+            if run is not None:
+                calls.append(
+                    ("segment", cs.Function("segment", args, [cs.densify(cs.vertcat(*run))]))
+                )
+            calls.append(("python", k))
+            masks[k] = mask
+            run, y = None, [y_in[i] for i in range(ev.n_sub_outputs)]
+            continue
+        run = y if run is None else run
+        _put(run, node, mask, outputs(node, run))
+        y = run
+    y = run if run is not None else [y_in[i] for i in range(ev.n_sub_outputs)]
+    dx = [cs.SX(0.0)] * sys.nstates
+    for k, node in enumerate(ev.nodes):
+        if node.nstates and k not in python:
+            rate = sym.rhs(node, sym.inputs(node, y))
+            dx[node.xs] = [rate[i] for i in range(node.nstates)]
+    u_sub = [sym.inputs(node, y) for node in ev.nodes]
+    loop_y = _apply(ev.output_map, y + [u[i] for u in u_sub for i in range(u.shape[0])])
+    column = [cs.densify(cs.vertcat(*dx) if dx else cs.SX(0, 1)), cs.densify(cs.vertcat(*y))]
+    tail_rhs = cs.Function("tail_rhs", args, column)
+    tail_both = cs.Function("tail_both", args, column + [cs.densify(cs.vertcat(*loop_y))])
+    python_states = [k for k in sorted(python) if ev.nodes[k].nstates]
+    stepper = SegmentedStepper(name, calls, tail_rhs, tail_both, python_states)
+    if not stepper.available:
+        return None
+    model = _CutModel(models, [(k, spans[k]) for k in timed], nr)
+    return _Segmented(stepper, masks, ev.n_sub_outputs, model)

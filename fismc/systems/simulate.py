@@ -22,6 +22,7 @@ Which systems it takes, and how:
 """
 
 import collections
+import contextlib
 import math
 from dataclasses import dataclass, replace
 from fractions import Fraction
@@ -33,7 +34,7 @@ from ..blocks.declaration import horizon, subsystems
 from .evaluation import Evaluator, discrete, owned_params, shared_period
 from .fused import FusedLoop, block_paths, fused_loop
 from .hybrid import EventRun, VariableStepRun, event_blocks
-from .partial import partial_evaluator
+from .partial import SegmentedLoop, partial_evaluator, segmented_loop
 from .run_params import check_run_params
 from .stepping import euler_step, rk4_step
 
@@ -416,8 +417,11 @@ def simulate(
     inputs = _no_inputs(inputs)
     loop, ev = _fused(sys, options, inputs, every), None
     if loop is not None:
-        response = _simulate_fused(sys, loop, t0, t_end, every * options.dt, x0, params, options,
-                                   progress)  # fmt: skip
+        # the Python blocks of a segmented loop read the run's params as python-control's
+        segmented = isinstance(loop, SegmentedLoop)
+        with Evaluator(sys, params) if segmented else contextlib.nullcontext():
+            response = _simulate_fused(sys, loop, t0, t_end, every * options.dt, x0, params,
+                                       options, progress)  # fmt: skip
     else:
         u_of = _input_fn(sys, inputs, np.asarray(T, dtype=float) if np.ndim(T) else grid)
         with _evaluator(sys, params, options) as ev:
@@ -442,7 +446,8 @@ def simulate(
     if squeeze is not None:
         response.squeeze = bool(squeeze)
     response.options = options  # the step taken, where simulate chose it
-    response.blocks = block_paths(sys, loop is not None or getattr(ev, "compiled", ()))
+    compiled = getattr(loop, "compiled", True) if loop is not None else getattr(ev, "compiled", ())
+    response.blocks = block_paths(sys, compiled)
     return response
 
 
@@ -883,13 +888,16 @@ def _evaluator(sys, params, options):
 
 
 def _fused(sys, options, inputs, every):
-    """The `FusedLoop` to run ``sys`` with, or None for the generic path (``every``: the
-    steps per output period, None if the output times are not on the steps of dt)."""
+    """The `FusedLoop` (or `fismc.systems.partial.SegmentedLoop`) to run ``sys`` with, or
+    None for the generic path (``every``: the steps per output period, None if the output
+    times are not on the steps of dt)."""
     if options.fused is False or options.method == "ivp":
         return None
     loop = fused_loop(sys)
     if isinstance(loop, FusedLoop) and inputs is None and every is not None:
         return loop
+    if options.fused is None and inputs is None and every is not None:
+        return segmented_loop(sys)  # a loop with Python blocks: they are called back from C
     if options.fused:
         why = (loop if isinstance(loop, str) else "inputs were given" if inputs is not None
                else "the output times are not on the steps of dt")  # fmt: skip
@@ -958,7 +966,11 @@ def _simulate_fused(sys, loop, t0, t_end, t_out, x0, params, options, progress, 
         raise SimulationError(msg, t, label, response(msg))
     if status == 2 or failed is not None:
         t = t0 + int(info[2]) * h if status == 2 else t0 + stop * h
-        exc = RuntimeError("a compiled function failed") if status == 2 else failed[1]
+        called = getattr(loop.stepper, "error", None)  # a Python block called back
+        if isinstance(called, KeyboardInterrupt):
+            raise called
+        exc = (called or RuntimeError("a compiled function failed")) if status == 2 else failed[1]
         msg = f"simulation failed at t = {t:.4f} s: {type(exc).__name__}: {exc}"
-        raise SimulationError(msg, t, None, response(msg)) from (None if status == 2 else exc)
+        raise SimulationError(msg, t, None, response(msg)) from (exc if status != 2 or called
+                                                                 else None)  # fmt: skip
     return response()
