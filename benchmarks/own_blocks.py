@@ -15,44 +15,34 @@ Run: ``python benchmarks/own_blocks.py [--runs N]``.
 """
 
 import argparse
+import importlib.util
 import os
 import time
+from pathlib import Path
 
-import control as ct
 import numpy as np
 
 from fismc import blocks
-from fismc.blocks.signals import labels
 from fismc.manipulator import Manipulator, paper_arm
-from fismc.systems import case, closed_loop, initial_state, rename, simulate, simulate_batch
+from fismc.systems import case, initial_state, simulate, simulate_batch
 
 ARM = Manipulator(paper_arm())
 T = 300.0
 LIMIT = 2.08e4
 
 
-def clipped(t, x, u, p):
-    return np.clip(u, -LIMIT, LIMIT)
+def clip_in_python(u, low, high):
+    """``np.clip`` that CasADi cannot trace (it converts its input to floats)."""
+    return np.clip(np.asarray(u, dtype=float), low, high)
 
 
-def clipped_in_python(t, x, u, p):
-    return np.clip(np.asarray(u, dtype=float), -LIMIT, LIMIT)
-
-
-def saturation_loop(fn):
-    """docs/blocks.md's loop: case 5 with an actuator saturation of its own."""
-    saturation = ct.nlsys(None, fn, name="saturation", inputs=labels("tau_cmd", 6),
-                          outputs=labels("tau", 6))  # fmt: skip
-    return closed_loop(
-        reference=blocks.reference_block(ARM, horizon=T),
-        plant=blocks.plant_block(ARM, delta=0.1),
-        controller=rename(blocks.fismc_block(ARM, **blocks.TABLE2[5]), outputs={"tau": "tau_cmd"}),
-        observer=blocks.observer_block(6),
-        disturbance=blocks.disturbance_block("B"),
-        current=blocks.current_block(),
-        end_effector=blocks.end_effector_block(ARM),
-        extra=[saturation],
-    )
+def saturation_loop(clip):
+    """docs/blocks.md's loop (examples/saturation.py): case 5 with a saturation of its own."""
+    example = Path(__file__).parent.parent / "examples" / "saturation.py"
+    spec = importlib.util.spec_from_file_location("saturation_example", example)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.saturated_case5(ARM, blocks.reference_block(ARM, horizon=T), LIMIT, clip)
 
 
 def main():
@@ -60,7 +50,7 @@ def main():
     parser.add_argument("--runs", type=int, default=200)
     runs = parser.parse_args().runs
     deltas = iter(np.linspace(0.0, 0.2, 1000))
-    kinds = {"traced": clipped, "python": clipped_in_python}
+    kinds = {"traced": np.clip, "python": clip_in_python}
     for fn in kinds.values():  # build or load the compiled libraries
         loop = saturation_loop(fn)
         simulate(loop, 1.0, x0=initial_state(loop))
@@ -99,7 +89,7 @@ def main():
           f"(target <= 5x; {how})")  # fmt: skip
     print(f"saturation in Python, generic path: {generic:7.3f} s  {generic / fused:5.1f}x")
 
-    loop = saturation_loop(clipped)
+    loop = saturation_loop(np.clip)
     x0 = initial_state(loop)
     params = [{"delta": float(d)} for d in np.random.default_rng(0).uniform(0, 0.2, runs)]
     start = time.perf_counter()

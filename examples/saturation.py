@@ -20,11 +20,11 @@ from fismc.systems import SimulationError, closed_loop, initial_state, rename, s
 LIMITS = (2.5e4, 2.08e4, 2.07e4, 2.06e4, 2.05e4, 2.0e4)
 
 
-def saturated_case5(arm, reference, limit):
+def saturated_case5(arm, reference, limit, clip=np.clip):
     """Case 5 with ``tau = clip(tau_cmd, -limit, limit)`` on every joint."""
     saturation = ct.nlsys(
         None,
-        lambda t, x, u, p: np.clip(u, -limit, limit),
+        lambda t, x, u, p: clip(u, -limit, limit),
         name="saturation",
         inputs=[f"tau_cmd[{i}]" for i in range(arm.m)],
         outputs=[f"tau[{i}]" for i in range(arm.m)],

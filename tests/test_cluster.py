@@ -2,23 +2,20 @@
 Dask workers (a ``LocalCluster`` of two processes) give the local run's numbers, byte for
 byte, with the blocks pickled and their libraries found in the cache by the workers."""
 
-import control as ct
 import numpy as np
 import pytest
 
-from fismc import blocks
 from fismc.analysis.identification import identify, write_identification
 from fismc.analysis.sampled_data import sampled_data, write_sampled_data
 from fismc.analysis.sensitivity import sensitivity, write_sensitivity
 from fismc.analysis.settling import settling, write_settling
-from fismc.blocks.signals import labels
 from fismc.cli import main
-from fismc.manipulator import Manipulator, paper_arm
-from fismc.systems import case, closed_loop, initial_state, rename, simulate, simulate_batch
+from fismc.systems import case, initial_state, simulate, simulate_batch
 from fismc.systems.cluster import check_scheduler
 
+from .test_traced import LIMIT, _loop, _saturation
+
 distributed = pytest.importorskip("dask.distributed")
-ARM = Manipulator(paper_arm())
 pytestmark = pytest.mark.xdist_group("dask")  # one cluster per worker process
 
 
@@ -27,21 +24,6 @@ def address():
     cluster = distributed.LocalCluster(n_workers=2, processes=True, threads_per_worker=1)
     yield cluster.scheduler_address
     cluster.close()
-
-
-def _saturation_loop(fn, T):
-    saturation = ct.nlsys(None, fn, name="saturation", inputs=[f"tau_cmd[{i}]" for i in range(6)],
-                          outputs=labels("tau", 6))  # fmt: skip
-    return closed_loop(
-        reference=blocks.reference_block(ARM, horizon=T),
-        plant=blocks.plant_block(ARM, delta=0.1),
-        controller=rename(blocks.fismc_block(ARM, **blocks.TABLE2[5]), outputs={"tau": "tau_cmd"}),
-        observer=blocks.observer_block(6),
-        disturbance=blocks.disturbance_block("B"),
-        current=blocks.current_block(),
-        end_effector=blocks.end_effector_block(ARM),
-        extra=[saturation],
-    )
 
 
 def _bytes(responses):
@@ -65,12 +47,11 @@ def test_a_pickled_loop_runs_as_the_original(tmp_path):
 def test_a_batch_of_a_loop_of_ones_own_on_dask_is_the_local_batch(address, how):
     """The saturation loop, traced (fused) and kept in Python (partly fused): 5 runs at
     unequal deltas, on two worker processes, against the local batch."""
-    limit = np.array([5e3, 1.5e4, 5e3, 250.0, 2.5, 0.05])
 
     def clip(t, x, u, p):
-        return np.clip(u if how == "traced" else np.asarray(u, float), -limit, limit)
+        return np.clip(u if how == "traced" else np.asarray(u, float), -LIMIT, LIMIT)
 
-    loop = _saturation_loop(clip, 3.0)
+    loop = _loop(extra=[_saturation(clip)], horizon=3.0)
     params = [{"delta": d} for d in (0.0, 0.05, 0.1, 0.15, 0.2)]
     local = simulate_batch(loop, 3.0, params=params, x0=initial_state(loop))
     remote = simulate_batch(loop, 3.0, params=params, x0=initial_state(loop), scheduler="dask",

@@ -56,8 +56,11 @@ class FusedStepper:
                                 f"#define fused_{part}_work {name}_{part}_work\n"
                                 for part in ("rhs", "both", "sample"))  # fmt: skip
         extra += f"#define NX {self.nx}\n#define NY {self.ny}\n#define NR {self.nr}\n"
-        lib = library(name, [rhs, both, sample], extra + STEPPER_SOURCE,
-                      prepare=_common_subexpressions)  # fmt: skip
+        self._bind(library(name, [rhs, both, sample], extra + STEPPER_SOURCE,
+                           prepare=_common_subexpressions))  # fmt: skip
+
+    def _bind(self, lib):
+        """Take ``fismc_run`` of ``lib`` (None: no compiler, ``available`` False)."""
         self.available = lib is not None
         if lib is not None:
             self._run = lib.fismc_run
@@ -175,14 +178,9 @@ static int {name}_glue_sample(const casadi_real** arg, casadi_real** res, casadi
                                for part in ("rhs", "both", "sample"))  # fmt: skip
         extra += f"#define NX {self.nx}\n#define NY {self.ny}\n#define NR {self.nr}\n"
         lib = library(name, functions, extra + STEPPER_SOURCE, prepare=_common_subexpressions)
-        self.available = lib is not None
+        self._bind(lib)
         self._lock = threading.Lock()
         if lib is not None:
-            self._run = lib.fismc_run
-            self._run.restype = ctypes.c_int
-            self._run.argtypes = [ctypes.c_int, _LL, _LL, _LL, _LL, _LL, ctypes.c_double,
-                                  ctypes.c_double, ctypes.c_double, _D, _D, _D, _D, _D, _D, _D,
-                                  ctypes.POINTER(_LL)]  # fmt: skip
             self._set = lib.fismc_set_callback
             self._set.argtypes = [CALLBACK]
             self._set.restype = None
