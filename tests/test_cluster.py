@@ -12,6 +12,7 @@ from fismc.analysis.settling import settling, write_settling
 from fismc.cli import main
 from fismc.systems import case, initial_state, simulate, simulate_batch
 from fismc.systems.cluster import check_scheduler
+from fismc.systems.traced import clip as traced_clip
 
 from .test_traced import LIMIT, _loop, _saturation
 
@@ -48,8 +49,8 @@ def test_a_batch_of_a_loop_of_ones_own_on_dask_is_the_local_batch(address, how):
     """The saturation loop, traced (fused) and kept in Python (partly fused): 5 runs at
     unequal deltas, on two worker processes, against the local batch."""
 
-    def clip(t, x, u, p):
-        return np.clip(u if how == "traced" else np.asarray(u, float), -LIMIT, LIMIT)
+    def clip(t, x, u, p):  # fismc's clip traces on every CasADi version
+        return traced_clip(u if how == "traced" else np.asarray(u, float), -LIMIT, LIMIT)
 
     loop = _loop(extra=[_saturation(clip)], horizon=3.0)
     params = [{"delta": d} for d in (0.0, 0.05, 0.1, 0.15, 0.2)]
