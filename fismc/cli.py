@@ -275,13 +275,54 @@ def _param(text):
     return name, parsed[0] if len(parsed) == 1 else parsed
 
 
+def _params(pairs):
+    """The ``--param`` pairs as a dict; a name given twice is refused, not overwritten."""
+    params = {}
+    for name, value in pairs:
+        if name in params:
+            raise ValueError(f"--param {name} is given twice ({params[name]} and {value}): "
+                             "give it once")  # fmt: skip
+        params[name] = value
+    return params
+
+
+def _seed(text):
+    return _parsed(text, int, lambda v: v >= 0, "an integer >= 0 (numpy's seeds)")
+
+
+def _scales(text):
+    lo, hi = _numbers(text, count=2)
+    if lo > hi:
+        raise argparse.ArgumentTypeError(f"must be LO,HI with LO <= HI, got {text!r}")
+    return lo, hi
+
+
+def _import(module):
+    """``module`` imported from Python's path, or else from the current folder (where a
+    user's ``mymod.py`` is: a console script's path does not hold it)."""
+    try:
+        return importlib.import_module(module)
+    except ModuleNotFoundError as exc:
+        here = Path.cwd()
+        if exc.name != module.partition(".")[0] or not (
+            (here / f"{exc.name}.py").is_file() or (here / exc.name).is_dir()
+        ):
+            raise ModuleNotFoundError(f"{exc}; looked on Python's path and in the current "
+                                      f"folder {here}") from None  # fmt: skip
+        sys.path.insert(0, str(here))
+        try:
+            return importlib.import_module(module)
+        finally:
+            sys.path.remove(str(here))
+
+
 def _loop(text):
     """``module:function`` -> ``(text, the function)``; it is called by the command."""
     module, sep, function = text.partition(":")
     if not (sep and module and function):
         raise argparse.ArgumentTypeError(f"--loop takes module:function, got {text!r}")
     try:
-        factory = getattr(importlib.import_module(module), function)
+        factory = getattr(_import(module), function)
     except ImportError as exc:
         raise argparse.ArgumentTypeError(f"--loop: cannot import {module}: {exc}") from None
     except AttributeError:
@@ -315,7 +356,7 @@ def _fmu_export(args):
     block, x0, out = _exported(args, ".fmu")
     if args.loop is not None and (args.param or args.arm is not None):
         raise ValueError("--param and --arm set a named block's; a --loop brings its own")
-    path = export_fmu(block, out, dict(args.param) or None, step=args.step, fmi=args.fmi,
+    path = export_fmu(block, out, _params(args.param) or None, step=args.step, fmi=args.fmi,
                       kind=args.kind, x0=x0, arm=_arm(args))  # fmt: skip
     print(f"wrote {path}")
     return 0
@@ -609,7 +650,7 @@ def build_parser():
                     help="disturbance scale LO,HI (1,1: the paper's)")  # fmt: skip
     mc.add_argument("--initial-error", type=float, default=0.0,
                     help="start offsets up to SCALE x 0.05 rad per joint (default 0)")  # fmt: skip
-    mc.add_argument("--seed", type=int, default=0)
+    mc.add_argument("--seed", type=_seed, default=0)
     mc.add_argument("--only", type=int, default=None, help="rerun just this run index")
     mc.set_defaults(run=_study)
     sens = studies.add_parser(
@@ -635,7 +676,7 @@ def build_parser():
         "settling.png and summary.md with the verdict.",
     )
     _add_study_arguments(sett, horizon=60.0, case=False)
-    sett.add_argument("--scales", type=lambda t: _numbers(t, count=2), default=(1e-3, 10.0),
+    sett.add_argument("--scales", type=_scales, default=(1e-3, 10.0),
                       metavar="LO,HI",
                       help="initial joint errors, x 0.05 rad (1e-3,10)")  # fmt: skip
     sett.add_argument("--points", type=_count, default=9, help="scales, log-spaced (default 9)")
@@ -656,7 +697,7 @@ def build_parser():
     samp.add_argument("--noise", type=lambda t: _numbers(t, count=2, strict=False),
                       default=(0.0, 0.0), metavar="SIGMA_THETA,SIGMA_DTHETA",
                       help="measurement noise, rad and rad/s (default 0,0)")  # fmt: skip
-    samp.add_argument("--seed", type=int, default=0, help="of the noise")
+    samp.add_argument("--seed", type=_seed, default=0, help="of the noise")
     samp.add_argument("--settle", type=float, default=10.0,
                       help="check the band from this time on, s (default 10)")  # fmt: skip
     samp.add_argument("--jobs", type=_count, default=None,

@@ -1,6 +1,7 @@
 """Exported FMUs on their own: no Python inside, every kind in fmpy, rebuilt from sources/,
 run by a C host, errors as FMI asks for them, rollback of their state."""
 
+import re
 import shutil
 import subprocess
 import zipfile
@@ -476,6 +477,26 @@ def test_signals_that_are_not_real_come_in_and_a_failing_one_is_named(exported, 
     assert block.output_labels[-1] == "mode"
     with pytest.raises(FmuError, match=r"fmi2GetInteger failed for 'mode' \(valueReference 9999\)"):
         block.output(0.0, block.x0, np.zeros(block.ninputs))
+
+
+def test_a_real_output_the_fmu_lacks_is_not_blamed_on_another(exported, tmp_path):
+    """A Real output (valueReference 9999) declared but not in the binary, asked with the
+    other Real outputs: the failure names it, or (where the FMU refuses every call after
+    the first failure, as FMI's error state may) lists what was asked; never another."""
+    from fismc.fmu import fmu_block
+
+    def ghost_output(xml):
+        row = (b'<ScalarVariable name="ghost" valueReference="9999" causality="output" '
+               b'variability="continuous"><Real/></ScalarVariable>')  # fmt: skip
+        return xml.replace(b"</ModelVariables>", row + b"</ModelVariables>")
+
+    block = fmu_block(_rezip(exported("plant"), tmp_path / "ghost.fmu", ghost_output), kind="me")
+    with pytest.raises(FmuError) as info:
+        block.output(0.0, block.x0, np.zeros(block.ninputs))
+    message = str(info.value)
+    named = re.findall(r"failed for '([^']+)'", message)
+    assert named in (["ghost"], []) and "9999" in message
+    assert named or "'ghost' (9999); none can be named alone" in message
 
 
 def test_the_command_line_exports_fmi_3_co_simulation(tmp_path):

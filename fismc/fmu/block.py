@@ -92,6 +92,9 @@ def read_fmu(path):
             root = ET.fromstring(fmu.read("modelDescription.xml"))
     except (KeyError, ET.ParseError, zipfile.BadZipFile, zlib.error) as exc:
         raise FmuError(f"{path}: cannot read modelDescription.xml: {exc}") from exc
+    if root.tag != "fmiModelDescription":
+        raise FmuError(f"{path}: modelDescription.xml's root element is <{root.tag}>, not "
+                       "<fmiModelDescription>: not an FMI model description")  # fmt: skip
     version = root.get("fmiVersion")
     if version not in VERSIONS:
         raise FmuError(f"{path}: FMI version {version} is not supported (FMI 2.0 and 3.0)")
@@ -146,8 +149,11 @@ def _failure(path):
     function, the variable and what the FMU logged."""
 
     def fail(function, variable, exc, call):
-        which = "" if variable is None else (
-            f" for {variable.name!r} (valueReference {variable.valueReference})")  # fmt: skip
+        if isinstance(variable, list):  # no one variable can be named: all that were asked
+            asked = ", ".join(f"{v.name!r} ({v.valueReference})" for v in variable)
+            which = f" asking for {asked}; none can be named alone"
+        else:
+            which = f" for {variable.name!r} (valueReference {variable.valueReference})"
         return FmuError(f"{path}: {function} failed{which}: {exc}{_logged(call)}")
 
     return fail

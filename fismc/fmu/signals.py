@@ -206,7 +206,7 @@ class Signals:
 
         ``fail(function, variable, exc, call)`` builds the exception raised where a call
         fails: ``function`` is the FMI function's name, ``variable`` the first variable the
-        FMU refuses alone (None if each alone passes).
+        FMU refuses alone, or the list of the variables asked where no one can be named.
         """
         out = np.empty(self.size)
         for accessor, (refs, where, members, sizes) in self._groups.items():
@@ -216,7 +216,8 @@ class Signals:
             except Exception as exc:
                 alone = [self._get_arguments([r], n) for r, n in zip(refs, sizes, strict=True)]
                 culprit = _culprit(call, members, alone)
-                raise fail(self._function("Get", accessor), culprit, exc, call) from exc
+                raise fail(self._function("Get", accessor), culprit or members, exc,
+                           call) from exc  # fmt: skip
             out[where] = np.asarray(values, dtype=float)
         return out
 
@@ -240,7 +241,8 @@ class Signals:
                 alone = [([r], converted[e - n : e])
                          for r, n, e in zip(refs, sizes, ends, strict=True)]  # fmt: skip
                 culprit = _culprit(call, members, alone)
-                raise fail(self._function("Set", accessor), culprit, exc, call) from exc
+                raise fail(self._function("Set", accessor), culprit or members, exc,
+                           call) from exc  # fmt: skip
 
     def _integers(self, chosen, bounds, members, accessor):
         rounded = np.rint(chosen)
@@ -254,10 +256,15 @@ class Signals:
 
 
 def _culprit(call, members, arguments):
-    """The first of ``members`` for which ``call(*arguments[k])`` fails, or None."""
+    """The first of ``members`` for which ``call(*arguments[k])`` fails, or None: where
+    each alone passes, or where every one fails (an FMU in its error state after the
+    first failure refuses every later call, so the first would be blamed wrongly)."""
+    failing = []
     for variable, args in zip(members, arguments, strict=True):
         try:
             call(*args)
         except Exception:  # noqa: BLE001 - any failure names the variable
-            return variable
-    return None
+            failing.append(variable)
+    if not failing or (len(failing) == len(members) > 1):
+        return None
+    return failing[0]

@@ -111,6 +111,39 @@ class Manipulator:
         self._native = {
             name: NativeFunction(fn, lib, {"arm": vector}) for name, fn in functions.items()
         }
+        self._check_inertia()
+
+    def _check_inertia(self):
+        """A `ValueError` for an arm whose ``M(theta)`` is singular everywhere: a joint that
+        moves no body, or joints that turn the same bodies about one axis (a D-H table of
+        zero lengths); it would fail later, in a solve with ``M``. ``M`` is checked at two
+        configurations of no special angle: a legitimate arm may be singular at some (a
+        PUMA at zero, its wrist axes aligned), a degenerate design is at every one."""
+        rng = np.random.default_rng(0)
+        names, found = self.joint_names, []
+        for _ in range(2):
+            q = rng.uniform(-np.pi, np.pi, self.m)
+            M, _ = self.mass_and_bias(q, np.zeros(self.m), np.zeros(3), np.zeros(3))
+            eigenvalues, vectors = np.linalg.eigh(0.5 * (M + M.T))
+            if eigenvalues[0] > 1e-12 * max(eigenvalues[-1], 0.0):
+                return
+            found.append((np.diag(M), eigenvalues, vectors[:, 0]))
+        diag, eigenvalues, vector = found[-1]
+        idle = np.flatnonzero(diag <= 1e-12 * max(diag.max(), 1e-300))
+        if idle.size:
+            i = int(idle[0])
+            raise ValueError(
+                f"joint {names[i]!r} moves no mass or inertia (M[{i}, {i}] = {diag[i]:.3g}): "
+                "the links beyond it have no body (zero length: a = d = 0 in a D-H table, "
+                "or no <inertial> in a URDF)"
+            )
+        joints = [names[i] for i in np.flatnonzero(np.abs(vector) > 0.1)]
+        raise ValueError(
+            f"M(theta) of this arm is singular at every angle (smallest eigenvalue "
+            f"{eigenvalues[0]:.3g}, largest {eigenvalues[-1]:.3g}): joints {', '.join(joints)} "
+            "turn the same bodies about one axis (links of zero length: a = d = 0 in a D-H "
+            "table); give the links a length"
+        )
 
     @property
     def m(self):

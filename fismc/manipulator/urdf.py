@@ -413,8 +413,10 @@ def from_urdf(path, *, base=None, tip=None, fluid="sea water", bodies=None, q_st
     arm = SerialArm(chain, link_bodies, g=g, limits=limits, drawing=_drawing(chain),
                     configurations={"zero": zero, "q_start": zero if q_start is None else q_start},
                     q_start="q_start", source=str(urdf.file))  # fmt: skip
-    manipulator = Manipulator(arm)
-    _check_inertia(manipulator, urdf.file)
+    try:
+        manipulator = Manipulator(arm)
+    except ValueError as exc:  # M singular: name the file, say what the links need
+        raise UrdfError(f"{urdf.file}: {exc}; give the links beyond it <inertial>") from None
     return manipulator
 
 
@@ -498,20 +500,6 @@ _SHAPES = {
     "sphere": (lambda node, what: [_number(node, "radius", what)],
                lambda fluid, R, centre, sizes: sphere(fluid, centre, *sizes)),
 }  # fmt: skip
-
-
-def _check_inertia(arm, file):
-    """Refuse an arm whose ``M`` is singular at its start (a joint that moves no mass)."""
-    M = arm.mass_matrix(arm.params.q_start)
-    diag = np.diag(M)
-    tol = 1e-12 * max(diag.max(), 1e-300)
-    bad = np.flatnonzero(diag <= tol)
-    if bad.size:
-        name = arm.joint_names[int(bad[0])]
-        raise UrdfError(
-            f"{file}: joint {name!r} moves no mass or inertia (M[{bad[0]}, "
-            f"{bad[0]}] = {diag[bad[0]]:.3g}): the links beyond it need <inertial>"
-        )
 
 
 #: A two-link arm in URDF, for the examples: a shoulder about z and an elbow about y.

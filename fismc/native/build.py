@@ -7,10 +7,14 @@ the generated code, the fismc and CasADi versions. The library is written to
 a temporary file and renamed into place, so two processes building at once
 never leave a half-written file; a library that does not load or does not
 carry the expected key (corrupt or foreign), or whose bytes differ from the
-SHA-256 written beside it when it was built (truncated, bit-flipped), is rebuilt,
-never loaded. A read-only cache with everything built is used as it is; one that
-cannot be written when something must be built (or a full disk) leaves the model in
-CasADi's virtual machine, with one warning that names the folder and ``FISMC_CACHE``.
+SHA-256 written beside it when it was built (truncated, bit-flipped, missing), is
+rebuilt, never loaded, and so is one where a folder stands in its place or its
+checksum's (removed, with a warning). A library is loaded from a private copy, so that
+another program rewriting the cached file in place cannot change the code a running
+process maps. A read-only cache with everything built is used as it is; one that
+cannot be written when something must be built (or a full disk, or a build that fails
+with less than `LOW_SPACE` free) leaves the model in CasADi's virtual machine, with one
+warning that names the folder, the free space and ``FISMC_CACHE``.
 Without a C compiler the CasADi virtual machine runs the same functions, with one
 warning; a compiler that fails raises `BuildError` naming the command and the
 end of its error output.
@@ -49,7 +53,7 @@ from pathlib import Path
 import casadi as cs
 
 __all__ = ["BuildError", "library", "kernel_module", "cache_folder", "compiler",
-           "compile_folder"]  # fmt: skip
+           "compile_folder", "recipe", "why_not_compiled"]  # fmt: skip
 
 
 class BuildError(RuntimeError):
@@ -159,24 +163,24 @@ def _intact(path, original):
 
 @contextlib.contextmanager
 def _own_name(path):
-    """``path`` under a hard link of a name of its own, removed afterwards.
+    """A private copy of ``path`` under a name of its own, removed afterwards (the loaded
+    library stays mapped).
 
-    ``dlopen`` hands back a library it has already opened by the same name, so
-    a library rebuilt in place after a bad one would otherwise never be seen. In a
-    cache that cannot be written (a read-only mount) the name is a private copy in a
-    temporary folder.
+    ``dlopen`` hands back a library it has already opened by the same name, so a library
+    rebuilt in place after a bad one would otherwise never be seen; and a copy, unlike a
+    hard link, has pages of its own, so that another program rewriting the cached file in
+    place cannot change the code this process runs (with a link it died of SIGBUS). In a
+    cache that cannot be written (a read-only mount) the copy is in a temporary folder.
     """
     link = path.with_name(f".{path.name}.{os.getpid()}.{next(_COUNTER)}{path.suffix}")
     private = None
     try:
-        os.link(path, link)
+        shutil.copyfile(path, link)
     except OSError:
-        try:
-            shutil.copyfile(path, link)
-        except OSError:
-            private = tempfile.mkdtemp(prefix="fismc-")
-            link = Path(private, link.name)
-            shutil.copyfile(path, link)
+        link.unlink(missing_ok=True)
+        private = tempfile.mkdtemp(prefix="fismc-")
+        link = Path(private, link.name)
+        shutil.copyfile(path, link)
     try:
         yield link
     finally:
@@ -208,6 +212,31 @@ def _no_compiled_code(message):
     if not _WARNED:
         warnings.warn(message, RuntimeWarning, stacklevel=5)
         _WARNED.append(True)
+    _REASON[:] = [message]
+
+
+_REASON = []
+
+
+def why_not_compiled():
+    """Why the last library that was asked for runs in CasADi's virtual machine: no C
+    compiler, a cache that cannot be written, a full disk (the warning's text)."""
+    return _REASON[0] if _REASON else _NO_COMPILER
+
+
+def _repair(path):
+    """Remove a folder where a cached file belongs (nothing of fismc's makes one there),
+    saying so; True if there was one."""
+    if not path.is_dir() or path.is_symlink():
+        return False
+    warnings.warn(f"{path} is a folder where a cached file belongs: removed, to be rebuilt",
+                  RuntimeWarning, stacklevel=4)  # fmt: skip
+    shutil.rmtree(path, ignore_errors=True)
+    return True
+
+
+#: Free space in the cache folder below which a failed build is taken for a full disk.
+LOW_SPACE = 64 * 2**20
 
 
 _NO_COMPILER = (
@@ -298,6 +327,7 @@ def _load_or_build(name, path, load, build, missing=lambda: None):
     Returns None, with one warning, where it cannot be built: no C compiler, or what
     ``missing()`` names (a message; None where nothing is missing).
     """
+    repaired = any([_repair(path), _repair(_checksum_path(path))])
     found = load() if path.exists() else None
     if found is not None:
         return found
@@ -305,20 +335,36 @@ def _load_or_build(name, path, load, build, missing=lambda: None):
     if why is not None:
         _no_compiled_code(why)
         return None
-    print(f"fismc: compiling {name} (once, into {cache_folder()})", file=sys.stderr)
+    damaged = " (the cached copy was damaged)" if repaired or path.exists() else ""
+    print(f"fismc: compiling {name} (once, into {cache_folder()}){damaged}", file=sys.stderr)
     try:
         build()
-    except OSError as exc:  # a cache that cannot be written, or a full disk
+    except (OSError, BuildError) as exc:  # a cache that cannot be written, or a full disk
+        free = _free_space(path.parent)
+        if isinstance(exc, BuildError) and free >= LOW_SPACE and "No space" not in str(exc):
+            raise
+        room = "" if free >= LOW_SPACE else f", {free / 2**20:.1f} MiB free"
         _no_compiled_code(
-            f"the compiled-code cache {cache_folder()} cannot be written ({exc}): the model "
-            "runs in CasADi's virtual machine, with the same results, more slowly; set "
-            "FISMC_CACHE to a writable folder to compile it"
+            f"the compiled-code cache {cache_folder()} cannot be written ({exc}{room}): the "
+            "model runs in CasADi's virtual machine, with the same results, more slowly; set "
+            "FISMC_CACHE to a writable folder with room to compile it"
         )
         return None
     found = load()
     if found is None:
         raise BuildError(f"{path} was built but does not load or carries another key")
     return found
+
+
+def _free_space(folder):
+    """Bytes free where ``folder`` (or its nearest existing parent) lies."""
+    folder = Path(folder)
+    while not folder.exists() and folder != folder.parent:
+        folder = folder.parent
+    try:
+        return shutil.disk_usage(folder).free
+    except OSError:
+        return 0
 
 
 _KERNEL_SOURCE = Path(__file__).parent / "c" / "kernel.c"

@@ -30,6 +30,7 @@ import numpy as np
 
 from ..blocks.declaration import discretized, model_of, time_function, time_table
 from ..model.block import BlockModel
+from ..native.build import why_not_compiled
 from ..native.stepper import FusedStepper
 from .evaluation import Evaluator, discrete
 from .stepping import euler_step, rk4_step
@@ -452,7 +453,7 @@ def fused_loop(sys):
             _CACHE[key] = exc.reason
     loop = _CACHE[key]
     if loop is None:
-        return "no C compiler: the model runs in CasADi's virtual machine"
+        return why_not_compiled()
     return loop
 
 

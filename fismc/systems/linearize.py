@@ -92,14 +92,16 @@ def linearize(sys, x0, u0=None, params=None, t=0.0, name=None):
     x0 = _vector(x0, sys.nstates, "x0")
     u0 = np.zeros(sys.ninputs) if u0 is None else _vector(u0, sys.ninputs, "u0")
     exact = _exact(sys, params, t)
-    if exact is not None:
+    if isinstance(sys, ct.StateSpace):
+        values, error = _matrices(sys), 0.0
+    elif exact is not None:
         values, error = _jacobians(sys, *exact, x0, u0, t), 0.0
     elif isinstance(sys, ct.InterconnectedSystem):
         values, error = _chain_rule(sys, x0, u0, params, t)
     else:
         with Evaluator(sys, params):
             values, error = _differences(sys, x0, u0, t)
-    _check_finite(sys, values)
+    _check_finite(sys, values, np.concatenate((x0, u0)))
     A = values["A"].reshape(sys.nstates, sys.nstates)
     B = values["B"].reshape(sys.nstates, sys.ninputs)
     lin = ct.ss(A, B, values["C"], values["D"], name=name or f"{sys.name}$linearized",
@@ -120,6 +122,8 @@ def _model(sys):
 def _exact(sys, params, t):
     """``(functions, their inputs after x and u, the labels of their vector inputs)`` of a
     system CasADi can differentiate whole, or None."""
+    if isinstance(sys, ct.StateSpace):
+        return None
     model = _model(sys) if not isinstance(sys, ct.InterconnectedSystem) else None
     if model is not None:
         if discrete(sys):
@@ -268,7 +272,9 @@ def _chain_rule(sys, x0, u0, params, t):
                               "D": np.zeros((sub.noutputs, 0))})  # fmt: skip
                 continue
             exact = _exact(sub, params, t)
-            if exact is not None:
+            if isinstance(sub, ct.StateSpace):
+                values = _matrices(sub)
+            elif exact is not None:
                 values = _jacobians(sub, *exact, xk, uk, t)
             else:
                 values, err = _differences(sub, xk, uk, t)
@@ -289,6 +295,13 @@ def _chain_rule(sys, x0, u0, params, t):
             "D": P_y @ Y_u + P_u @ U_u}, error  # fmt: skip
 
 
+def _matrices(sys):
+    """A continuous ``StateSpace``'s own matrices: its linearisation everywhere."""
+    if not sys.isctime():
+        raise ValueError(f"{sys.name} is a discrete-time system: it is its own linearisation")
+    return {k: np.array(getattr(sys, k), dtype=float) for k in "ABCD"}
+
+
 def _block_diagonal(matrices):
     rows, cols = sum(m.shape[0] for m in matrices), sum(m.shape[1] for m in matrices)
     out, i, j = np.zeros((rows, cols)), 0, 0
@@ -298,7 +311,7 @@ def _block_diagonal(matrices):
     return out
 
 
-def _check_finite(sys, values):
+def _check_finite(sys, values, point):
     rows = {"A": sys.state_labels, "B": sys.state_labels, "C": sys.output_labels,
             "D": sys.output_labels}  # fmt: skip
     columns = {"A": sys.state_labels, "B": sys.input_labels, "C": sys.state_labels,
@@ -307,10 +320,15 @@ def _check_finite(sys, values):
         if not np.all(np.isfinite(value)):
             i, j = np.argwhere(~np.isfinite(np.atleast_2d(value)))[0]
             of = f"the derivative of state {rows[key][i]}" if key in "AB" else rows[key][i]
-            raise ValueError(
-                f"{key}[{i}, {j}], d({of})/d({columns[key][j]}), is not finite at this point: "
-                "a fractional power or sign is not differentiable where its argument is 0"
+            largest = float(np.max(np.abs(point), initial=0.0))
+            why = (
+                f"it overflows (the point's largest entry is {largest:.3g}; products of "
+                "such numbers exceed 1.8e308)"
+                if largest > 1e100
+                else "a fractional power or sign is not differentiable where its argument is 0"
             )
+            raise ValueError(f"{key}[{i}, {j}], d({of})/d({columns[key][j]}), is not finite at "
+                             f"this point: {why}")  # fmt: skip
 
 
 def _vector(value, n, what):

@@ -1,0 +1,189 @@
+"""Faults, round three (issue 42): the old weak spots, each refused by name."""
+
+import control as ct
+import numpy as np
+import pytest
+
+from fismc.cli import main
+from fismc.manipulator import ArmParameters, Manipulator, paper_arm
+from fismc.systems import linearize
+
+
+def _error(capsys, argv):
+    """The one-line error of a command that argparse or main refuses (exit 2)."""
+    with pytest.raises(SystemExit) as exit_:
+        main(argv)
+    assert exit_.value.code == 2
+    return capsys.readouterr().err
+
+
+def test_a_zero_length_arm_is_refused_at_construction_naming_the_joints():
+    """a = d = 0 for every link: the tool is the only body, and all three joints turn it
+    about one axis (M has rank 1 at every angle); without the tool, M is zero. A PUMA,
+    singular at zero (its wrist axes aligned), is not refused: M is checked at angles of
+    no special value."""
+    every = r"M\(theta\) of this arm is singular at every angle.*joint1, joint2, joint3 turn"
+    with pytest.raises(ValueError, match=every):
+        Manipulator(ArmParameters(alpha=np.zeros(3), a=np.zeros(3), d=np.zeros(3)))
+    with pytest.raises(ValueError, match=r"joint 'joint1' moves no mass or inertia"):
+        Manipulator(ArmParameters(alpha=np.zeros(2), a=np.zeros(2), d=np.zeros(2),
+                                  tool_length=0.0))  # fmt: skip
+    wrist = paper_arm()  # its own zero lengths (a spherical wrist) are fine
+    assert np.all(wrist.a[3:] == 0.0) and Manipulator(wrist).m == 6
+    from fismc.manipulator import puma560_arm
+
+    puma = Manipulator(puma560_arm())
+    assert np.linalg.eigvalsh(puma.mass_matrix(np.zeros(6)))[0] < 1e-12  # singular at zero
+
+
+def test_a_param_given_twice_is_refused_not_overwritten(tmp_path, capsys):
+    err = _error(capsys, ["fmu", "export", "pd", "-o", str(tmp_path / "pd.fmu"), "--param",
+                          "C1=1", "--param", "C1=2"])  # fmt: skip
+    assert "--param C1 is given twice (1.0 and 2.0): give it once" in err
+    assert not (tmp_path / "pd.fmu").exists()
+
+
+@pytest.mark.parametrize("study", ["montecarlo", "sampled"])
+def test_a_negative_seed_names_the_flag(study, tmp_path, capsys):
+    extra = ["--runs", "2"] if study == "montecarlo" else []
+    err = _error(capsys, ["study", study, *extra, "--seed", "-1", "-o", str(tmp_path / "s")])
+    assert "argument --seed: must be an integer >= 0" in err
+
+
+def test_settling_scales_the_wrong_way_round_are_refused(tmp_path, capsys):
+    err = _error(capsys, ["study", "settling", "--scales", "5,1", "-o", str(tmp_path / "s")])
+    assert "argument --scales: must be LO,HI with LO <= HI, got '5,1'" in err
+
+
+def test_a_loop_module_in_the_current_folder_is_found_and_a_missing_one_says_where(
+    tmp_path, capsys, monkeypatch
+):
+    (tmp_path / "mymod.py").write_text(
+        "from fismc.systems import case\n\ndef f():\n    return case(5, T=1.0)\n"
+    )
+    monkeypatch.chdir(tmp_path)
+    assert main(["ssp", "export", "--loop", "mymod:f", "-o", "m.ssp"]) == 0
+    assert (tmp_path / "m.ssp").is_file()
+    err = _error(capsys, ["ssp", "export", "--loop", "nosuchmod:f", "-o", "n.ssp"])
+    assert "No module named 'nosuchmod'; looked on Python's path and in the current folder" in err
+
+
+def test_a_state_space_linearises_and_an_overflow_is_not_blamed_on_a_switch():
+    lag = ct.ss([[-1.0, 2.0], [0.0, -3.0]], [[0.0], [1.0]], [[1.0, 0.0]], [[0.5]])
+    lin = linearize(lag, [0.1, -0.2], [0.3])  # its own matrices, exactly
+    for key in "ABCD":
+        np.testing.assert_array_equal(getattr(lin, key), getattr(lag, key))
+    assert lin.error_bound == 0.0
+    from fismc.systems import case
+
+    c = case(5, T=1.0)
+    x = c.x0 + 1e-3 * np.random.default_rng(5).standard_normal(c.x0.size)  # off the switches
+    x[[i for i, lbl in enumerate(c.system.state_labels) if lbl.startswith("plant_dtheta")]] = 1e200
+    with pytest.raises(ValueError, match="overflows") as info:
+        linearize(c, x)
+    assert "fractional power" not in str(info.value)
+
+
+def test_a_model_description_with_another_root_element_is_named(tmp_path, oscillator_me_fmu):
+    import zipfile
+
+    from fismc.fmu import FmuError, fmu_block
+
+    bad = tmp_path / "root.fmu"
+    with zipfile.ZipFile(oscillator_me_fmu) as src, zipfile.ZipFile(bad, "w") as dst:
+        for info in src.infolist():
+            data = src.read(info)
+            if info.filename == "modelDescription.xml":
+                data = data.replace(b"<fmiModelDescription", b"<modelDescription").replace(
+                    b"</fmiModelDescription>", b"</modelDescription>"
+                )
+            dst.writestr(info, data)
+    with pytest.raises(
+        FmuError,
+        match=r"root element is <modelDescription>, not "
+        r"<fmiModelDescription>",
+    ):
+        fmu_block(bad)
+
+
+# --- the cache ------------------------------------------------------------------------------
+SMALL = """
+import casadi as cs, json, sys
+from fismc.native.binding import NativeFunction
+from fismc.native.build import library
+x = cs.SX.sym("x", 3)
+fn = cs.Function("probe_twice", [x], [2 * x + 1])
+lib = library("fismc_probe", [fn])
+f = NativeFunction(fn, lib)
+before = f.vector([1.0, 2.0, 3.0]).tolist()
+if len(sys.argv) > 1:  # rewrite the cached library in place, as another program might
+    import pathlib
+    (cached,) = pathlib.Path(sys.argv[1]).glob("fismc_probe-*.so")
+    with open(cached, "r+b") as out:
+        out.write(b"\\0" * cached.stat().st_size)
+print(json.dumps({"compiled": lib is not None, "before": before,
+                  "after": f.vector([1.0, 2.0, 3.0]).tolist()}))
+"""
+
+
+def _small(cache, *args):
+    import json
+    import os
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-c", SMALL, *args], capture_output=True, text=True,
+                          env={**os.environ, "FISMC_CACHE": str(cache)})  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    return json.loads(done.stdout.strip().splitlines()[-1]), done.stderr
+
+
+@pytest.mark.parametrize("which", ["library", "checksum"])
+def test_a_folder_where_a_cached_file_belongs_is_removed_and_the_file_rebuilt(which, tmp_path):
+    cache = tmp_path / "cache"
+    first, _ = _small(cache)
+    (library,) = cache.glob("fismc_probe-*.so")
+    target = library if which == "library" else library.with_name(library.name + ".sha256")
+    target.unlink()
+    (target / "inside").mkdir(parents=True)
+    again, err = _small(cache)
+    assert again == first and again["compiled"]
+    assert "is a folder where a cached file belongs: removed, to be rebuilt" in err
+    assert "compiling fismc_probe" in err and "(the cached copy was damaged)" in err
+    assert target.is_file()
+    third, err = _small(cache)  # repaired: the next run compiles nothing
+    assert third == first and "compiling" not in err
+
+
+def test_a_library_rewritten_in_place_does_not_crash_the_process_that_runs_it(tmp_path):
+    """The process maps a private copy: zeros written over the cached file change nothing
+    it runs (with a hard link it died of SIGBUS); the next process sees the damage by the
+    checksum and rebuilds."""
+    cache = tmp_path / "cache"
+    _small(cache)
+    ran, _ = _small(cache, str(cache))
+    assert ran["before"] == ran["after"] == [3.0, 5.0, 7.0]
+    again, err = _small(cache)
+    assert again["compiled"] and "compiling fismc_probe" in err
+
+
+def test_a_build_that_fails_for_lack_of_room_falls_back_and_says_so(tmp_path, monkeypatch):
+    import casadi as cs
+
+    from fismc.native import build
+
+    def no_room(code, target, flags=("-O1",)):
+        raise build.BuildError("cc -shared ... failed (1):\nfatal error: No space left on device")
+
+    monkeypatch.setenv("FISMC_CACHE", str(tmp_path / "full"))
+    monkeypatch.setattr(build, "_compile", no_room)
+    monkeypatch.setattr(build, "_WARNED", [True])  # the warning was shown before
+    x = cs.SX.sym("x")
+    assert build.library("fismc_room", [cs.Function("room", [x], [x])]) is None
+    reason = build.why_not_compiled()
+    assert "cannot be written" in reason and "No space left on device" in reason
+    assert str(tmp_path / "full") in reason
+    monkeypatch.setattr(build, "_compile", lambda *a, **k: (_ for _ in ()).throw(
+        build.BuildError("cc failed (1):\nerror: expected ';'")))  # fmt: skip
+    with pytest.raises(build.BuildError, match="expected ';'"):  # a real compiler error
+        build.library("fismc_room2", [cs.Function("room2", [x], [x])])
