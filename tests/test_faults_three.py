@@ -187,3 +187,51 @@ def test_a_build_that_fails_for_lack_of_room_falls_back_and_says_so(tmp_path, mo
         build.BuildError("cc failed (1):\nerror: expected ';'")))  # fmt: skip
     with pytest.raises(build.BuildError, match="expected ';'"):  # a real compiler error
         build.library("fismc_room2", [cs.Function("room2", [x], [x])])
+
+
+# --- a full disk ----------------------------------------------------------------------------
+@pytest.fixture
+def full_disk(tmp_path):
+    """A 256 KiB tmpfs (where this machine lets the tests mount one; skipped otherwise)."""
+    import subprocess
+
+    folder = tmp_path / "small"
+    folder.mkdir()
+    done = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=256k", "tmpfs", str(folder)],
+                          capture_output=True, text=True)  # fmt: skip
+    if done.returncode != 0:
+        pytest.skip(f"cannot mount a small tmpfs here: {done.stderr.strip()}")
+    try:
+        yield folder
+    finally:
+        subprocess.run(["umount", str(folder)], capture_output=True)
+
+
+@pytest.mark.parametrize(("argv", "name"), [
+    (["ssp", "export", "case5", "-o"], "x.ssp"),
+    (["fmu", "export", "plant", "-o"], "p.fmu"),
+    (["simulate", "--case", "5", "-o"], "run.csv"),
+    (["reproduce", "--cases", "5", "--horizon", "2", "--out"], "rep"),
+])  # fmt: skip
+def test_a_full_disk_names_the_path_and_leaves_nothing(full_disk, capsys, argv, name):
+    (full_disk / "filler").write_bytes(b"\0" * (200 * 1024))  # what is left: about 56 KiB
+    err = _error(capsys, [*argv, str(full_disk / name)])
+    assert f"cannot write {full_disk / name}: No space left on device" in err
+    assert "MiB free in" in err
+    assert sorted(p.name for p in full_disk.iterdir()) == ["filler"]  # no temporary left
+
+
+@pytest.mark.parametrize("code", ["ENOSPC", "EDQUOT", "EROFS"])
+def test_every_disk_error_of_a_file_write_names_the_path(tmp_path, code):
+    import errno
+
+    from fismc.analysis.folder import write_file
+
+    def failing(path):
+        path.write_bytes(b"partial")
+        raise OSError(getattr(errno, code), "from the file system")
+
+    with pytest.raises(OSError, match=rf"cannot write {tmp_path / 'out.csv'}: ") as info:
+        write_file(tmp_path / "out.csv", failing)
+    assert info.value.errno == getattr(errno, code)
+    assert list(tmp_path.iterdir()) == []

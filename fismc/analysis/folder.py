@@ -11,9 +11,12 @@ are in (or one holding it) always. A run killed between the two renames that
 publish it leaves the old results as ``.D.replaced-PID``: the next run on ``D``
 puts them back where ``D`` is missing and removes them where it is not, and removes
 the ``.D.partial-PID-*`` folders of runs that were killed.
-`check_output_file` and `write_file` do the same for a single file.
+`check_output_file` and `write_file` do the same for a single file. A full disk, a
+quota or a read-only file system (`DISK_ERRORS`) is reported with the path and the
+room left, and leaves no temporary file or folder behind.
 """
 
+import errno
 import json
 import os
 import shutil
@@ -23,7 +26,31 @@ from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
 __all__ = ["OutputFolder", "is_complete", "check_output_file", "write_file", "MANIFEST",
-           "remove_unfinished"]  # fmt: skip
+           "remove_unfinished", "DISK_ERRORS", "named_disk_error"]  # fmt: skip
+
+#: The ``errno`` of a write that failed for the disk, not for the data.
+DISK_ERRORS = (errno.ENOSPC, errno.EDQUOT, errno.EROFS)
+
+
+def named_disk_error(exc, path):
+    """``exc`` (an `OSError`) as one that names ``path`` and the room left where it is a
+    `DISK_ERRORS` one, else None.
+
+    Examples
+    --------
+    >>> err = named_disk_error(OSError(errno.ENOSPC, "No space left on device"), "/tmp/x.ssp")
+    >>> str(err).startswith("[Errno 28] cannot write /tmp/x.ssp: No space left on device (")
+    True
+    """
+    if not isinstance(exc, OSError) or exc.errno not in DISK_ERRORS:
+        return None
+    folder = Path(path).parent
+    try:
+        room = f"{shutil.disk_usage(folder).free / 2**20:.1f} MiB free in {folder}"
+    except OSError:
+        room = f"{folder} not readable"
+    return OSError(exc.errno, f"cannot write {path}: {os.strerror(exc.errno)} ({room})")
+
 
 MANIFEST = "manifest.json"
 
@@ -169,7 +196,22 @@ class OutputFolder:
         _UNFINISHED.discard(self.temporary)
         if kind is not None:
             shutil.rmtree(self.temporary, ignore_errors=True)
+            named = named_disk_error(exc, self.target)
+            if named is not None:
+                raise named from exc
             return False
+        try:
+            self._publish()
+        except OSError as failed:
+            shutil.rmtree(self.temporary, ignore_errors=True)
+            named = named_disk_error(failed, self.target)
+            if named is None:
+                raise
+            raise named from failed
+        return False
+
+    def _publish(self):
+        """The manifest written last, then the folder renamed into place."""
         files = {
             p.relative_to(self.temporary).as_posix(): p.stat().st_size
             for p in sorted(self.temporary.rglob("*"))
@@ -192,7 +234,6 @@ class OutputFolder:
         os.replace(self.temporary, self.target)
         if old is not None:
             shutil.rmtree(old, ignore_errors=True)
-        return False
 
 
 def _alive(pid):
@@ -275,17 +316,27 @@ def write_file(path, write):
     'done'
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix, dir=path.parent)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        handle, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix,
+                                        dir=path.parent)  # fmt: skip
+    except OSError as exc:
+        named = named_disk_error(exc, path)
+        if named is None:
+            raise
+        raise named from exc
     os.close(handle)
     _UNFINISHED.add(Path(name))
     try:
         write(Path(name))
         os.chmod(name, 0o666 & ~_umask())  # as open() would make it, not mkstemp's 0600
         os.replace(name, path)
-    except BaseException:
+    except BaseException as exc:
         Path(name).unlink(missing_ok=True)
-        raise
+        named = named_disk_error(exc, path)
+        if named is None:
+            raise
+        raise named from exc
     finally:
         _UNFINISHED.discard(Path(name))
 

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..analysis.folder import write_file
 from ..native.build import compile_folder, compiler
 from .blocks import EXPORTABLE, build_block
 from .description import build_description, model_description, source_files
@@ -192,11 +193,12 @@ def export_fmu(block, path, kwargs=None, step=0.01, stop_time=300.0, fmi="2", ki
         (root / "modelDescription.xml").write_bytes(
             model_description(model, token, KINDS[kind], stop_time, fmi)
         )
-        path.parent.mkdir(parents=True, exist_ok=True)
-        partial = path.with_name(f".{path.name}.{uuid.uuid4().hex[:8]}")
-        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as fmu:
-            for file in sorted(root.rglob("*")):
-                if file.is_file():
-                    fmu.write(file, file.relative_to(root).as_posix())
-        partial.replace(path)
+
+        def write(partial):
+            with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as fmu:
+                for file in sorted(root.rglob("*")):
+                    if file.is_file():
+                        fmu.write(file, file.relative_to(root).as_posix())
+
+        write_file(path, write)  # whole or not at all; a full disk names the path
     return path

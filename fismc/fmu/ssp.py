@@ -15,7 +15,6 @@ loop only as the step goes to zero, at first order in the step.
 
 import shutil
 import tempfile
-import uuid
 import xml.etree.ElementTree as ET
 import zipfile
 from copy import copy
@@ -24,6 +23,7 @@ from pathlib import Path
 import control as ct
 import numpy as np
 
+from ..analysis.folder import write_file
 from .block import CoSimFmu, FmuError, names_of, read_fmu
 from .cosim import block_states
 from .description import _version
@@ -187,14 +187,15 @@ def export_ssp(loop, path, x0=None, stop_time=None, step=0.01, name=None):
                                [v.name for v in params]))  # fmt: skip
             values += [(f"{block.name}.{v.name}", float(v.start)) for v in params]
         ssd = _system_structure(name, components, connections, stop_time, ssv)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        partial = path.with_name(f".{path.name}.{uuid.uuid4().hex[:8]}")
-        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as ssp:
-            ssp.writestr("SystemStructure.ssd", ssd)
-            ssp.writestr(ssv, _parameter_values(name, values))
-            for member, fmu in files.items():
-                ssp.write(fmu, member)
-        partial.replace(path)
+
+        def write(partial):
+            with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as ssp:
+                ssp.writestr("SystemStructure.ssd", ssd)
+                ssp.writestr(ssv, _parameter_values(name, values))
+                for member, fmu in files.items():
+                    ssp.write(fmu, member)
+
+        write_file(path, write)  # whole or not at all; a full disk names the path
     return path
 
 
