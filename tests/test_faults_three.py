@@ -235,3 +235,52 @@ def test_every_disk_error_of_a_file_write_names_the_path(tmp_path, code):
         write_file(tmp_path / "out.csv", failing)
     assert info.value.errno == getattr(errno, code)
     assert list(tmp_path.iterdir()) == []
+
+
+# --- signals --------------------------------------------------------------------------------
+def test_ctrl_c_in_a_study_of_a_report_stops_the_rest_and_writes_no_report(tmp_path, monkeypatch):
+    """A study that stopped early (its result says interrupted) raises Ctrl-C again: the
+    studies after it never start, and the report is not written as complete."""
+    from fismc.analysis import studies
+
+    started = []
+
+    class Stopped:
+        interrupted = True
+
+    monkeypatch.setattr(studies, "montecarlo", lambda *a, **k: Stopped())
+    monkeypatch.setattr(studies, "sensitivity", lambda *a, **k: started.append("sensitivity"))
+    with pytest.raises(KeyboardInterrupt):
+        studies.run_studies(tmp_path, runs=4)
+    assert started == [] and not (tmp_path / "studies" / "montecarlo").exists()
+
+
+def test_ctrl_c_of_reproduce_with_studies_ends_it_at_once_with_nothing_that_reads_done(tmp_path):
+    """A real SIGINT 3 s into the studies (the Monte Carlo one) ends the command with rc 130
+    within seconds, and leaves neither D nor its partial folder."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "D"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "fismc.cli", "reproduce", "--cases", "5", "--horizon", "2",
+         "--studies", "--out", str(out)],
+        stderr=subprocess.PIPE, text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),  # not a background job's
+    )  # fmt: skip
+    deadline = time.monotonic() + 120
+    err = []
+    while time.monotonic() < deadline:  # wait for the studies to start
+        line = proc.stderr.readline()
+        err.append(line)
+        if "montecarlo" in line.lower() or "monte carlo" in line.lower() or not line:
+            break
+    time.sleep(3.0)
+    proc.send_signal(signal.SIGINT)
+    start = time.monotonic()
+    rest, _ = proc.communicate(timeout=60)
+    assert proc.returncode in (130, -signal.SIGINT), "".join(err) + rest
+    assert time.monotonic() - start < 20
+    assert not out.exists() and not list(tmp_path.glob(".D.*"))

@@ -44,8 +44,16 @@ class StudySection:
     summary: Path
 
 
+def _finished(result):
+    """``result``, or Ctrl-C raised again where the study stopped early: the studies of a
+    report stop at once, and the report is not written as if complete."""
+    if result.interrupted:
+        raise KeyboardInterrupt
+    return result
+
+
 def _montecarlo(folder, runs, progress):
-    result = montecarlo(runs, horizon=60.0, case=5, progress=progress)
+    result = _finished(montecarlo(runs, horizon=60.0, case=5, progress=progress))
     paths = write_study(result, folder, ["fismc", "study", "montecarlo", "--runs", str(runs),
                                          "--out", str(folder)])  # fmt: skip
     worst, e_t = result.worst(), "/".join(quantiles(result.column("E_t")))
@@ -82,7 +90,7 @@ def _settling(folder, progress):
 
 
 def _sampled(folder, jobs, progress):
-    result = sampled_data(jobs=jobs, progress=progress)
+    result = _finished(sampled_data(jobs=jobs, progress=progress))
     paths = write_sampled_data(result, folder)
     text = ("Controller and observer sampled behind a zero-order hold (60-s runs, no noise), "
             "against the ±0.01 m band after 10 s: "
