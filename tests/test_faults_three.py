@@ -284,3 +284,43 @@ def test_ctrl_c_of_reproduce_with_studies_ends_it_at_once_with_nothing_that_read
     assert proc.returncode in (130, -signal.SIGINT), "".join(err) + rest
     assert time.monotonic() - start < 20
     assert not out.exists() and not list(tmp_path.glob(".D.*"))
+
+
+def test_sigterm_of_web_mid_compile_ends_zig_and_leaves_no_folder(tmp_path):
+    """`fismc web` compiling to WebAssembly (a cache with the native libraries but no
+    module): SIGTERM ends it with rc 143, its zig and zig's clang with it, and leaves no
+    `.build-*` folder in the cache and no `fismc_web_*` folder in the temporary one."""
+    import os
+    import shutil
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from fismc.native.build import cache_folder
+    from fismc.web import zig
+
+    if zig() is None:
+        pytest.skip("no zig: pip install 'fismc[web]'")
+    cache, tmp = tmp_path / "cache", tmp_path / "tmp"
+    cache.mkdir(), tmp.mkdir()
+    for path in cache_folder().iterdir():  # the native libraries, not the web modules
+        if path.is_file() and not path.name.startswith("."):
+            shutil.copy2(path, cache / path.name)
+    env = {**os.environ, "FISMC_CACHE": str(cache), "TMPDIR": str(tmp)}
+    proc = subprocess.Popen([sys.executable, "-m", "fismc.cli", "web", "--scenarios", "5",
+                             "--out", str(tmp_path / "page")], env=env,
+                            stderr=subprocess.PIPE, text=True)  # fmt: skip
+    deadline = time.monotonic() + 240
+    while not list((cache / "web").glob(".build-*")) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert list((cache / "web").glob(".build-*")), "zig never started"
+    time.sleep(1.0)  # zig at work
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 128 + signal.SIGTERM, err
+    time.sleep(0.5)
+    alive = subprocess.run(["pgrep", "-f", str(tmp)], capture_output=True, text=True).stdout
+    assert alive.strip() == "", f"still running: {alive}"
+    assert not list((cache / "web").glob(".build-*")) and not list(tmp.glob("fismc_web_*"))
+    assert not (tmp_path / "page").exists() and not list(tmp_path.glob(".page.*"))

@@ -25,6 +25,8 @@ import time
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
+from ..native.build import abandon_builds
+
 __all__ = ["OutputFolder", "is_complete", "check_output_file", "write_file", "MANIFEST",
            "remove_unfinished", "DISK_ERRORS", "named_disk_error"]  # fmt: skip
 
@@ -66,6 +68,7 @@ def remove_unfinished():
     --------
     >>> remove_unfinished()  # nothing being written: nothing to do
     """
+    abandon_builds()  # the compilers and their folders
     for path in list(_UNFINISHED):
         if path.is_dir():
             shutil.rmtree(path, ignore_errors=True)

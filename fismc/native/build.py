@@ -42,6 +42,7 @@ import itertools
 import os
 import platform
 import shutil
+import signal
 import subprocess
 import sys
 import sysconfig
@@ -53,7 +54,8 @@ from pathlib import Path
 import casadi as cs
 
 __all__ = ["BuildError", "library", "kernel_module", "cache_folder", "compiler",
-           "compile_folder", "recipe", "why_not_compiled"]  # fmt: skip
+           "compile_folder", "recipe", "why_not_compiled", "abandon_builds", "building_folder",
+           "run_compiler"]  # fmt: skip
 
 
 class BuildError(RuntimeError):
@@ -121,19 +123,70 @@ def _flags(fast):
     return flags if done.returncode == 0 else ("-O1",)
 
 
+#: What this process is building: the compilers it runs and the temporary folders they
+#: write in, for `abandon_builds`.
+_CHILDREN, _FOLDERS = set(), set()
+
+
+@contextlib.contextmanager
+def building_folder(**kwargs):
+    """A temporary folder (``tempfile.mkdtemp``'s ``kwargs``) removed afterwards, and by
+    `abandon_builds` if the process must end at once."""
+    folder = tempfile.mkdtemp(**kwargs)
+    _FOLDERS.add(folder)
+    try:
+        yield folder
+    finally:
+        _FOLDERS.discard(folder)
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+def run_compiler(command):
+    """``subprocess.run(command, capture_output=True, text=True)``, the compiler in a
+    session of its own, so that it and every process it starts (``zig cc`` runs clang)
+    end with it: on an exception here (Ctrl-C), and in `abandon_builds`."""
+    proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)  # fmt: skip
+    _CHILDREN.add(proc)
+    try:
+        out, err = proc.communicate()
+    except BaseException:
+        _kill(proc)
+        raise
+    finally:
+        _CHILDREN.discard(proc)
+    return subprocess.CompletedProcess(command, proc.returncode, out, err)
+
+
+def _kill(proc):
+    with contextlib.suppress(OSError):
+        os.killpg(proc.pid, signal.SIGKILL)
+    with contextlib.suppress(OSError, subprocess.TimeoutExpired):
+        proc.wait(timeout=5)
+
+
+def abandon_builds():
+    """End the compilers this process runs, with their children, and remove the folders
+    they wrote in (for a process about to end at once, e.g. on SIGTERM)."""
+    for proc in list(_CHILDREN):
+        _kill(proc)
+    for folder in list(_FOLDERS):
+        shutil.rmtree(folder, ignore_errors=True)
+
+
 def _compile(code, target, flags=("-O1",)):
     """Compile ``code`` into ``target`` through a temporary file renamed into place
     (``flags``: optimisation, include folders, definitions)."""
     cc = compiler()
     target.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=target.parent, prefix=".build-") as tmp:
+    with building_folder(dir=target.parent, prefix=".build-") as tmp:
         source = Path(tmp, target.stem + ".c")
         source.write_text(code)
         out = Path(tmp, target.name)
         command = [cc, *flags, "-shared", "-fPIC", "-o", str(out), str(source), "-lm"]
         if sys.platform == "darwin":
             command.insert(-1, "-undefined dynamic_lookup")
-        done = subprocess.run(command, capture_output=True, text=True)
+        done = run_compiler(command)
         if done.returncode != 0:
             tail = "\n".join(done.stderr.strip().splitlines()[-12:])
             raise BuildError(f"{' '.join(command)} failed ({done.returncode}):\n{tail}")
@@ -432,11 +485,11 @@ def compile_folder(sources, files, target, prefix, salt, kind):
     cached = cache_folder() / kind / f"{Path(target).stem}-{digest.hexdigest()[:20]}{suffix}"
     if not cached.exists():
         cached.parent.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryDirectory(dir=cached.parent, prefix=".build-") as tmp:
+        with building_folder(dir=cached.parent, prefix=".build-") as tmp:
             out = Path(tmp, cached.name)
             command = [*prefix, "-I", str(sources), "-o", str(out),
                        *(str(sources / name) for name in files), "-lm"]  # fmt: skip
-            done = subprocess.run(command, capture_output=True, text=True)
+            done = run_compiler(command)
             if done.returncode != 0:
                 tail = "\n".join(done.stderr.strip().splitlines()[-12:])
                 raise RuntimeError(f"{' '.join(command)} failed ({done.returncode}):\n{tail}")

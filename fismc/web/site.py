@@ -17,7 +17,6 @@ import base64
 import json
 import os
 import shutil
-import tempfile
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,6 +26,7 @@ from ..analysis.metrics import TABLE3_PERIOD
 from ..analysis.paper import PAPER_TABLE3
 from ..fmu.sources import fmu_model, write_sources
 from ..manipulator import Manipulator, paper_arm
+from ..native.build import building_folder
 from ..systems.cases import CASES, CONTROLLERS, CaseSpec, arm_case
 from ..systems.simulate import SolverOptions
 from .compiler import INSTALL_HINT, WEB_SOURCES, compile_wasm, zig
@@ -227,7 +227,7 @@ def build_site(out, scenarios=None, progress=None, arm=None):
     modules = {key: _first(keys, SCENARIOS[key].spec) for key in keys}
     if progress is not None:
         progress(0, len(set(modules.values())))
-    with tempfile.TemporaryDirectory(prefix="fismc_web_") as tmp:
+    with building_folder(prefix="fismc_web_") as tmp:  # removed on SIGTERM too
         folders = {key: Path(tmp, key) for key in dict.fromkeys(modules.values())}
         models = {}
         for key, folder in folders.items():
