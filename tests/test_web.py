@@ -173,12 +173,47 @@ def test_the_3d_view_draws_the_arm_as_fismc_does(page, rng):
         np.testing.assert_allclose(tubes, arm_segments(arm, theta), rtol=0, atol=1e-12)
 
 
-def test_bad_values_and_a_diverging_run_stop_with_a_message_that_keeps_the_samples(page):
-    got = page.page.evaluate(
-        "async () => { const r = await window.fismc.simulate('5', {Kp: -1}, 10);"
-        " return [r.rows, r.message]; }"
+def _refusal(page, call):
+    """The message ``window.fismc.simulate(...)`` throws for the arguments ``call``."""
+    return page.page.evaluate(
+        f"async () => {{ try {{ await window.fismc.simulate({call}); return null; }}"
+        " catch (e) { return e.message; } }"
     )
-    assert got == [0, "parameter Kp[0] must be in (0, inf), got -1"]
+
+
+def test_the_page_api_checks_its_arguments_as_the_python_api_does(page):
+    """Every argument of the page's `fismc.simulate(key, settings, T)`, refused by name
+    before anything runs, with the ranges and the words of the Python API's rules."""
+    keys = ", ".join(page.page.evaluate("window.FISMC_SITE.scenarios.map(s => s.key)"))
+    refusals = {
+        "'5', {}, -1": "T must be a finite time > 0 in s, got -1",
+        "'5', {}, NaN": "T must be a finite time > 0 in s, got null",
+        "'5', {}, '10'": 'T must be a finite time > 0 in s, got "10"',
+        "'9', {}, 10": f'scenario must be one of {keys}, got "9"',
+        "'5', {kp: 3}, 10": 'scenario 5 has no parameter "kp"; its parameters are ',
+        "'5', {Kp: [1, 2]}, 10": "Kp must be a finite number, got [1,2]",
+        "'5', null, 10": "settings must be an object of parameter values, got null",
+    }  # fmt: skip
+    for call, message in refusals.items():
+        assert _refusal(page, call).startswith(message), call
+    for name, value in (("Kp", -5), ("eps", 0), ("L", -1)):
+        with pytest.raises(ValueError) as python:  # the same rule, in Python's words
+            simulate(case(5, T=1.0), params={name: value})
+        allowed = str(python.value).split(" must be ")[1].split(", got")[0]
+        assert _refusal(page, f"'5', {{{name}: {value}}}, 10") == (
+            f"{name} must be {allowed}, got {value}"
+        )
+    huge = _refusal(page, "'5', {}, 1e6")
+    assert re.fullmatch(r"T = 1000000 s would keep \d+ MiB of samples; the page keeps at most "
+                        r"512 MiB: T up to \d+ s", huge), huge  # fmt: skip
+    # a slider widened from a script still cannot give the law a value outside its range
+    page.page.evaluate("document.querySelector('#slider-Kp').min = -10")
+    page.set_slider("Kp", -5)
+    status = page.page.evaluate("document.querySelector('#status').textContent")
+    assert status == "Kp must be > 0, got -5"
+
+
+def test_a_diverging_run_stops_with_a_message_that_keeps_the_samples(page):
     T = 30.0
     rows, message = page.page.evaluate(
         "async T => { const r = await window.fismc.simulate('5', {C1: 1e4}, T);"

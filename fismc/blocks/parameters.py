@@ -14,10 +14,12 @@ import numpy as np
 
 from ..model.ranges import BOUNDS, SHAPES
 
-__all__ = ["BOUNDS", "RULES", "rule", "DESCRIPTIONS", "check_params", "joint_vector", "as_numbers"]
+__all__ = ["BOUNDS", "RULES", "rule", "range_text", "DESCRIPTIONS", "check_params",
+           "joint_vector", "as_numbers"]  # fmt: skip
 
 
-def _range_text(low, high, low_open, high_open):
+def range_text(low, high, low_open, high_open):
+    """A range as the rules' messages say it: ``"> 0"``, ``"in (0, 1)"``, ``"finite"``."""
     if np.isinf(low) and np.isinf(high):
         return "finite"
     if np.isinf(high):
@@ -38,7 +40,7 @@ def rule(bound, shape=None):
         below = v < high if high_open else v <= high
         return bool(np.all(above & below))
 
-    text = _range_text(*bound)
+    text = range_text(*bound)
     return test, text if shape is None else f"a {text} {shape[0]}-vector"
 
 

@@ -21,9 +21,12 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from .. import __version__
 from ..analysis.metrics import TABLE3_PERIOD
 from ..analysis.paper import PAPER_TABLE3
+from ..blocks.parameters import range_text
 from ..fmu.sources import fmu_model, write_sources
 from ..manipulator import Manipulator, paper_arm
 from ..native.build import building_folder
@@ -105,6 +108,10 @@ class Slider:
     question: str
 
 
+#: The most samples a run of the page keeps, bytes (the page refuses a longer horizon
+#: before it runs: a wasm32 module has 4 GiB, and the samples are copied once).
+MAX_PAGE_BYTES = 512 * 2**20
+
 #: The sliders, shown for the scenarios that have their parameters.
 SLIDERS = (
     Slider("C1", "C1, stiffness of the errors' dynamics", "1/s²", ("C1",), 0.5, 16.0, 0.5,
@@ -144,13 +151,19 @@ def _manifest(scenario, module, model, on_paper_arm=True):
     for vr, v in enumerate(model.variables):
         if v.kind == "param":  # "C1[0]" sets one entry; the slider "C1" sets all
             for name in dict.fromkeys((v.name, v.name.partition("[")[0])):
-                by_name.setdefault(name, []).append((vr, v.start))
+                by_name.setdefault(name, []).append((vr, v.start, v.bounds))
     params = {}
     for slider in SLIDERS:
         found = [by_name[p] for p in slider.params if p in by_name]
         if found:
             entries = [e for group in found for e in group]
-            params[slider.name] = {"vrs": [vr for vr, _ in entries], "value": entries[0][1]}
+            low, high, low_open, high_open = entries[0][2]  # the law's range (BlockModel.bounds)
+            params[slider.name] = {
+                "vrs": [vr for vr, _, _ in entries], "value": entries[0][1],
+                "bounds": [None if np.isinf(low) else low, None if np.isinf(high) else high,
+                           bool(low_open), bool(high_open)],
+                "allowed": range_text(low, high, low_open, high_open),
+            }  # fmt: skip
     outputs = {v.name: v.index for v in model.variables if v.kind == "output"}
     paper = scenario.paper if on_paper_arm else None
     return {"key": scenario.key, "module": module, "label": scenario.label,
@@ -249,6 +262,7 @@ def build_site(out, scenarios=None, progress=None, arm=None):
         with ThreadPoolExecutor(min(len(folders), os.cpu_count() or 1)) as pool:
             list(pool.map(compiled, folders))
     site = {"version": __version__, "period": TABLE3_PERIOD, "horizon": 300.0,
+            "max_bytes": MAX_PAGE_BYTES,
             "scenarios": [_manifest(SCENARIOS[k], modules[k], models[modules[k]], paper)
                           for k in keys],
             "sliders": [{"name": s.name, "label": s.label, "unit": s.unit, "low": s.low,

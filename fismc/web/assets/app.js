@@ -48,9 +48,46 @@
     return new TextDecoder().decode(memory.subarray(pointer, end));
   }
 
+  // The arguments of `simulate`, checked as the Python API checks them (the ranges are the
+  // laws' own, from site.js: fismc.model.ranges), before anything runs.
+  function check(key, settings, T) {
+    const scenario = scenarios[key];
+    if (scenario === undefined) {
+      throw new Error(`scenario must be one of ${SITE.scenarios.map((s) => s.key).join(", ")}, ` +
+        `got ${JSON.stringify(key)}`);
+    }
+    if (typeof T !== "number" || !Number.isFinite(T) || T <= 0) {
+      throw new Error(`T must be a finite time > 0 in s, got ${JSON.stringify(T)}`);
+    }
+    const bytes = (Math.floor(T / SITE.period + 1e-9) + 1) * scenario.ny * 8;
+    if (bytes > SITE.max_bytes) {
+      const longest = Math.floor(SITE.max_bytes / (8 * scenario.ny)) * SITE.period;
+      throw new Error(`T = ${T} s would keep ${(bytes / 2 ** 20).toFixed(0)} MiB of samples; ` +
+        `the page keeps at most ${SITE.max_bytes / 2 ** 20} MiB: T up to ${longest.toFixed(0)} s`);
+    }
+    if (settings === null || typeof settings !== "object" || Array.isArray(settings)) {
+      throw new Error(`settings must be an object of parameter values, got ${JSON.stringify(settings)}`);
+    }
+    for (const [name, value] of Object.entries(settings)) {
+      const param = scenario.params[name];
+      if (param === undefined) {
+        throw new Error(`scenario ${key} has no parameter ${JSON.stringify(name)}; its ` +
+          `parameters are ${Object.keys(scenario.params).sort().join(", ")}`);
+      }
+      if (typeof value !== "number" || !Number.isFinite(value)) {
+        throw new Error(`${name} must be a finite number, got ${JSON.stringify(value)}`);
+      }
+      const [low, high, lowOpen, highOpen] = param.bounds;
+      const above = low === null || (lowOpen ? value > low : value >= low);
+      const below = high === null || (highOpen ? value < high : value <= high);
+      if (!above || !below) throw new Error(`${name} must be ${param.allowed}, got ${value}`);
+    }
+    return scenario;
+  }
+
   // One run from t = 0 to T: every output at t = 0, period, ..., T (fismc/web/c/web.c).
   async function simulate(key, settings, T) {
-    const scenario = scenarios[key];
+    const scenario = check(key, settings, T);
     const e = await load(key);
     if (e.fismc_web_new() !== 0) throw new Error("the model has no memory left");
     for (const [name, value] of Object.entries(settings)) {
