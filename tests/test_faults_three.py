@@ -192,12 +192,12 @@ def test_a_build_that_fails_for_lack_of_room_falls_back_and_says_so(tmp_path, mo
 # --- a full disk ----------------------------------------------------------------------------
 @pytest.fixture
 def full_disk(tmp_path):
-    """A 256 KiB tmpfs (where this machine lets the tests mount one; skipped otherwise)."""
+    """A 2 MiB tmpfs (where this machine lets the tests mount one; skipped otherwise)."""
     import subprocess
 
     folder = tmp_path / "small"
     folder.mkdir()
-    done = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=256k", "tmpfs", str(folder)],
+    done = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=2m", "tmpfs", str(folder)],
                           capture_output=True, text=True)  # fmt: skip
     if done.returncode != 0:
         pytest.skip(f"cannot mount a small tmpfs here: {done.stderr.strip()}")
@@ -207,14 +207,17 @@ def full_disk(tmp_path):
         subprocess.run(["umount", str(folder)], capture_output=True)
 
 
-@pytest.mark.parametrize(("argv", "name"), [
-    (["ssp", "export", "case5", "-o"], "x.ssp"),
-    (["fmu", "export", "plant", "-o"], "p.fmu"),
-    (["simulate", "--case", "5", "-o"], "run.csv"),
-    (["reproduce", "--cases", "5", "--horizon", "2", "--out"], "rep"),
+@pytest.mark.parametrize(("argv", "name", "left"), [
+    (["ssp", "export", "case5", "-o"], "x.ssp", 64),  # KiB left: refused before any work
+    (["fmu", "export", "plant", "-o"], "p.fmu", 64),
+    (["simulate", "--case", "5", "-o"], "run.csv", 1200),  # the disk fills while it writes
+    (["reproduce", "--cases", "5", "--horizon", "2", "--out"], "rep", 1200),
 ])  # fmt: skip
-def test_a_full_disk_names_the_path_and_leaves_nothing(full_disk, capsys, argv, name):
-    (full_disk / "filler").write_bytes(b"\0" * (200 * 1024))  # what is left: about 56 KiB
+def test_a_full_disk_names_the_path_and_leaves_nothing(full_disk, capsys, argv, name, left):
+    import shutil
+
+    free = shutil.disk_usage(full_disk).free
+    (full_disk / "filler").write_bytes(b"\0" * (free - left * 1024))
     err = _error(capsys, [*argv, str(full_disk / name)])
     assert f"cannot write {full_disk / name}: No space left on device" in err
     assert "MiB free in" in err

@@ -84,8 +84,14 @@ def _fismc_version():
         return "unknown"
 
 
+#: The room an output needs before any work starts, bytes: a full disk is refused before
+#: a long run, not after it.
+MIN_FREE = 2**20
+
+
 def _writable_parent(path):
-    """`ValueError` unless the folder that would hold ``path`` can be written."""
+    """`ValueError` unless the folder that would hold ``path`` can be written, and an
+    `OSError` naming it where its disk has less than `MIN_FREE` left."""
     parent = path.parent
     while not parent.exists():
         parent = parent.parent
@@ -93,7 +99,12 @@ def _writable_parent(path):
         with tempfile.TemporaryFile(dir=parent):
             pass
     except OSError as exc:
+        named = named_disk_error(exc, path)
+        if named is not None:
+            raise named from None
         raise ValueError(f"cannot write into {parent}/: {exc.strerror or exc}") from None
+    if shutil.disk_usage(parent).free < MIN_FREE:
+        raise named_disk_error(OSError(errno.ENOSPC, "no space"), path)
 
 
 def _manifest(folder):
