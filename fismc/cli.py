@@ -853,6 +853,9 @@ def main(argv=None):
         return args.run(args)
     except (ValueError, RuntimeError, OSError) as exc:  # bad values, diverged runs, FMU errors
         parser.exit(2, f"fismc: error: {exc}\n")
+    except KeyboardInterrupt:  # what was being written is gone with its context managers
+        print("fismc: stopped by Ctrl-C", file=sys.stderr)
+        return 130
     finally:
         if main_thread:
             signal.signal(signal.SIGTERM, previous)

@@ -327,3 +327,43 @@ def test_sigterm_of_web_mid_compile_ends_zig_and_leaves_no_folder(tmp_path):
     assert alive.strip() == "", f"still running: {alive}"
     assert not list((cache / "web").glob(".build-*")) and not list(tmp.glob("fismc_web_*"))
     assert not (tmp_path / "page").exists() and not list(tmp_path.glob(".page.*"))
+
+
+COMMANDS = {
+    "simulate": ["simulate", "--case", "5", "--solver", "ivp", "-o", "{out}.csv"],
+    "reproduce": ["reproduce", "--cases", "5", "--solver", "ivp", "--out", "{out}"],
+    "settling": ["study", "settling", "--horizon", "60", "--points", "20", "-o", "{out}"],
+    "animate": ["animate", "--case", "5", "--horizon", "60", "-o", "{out}.gif"],
+}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("sent", ["SIGINT", "SIGTERM"])
+@pytest.mark.parametrize("command", list(COMMANDS))
+def test_every_long_command_ends_promptly_on_a_signal_with_nothing_left(command, sent, tmp_path):
+    """Each long command, 1 s into its work: rc 130 for Ctrl-C (SIGINT), 143 for SIGTERM,
+    within 30 s, and neither its output nor a temporary beside it."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "out"
+    argv = [a.format(out=out) for a in COMMANDS[command]]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "fismc.cli", *argv],
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=tmp_path,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+    proc.stderr.readline()  # it has started its work (the first progress or notice)
+    time.sleep(1.0)
+    assert proc.poll() is None, f"{command} finished before the signal"
+    proc.send_signal(getattr(signal, sent))
+    start = time.monotonic()
+    _, err = proc.communicate(timeout=60)
+    expected = 130 if sent == "SIGINT" else 128 + signal.SIGTERM
+    assert proc.returncode == expected, err
+    assert time.monotonic() - start < 30
+    assert sorted(p.name for p in tmp_path.iterdir()) == [], list(tmp_path.iterdir())
