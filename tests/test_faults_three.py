@@ -367,3 +367,33 @@ def test_every_long_command_ends_promptly_on_a_signal_with_nothing_left(command,
     assert proc.returncode == expected, err
     assert time.monotonic() - start < 30
     assert sorted(p.name for p in tmp_path.iterdir()) == [], list(tmp_path.iterdir())
+
+
+def test_a_cache_on_a_full_disk_falls_back_and_a_read_only_one_says_so(full_disk):
+    """A cache with 4 KiB left: the build fails for room and the model runs in CasADi's
+    virtual machine, the warning naming the folder and the room; `fismc build` into an
+    empty read-only cache says it cannot be written, not that there is no compiler."""
+    import os
+    import shutil
+    import subprocess
+    import sys
+
+    cache = full_disk / "cache"
+    cache.mkdir()
+    free = shutil.disk_usage(full_disk).free
+    (full_disk / "filler").write_bytes(b"\0" * (free - 4 * 1024))
+    ran, err = _small(cache)
+    assert not ran["compiled"] and ran["after"] == [3.0, 5.0, 7.0]  # the same numbers
+    assert f"the compiled-code cache {cache} cannot be written" in err and "MiB free" in err
+    assert not list(cache.rglob(".build-*"))
+    (full_disk / "filler").unlink()
+    shutil.rmtree(cache)
+    cache.mkdir()
+    done = subprocess.run(["mount", "-o", "remount,ro", str(full_disk)], capture_output=True)
+    if done.returncode != 0:
+        pytest.skip("cannot remount the tmpfs read-only here")
+    built = subprocess.run([sys.executable, "-m", "fismc.cli", "build", "--cases", "5"],
+                           capture_output=True, text=True,
+                           env={**os.environ, "FISMC_CACHE": str(cache)})  # fmt: skip
+    assert built.returncode != 0
+    assert "cannot be written" in built.stderr and "no C compiler" not in built.stderr
