@@ -62,6 +62,7 @@ def test_a_batch_of_a_loop_of_ones_own_on_dask_is_the_local_batch(address, how):
     assert remote[0].blocks["saturation"] == ("traced" if how == "traced" else "python")
 
 
+@pytest.mark.slow
 def test_every_study_on_dask_writes_the_local_bytes(address, tmp_path):
     """Each study, small, here and on the cluster: its CSV files and summary are equal."""
     runs = {

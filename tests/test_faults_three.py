@@ -258,6 +258,7 @@ def test_ctrl_c_in_a_study_of_a_report_stops_the_rest_and_writes_no_report(tmp_p
     assert started == [] and not (tmp_path / "studies" / "montecarlo").exists()
 
 
+@pytest.mark.slow
 def test_ctrl_c_of_reproduce_with_studies_ends_it_at_once_with_nothing_that_reads_done(tmp_path):
     """A real SIGINT 3 s into the studies (the Monte Carlo one) ends the command with rc 130
     within seconds, and leaves neither D nor its partial folder."""
@@ -289,6 +290,7 @@ def test_ctrl_c_of_reproduce_with_studies_ends_it_at_once_with_nothing_that_read
     assert not out.exists() and not list(tmp_path.glob(".D.*"))
 
 
+@pytest.mark.slow
 def test_sigterm_of_web_mid_compile_ends_zig_and_leaves_no_folder(tmp_path):
     """`fismc web` compiling to WebAssembly (a cache with the native libraries but no
     module): SIGTERM ends it with rc 143, its zig and zig's clang with it, and leaves no

@@ -168,7 +168,11 @@ def test_a_foreign_discrete_block(how):
     assert run.options.dt == 0.01
 
 
-@pytest.mark.parametrize("order", list(itertools.permutations(range(3))))
+ORDERS = [order if k in (0, 5) else pytest.param(order, marks=pytest.mark.slow)
+          for k, order in enumerate(itertools.permutations(range(3)))]  # fmt: skip
+
+
+@pytest.mark.parametrize("order", ORDERS)
 def test_an_algebraic_chain_of_foreign_static_blocks_in_every_order(order):
     """tau_cmd -> x0.5 -> a -> x2.04 -> b -> clip -> tau, the blocks listed in every order;
     the middle one stays in Python, so compiled segments run on both sides of it."""
