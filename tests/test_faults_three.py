@@ -210,6 +210,7 @@ def full_disk(tmp_path):
 @pytest.mark.parametrize(("argv", "name", "left"), [
     (["ssp", "export", "case5", "-o"], "x.ssp", 64),  # KiB left: refused before any work
     (["fmu", "export", "plant", "-o"], "p.fmu", 64),
+    (["web", "--scenarios", "5", "--out"], "page", 64),
     (["simulate", "--case", "5", "-o"], "run.csv", 1200),  # the disk fills while it writes
     (["reproduce", "--cases", "5", "--horizon", "2", "--out"], "rep", 1200),
 ])  # fmt: skip
