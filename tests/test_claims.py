@@ -382,3 +382,16 @@ def test_the_claims_table_of_the_docs_follows_the_claims_of_our_runs(case_respon
         # "does not hold: ..." must not pass for "holds": compare the verdict before ':'
         assert direction.split(":")[0] == c.direction, c.key
         assert size.split(":")[0] == c.size, c.key
+
+
+def test_about_measures_the_distance_against_the_papers_value_at_the_bands_edges():
+    """ "About x" is |ours - x| <= 50 % of |x| (the paper's value, not ours): 1.9 against
+    1.0 is outside (measured against ours, 0.9 <= 0.95, it would pass), 0.5 and 1.5 are at
+    the edges, and a negative x keeps its band."""
+    from fismc.analysis.claims import ABOUT, _about
+
+    th = {"ABOUT": ABOUT}
+    assert _about(1.5, 1.0, th) and _about(0.5, 1.0, th)
+    assert not _about(1.5 + 1e-12, 1.0, th) and not _about(0.5 - 1e-12, 1.0, th)
+    assert not _about(1.9, 1.0, th)
+    assert _about(-0.004, -0.003, th) and not _about(-0.0046, -0.003, th)
