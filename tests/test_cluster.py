@@ -44,7 +44,7 @@ def test_a_pickled_loop_runs_as_the_original(tmp_path):
         assert _bytes([a]) == _bytes([b])
 
 
-@pytest.mark.parametrize("how", ["traced", "python"])
+@pytest.mark.parametrize("how", [pytest.param("traced", marks=pytest.mark.slow), "python"])
 def test_a_batch_of_a_loop_of_ones_own_on_dask_is_the_local_batch(address, how):
     """The saturation loop, traced (fused) and kept in Python (partly fused): 5 runs at
     unequal deltas, on two worker processes, against the local batch."""

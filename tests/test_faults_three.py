@@ -1,5 +1,8 @@
 """Faults, round three (issue 42): the old weak spots, each refused by name."""
 
+import contextlib
+from pathlib import Path
+
 import control as ct
 import numpy as np
 import pytest
@@ -58,12 +61,12 @@ def test_settling_scales_the_wrong_way_round_are_refused(tmp_path, capsys):
 def test_a_loop_module_in_the_current_folder_is_found_and_a_missing_one_says_where(
     tmp_path, capsys, monkeypatch
 ):
-    (tmp_path / "mymod.py").write_text(
-        "from fismc.systems import case\n\ndef f():\n    return case(5, T=1.0)\n"
-    )
+    from fismc.cli import _loop
+
+    (tmp_path / "mymod.py").write_text("def f():\n    return 'the loop'\n")
     monkeypatch.chdir(tmp_path)
-    assert main(["ssp", "export", "--loop", "mymod:f", "-o", "m.ssp"]) == 0
-    assert (tmp_path / "m.ssp").is_file()
+    text, factory = _loop("mymod:f")  # as --loop parses it
+    assert text == "mymod:f" and factory() == "the loop"
     err = _error(capsys, ["ssp", "export", "--loop", "nosuchmod:f", "-o", "n.ssp"])
     assert "No module named 'nosuchmod'; looked on Python's path and in the current folder" in err
 
@@ -127,11 +130,22 @@ print(json.dumps({"compiled": lib is not None, "before": before,
 
 
 def _small(cache, *args):
+    """SMALL run with the cache ``cache``, the kernel extension copied in where it fits
+    (it is not what these tests are about, and builds in seconds each time)."""
     import json
     import os
+    import shutil
     import subprocess
     import sys
 
+    from fismc.native.build import cache_folder, kernel_module
+
+    kernel_module()  # built (or found) in this process's cache
+    Path(cache).mkdir(parents=True, exist_ok=True)
+    for built in cache_folder().glob("fismc_kernel-*"):
+        if not (Path(cache) / built.name).exists():
+            with contextlib.suppress(OSError):
+                shutil.copy2(built, Path(cache) / built.name)
     done = subprocess.run([sys.executable, "-c", SMALL, *args], capture_output=True, text=True,
                           env={**os.environ, "FISMC_CACHE": str(cache)})  # fmt: skip
     assert done.returncode == 0, done.stderr

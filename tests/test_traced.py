@@ -116,6 +116,7 @@ def test_fismc_clip_traces_on_every_casadi_version():
 
 
 @pytest.mark.parametrize("how", ["traced", "python"])
+@pytest.mark.slow  # compiles loops of their own: the whole suite runs it
 def test_a_numpy_controller_replaces_the_fismc(how):
     """A PD of one's own in numpy (no model), gains per joint unequal."""
     Kp = np.array([4e4, 6e4, 3e4, 2e3, 50.0, 5.0])
@@ -137,6 +138,7 @@ def test_a_numpy_controller_replaces_the_fismc(how):
 
 
 @pytest.mark.parametrize("how", ["traced", "python"])
+@pytest.mark.slow  # compiles loops of their own: the whole suite runs it
 def test_a_foreign_disturbance_source_and_a_block_with_states(how):
     """A disturbance of t (np.sin, unequal per joint) and a first-order actuator lag with a
     time constant per joint (states, outputs = states)."""
@@ -158,6 +160,7 @@ def test_a_foreign_disturbance_source_and_a_block_with_states(how):
 
 
 @pytest.mark.parametrize("how", ["traced", "python"])
+@pytest.mark.slow  # compiles loops of their own: the whole suite runs it
 def test_a_foreign_discrete_block(how):
     """A digital actuator that holds the command it read at the last sample (dt 0.01: the
     run steps at 0.01, `default_step`)."""
@@ -168,7 +171,7 @@ def test_a_foreign_discrete_block(how):
     assert run.options.dt == 0.01
 
 
-ORDERS = [order if k in (0, 5) else pytest.param(order, marks=pytest.mark.slow)
+ORDERS = [order if k == 0 else pytest.param(order, marks=pytest.mark.slow)
           for k, order in enumerate(itertools.permutations(range(3)))]  # fmt: skip
 
 
@@ -258,6 +261,7 @@ def test_a_python_block_that_raises_stops_the_run_where_the_generic_path_stops()
         simulate(_loop(extra=[_saturation(interrupted)]), T, x0=x0)
 
 
+@pytest.mark.slow  # compiles loops of their own: the whole suite runs it
 def test_runs_of_one_segmented_library_in_two_threads_keep_their_own_blocks():
     """Two loops of one structure whose Python blocks differ (limits 1x and 0.5x), run at
     once in two threads: each run is its own, as alone (the callback is the library's, so

@@ -35,8 +35,20 @@ DISK_ERRORS = (errno.ENOSPC, errno.EDQUOT, errno.EROFS)
 
 
 def named_disk_error(exc, path):
-    """``exc`` (an `OSError`) as one that names ``path`` and the room left where it is a
-    `DISK_ERRORS` one, else None.
+    """``exc`` as an `OSError` that names ``path`` and the room left, where it is one of
+    `DISK_ERRORS`.
+
+    Parameters
+    ----------
+    exc : BaseException
+        What a write raised.
+    path : str or Path
+        What was being written.
+
+    Returns
+    -------
+    OSError or None
+        None where ``exc`` is not a disk error (it is raised as it is).
 
     Examples
     --------
