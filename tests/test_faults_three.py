@@ -225,8 +225,8 @@ def full_disk(tmp_path):
     (["ssp", "export", "case5", "-o"], "x.ssp", 64),  # KiB left: refused before any work
     (["fmu", "export", "plant", "-o"], "p.fmu", 64),
     (["web", "--scenarios", "5", "--out"], "page", 64),
-    (["simulate", "--case", "5", "-o"], "run.csv", 1200),  # the disk fills while it writes
-    (["reproduce", "--cases", "5", "--horizon", "2", "--out"], "rep", 1200),
+    (["simulate", "--case", "5", "-o"], "run.csv", 1100),  # the disk fills as it writes
+    (["reproduce", "--horizon", "2", "--out"], "rep", 1100),  # five cases: several MB
 ])  # fmt: skip
 def test_a_full_disk_names_the_path_and_leaves_nothing(full_disk, capsys, argv, name, left):
     import shutil
