@@ -22,12 +22,10 @@ import casadi as cs
 import control as ct
 import numpy as np
 
-from ..blocks.declaration import model_of, time_function
-from ..model.block import BlockModel
+from ..blocks.declaration import time_function
 from .evaluation import Evaluator, discrete
-from .fused import _NoFusedForm, loop_model
+from .fused import _model, _NoFusedForm, loop_model
 from .run_params import check_run_params
-from .traced import traced_model
 
 __all__ = ["NONSMOOTH_RTOL", "linearize"]
 
@@ -109,14 +107,6 @@ def linearize(sys, x0, u0=None, params=None, t=0.0, name=None):
                 outputs=sys.output_labels)  # fmt: skip
     lin.error_bound = float(error)
     return lin
-
-
-def _model(sys):
-    model = model_of(sys)
-    if model is None and time_function(sys) is None:
-        traced = traced_model(sys)
-        model = traced if isinstance(traced, BlockModel) else None
-    return model
 
 
 def _exact(sys, params, t):
