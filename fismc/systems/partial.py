@@ -37,25 +37,6 @@ from .hybrid import event_blocks
 __all__ = ["PartialEvaluator", "SegmentedLoop", "partial_evaluator", "segmented_loop"]
 
 
-class _Segments:
-    """One plan of `Evaluator` (its ``(node, mask, final)`` steps) cut into compiled runs
-    and Python steps.
-
-    Attributes
-    ----------
-    parts : list
-        ``("c", fn)``, ``fn(t, x, u, p, y) -> y``: a run of compiled blocks, their outputs
-        written into the signals ``y``; or ``("py", k, mask)``: block ``k`` of the loop,
-        called from Python (its outputs of ``mask``, all where None).
-    tail : NativeFunction
-        ``(t, x, u, p, y) -> (y, dx)``: the trailing compiled run, if any, and every
-        compiled block's ``dx/dt`` (zeros for the other blocks' states).
-    """
-
-    def __init__(self, parts, tail):
-        self.parts, self.tail = parts, tail
-
-
 def _plans(ev):
     """The plans `Evaluator` evaluates: the one between samples, and at sampling instants."""
     return [ev._hold] if ev._live is ev._hold or ev._live is None else [ev._hold, ev._live]
@@ -68,60 +49,73 @@ def _key(sys, ev):
     return hashlib.sha1((_structure_key(sys) + repr(plans)).encode()).hexdigest()[:16]
 
 
+def _cut(steps, called, index, y_in, outputs):
+    """A plan's ``steps`` cut at the blocks ``called`` back into Python (their indices),
+    those that read nothing (the reference) first so that they split no run.
+
+    Returns
+    -------
+    parts : list
+        ``("c", y)``: the loop's signals (a list of SX) after a run of compiled blocks,
+        from the signals ``y_in`` it starts from; ``("py", k, mask)``: block ``k``'s call.
+    trailing : list of SX
+        The signals after the run that follows the last call (``y_in`` where none does).
+    """
+    steps = sorted(steps, key=lambda step: not (step[0].sys.ninputs == 0
+                                                and index[id(step[0])] in called))  # fmt: skip
+    parts, run = [], None
+    for node, mask, _ in steps:
+        k = index[id(node)]
+        if k in called:
+            if run is not None:
+                parts.append(("c", run))
+            parts.append(("py", k, mask))
+            run = None
+            continue
+        run = [y_in[i] for i in range(y_in.shape[0])] if run is None else run
+        _put(run, node, mask, outputs(node, run))
+    return parts, run if run is not None else [y_in[i] for i in range(y_in.shape[0])]
+
+
+def _rates(sys, ev, sym, y, compiled):
+    """``dx/dt`` of the ``compiled`` blocks from the signals ``y``, zeros for the others."""
+    dx = [cs.SX(0.0)] * sys.nstates
+    for k in sorted(compiled):
+        node = ev.nodes[k]
+        if node.nstates:
+            rate = sym.rhs(node, sym.inputs(node, y))
+            dx[node.xs] = [rate[i] for i in range(node.nstates)]
+    return cs.densify(cs.vertcat(*dx) if dx else cs.SX(0, 1))
+
+
 def _build(sys, ev, name):
-    """The `_Segments` of each plan, compiled into the library ``name``, the blocks' models
+    """The segments of each plan, compiled into the library ``name``, the blocks' models
     (for `pack_params`) and the indices of the compiled blocks; None without a library."""
     models = [(k, _model(sub)) for k, sub in enumerate(sys.syslist) if _model(sub) is not None]
     sym = _Symbols(sys, ev, models)
     compiled = {k for k in sym.model_at if not ev.nodes[k].held}
+    called = set(range(len(ev.nodes))) - compiled
     y_in = cs.SX.sym("y", ev.n_sub_outputs)
     args, names = [sym.t, sym.x, sym.u, sym.p, y_in], ["t", "x", "u", "p", "y"]
-
-    def run_of(steps):
-        y = [y_in[r] for r in range(ev.n_sub_outputs)]
-        for node, mask in steps:
-            _put(y, node, mask, sym.outputs(node, y))
-        return y
-
     fns, plans = [], []
     for j, plan in enumerate(_plans(ev)):
-        parts = []
-        # the Python blocks that read nothing (the reference) first: they split no run
-        steps = sorted(
-            plan.steps,
-            key=lambda step: (
-                not (step[0].sys.ninputs == 0 and sym.index[id(step[0])] not in compiled)
-            ),
-        )
-        for node, mask, _ in steps:
-            k = sym.index[id(node)]
-            if k not in compiled:
-                parts.append(("py", k, mask))
-            elif parts and parts[-1][0] == "c":
-                parts[-1][1].append((node, mask))
-            else:
-                parts.append(("c", [(node, mask)]))
-        trailing = parts.pop()[1] if parts and parts[-1][0] == "c" else []
+        parts, y = _cut(plan.steps, called, sym.index, y_in, sym.outputs)
         for i, part in enumerate(parts):
             if part[0] == "c":
-                y = cs.densify(cs.vertcat(*run_of(part[1])))
-                parts[i] = ("c", cs.Function(f"{name}_{j}_{i}", args, [y], names, ["y_out"]))
+                out = cs.densify(cs.vertcat(*part[1]))
+                parts[i] = ("c", cs.Function(f"{name}_{j}_{i}", args, [out], names, ["y_out"]))
                 fns.append(parts[i][1])
-        y, dx = run_of(trailing), [cs.SX(0.0)] * sys.nstates
-        for k in sorted(compiled):
-            node = ev.nodes[k]
-            if node.nstates:
-                rate = sym.rhs(node, sym.inputs(node, y))
-                dx[node.xs] = [rate[i] for i in range(node.nstates)]
-        outs = [cs.densify(cs.vertcat(*y)), cs.densify(cs.vertcat(*dx) if dx else cs.SX(0, 1))]
+        outs = [cs.densify(cs.vertcat(*y)), _rates(sys, ev, sym, y, compiled)]
         fns.append(cs.Function(f"{name}_{j}_tail", args, outs, names, ["y_out", "dx"]))
         plans.append((parts, fns[-1]))
     lib = library(name, fns)
     if lib is None:
         return None
     native = {fn.name(): NativeFunction(fn, lib) for fn in fns}
-    segments = [_Segments([(p[0], native[p[1].name()]) if p[0] == "c" else p for p in parts],
-                          native[tail.name()]) for parts, tail in plans]  # fmt: skip
+    # per plan: its steps, ``(True, compiled run, None)`` or ``(False, block k, mask)``,
+    # and ``tail(t, x, u, p, y) -> (y, dx)``: the trailing run and every compiled dx/dt
+    segments = [([(True, native[p[1].name()].vector, None) if p[0] == "c" else (False, *p[1:])
+                  for p in parts], native[tail.name()]) for parts, tail in plans]  # fmt: skip
     return segments, models, sorted(compiled)
 
 
@@ -162,10 +156,10 @@ class PartialEvaluator(Evaluator):
 
     def __init__(self, ev, segments, models, compiled, params=None):  # noqa: D107
         self.__dict__.update(ev.__dict__)  # the schedule and saved params of ``ev``
-        self._segments = {id(plan): (
-            [(True, part[1].vector, None) if part[0] == "c" else (False, self.nodes[part[1]],
-             part[2]) for part in seg.parts], seg.tail)
-            for plan, seg in zip(_plans(ev), segments, strict=True)}  # fmt: skip
+        self._segments = {}  # id(plan) -> (steps with this loop's nodes, tail)
+        for plan, (steps, tail) in zip(_plans(ev), segments, strict=True):
+            bound = [(c, step if c else self.nodes[step], mask) for c, step, mask in steps]
+            self._segments[id(plan)] = (bound, tail)
         self._models = models
         self.compiled = [self.nodes[k].sys.name for k in compiled]
         self._python_states = [n for k, n in enumerate(self.nodes)
@@ -247,12 +241,10 @@ class SegmentedLoop:
         The blocks in compiled code (the others are called back).
     """
 
-    def __init__(self, sys, segmented, python):
+    def __init__(self, sys, segmented, python, nodes):
         self.model = segmented.model
         self.compiled = [s.name for k, s in enumerate(sys.syslist) if k not in python]
-        ev = Evaluator(sys)
-        ev.close()
-        self.stepper = _Callback(segmented, ev.nodes, sys.nstates)
+        self.stepper = _Callback(segmented, nodes, sys.nstates)
 
 
 class _Segmented:
@@ -327,7 +319,7 @@ def segmented_loop(sys):
         _SEGMENTED[key] = _segmented(sys, ev, timed, python, f"fismc_segmented_{key}")
     if _SEGMENTED[key] is None:
         return None
-    return SegmentedLoop(sys, _SEGMENTED[key], python)
+    return SegmentedLoop(sys, _SEGMENTED[key], python, ev.nodes)
 
 
 def _segmented(sys, ev, timed, python, name):
@@ -344,35 +336,14 @@ def _segmented(sys, ev, timed, python, name):
         k = sym.index[id(node)]
         return r[spans[k]] if k in spans else sym.outputs(node, y)
 
-    steps = sorted(
-        ev._hold.steps,
-        key=lambda step: not (step[0].sys.ninputs == 0 and sym.index[id(step[0])] in python),
-    )
-    calls, run, masks = [], None, {}
-    y = [y_in[i] for i in range(ev.n_sub_outputs)]
-    for node, mask, _ in steps:
-        k = sym.index[id(node)]
-        if k in python:
-            if run is not None:
-                calls.append(
-                    ("segment", cs.Function("segment", args, [cs.densify(cs.vertcat(*run))]))
-                )
-            calls.append(("python", k))
-            masks[k] = mask
-            run, y = None, [y_in[i] for i in range(ev.n_sub_outputs)]
-            continue
-        run = y if run is None else run
-        _put(run, node, mask, outputs(node, run))
-        y = run
-    y = run if run is not None else [y_in[i] for i in range(ev.n_sub_outputs)]
-    dx = [cs.SX(0.0)] * sys.nstates
-    for k, node in enumerate(ev.nodes):
-        if node.nstates and k not in python:
-            rate = sym.rhs(node, sym.inputs(node, y))
-            dx[node.xs] = [rate[i] for i in range(node.nstates)]
+    parts, y = _cut(ev._hold.steps, python, sym.index, y_in, outputs)
+    calls = [("segment", cs.Function("segment", args, [cs.densify(cs.vertcat(*part[1]))]))
+             if part[0] == "c" else ("python", part[1]) for part in parts]  # fmt: skip
+    masks = {part[1]: part[2] for part in parts if part[0] == "py"}
+    compiled = [k for k in range(len(ev.nodes)) if k not in python]
     u_sub = [sym.inputs(node, y) for node in ev.nodes]
     loop_y = _apply(ev.output_map, y + [u[i] for u in u_sub for i in range(u.shape[0])])
-    column = [cs.densify(cs.vertcat(*dx) if dx else cs.SX(0, 1)), cs.densify(cs.vertcat(*y))]
+    column = [_rates(sys, ev, sym, y, compiled), cs.densify(cs.vertcat(*y))]
     tail_rhs = cs.Function("tail_rhs", args, column)
     tail_both = cs.Function("tail_both", args, column + [cs.densify(cs.vertcat(*loop_y))])
     python_states = [k for k in sorted(python) if ev.nodes[k].nstates]
