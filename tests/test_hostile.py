@@ -69,7 +69,7 @@ def test_a_path_wrong_between_the_old_checks_is_refused_with_its_worst_time(wind
 
     with pytest.raises(ValueError, match="velocity differs from its central difference") as err:
         reference_block(paper, path=doubled, horizon=30.0)
-    found = re.search(r"at (\d+) of 121 grid times, worst at t = (\S+) s", str(err.value))
+    found = re.search(r"at (\d+) of 121 times, worst at t = (\S+) s", str(err.value))
     count, worst = found.groups()
     assert int(count) == round((hi - lo) / 0.25) + 1  # every grid time of the window
     assert lo <= float(worst) <= hi

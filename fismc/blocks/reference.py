@@ -128,6 +128,9 @@ MAX_GRID_POINTS = 10**6
 FD_STEP = 1e-4
 #: Allowed mismatch between a path's derivatives and its central differences, relative.
 FD_TOLERANCE = 1e-4
+#: Round-off allowed in the change of a path quantity between two times, relative to the
+#: quantity (64 eps: a few roundings of a few terms of p(t), and times a few ulp apart).
+ROUNDOFF = 64 * np.finfo(float).eps
 
 
 _FIELDS = {
@@ -172,8 +175,9 @@ def _stacked(points, times, name):
 
 
 def _check_derivatives(path, times, points):
-    """Compare the path's derivatives with central differences at every time of ``times``
-    (``points`` is the path there); a `ValueError` names the worst mismatch and its time."""
+    """Compare the path's derivatives with central differences of step `FD_STEP` at every
+    time of ``times`` (``points`` is the path there): the check of the seed grid and of a
+    time asked on its own. A `ValueError` names the worst mismatch and its time."""
     times = np.asarray(times, dtype=float)
     before = [path(t) for t in times - FD_STEP]
     after = [path(t) for t in times + FD_STEP]
@@ -202,9 +206,91 @@ def _check_derivatives(path, times, points):
             k = int(np.argmax(off / scale))
             raise ValueError(
                 f"the path's {name} differs from its central difference at {int(bad.sum())} "
-                f"of {times.size} grid times, worst at t = {times[k]:g} s: {given[k]} against "
+                f"of {times.size} times, worst at t = {times[k]:g} s: {given[k]} against "
                 f"{fd[k]} (mismatch {off[k]:.3g}): give the derivatives of the path's position"
             )
+
+
+def _rotation_vectors(R0, R1):
+    """The rotation vectors of ``R1 R0^T`` (base frame), one row per pair."""
+    M = np.einsum("kij,klj->kil", R1, R0)
+    s = 0.5 * np.stack([M[:, 2, 1] - M[:, 1, 2], M[:, 0, 2] - M[:, 2, 0],
+                        M[:, 1, 0] - M[:, 0, 1]], axis=1)  # fmt: skip
+    sin = np.linalg.norm(s, axis=1)
+    angle = np.arctan2(sin, 0.5 * (np.trace(M, axis1=1, axis2=2) - 1.0))
+    ratio = np.divide(angle, sin, out=np.ones_like(sin), where=sin > 0)
+    return s * ratio[:, None]
+
+
+def _check_along(times, f):
+    """Check a path between the times it is evaluated at (sorted, distinct, two or more):
+    each quantity's change over ``h = t[k+1] - t[k]`` against the trapezoid rule on its
+    derivative, ``h (d[k] + d[k+1]) / 2``, for position / velocity, velocity /
+    acceleration, rotation / angular velocity and angular velocity / angular acceleration.
+
+    The rule's error is ``h^3/12`` times the second derivative of ``d``; it is estimated
+    from the path's own next derivative, ``h^2/12 |change of d' over the pair|`` (doubled),
+    where ``d'`` is the acceleration (or angular acceleration) given by the path and, for
+    the accelerations, the divided differences of the accelerations themselves; the
+    rotation adds the rule's commutator term ``h^3/12 |w x dw|``. On top of that a relative
+    `FD_TOLERANCE` of ``h max|d|`` and the round-off of the values differenced
+    (`ROUNDOFF` of their size). So a velocity wrong, a position moved or an
+    acceleration wrong anywhere between two times of a run is seen, not only on the seed
+    grid.
+
+    Returns
+    -------
+    (int, ValueError) or None
+        The first time's index of the first pair that fails, and the error naming the
+        worst pair, its mismatch and what was allowed.
+    """
+    t = np.asarray(times, dtype=float)
+    h = np.diff(t)[:, None]
+    R = f["rotation"]
+
+    def divided(g):  # the derivative of g at each time from its own divided differences
+        d = np.diff(g, axis=0) / h
+        mid = np.vstack((d[:1], 0.5 * (d[:-1] + d[1:]), d[-1:]))
+        return mid
+
+    def pair_max(g):
+        a = np.abs(g).max(axis=1)
+        return np.maximum(a[1:], a[:-1])
+
+    commutator = np.linalg.norm(np.cross(f["angular_velocity"], f["angular_acceleration"]),
+                                axis=1)  # fmt: skip
+    checks = (
+        ("velocity", "position", np.diff(f["position"], axis=0), "acceleration", "m"),
+        ("acceleration", "velocity", np.diff(f["velocity"], axis=0), None, "m/s"),
+        ("angular_velocity", "rotation", _rotation_vectors(R[:-1], R[1:]),
+         "angular_acceleration", "rad"),
+        ("angular_acceleration", "angular_velocity", np.diff(f["angular_velocity"], axis=0),
+         None, "rad/s"),
+    )  # fmt: skip
+    failures = []
+    for name, of, change, given_next, unit in checks:
+        # the round-off of the values differenced, at times that differ in their last bits
+        values = np.abs(f[of]).reshape(t.size, -1).max(axis=1) if of != "rotation" else 1.0
+        roundoff = ROUNDOFF * np.maximum(values[1:], values[:-1]) if of != "rotation" else ROUNDOFF
+        d = f[name]
+        nxt = f[given_next] if given_next else divided(d)
+        rule = 0.5 * h * (d[1:] + d[:-1])
+        off = np.abs(change - rule).max(axis=1)
+        scale = np.maximum(np.maximum(pair_max(d), np.abs(change / h).max(axis=1)), 1e-3)
+        allowed = (roundoff + FD_TOLERANCE * scale * h[:, 0]
+                   + 2 * h[:, 0] ** 2 / 12 * np.abs(np.diff(nxt, axis=0)).max(axis=1))  # fmt: skip
+        if of == "rotation":
+            allowed += 2 * h[:, 0] ** 3 / 12 * np.maximum(commutator[1:], commutator[:-1])
+        bad = off > allowed
+        if bad.any():
+            k = int(np.argmax(off / allowed))
+            failures.append((int(np.flatnonzero(bad)[0]), ValueError(
+                f"the path's {name} does not integrate to its {of.replace('_', ' ')} at "
+                f"{int(bad.sum())} of {h.size} steps between the {t.size} times it is "
+                f"evaluated at, worst from t = {t[k]:.6g} to {t[k + 1]:.6g} s: the change "
+                f"{off[k]:.3g} {unit} off the trapezoid rule (allowed {allowed[k]:.3g}): "
+                "give the derivatives of the path's position")))  # fmt: skip
+    return min(failures, key=lambda failure: failure[0]) if failures else None
 
 
 class CirclePath:
@@ -319,18 +405,20 @@ def start_path(arm, radius=0.05, period=32.0):
     return circle_path(radius, centre, 2 * np.pi / period, rotation=pose[:3, :3])
 
 
-def _poses(points, times):
-    """The poses (`fismc.model.path.POSE`) of path points, one row each."""
+def _fields(points, times):
+    """Every field of the path points as one array each (`_stacked`)."""
+    return {name: _stacked(points, times, name) for name in _FIELDS}
 
-    def stacked(name):
-        return _stacked(points, times, name).reshape(len(points), -1)
 
-    rotation = _stacked(points, times, "rotation").transpose(0, 2, 1)  # columns in a row
+def _poses(fields):
+    """The poses (`fismc.model.path.POSE`) of path points (`_fields`), one row each."""
+    n = len(fields["position"])
+    rotation = fields["rotation"].transpose(0, 2, 1).reshape(n, 9)  # columns in a row
     poses = np.ascontiguousarray(np.hstack((
-        stacked("position"), rotation.reshape(len(points), 9), stacked("velocity"),
-        stacked("angular_velocity"), stacked("acceleration"), stacked("angular_acceleration"),
+        fields["position"], rotation, fields["velocity"], fields["angular_velocity"],
+        fields["acceleration"], fields["angular_acceleration"],
     )))  # fmt: skip
-    return poses.reshape(len(points), POSE)
+    return poses.reshape(n, POSE)
 
 
 def _floor_per_radian(params):
@@ -407,7 +495,7 @@ def reference_block(
     seeds = np.empty((times.size, m))
     rates = np.empty((times.size, m))
     seeds[0] = q
-    poses = None if circle is not None else _path_poses(path, times, check_derivatives=True)
+    poses = None if circle is not None else _path_poses(path, times, check_derivatives=True)[0]
     status, k, err = kernel.grid(setting, grid, seeds, rates, 0, times.size, poses)
     _raise_failure(status, k, times, err, tol, path)
 
@@ -418,13 +506,15 @@ def reference_block(
         outside = np.flatnonzero(~((ts >= 0.0) & (ts <= horizon + 1e-9)))
         first = int(outside[0]) if outside.size else ts.size
         distinct, index = np.unique(ts[:first], return_inverse=True)
-        poses = None if circle is not None else _path_poses(path, distinct)
-        solved, status, k, err = kernel.table(setting, grid, seeds, rates, distinct, poses)
+        poses, refused = (None, None) if circle is not None else _path_poses(path, distinct)
+        good = distinct if refused is None else distinct[: refused[0]]
+        solved, status, k, err = kernel.table(setting, grid, seeds, rates, good, poses)
+        failure = (k, _failure(status, distinct[k], err)) if status else refused
         rows = np.zeros((ts.size, solved.shape[1]))
-        if status:  # the rows of the times before the one that failed are filled
-            at = int(np.argmax(index >= k))
+        if failure is not None:  # the rows of the times before the one that failed are filled
+            at = int(np.argmax(index >= failure[0]))
             rows[:at] = solved[index[:at]]
-            return rows, (at, _failure(status, distinct[k], err))
+            return rows, (at, failure[1])
         rows[:first] = solved[index]
         if first < ts.size:
             return rows, (first, IKError(
@@ -452,16 +542,34 @@ def reference_block(
 
 
 def _path_poses(path, times, check_derivatives=False):
-    """The poses of a Python path at ``times``, each point checked (`_check_point`), and at
-    the grid its derivatives against central differences."""
+    """The poses of a Python path at ``times``, each point checked (`_check_point`).
+
+    On the seed grid (``check_derivatives``) its derivatives are checked against central
+    differences and a mismatch raised. At the times of a run the path is checked where it
+    is used: between those times (`_check_along`), or at a time asked on its own by
+    central differences; the poses of the times before the first that fails are returned
+    with ``(its index, the error)``.
+    """
     if not len(times):
-        return np.zeros((0, POSE))
+        return np.zeros((0, POSE)), None
     points = [path(float(t)) for t in times]
+    refused = None
     if check_derivatives:
         for point, t in zip(points, times, strict=True):
             _check_point(point, t)
         _check_derivatives(path, times, points)
-    return _poses(points, times)
+    elif len(times) == 1:
+        try:
+            _check_derivatives(path, times, points)
+        except ValueError as exc:
+            refused = (0, exc)
+    fields = _fields(points, times)
+    if len(times) > 1 and not check_derivatives:
+        refused = _check_along(times, fields)
+        if refused is not None:
+            refused = (refused[0] + 1, refused[1])  # the first time that disagrees
+    good = len(points) if refused is None else refused[0]
+    return _poses({name: value[:good] for name, value in fields.items()}), refused
 
 
 def _failure(status, t, err):

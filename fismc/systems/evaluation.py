@@ -311,7 +311,7 @@ class Evaluator:
         self.held = np.zeros(yi)
         self.output_map = _Linear(sys.output_map)
         self.input_map = _Linear(sys.input_map)
-        self._tables = {}  # id(node) -> (time -> row index, rows): `prefetch`
+        self._tables = {}  # id(node) -> (time -> row index, rows, (time, failure)): `prefetch`
 
     def prefetch(self, times):
         """Tabulate the blocks that are functions of time (the reference) at ``times``, the
@@ -319,20 +319,25 @@ class Evaluator:
         at once); an evaluation at another time calls the block as before."""
         if self.generic:
             return
-        times = np.asarray(times, dtype=float)
+        times = np.unique(np.asarray(times, dtype=float))  # in order: a failure cuts once
         for n in self.nodes:
             if time_function(n.sys) is not None:
                 rows, failed = time_table(n.sys)(times)
                 kept = times if failed is None else times[: failed[0]]
-                self._tables[id(n)] = ({float(t): i for i, t in enumerate(kept)}, rows)
+                stop = None if failed is None else (times[failed[0]], failed[1])
+                self._tables[id(n)] = ({float(t): i for i, t in enumerate(kept)}, rows, stop)
 
     def _out(self, n, t, x, u):
-        """A block's outputs: from its `prefetch` table where it has ``t``."""
+        """A block's outputs: from its `prefetch` table where it has ``t``; from the time
+        the table failed at on (a path wrong between two times of the run, which a time
+        asked on its own cannot show), its failure."""
         table = self._tables.get(id(n))
         if table is not None:
             i = table[0].get(t)
             if i is not None:
                 return table[1][i]
+            if table[2] is not None and t >= table[2][0]:
+                raise table[2][1]
         return n.sys._out(t, x, u)
 
     def __enter__(self):
