@@ -2,7 +2,8 @@
 
 For each case, runs the 300-s loop (rk4, dt = 0.05 s) from its own start and from
 ``--draws`` starts moved by ``--size`` (1e-14 by default) times a standard normal
-draw in every state (seeded), and prints the largest relative change of
+draw in every state (seeded; `fismc.analysis.reproduction.roundoff_runs`, the envelope
+the claims' ties are judged by), and prints the largest relative change of
 E_x, E_y, E_z, E_t over the draws. A change of the arithmetic (another association of
 a sum, another compiler) moves the loop by as much as such a start does.
 
@@ -15,9 +16,8 @@ start. Run: ``python benchmarks/roundoff.py [--draws N] [--size S]``.
 
 import argparse
 
-import numpy as np
-
 from fismc.analysis import table3_metrics
+from fismc.analysis.reproduction import roundoff_runs
 from fismc.systems import case, simulate
 
 KEYS = ("E_x", "E_y", "E_z", "E_t")
@@ -33,17 +33,14 @@ def main():
     parser.add_argument("--draws", type=int, default=6)
     parser.add_argument("--size", type=float, default=1e-14)
     args = parser.parse_args()
-    rng = np.random.default_rng(14)
     print(f"case 1-5, 300 s, rk4 dt = 0.05 s; every state of the start moved by "
           f"{args.size:g} x N(0, 1), {args.draws} draws")  # fmt: skip
     print("case  observer  largest relative change of E_x..E_t over the draws (min - max)")
     for number in range(1, 6):
         c = case(number)
         base = table3_metrics(simulate(c))
-        changes = []
-        for _ in range(args.draws):
-            x0 = np.asarray(c.x0, dtype=float) + args.size * rng.standard_normal(len(c.x0))
-            changes.append(largest_change(table3_metrics(simulate(c, x0=x0)), base))
+        changes = [largest_change(table3_metrics(r), base)
+                   for r in roundoff_runs(c, None, args.draws, args.size)]  # fmt: skip
         observer = "yes" if base.E_d is not None else "no"
         print(f"{number:4d}  {observer:8s}  {min(changes):.1e} - {max(changes):.1e}")
 

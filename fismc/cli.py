@@ -48,6 +48,10 @@ def _count(text):
     return _parsed(text, int, lambda v: v >= 1, "at least 1")
 
 
+def _draws(text):
+    return _parsed(text, int, lambda v: v >= 0, "0 or more")
+
+
 def _solver_options(args):
     from .systems import SolverOptions
 
@@ -105,7 +109,8 @@ def _reproduce(args):
         def draw(run):
             drawer.add(run.number, run.response, run.trace, run.summary)
 
-        runs = run_cases(args.cases, options, T=args.horizon, jobs=args.jobs, on_done=draw)
+        runs = run_cases(args.cases, options, T=args.horizon, jobs=args.jobs, on_done=draw,
+                         roundoff=args.roundoff)  # fmt: skip
         written = write_tables(runs, partial)
         print("  drawing figures", file=sys.stderr)
         figures = drawer.finish()
@@ -609,6 +614,14 @@ def build_parser():
         help="replace DIR even if it is a non-empty folder that fismc did not write",
     )
     rep.add_argument("--svg", action="store_true", help="also write SVG figures")
+    rep.add_argument(
+        "--roundoff",
+        type=_draws,
+        default=4,
+        metavar="N",
+        help="runs of each case from starts moved by 1e-14 (default 4; 0 for none): a "
+        "claim whose verdict they change is reported as a tie",
+    )
     rep.add_argument(
         "--studies",
         action="store_true",

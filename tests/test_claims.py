@@ -85,15 +85,23 @@ def test_convergence_time_counts_the_last_exit_in_the_start_phase_only():
     np.testing.assert_allclose(ms.convergence_times(response(error=e)), [30.1, np.inf, 0.0])
 
 
-def test_roughness_of_a_ramp_and_of_a_flipping_error():
-    # e = (1, 2, 2) mm/s * t: the rate's norm is 3 mm/s everywhere.
+def test_chatter_is_blind_to_ramps_and_slow_recoveries_and_sees_a_flipping_error():
+    # e = (1, 2, 2) mm/s * t: no second difference at all
     ramp = np.array([1.0, 2.0, 2.0])[:, None] * 1e-3 * T
-    assert ms.roughness(response(error=ramp), T >= 0) == pytest.approx(3e-3)
-    # ±1 mm flipping every 0.1 s on one axis, inside the mask only: 20 mm/s.
+    assert ms.chatter(response(error=ramp), T >= 0) < 1e-12
+    # ±1 mm flipping every 0.1 s on one axis, inside the mask only: second differences of
+    # 4 mm over (0.1 s)^2, 0.4 m/s²; what flips outside the mask does not count
     mask = ms.window(T, 50.0, 150.0)
     flip = np.zeros((3, T.size))
-    flip[2] = alternating(1e-3, mask)
-    assert ms.roughness(response(error=flip), mask) == pytest.approx(0.02)
+    flip[2] = alternating(1e-3, mask) + alternating(1.0, T > 200.0)
+    assert ms.chatter(response(error=flip), mask) == pytest.approx(0.4)
+    # a recovery of 10 cm with a 5-s time constant: its second derivative 0.1 / 25 e^(-t/5)
+    # m/s², RMS sqrt(1/(2 * 5 * 10)) of its peak over a long window; a rate measure sees
+    # 0.1 / 5 m/s instead, a hundred times the flip's
+    slow = np.zeros((3, T.size))
+    slow[0] = 0.1 * np.exp(-T / 5.0)
+    expected = 0.1 / 25 * np.sqrt(5.0 / 2 / 300)  # RMS of the second derivative over 300 s
+    assert ms.chatter(response(error=slow), T >= 0) == pytest.approx(expected, rel=0.02)
 
 
 def test_estimation_error_in_the_final_phase():
@@ -147,15 +155,36 @@ def test_band_in_the_final_phase(key, numbers, final, expected):
     assert verdict(runs, key) == expected
 
 
+EDGE = 1e-9  # just inside or just outside a threshold, far above the measures' round-off
+
+
 @pytest.mark.parametrize(
-    ("ratio", "expected"), [(1.2, (HOLDS, HOLDS)), (2.0, (HOLDS, FAILS)), (0.8, (FAILS, FAILS))]
-)
+    ("ratio", "expected"),
+    [(1.2, (HOLDS, HOLDS)), (2.0, (HOLDS, FAILS)), (0.8, (FAILS, FAILS)),
+     (1 + EDGE, (HOLDS, HOLDS)), (1 - EDGE, (FAILS, FAILS)),
+     (1.5 * (1 - EDGE), (HOLDS, HOLDS)), (1.5 * (1 + EDGE), (HOLDS, FAILS))],
+)  # fmt: skip
 def test_case_2_chatters_a_little_more_than_case_1(ratio, expected):
-    mask = ms.window(T, 50.0, 150.0)
-    quiet = np.where(ms.final_phase(T), 0.5, 0.0)  # outside the window: must not count
+    mask = ms.window(T, 60.0, 150.0)  # set A's window from 10 s after it switches on
+    # outside it, what must not count: the final phase and the 10 s after the jump at 50 s
+    quiet = np.where(ms.final_phase(T), 0.5, 0.0) + alternating(0.05, ms.window(T, 50.0, 59.9))
     runs = {
         1: run(1, error=alternating(1e-3, mask)),
         2: run(2, error=alternating(ratio * 1e-3, mask) + quiet),
+    }
+    assert verdict(runs, "chatter_2_1") == expected
+
+
+@pytest.mark.parametrize(("ratio", "expected"), [(1.2, (HOLDS, HOLDS)), (0.8, (FAILS, FAILS))])
+def test_a_slow_recovery_is_not_chattering(ratio, expected):
+    """A recovery of 5 cm with a 5-s time constant inside the window: a rate of change
+    sees it as about 20 times the chattering (and called 0.8 "a little larger"); the
+    second difference sees 1e-4 of it."""
+    mask = ms.window(T, 60.0, 150.0)
+    recovery = np.where(T >= 60.0, 0.05 * np.exp(-(T - 60.0) / 5.0), 0.0)
+    runs = {
+        1: run(1, error=alternating(1e-3, mask)),
+        2: run(2, error=alternating(ratio * 1e-3, mask) + recovery),
     }
     assert verdict(runs, "chatter_2_1") == expected
 
@@ -206,23 +235,28 @@ def test_the_disturbance_moves_the_torques_most_after_its_jumps(ratio, expected)
 
 
 @pytest.mark.parametrize(
-    ("e_t", "expected"),
-    # E_t of cases (1, 2) and (3, 4, 5); a constant error c per axis gives E_t = c sqrt(3)
-    [({1: 1.0, 2: 2.0, 3: 3.0, 4: 2.5, 5: 1.0}, (HOLDS, HOLDS, HOLDS)),
-     ({1: 1.0, 2: 2.0, 3: 3.0, 4: 0.9, 5: 1.0}, (FAILS, HOLDS, FAILS)),
-     ({1: 2.0, 2: 1.0, 3: 3.0, 4: 2.5, 5: 1.0}, (HOLDS, FAILS, FAILS))],
+    ("start", "final", "expected"),
+    # the error of cases 3, 4, 5 (per axis x sqrt(3)) before 200 s and in the final phase:
+    # tracking is E_t over the run, rejection the RMS error in the final phase
+    [({3: 3.0, 4: 2.5, 5: 1.0}, {3: 3.0, 4: 2.5, 5: 1.0}, (HOLDS, HOLDS, HOLDS)),
+     ({3: 3.0, 4: 2.5, 5: 9.0}, {3: 3.0, 4: 2.5, 5: 1.0}, (FAILS, HOLDS, FAILS)),
+     ({3: 3.0, 4: 2.5, 5: 1.0}, {3: 3.0, 4: 0.5, 5: 1.0}, (HOLDS, FAILS, FAILS))],
 )  # fmt: skip
-def test_the_summary_holds_only_where_both_of_its_parts_hold(e_t, expected):
-    runs = {n: run(n, error=1e-3 * v / np.sqrt(3.0)) for n, v in e_t.items()}
+def test_the_summary_holds_only_where_both_of_its_parts_hold(start, final, expected):
+    runs = {n: run(n, error=1e-3 * np.where(T >= 200.0, final[n], start[n]) / np.sqrt(3.0))
+            for n in (3, 4, 5)}  # fmt: skip
     got = tuple(verdict(runs, k)[0] for k in ("summary_tracking", "summary_rejection", "summary"))
     assert got == expected
     assert verdict(runs, "summary")[1] == UNSTATED
+    (rejection,) = [c for c in cl.claims(runs) if c.key == "summary_rejection"]
+    assert rejection.ours.startswith(f"case 3: {final[3]:.3f} mm, case 4: {final[4]:.3f} mm")
 
 
 def test_the_summary_is_not_checked_without_its_parts():
-    found = {c.key: c for c in cl.claims({n: run(n) for n in (3, 4, 5)})}
+    found = {c.key: c for c in cl.claims({n: run(n, time=T[T <= 150.0]) for n in (3, 4, 5)})}
     assert found["summary_tracking"].direction in (HOLDS, FAILS)
-    assert found["summary_rejection"].direction == "not checked"
+    assert found["summary_rejection"].direction == "not checked"  # it needs 200 s
+    assert found["summary_rejection"].ours == "needs a run of at least 200 s"
     assert found["summary"].direction == "not checked"
     assert found["summary"].ours == "needs summary_rejection"
 
@@ -364,12 +398,13 @@ def test_every_quote_stands_in_the_paper():
 
 
 @pytest.mark.slow
-def test_the_claims_table_of_the_docs_follows_the_claims_of_our_runs(case_response):
+def test_the_claims_table_of_the_docs_follows_the_claims_of_our_runs():
     from pathlib import Path
 
-    from fismc.analysis.reproduction import case_run
+    from fismc.analysis.reproduction import run_cases
 
-    found = cl.claims({n: case_run(n, case_response(n)) for n in range(1, 6)})
+    # as `fismc reproduce` judges them: with four runs of each case from moved starts
+    found = cl.claims(run_cases(range(1, 6), show_progress=False, roundoff=4))
     readme = (Path(__file__).parents[1] / "docs" / "reproduction.md").read_text()
     rows = {}
     for line in readme.splitlines():
@@ -395,3 +430,128 @@ def test_about_measures_the_distance_against_the_papers_value_at_the_bands_edges
     assert not _about(1.5 + 1e-12, 1.0, th) and not _about(0.5 - 1e-12, 1.0, th)
     assert not _about(1.9, 1.0, th)
     assert _about(-0.004, -0.003, th) and not _about(-0.0046, -0.003, th)
+
+
+# --- every threshold at its edges, through its claim ---------------------------------------
+
+# d = 0.2 sin t on 6 joints, over the samples of eq. (19): t = 0, 0.1, ..., 299.9 s
+RMS_D = 0.2 * np.sqrt(6 * np.mean(np.sin(T[:-1]) ** 2))
+
+
+def _band_runs(final):
+    return {n: run(n, error=np.where(T >= 200.0, final, 0.05)) for n in (1, 2)}
+
+
+def _torque_runs(ratio):
+    amplitude = np.where(ms.jump_windows(1, T), ratio, 1.0)
+    return {1: run(1, tau=amplitude * (-1.0) ** np.arange(T.size))}
+
+
+def _small_runs(e_d):
+    d_error = np.zeros((6, T.size))
+    d_error[3] = e_d
+    return {1: run(1, d=0.2 * np.sin(T), d_error=d_error)}
+
+
+def _smooth_runs(ratio):
+    final = ms.final_phase(T)
+    runs = {n: run(n, error=alternating(ratio * 1e-4, final)) for n in (3, 4)}
+    runs[5] = run(5, error=alternating(1e-4, final))
+    return runs
+
+
+def _ed_runs(ratio):
+    runs = {n: run(n, d_error=0.1 / np.sqrt(6.0)) for n in (4, 5)}
+    runs[3] = run(3, d_error=0.1 * ratio / np.sqrt(6.0))
+    return runs
+
+
+def _no_difference_runs(ratio):
+    return {1: run(1, error=0.01), 2: run(2, error=0.01 * np.array([1.0, 1.0, ratio])[:, None])}
+
+
+def _drop_runs(drop):
+    return {5: run(5, error=0.005 / np.sqrt(3.0)), 3: run(3, error=(0.005 + drop) / np.sqrt(3.0)),
+            4: run(4, error=(0.005 + drop) / np.sqrt(3.0))}  # fmt: skip
+
+
+def _ours_band_runs(peak):
+    return {5: run(5, error=np.where((T >= 30.0) & (T < 31.0), peak, 0.001))}
+
+
+# (claim, runs of a value, the threshold's edge, which verdict, inside below the edge?)
+EDGES = [
+    ("band_1_2", _band_runs, 1.5 * 0.01, 1, True),  # about the band: 1.5 x BAND
+    ("torque_at_jumps_1", _torque_runs, 2.0, 1, False),  # LARGE
+    ("small_ed_1", _small_runs, 0.1 * RMS_D, 0, True),  # SMALL, against the RMS of d
+    ("small_ed_1", _small_runs, 1.5 * cl.PAPER_TABLE3[1].E_d, 1, True),  # ABOUT, above
+    ("small_ed_1", _small_runs, 0.5 * cl.PAPER_TABLE3[1].E_d, 1, False),  # ABOUT, below
+    ("smoother_5", _smooth_runs, 2.0, 1, False),  # MUCH
+    ("ed_3_largest", _ed_runs, 1.5, 1, True),  # A_LITTLE, its top
+    ("ed_3_largest", _ed_runs, 1.0, 1, False),  # A_LITTLE, its bottom: larger
+    ("no_difference_1_2", _no_difference_runs, 1.1, 1, True),  # INSIGNIFICANT, above
+    ("no_difference_1_2", _no_difference_runs, 0.9, 1, False),  # INSIGNIFICANT, below
+    ("lower_et_5", _drop_runs, 0.0045, 1, True),  # ABOUT 3 mm, above
+    ("lower_et_5", _drop_runs, 0.0015, 1, False),  # ABOUT 3 mm, below
+    ("ours_band", _ours_band_runs, 0.01, 0, True),  # BAND
+]
+
+
+@pytest.mark.parametrize(("key", "build", "edge", "which", "below"), EDGES,
+                         ids=[f"{e[0]}-{e[2]:.4g}" for e in EDGES])  # fmt: skip
+def test_every_threshold_holds_just_inside_and_fails_just_outside(key, build, edge, which, below):
+    """1e-9 of the edge on either side: a threshold off by any factor, on the wrong side,
+    or a measure against the wrong reference value moves one of the two verdicts."""
+    inside, outside = edge * (1 - EDGE), edge * (1 + EDGE)
+    if not below:
+        inside, outside = outside, inside
+    assert verdict(build(inside), key)[which] == HOLDS
+    assert verdict(build(outside), key)[which] == FAILS
+
+
+# --- ties: what round-off decides -----------------------------------------------------------
+
+
+def _with_roundoff(runs, moved):
+    """``runs`` with their round-off draws: ``moved[n]`` the runs of case n from moved
+    starts."""
+    for n, draws in moved.items():
+        runs[n].roundoff = tuple(draws)
+    return runs
+
+
+def _moved(*ratios):
+    """Round-off draws of `_ed_runs`: case 3 at each of ``ratios``, cases 4, 5 unmoved."""
+    return {3: [_ed_runs(r)[3] for r in ratios], 4: [_ed_runs(1.0)[4]] * len(ratios),
+            5: [_ed_runs(1.0)[5]] * len(ratios)}  # fmt: skip
+
+
+def test_a_comparison_that_round_off_flips_is_a_tie_and_says_how_often_it_holds():
+    """Case 3's E_d 1.0001 times the others' at its start, 0.9999 times at one of three
+    moved starts: neither holds nor fails, a tie."""
+    runs = _with_roundoff(_ed_runs(1.0001), _moved(1.0002, 0.9999))
+    (claim,) = [c for c in cl.claims(runs) if c.key == "ed_3_largest"]
+    assert (claim.direction, claim.size) == (cl.TIE, cl.TIE)
+    assert "direction holds at 2 of 3 starts" in claim.ours
+    # the same moves away from the edge leave the verdicts
+    runs = _with_roundoff(_ed_runs(1.2), _moved(1.2002, 1.1999))
+    (claim,) = [c for c in cl.claims(runs) if c.key == "ed_3_largest"]
+    assert (claim.direction, claim.size) == (HOLDS, HOLDS)
+    assert "tie" not in claim.ours
+
+
+def test_a_summary_with_a_tied_part_is_a_tie_and_with_a_failed_part_fails():
+    start = {3: 3.0, 4: 2.5, 5: 1.0}
+
+    def runs_of(final_5):
+        return {n: run(n, error=1e-3 * np.where(T >= 200.0, final_5 if n == 5 else v, v)
+                       / np.sqrt(3.0)) for n, v in start.items()}  # fmt: skip
+
+    runs = _with_roundoff(runs_of(2.4999), {n: [runs_of(2.5001)[n]] for n in start})
+    found = {c.key: c.direction for c in cl.claims(runs)}
+    assert (found["summary_rejection"], found["summary"]) == (cl.TIE, cl.TIE)
+    runs = _with_roundoff(runs_of(2.4999), {n: [runs_of(2.5001)[n]] for n in start})
+    runs[3] = run(3, error=1e-4)  # case 3 the best tracker: the tracking part fails
+    runs[3].roundoff = (run(3, error=1e-4),)
+    found = {c.key: c.direction for c in cl.claims(runs)}
+    assert (found["summary_tracking"], found["summary"]) == (FAILS, FAILS)

@@ -63,23 +63,25 @@ def all_runs(case_response):
     return {n: case_run(n, case_response(n)) for n in (1, 2, 3, 4, 5)}
 
 
-#: Our verdicts (direction, size) on the five 300-s cases at the default solver; the
-#: numbers behind them are in the README's claims table.
+#: Our verdicts (direction, size) on the five 300-s cases at the default solver, from
+#: their own starts only (no round-off runs); the numbers behind them are in
+#: docs/reproduction.md's claims table.
 OUR_VERDICTS = {
     "band_1_2": ("holds", "holds"),  # 0.007 / 0.075 mm in the final phase: inside the band
-    "chatter_2_1": ("holds", "holds"),  # ratio 1.25
+    "chatter_2_1": ("holds", "does not hold"),  # chatter ratio 20 from 60 s
     "estimation_at_jumps_1": ("holds", "holds"),  # 0.031 after the jumps, 1.5 % elsewhere
     "torque_at_jumps_1": ("holds", "holds"),  # torque rates 4.2x after the jumps
     "no_difference_1_2": ("not stated", "does not hold"),  # 3.5, 3.2, 6.5, 4.6 per axis
     "small_ed_1": ("holds", "holds"),  # 7.9 % of the RMS of d; 0.0081 vs 0.0079
     "faster_5": ("holds", "not stated"),  # (0, 3.4, 3.0) s vs >= 4.7 s
     "band_3_5": ("holds", "holds"),  # <= 0.51 mm
-    "smoother_5": ("holds", "holds"),  # 4.5x and 5.1x smoother
+    "smoother_5": ("holds", "does not hold"),  # 1.84x and 1.94x smoother, not 2x
     "lower_et_5": ("holds", "does not hold"),  # lower by 14 and 10 mm, not 3
-    "ed_3_largest": ("does not hold", "does not hold"),  # 0.0665, 0.0666, 0.0663
+    # 0.0665, 0.0666, 0.0663 from these starts; a tie with the round-off runs
+    "ed_3_largest": ("does not hold", "does not hold"),
     "ed_3_largest_final": ("does not hold", "not stated"),  # ratio 0.98
     "summary_tracking": ("holds", "not stated"),  # E_t 0.0031 below 0.0172, 0.0130
-    "summary_rejection": ("holds", "not stated"),  # E_t 0.0017 with the DO, 0.0078 without
+    "summary_rejection": ("holds", "not stated"),  # final RMS 0.020 below 0.346, 0.153 mm
     "summary": ("holds", "not stated"),  # both parts hold
     "ours_band": ("does not hold", "not stated"),  # case 2: 20 mm while set A acts
 }

@@ -30,12 +30,12 @@ from .measures import (
     FINAL_PHASE,
     SETTLED,
     START_PHASE,
+    chatter,
     convergence_times,
     estimation_error,
     final_phase,
     jump_windows,
     peak_error,
-    roughness,
     steady_mask,
     torque_rate,
     window,
@@ -49,6 +49,7 @@ __all__ = [
     "CLAIMS",
     "Only",
     "THRESHOLDS",
+    "TIE",
     "claims",
     "BAND",
     "ABOUT",
@@ -83,6 +84,8 @@ THRESHOLDS = {
 }
 
 HOLDS, FAILS, UNSTATED, UNCHECKED = "holds", "does not hold", "not stated", "not checked"
+#: A verdict that round-off decides: it differs between runs from starts moved by round-off.
+TIE = "tie"
 P1 = "Sec. 4, 1st paragraph after Table 3 (Figs. 4-6)"
 P1_FIGS_7_8 = "Sec. 4, 1st paragraph after Table 3 (Figs. 7-8)"
 P1_FIGS_9_10 = "Sec. 4, 1st paragraph after Table 3 (Figs. 9-10)"
@@ -112,7 +115,8 @@ class Claim:
     ours : str
         Our value, or why it was not checked.
     direction, size : str
-        "holds", "does not hold", "not stated" (the paper states none) or "not checked".
+        "holds", "does not hold", "tie" (round-off decides it), "not stated" (the paper
+        states none) or "not checked".
 
     Examples
     --------
@@ -259,13 +263,20 @@ def _band(numbers):
     return judge
 
 
-def _chatter(runs, th):
+def _chatter_window():
+    """Set A's window without the recovery from its switching on: (50 + 10, 150) s."""
     start, stop = WINDOWS["A"]
-    r = {n: roughness(_response(runs, n), window(_response(runs, n).time, start, stop))
+    return start + AFTER_JUMP, stop
+
+
+def _chatter(runs, th):
+    start, stop = _chatter_window()
+    r = {n: chatter(_response(runs, n), window(_response(runs, n).time, start, stop))
          for n in (1, 2)}  # fmt: skip
     ratio = _ratio(r[2], r[1])
     return (
-        _cases(r, lambda v: f"{1000 * v:.3f} mm/s") + f" (ratio {ratio:.2f})",
+        _cases(r, lambda v: f"{1000 * v:.3g} mm/s²")
+        + f" (ratio {ratio:.2f}; 'a little': in (1, {th['A_LITTLE']:g}])",
         _verdict(ratio > 1.0),
         _verdict(1.0 < ratio <= th["A_LITTLE"]),
     )
@@ -320,7 +331,7 @@ def _torque_at_jumps(runs, th):
     return (
         f"{inside:.1f} N m/s in the {AFTER_JUMP:g} s after the jumps, "
         f"{outside:.1f} N m/s elsewhere "
-        f"(ratio {ratio:.2f})",
+        f"(ratio {ratio:.2f}; 'large': at least {th['LARGE']:g})",
         _verdict(ratio > 1.0),
         _verdict(ratio >= th["LARGE"]),
     )
@@ -334,12 +345,15 @@ def _faster(runs, th):
 
 
 def _smoother(runs, th):
-    r = {n: roughness(_response(runs, n), final_phase(_response(runs, n).time))
+    r = {n: chatter(_response(runs, n), final_phase(_response(runs, n).time))
          for n in (3, 4, 5)}  # fmt: skip
+    ratios = [_ratio(r[n], r[5]) for n in (3, 4)]
     return (
-        _cases(r, lambda v: f"{1000 * v:.4f} mm/s"),
+        _cases(r, lambda v: f"{1000 * v:.3g} mm/s²")
+        + f" (cases 3, 4 / case 5: {ratios[0]:.2f}x, {ratios[1]:.2f}x; 'much': at least "
+        f"{th['MUCH']:g}x)",
         _verdict(r[5] < r[3] and r[5] < r[4]),
-        _verdict(min(r[3], r[4]) >= th["MUCH"] * r[5]),
+        _verdict(min(ratios) >= th["MUCH"]),
     )
 
 
@@ -358,7 +372,8 @@ def _ed_larger(runs, th):
     ed = {n: runs[n].table3.E_d for n in (3, 4, 5)}
     ratio = _ratio(ed[3], max(ed[4], ed[5]))
     return (
-        _cases(ed, lambda v: f"{v:.4f} rad/s²") + f" (ratio {ratio:.2f})",
+        _cases(ed, lambda v: f"{v:.4f} rad/s²")
+        + f" (ratio {ratio:.4f}; 'a little': in (1, {th['A_LITTLE']:g}])",
         _verdict(ratio > 1.0),
         _verdict(1.0 < ratio <= th["A_LITTLE"]),
     )
@@ -382,12 +397,19 @@ def _tracking(runs, th):
 
 
 def _rejection(runs, th):
-    E = {n: runs[n].table3.E_t for n in (1, 2)}
+    steady = {n: _steady_rms(_response(runs, n)) for n in (3, 4, 5)}
     return (
-        f"E_t {E[1]:.5f} m with the DO (case 1), {E[2]:.5f} m without (case 2)",
-        _verdict(E[1] < E[2]),
+        _cases(steady, _mm) + " RMS position error in the final phase",
+        _verdict(steady[5] < steady[3] and steady[5] < steady[4]),
         UNSTATED,
     )
+
+
+def _steady_rms(response):
+    """RMS of ``||p - p_d||`` over the final phase, m: what the disturbance and the
+    uncertainty leave once the start's transient is gone."""
+    e = signal(response, "p") - signal(response, "p_d")
+    return _rms(e[:, final_phase(response.time)])
 
 
 def _ours_band(runs, th):
@@ -424,9 +446,11 @@ CLAIMS = (
         "Compared with case 1, the position errors in case 2 have caused a little larger "
         "chattering because the disturbances are not handled.",
         P1,
-        f"RMS of the rate of change of the position error while set A acts "
-        f"({WINDOWS['A'][0]:g}-{WINDOWS['A'][1]:g} s); direction: case 2 larger; size: "
-        f"'a little', a ratio in (1, {A_LITTLE:g}]",
+        "chattering: RMS of the second difference of the position error (a high-pass "
+        "measure, blind to the slow recovery from a jump) while set A acts, from "
+        f"{AFTER_JUMP:g} s after it switches on ({_chatter_window()[0]:g}-"
+        f"{_chatter_window()[1]:g} s); direction: case 2 larger; size: 'a little', a ratio "
+        f"in (1, {A_LITTLE:g}]",
         "—", (1, 2), WINDOWS["A"][1], ("A_LITTLE",), _chatter,
     ),
     ClaimSpec(
@@ -494,8 +518,9 @@ CLAIMS = (
         "smoother_5",
         "these steady-state errors in case 5 have much smoother changes than other two cases",
         P3,
-        f"RMS of the rate of change of the position error in the final phase (last "
-        f"{FINAL_PHASE:g} s); direction: case 5 smallest; size: 'much', at least {MUCH:g}x "
+        "chattering: RMS of the second difference of the position error (a high-pass "
+        f"measure) in the final phase (last {FINAL_PHASE:g} s; set B acts throughout, no "
+        f"jump in it); direction: case 5 smallest; size: 'much', at least {MUCH:g}x "
         "smaller than both",
         "—", (3, 4, 5), 2 * FINAL_PHASE, ("MUCH",), _smoother,
     ),
@@ -541,9 +566,12 @@ CLAIMS = (
         "summary_rejection",
         "and stronger robustness of disturbance rejection",
         SUMMARY,
-        "its rejection part: E_t of Table 3 with the DO (case 1) and without it (case 2), "
-        "the same FISMC under set A; direction: lower with the DO",
-        f"{PAPER_TABLE3[1].E_t:g} / {PAPER_TABLE3[2].E_t:g} m", (1, 2), 0.0, (), _rejection,
+        "its rejection part, against the other controllers as the paper compares them: "
+        "the RMS position error in the final phase (last "
+        f"{FINAL_PHASE:g} s), what set B and delta = 0.1 leave once the start is over, "
+        "of the FISMC with the DO (case 5) against DO-PD (case 3) and DO-PID-SMC (case 4); "
+        "direction: case 5 lowest",
+        "—", (3, 4, 5), 2 * FINAL_PHASE, (), _rejection,
     ),
     ClaimSpec(
         "summary",
@@ -581,7 +609,37 @@ def _derived(spec, done):
     if any(part.direction == UNCHECKED for part in parts):
         return "needs " + ", ".join(p.key for p in parts if p.direction == UNCHECKED), UNCHECKED
     shown = "; ".join(f"{p.key}: {p.direction}" for p in parts)
-    return shown, _verdict(all(part.direction == HOLDS for part in parts))
+    directions = {part.direction for part in parts}
+    if FAILS in directions:
+        return shown, FAILS
+    return shown, TIE if TIE in directions else HOLDS
+
+
+def _worlds(runs, cases):
+    """The runs of ``cases`` from starts moved by round-off, one dict per draw (as many as
+    every case has; `fismc.analysis.reproduction.CaseRun.roundoff`)."""
+    draws = min(len(getattr(runs[n], "roundoff", ())) for n in cases)
+    return [{**runs, **{n: runs[n].roundoff[k] for n in cases}} for k in range(draws)]
+
+
+def _judged(spec, runs, cases, thresholds):
+    """``(ours, direction, size)`` of ``spec`` on ``runs``; a verdict that differs between
+    the runs and their round-off draws is a `TIE`, with how often it holds."""
+    ours, direction, size = spec.judge(runs, thresholds)
+    worlds = _worlds(runs, cases)
+    if not worlds:
+        return ours, direction, size
+    verdicts = [(direction, size)] + [spec.judge(w, thresholds)[1:] for w in worlds]
+    notes = []
+    for i, what in ((0, "direction"), (1, "size")):
+        seen = [v[i] for v in verdicts]
+        if len(set(seen)) > 1:
+            notes.append(f"{what} holds at {seen.count(HOLDS)} of {len(seen)} starts")
+    if notes:
+        ours += (f" [a tie: round-off decides; from starts moved by round-off the "
+                 f"{'; the '.join(notes)}]")  # fmt: skip
+    tie = [len({v[i] for v in verdicts}) > 1 for i in (0, 1)]
+    return ours, TIE if tie[0] else direction, TIE if tie[1] else size
 
 
 def claims(runs, thresholds=None):
@@ -592,7 +650,9 @@ def claims(runs, thresholds=None):
     runs : dict
         case number -> an object with ``response`` (outputs ``p``, ``p_d``, ``tau``
         and, with an observer, ``d_hat``, ``d``) and ``table3`` (`Table3Row`), such as
-        `fismc.analysis.reproduction.CaseRun`.
+        `fismc.analysis.reproduction.CaseRun`. Where the runs carry ``roundoff`` runs
+        (the same case from starts moved by round-off), a verdict that differs between
+        them is `TIE`: round-off, not the model, decides it.
     thresholds : dict, optional
         Values that replace those of `THRESHOLDS` by name (to see a verdict move); the
         module's values are the ones fixed before any run.
@@ -623,7 +683,8 @@ def claims(runs, thresholds=None):
             if why:
                 ours, direction, size = why, UNCHECKED, UNCHECKED
             else:
-                ours, direction, size = spec.judge(runs, Only(spec.key, values, spec.uses))
+                ours, direction, size = _judged(spec, runs, cases, Only(spec.key, values,
+                                                                        spec.uses))  # fmt: skip
         done[spec.key] = Claim(
             spec.key, spec.quote, spec.section, spec.measure, spec.paper, ours, direction, size
         )

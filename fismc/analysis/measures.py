@@ -1,7 +1,7 @@
 """Measures of a closed-loop response that the paper's claims are judged by (Sec. 4).
 
 Phases of a run ("finally", "at the beginning", after a jump of the disturbance), the
-position error's peak, convergence time and roughness, the torques' rate of change, and
+position error's peak, convergence time and chattering, the torques' rate of change, and
 the disturbance estimation error over a part of a run. Each is one function of a
 ``TimeResponseData``; `fismc.analysis.claims` holds the verdicts.
 """
@@ -20,7 +20,7 @@ __all__ = [
     "steady_mask",
     "peak_error",
     "convergence_times",
-    "roughness",
+    "chatter",
     "torque_rate",
     "estimation_error",
     "BAND",
@@ -178,19 +178,24 @@ def convergence_times(response, band=BAND):
     return times
 
 
-def roughness(response, mask):
-    """RMS of the rate of change of the position error over ``mask``, m/s.
+def chatter(response, mask):
+    """Chattering of the position error over ``mask``: the RMS of its second difference
+    between consecutive output samples, per second squared, m/s².
 
-    The rate is the forward difference of ``e = p - p_d`` between consecutive
-    output samples, its norm over the three axes; a smooth error has a small
-    value, a chattering one a large value.
+    ``e[k+1] - 2 e[k] + e[k-1]`` is a high-pass filter: its gain at frequency ``w`` is
+    ``2 - 2 cos(w dt)``, zero for a constant or a ramp, ``(w dt)^2`` for slow changes
+    (1.6e-3 at dt = 0.1 s for the ~10-s recovery from a disturbance jump) and 4 at the
+    sampling's Nyquist frequency. A rate of change (first difference) passes the slow
+    recovery almost whole: over a window that holds it, the recovery, not the
+    chattering, is what it measures. The norm is over the three axes; a second
+    difference needs its three samples in ``mask``.
 
     Parameters
     ----------
     response : control.TimeResponseData
-        With outputs ``p`` and ``p_d``.
+        With outputs ``p`` and ``p_d``, evenly sampled.
     mask : ndarray of bool
-        The samples that count (a rate needs both of its samples in it).
+        The samples that count.
 
     Returns
     -------
@@ -198,7 +203,8 @@ def roughness(response, mask):
 
     Examples
     --------
-    An error of 1 mm that flips sign at every 0.1 s sample changes at 20 mm/s:
+    An error of 1 mm that flips sign at every 0.1 s sample has second differences of
+    4 mm, 0.4 m/s²; a ramp has none:
 
     >>> import control as ct, numpy as np
     >>> t = np.arange(11) * 0.1
@@ -206,10 +212,17 @@ def roughness(response, mask):
     >>> y[0] = 0.001 * (-1.0) ** np.arange(t.size)
     >>> labels = [f"p[{i}]" for i in range(3)] + [f"p_d[{i}]" for i in range(3)]
     >>> r = ct.TimeResponseData(t, y, output_labels=labels, issiso=False)
-    >>> round(roughness(r, t >= 0), 6)
-    0.02
+    >>> round(chatter(r, t >= 0), 6)
+    0.4
+    >>> y[0] = 0.003 * t
+    >>> chatter(ct.TimeResponseData(t, y, output_labels=labels, issiso=False), t >= 0) < 1e-12
+    True
     """
-    return _rate_rms(response.time, _error(response), mask)
+    e = _error(response)
+    dt = np.diff(response.time)
+    second = np.diff(e, n=2, axis=1) / (dt[1:] * dt[:-1])
+    triples = mask[2:] & mask[1:-1] & mask[:-2]
+    return float(np.sqrt(np.mean(np.sum(second[:, triples] ** 2, axis=0))))
 
 
 def _rate_rms(time, values, mask):

@@ -173,7 +173,9 @@ def _claims_section(doc, runs):
         "(`fismc.analysis.claims`, thresholds fixed there before any run) and judged twice: "
         "its direction (which case is lower, rougher, inside the band) and its size (the "
         "amount the paper states in numbers or in words; 'not stated' where it gives none). "
-        "The last row is a stricter band of our own, not the paper's."
+        "A verdict that differs between the runs and the same cases from starts moved by "
+        "1e-14 (`fismc reproduce --roundoff`) is a 'tie': round-off, not the model, "
+        "decides it. The last row is a stricter band of our own, not the paper's."
     )
     doc.table(
         ["the paper says", "where", "measure", "paper", "ours", "direction", "size"],

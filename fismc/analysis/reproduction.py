@@ -33,6 +33,7 @@ __all__ = [
     "case_run",
     "run_case",
     "run_cases",
+    "roundoff_runs",
     "gap_hypotheses",
 ]
 
@@ -53,6 +54,9 @@ class CaseRun:
     control : ControlMetrics
     trace, summary : LyapunovTrace, LyapunovSummary or None
         The controller's Lyapunov function along the run, where its proof has one.
+    roundoff : tuple of CaseRun
+        The same case from starts moved by round-off (`roundoff_runs`): the envelope
+        within which a comparison of two cases is a tie (`fismc.analysis.claims`).
 
     Examples
     --------
@@ -69,6 +73,7 @@ class CaseRun:
     control: object
     trace: object
     summary: object
+    roundoff: tuple = ()
 
 
 def _progress_printer(number):
@@ -127,7 +132,46 @@ def case_run(number, response, wall=float("nan")):
     )
 
 
-def run_case(number, options=None, T=300.0, show_progress=False, reference=None):
+#: Size of the round-off moves of a start (every state by this times N(0, 1)), and the
+#: seed of their draws: benchmarks/roundoff.py's method.
+ROUNDOFF_SIZE, ROUNDOFF_SEED = 1e-14, 14
+
+
+def roundoff_runs(c, options, draws, size=ROUNDOFF_SIZE, seed=ROUNDOFF_SEED):
+    """``draws`` responses of case ``c`` from its start moved by ``size`` x N(0, 1) in
+    every state (seeded): how far round-off alone moves the run.
+
+    A change of the arithmetic (another association of a sum, another compiler) moves a
+    loop by as much as such a start; the cases with an observer start with its error at
+    zero, where the sign terms of eq. (8) take the sign of round-off.
+
+    Parameters
+    ----------
+    c : Case
+    options : SolverOptions or None
+    draws : int
+    size : float
+    seed : int
+
+    Returns
+    -------
+    list of control.TimeResponseData
+
+    Examples
+    --------
+    >>> c = case(2, T=1.0)
+    >>> moved = roundoff_runs(c, None, draws=2)
+    >>> base = simulate(c).states[:, -1]
+    >>> [bool(0 < abs(r.states[:, -1] - base).max() < 1e-9) for r in moved]
+    [True, True]
+    """
+    rng = np.random.default_rng(seed)
+    x0 = np.asarray(c.x0, dtype=float)
+    return [simulate(c, options=options, x0=x0 + size * rng.standard_normal(x0.size))
+            for _ in range(draws)]  # fmt: skip
+
+
+def run_case(number, options=None, T=300.0, show_progress=False, reference=None, roundoff=0):
     """Simulate case ``number`` and compute its metrics and Lyapunov trace.
 
     Parameters
@@ -140,6 +184,8 @@ def run_case(number, options=None, T=300.0, show_progress=False, reference=None)
         Print the progress on stderr.
     reference : control.NonlinearIOSystem, optional
         The paper's reference block to share (see `fismc.systems.case`).
+    roundoff : int
+        Runs from starts moved by round-off to attach (`roundoff_runs`).
 
     Returns
     -------
@@ -147,18 +193,19 @@ def run_case(number, options=None, T=300.0, show_progress=False, reference=None)
 
     Examples
     --------
-    >>> run = run_case(3, T=1.0)
-    >>> run.number, run.trace is None  # DO-PD has no Lyapunov function of its own
-    (3, True)
+    >>> run = run_case(3, T=1.0, roundoff=2)
+    >>> run.number, run.trace is None, len(run.roundoff)  # DO-PD has no Lyapunov function
+    (3, True, 2)
     """
     _check_horizon(T)
     c = case(number, T=T, reference=reference)
+    options = SolverOptions() if options is None else options
     start = time.perf_counter()
     progress = _progress_printer(number) if show_progress else None
-    response = simulate(
-        c, options=SolverOptions() if options is None else options, progress=progress
-    )
-    return case_run(number, response, time.perf_counter() - start)
+    response = simulate(c, options=options, progress=progress)
+    run = case_run(number, response, time.perf_counter() - start)
+    run.roundoff = tuple(case_run(number, r) for r in roundoff_runs(c, options, roundoff))
+    return run
 
 
 def _run(args):
@@ -172,7 +219,9 @@ def _check_horizon(T):
                          f"({TABLE3_PERIOD:g} s), got {T:g} s")  # fmt: skip
 
 
-def run_cases(numbers, options=None, T=300.0, jobs=None, show_progress=True, on_done=None):
+def run_cases(
+    numbers, options=None, T=300.0, jobs=None, show_progress=True, on_done=None, roundoff=0
+):
     """Run several cases, one after the other, or in up to ``jobs`` processes.
 
     A case on the fused path takes a fraction of a second in this process; processes
@@ -191,6 +240,9 @@ def run_cases(numbers, options=None, T=300.0, jobs=None, show_progress=True, on_
     on_done : callable, optional
         ``on_done(run)`` with each `CaseRun` as it finishes, in the order of
         ``numbers`` (e.g. to draw its figures while the next case runs).
+    roundoff : int
+        Runs of each case from starts moved by round-off (`roundoff_runs`), for the
+        claims' ties.
 
     Returns
     -------
@@ -208,13 +260,13 @@ def run_cases(numbers, options=None, T=300.0, jobs=None, show_progress=True, on_
             raise ValueError(f"case numbers must be in {sorted(CASES)}, got {n}")
     _check_horizon(T)
     jobs = min(len(numbers), jobs or 1)
-    args = [(n, options, T, show_progress) for n in numbers]
+    args = [(n, options, T, show_progress, None, roundoff) for n in numbers]
     done = on_done or (lambda run: None)
     runs = {}
     if jobs <= 1:  # one reference for all: tabulated once
         shared = reference_block(Manipulator(paper_arm()), horizon=T)
         for a in args:
-            runs[a[0]] = run = run_case(*a, reference=shared)
+            runs[a[0]] = run = run_case(*a[:4], reference=shared, roundoff=roundoff)
             done(run)
     else:
         with worker_pool(jobs) as pool:
