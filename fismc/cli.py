@@ -476,8 +476,10 @@ def _sensitivity(args):
     print(f"E_z {result.base['E_z']:.4g} m over {args.horizon:g} s (the paper's {result.target:.4g}"
           f" m over 300 s); ranked by E_z: {', '.join(result.ranking())}; reaching the paper's "
           f"E_z: {', '.join(reach) or 'none'}. {result.caveat()}".rstrip())  # fmt: skip
-    print(f"best fit of the paper's table: {fit.best.name}, RMS log residual {fit.best.rms:.3f} "
-          f"(as specified: {fit.fit(()).rms:.3f})")  # fmt: skip
+    steps = "; ".join(f"{t.big}: {t}" for t in fit.steps)
+    print(f"the paper's table: the data support {fit.chosen.name}, RMS log residual "
+          f"{fit.chosen.rms:.3f} (as specified: {fit.fit(()).rms:.3f}; lowest: "
+          f"{fit.fits[0].name}, {fit.fits[0].rms:.3f}); forward selection: {steps}")  # fmt: skip
     print(_wrote(args.out, paths))
     return 0
 

@@ -118,5 +118,78 @@ def test_cli_study_sensitivity_lists_what_it_wrote(tmp_path, capsys, monkeypatch
     out = tmp_path / "s"
     assert main(["study", "sensitivity", "--horizon", "3", "--out", str(out)]) == 0
     text = capsys.readouterr().out
-    assert "not the paper's 300 s" in text and "best fit of the paper's table: offset" in text
+    assert "not the paper's 300 s" in text and "the data support offset" in text
     assert "derivatives.csv, tornado.png, identification.csv, summary.md" in text
+
+
+# --- model selection: each setting must earn its place -------------------------------------
+
+
+def _planted(offset, lag, noise=0.0, seed=0, horizon=10.0):
+    """E_x ... E_t of cases 1-5 from plain runs, the measured point moved by ``offset``
+    and the target taken ``lag`` s late, worked out here from the circle's formula
+    (r = 10 m about (0.72, 0, 1) m at pi/160 rad/s); ``noise`` a relative error per cell."""
+    rows = []
+    for n in CASES:
+        r = simulate(case(n, T=horizon))
+        keep = np.isclose(np.mod(r.time + 1e-9, 0.1), 0.0, atol=1e-6)
+        t = r.time[keep][: int(round(horizon / 0.1))]  # eq. (19): t = 0, 0.1, ...
+        p = r.outputs[[r.output_labels.index(f"p[{i}]") for i in range(3)]][:, keep][:, : t.size]
+        w = np.pi / 160 * (t - lag)
+        target = np.vstack((0.72 + 10 * np.cos(w), 10 * np.sin(w), np.ones_like(w)))
+        E = np.sqrt(np.mean((p + np.reshape(offset, (3, 1)) - target) ** 2, axis=1))
+        rows.append([*E, np.linalg.norm(E)])
+    table = np.array(rows)
+    rng = np.random.default_rng(seed)
+    return table * np.exp(noise * rng.standard_normal(table.shape))
+
+
+def test_a_planted_offset_and_lag_are_recovered_with_the_lags_sign():
+    offset, lag = np.array([0.008, -0.005, 0.015]), 0.4
+    r = identify(horizon=10.0, velocities=(0.0,), candidates=("offset", "lag"),
+                 paper=_planted(offset, lag))  # fmt: skip
+    assert r.chosen.name == "offset + lag"
+    np.testing.assert_allclose(r.chosen.values["offset"], offset, atol=1e-6)
+    assert r.chosen.values["lag"] == pytest.approx(lag, abs=1e-5)  # p_d(t - L), not t + L
+    assert [t.big for t in r.steps][:2] in (["offset", "offset + lag"], ["lag", "offset + lag"])
+    for name, value in zip(("offset[0]", "offset[1]", "offset[2]", "lag"), [*offset, lag],
+                           strict=True):  # fmt: skip
+        low, high = r.chosen.intervals[name]
+        assert low <= value <= high and high - low < 1e-3, name
+
+
+def test_a_lag_that_is_not_there_is_not_reported():
+    """An offset planted with 2 % noise per cell: adding a lag lowers the RSS a little
+    (it always can), but the F-test does not support it, and the chosen model is the
+    offset alone, whose intervals hold the planted values."""
+    offset = np.array([0.012, 0.006, 0.022])
+    r = identify(horizon=10.0, velocities=(0.0,), candidates=("offset", "lag"),
+                 paper=_planted(offset, 0.0, noise=0.02, seed=3))  # fmt: skip
+    assert r.fit(("offset", "lag")).rss <= r.fit(("offset",)).rss
+    assert r.chosen.name == "offset"
+    (lag_test,) = [t for t in r.tests(r.fit(("offset", "lag"))) if t.small == "offset"]
+    assert not lag_test.supported and lag_test.df1 == 1 and lag_test.df2 == 11
+    assert r.steps[-1].big == "offset + lag" and not r.steps[-1].supported
+    for i in range(3):
+        low, high = r.chosen.intervals[f"offset[{i}]"]
+        assert low <= offset[i] <= high
+
+
+def test_the_f_test_is_the_nested_models_and_its_p_value_is_fishers():
+    from scipy import stats
+
+    from fismc.analysis.identification import Fit, f_test
+
+    def fit(settings, rss):
+        residual = np.zeros((5, 4))
+        residual[:, :3] = np.sqrt(rss / 15)
+        residual[:, 3] = 9.0  # E_t is not fitted: it must not count
+        return Fit(settings, {}, residual, residual)
+
+    t = f_test(fit(("offset",), 0.0475**2 * 15), fit(("offset", "lag"), 0.0460**2 * 15))
+    F = (0.0475**2 - 0.0460**2) * 15 / (0.0460**2 * 15 / 11)
+    assert (t.df1, t.df2) == (1, 11) and t.F == pytest.approx(F, rel=1e-12)
+    assert t.p == pytest.approx(1 - stats.f.cdf(F, 1, 11), rel=1e-9) and not t.supported
+    assert f_test(fit((), 1.0), fit(("lag",), 2.0)).F == 0.0  # no better: F = 0, p = 1
+    with pytest.raises(ValueError, match="does not extend"):
+        f_test(fit(("lag",), 1.0), fit(("offset",), 1.0))

@@ -3,9 +3,10 @@
 The paper's E_x is about 0.012 m and its E_z about 0.023 m in all five cases, whatever
 the controller and the disturbance, while ours differ from case to case and are
 smaller. A setting common to every run would leave such a pattern. This study fits
-candidate settings, alone and in pairs, to the paper's whole 5 x 4 table of E_x, E_y,
-E_z, E_t (eq. 19) by least squares on the logarithms (every cell weighs as much
-relatively), and reports each fit and the residual per cell of the best:
+candidate settings, alone and in pairs, to the paper's table by least squares on the
+logarithms of its 15 independent cells, E_x, E_y, E_z of five cases (every cell weighs as
+much relatively; E_t follows from the other three and is shown, not fitted), and reports
+each fit, the one the data support and the residual per cell of that one:
 
 - ``velocity``: an initial joint velocity ``v`` on every joint (a grid of runs);
 - ``offset``: a constant offset of the measured point, ``p + o`` against ``p_d`` (3
@@ -14,15 +15,27 @@ relatively), and reports each fit and the residual per cell of the best:
 - ``sampled``: the controller and observer sampled at the paper's 0.1 s
   (`fismc.systems.digital_case`), or not.
 
+Each added setting must earn its place: a fit is compared with each fit it extends by
+one setting with the nested-model F-test on the 15 cells, ``F = ((RSS_small - RSS_big) /
+df1) / (RSS_big / (15 - k_big))`` (``k``: the fitted numbers, `PARAMETERS`), and the
+chosen model is found by forward selection: from the model as specified, take the
+extension with the smallest p-value while it is below `ALPHA`. The F-test counts the
+grid settings (``velocity``, ``sampled``) as one number each, an approximation. The
+chosen model's continuous values come with profile confidence intervals at 1 - `ALPHA`:
+each value moved, the others refitted, until ``RSS`` exceeds ``RSS_min (1 + F(1, 15 - k)
+/ (15 - k))``. AICc is shown beside them.
+
 It is a study: whatever fits best, the model's defaults stay as the conventions specify
 them, and `fismc reproduce` runs those.
 """
 
+import dataclasses
 import itertools
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from scipy import stats
 from scipy.optimize import least_squares
 
 from ..blocks import circle_path, reference_block
@@ -33,9 +46,9 @@ from .csvfile import write_rows
 from .metrics import TABLE3_PERIOD, sample_indices, signal
 from .paper import PAPER_TABLE3
 
-__all__ = ["CANDIDATES", "VELOCITIES", "Fit", "Identification", "identify",
-           "write_identification", "identification_lines", "check_horizon",
-           "MIN_HORIZON"]  # fmt: skip
+__all__ = ["CANDIDATES", "VELOCITIES", "PARAMETERS", "ALPHA", "Fit", "FTest",
+           "Identification", "f_test", "identify", "write_identification",
+           "identification_lines", "check_horizon", "MIN_HORIZON"]  # fmt: skip
 
 #: The settings a fit may use.
 CANDIDATES = ("velocity", "offset", "lag", "sampled")
@@ -44,7 +57,13 @@ VELOCITIES = (0.0, 0.25, 0.5, 1.0)
 #: The paper's sample period of its controller, s (Sec. 4).
 PAPER_PERIOD = 0.1
 KEYS = ("E_x", "E_y", "E_z", "E_t")
+#: The cells of a row that are fitted: E_x, E_y, E_z (E_t is their norm).
+FITTED = 3
 CASES = (1, 2, 3, 4, 5)
+#: The numbers each setting fits (a grid choice counts as one).
+PARAMETERS = {"velocity": 1, "offset": 3, "lag": 1, "sampled": 1}
+#: The level of the F-tests and of the confidence intervals.
+ALPHA = 0.05
 
 
 @dataclass(frozen=True)
@@ -61,17 +80,44 @@ class Fit:
         E_x ... E_t of cases 1-5 with those values, m.
     residual : ndarray, shape (5, 4)
         ``log(ours / paper's)`` per cell.
+    intervals : dict
+        Profile confidence intervals at 1 - `ALPHA` of the continuous values, by name
+        (``offset[0]`` ..., ``lag``): ``(low, high)``, a bound of the search where the
+        data do not close it. Empty but for the chosen fit (`Identification.chosen`).
     """
 
     settings: tuple
     values: dict
     table: np.ndarray
     residual: np.ndarray
+    intervals: dict = dataclasses.field(default_factory=dict)
+
+    @property
+    def rss(self):
+        """The sum of the squared log residuals of the fitted cells (E_x, E_y, E_z)."""
+        return float(np.sum(self.residual[:, :FITTED] ** 2))
+
+    @property
+    def cells(self):
+        """How many cells were fitted (15)."""
+        return self.residual[:, :FITTED].size
+
+    @property
+    def parameters(self):
+        """How many numbers were fitted (`PARAMETERS`)."""
+        return sum(PARAMETERS[name] for name in self.settings)
 
     @property
     def rms(self):
-        """The root mean square of the log residuals (0.1: about 10 % per cell)."""
-        return float(np.sqrt(np.mean(self.residual**2)))
+        """The root mean square of the fitted cells' log residuals (0.1: about 10 %)."""
+        return float(np.sqrt(self.rss / self.cells))
+
+    @property
+    def aicc(self):
+        """Akaike's information criterion with the small-sample correction,
+        ``n log(RSS / n) + 2 k + 2 k (k + 1) / (n - k - 1)``: lower is better."""
+        n, k = self.cells, self.parameters
+        return float(n * np.log(max(self.rss, 1e-300) / n) + 2 * k + 2 * k * (k + 1) / (n - k - 1))
 
     @property
     def name(self):
@@ -79,14 +125,81 @@ class Fit:
 
 
 @dataclass(frozen=True)
+class FTest:
+    """The nested-model F-test of ``big`` against ``small`` (`f_test`).
+
+    Attributes
+    ----------
+    small, big : str
+        The fits' names.
+    F, p : float
+        The statistic and its p-value.
+    df1, df2 : int
+        The numbers ``big`` adds, and the cells left over it.
+    """
+
+    small: str
+    big: str
+    F: float
+    df1: int
+    df2: int
+    p: float
+
+    @property
+    def supported(self):
+        """Whether the data support what ``big`` adds (p below `ALPHA`)."""
+        return self.p < ALPHA
+
+    def __str__(self):
+        return f"F({self.df1}, {self.df2}) = {self.F:.3g}, p = {self.p:.3g} against {self.small}"
+
+
+def f_test(small, big):
+    """The F-test of fit ``big`` against the fit ``small`` it extends.
+
+    ``F = ((RSS_small - RSS_big) / df1) / (RSS_big / df2)``, ``df1`` the numbers ``big``
+    adds, ``df2`` its cells less its numbers; a ``big`` that fits no better than
+    ``small`` has F = 0 (p = 1).
+
+    Parameters
+    ----------
+    small, big : Fit
+
+    Returns
+    -------
+    FTest
+
+    Examples
+    --------
+    The offset's 3 numbers reduce the RSS of 15 cells from 0.9 to 0.09:
+    F(3, 12) = (0.81 / 3) / (0.09 / 12) = 36.
+
+    >>> def fit(settings, rss):
+    ...     residual = np.zeros((5, 4))
+    ...     residual[:, :3] = np.sqrt(rss / 15)
+    ...     return Fit(settings, {}, residual, residual)
+    >>> t = f_test(fit((), 0.9), fit(("offset",), 0.09))
+    >>> round(t.F, 6), t.df1, t.df2, t.supported
+    (36.0, 3, 12, True)
+    """
+    df1, df2 = big.parameters - small.parameters, big.cells - big.parameters
+    if not set(small.settings) < set(big.settings) or df2 <= 0:
+        raise ValueError(f"{big.name} does not extend {small.name} with cells to spare")
+    gain = max(small.rss - big.rss, 0.0)
+    F = np.inf if big.rss == 0.0 and gain > 0 else (gain / df1) / (big.rss / df2) if gain else 0.0
+    return FTest(small.name, big.name, float(F), df1, df2, float(stats.f.sf(F, df1, df2)))
+
+
+@dataclass(frozen=True)
 class Identification:
-    """Every candidate's fit, best first (`identify`).
+    """Every candidate's fit, the smallest the data support, and their tests (`identify`).
 
     Attributes
     ----------
     fits : list of Fit
+        Lowest RSS first.
     paper : ndarray, shape (5, 4)
-        The paper's Table 3, m.
+        The table fitted (the paper's Table 3 unless asked otherwise), m.
     horizon : float
         Of each run, s (the paper's 300 s unless asked otherwise).
     velocities : tuple of float
@@ -94,12 +207,20 @@ class Identification:
     lost : tuple of (float, bool)
         ``(velocity, sampled)`` of the runs where some case lost the arm (no fit uses
         them).
+    chosen : Fit
+        The smallest model the data support (forward selection by F-tests), with the
+        confidence intervals of its values.
+    steps : tuple of FTest
+        The forward selection: each step's best extension and its test; the last is the
+        one that was not supported (unless every candidate was).
 
     Examples
     --------
     >>> r = identify(horizon=10.0, velocities=(0.0, 0.5), candidates=("lag",))
-    >>> [f.name for f in r.fits], bool(r.best.rms <= r.fit(()).rms)
+    >>> [f.name for f in r.fits], bool(r.fits[0].rss <= r.fit(()).rss)
     (['lag', 'as specified'], True)
+    >>> r.steps[0].big, r.chosen.name == ("lag" if r.steps[0].supported else "as specified")
+    ('lag', True)
     """
 
     fits: list
@@ -107,14 +228,36 @@ class Identification:
     horizon: float
     velocities: tuple = ()
     lost: tuple = ()
-
-    @property
-    def best(self):
-        return self.fits[0]
+    chosen: Fit = None
+    steps: tuple = ()
 
     def fit(self, settings):
         """The fit of exactly ``settings`` (a tuple of `CANDIDATES`)."""
         return next(f for f in self.fits if set(f.settings) == set(settings))
+
+    def tests(self, fit):
+        """The F-tests of ``fit`` against each fit it extends by one setting."""
+        return [f_test(self.fit(tuple(s for s in fit.settings if s != drop)), fit)
+                for drop in fit.settings]  # fmt: skip
+
+
+def _select(fits):
+    """The smallest fit the data support and the steps to it: from the model as
+    specified, the extension by one setting with the smallest p-value, while below
+    `ALPHA`."""
+    by_settings = {frozenset(f.settings): f for f in fits}
+    current, steps = by_settings[frozenset()], []
+    while True:
+        have = frozenset(current.settings)
+        options = [f_test(current, f) for key, f in by_settings.items()
+                   if key > have and len(key) == len(have) + 1]  # fmt: skip
+        if not options:
+            return current, tuple(steps)
+        step = min(options, key=lambda t: (t.p, -t.F))
+        steps.append(step)
+        if not step.supported:
+            return current, tuple(steps)
+        current = next(f for f in fits if f.name == step.big)
 
 
 #: The shortest run a study of Table 3 takes, s: ten of eq. (19)'s samples, and the
@@ -175,10 +318,9 @@ def _runs(horizon, velocities, sampled, reference, workers, scheduler="local"):
 _BOUNDS = {"offset": ([-0.1] * 3, [0.1] * 3), "lag": ([0.0], [5.0])}
 
 
-def _fit(settings, runs, paper, path):
-    """The best values of ``settings`` given the runs (``runs[(velocity, sampled)]``): the
-    grid ones by trying each run, the continuous ones (`_BOUNDS`) by least squares."""
-    target = np.log(paper)
+def _objective(settings, grid_runs, target, path):
+    """``(residual(theta), unpack(theta), low, high)`` of the continuous values of
+    ``settings`` on one grid point's runs: the log residuals of the fitted cells."""
     offset_on, lag_on = "offset" in settings, "lag" in settings
     low = [v for name in ("offset", "lag") if name in settings for v in _BOUNDS[name][0]]
     high = [v for name in ("offset", "lag") if name in settings for v in _BOUNDS[name][1]]
@@ -186,37 +328,115 @@ def _fit(settings, runs, paper, path):
     def unpack(theta):
         return (theta[:3] if offset_on else np.zeros(3)), (theta[-1] if lag_on else 0.0)
 
+    def residual(theta):
+        table = _table(grid_runs, path, *unpack(theta))
+        return (np.log(table[:, :FITTED]) - target[:, :FITTED]).ravel()
+
+    return residual, unpack, np.array(low), np.array(high)
+
+
+def _names(settings):
+    """The names of the continuous values in ``theta``'s order."""
+    return ([f"offset[{i}]" for i in range(3)] if "offset" in settings else []) + (
+        ["lag"] if "lag" in settings else [])  # fmt: skip
+
+
+def _fit(settings, runs, paper, path):
+    """The best values of ``settings`` given the runs (``runs[(velocity, sampled)]``): the
+    grid ones by trying each run, the continuous ones (`_BOUNDS`) by least squares."""
+    target = np.log(paper)
     best = None
     for (velocity, sampled), grid_runs in runs.items():
         if (velocity and "velocity" not in settings) or (sampled and "sampled" not in settings):
             continue
         if grid_runs is None:
             continue
-
-        def residual(theta, grid_runs=grid_runs):
-            return (np.log(_table(grid_runs, path, *unpack(theta))) - target).ravel()
-
+        residual, unpack, low, high = _objective(settings, grid_runs, target, path)
         theta = np.zeros(len(low))  # the values as specified: a fit is never worse than them
-        if low:
+        if len(low):
             found = least_squares(residual, np.full(len(low), 1e-3), bounds=(low, high)).x
             if np.sum(residual(found) ** 2) < np.sum(residual(theta) ** 2):
                 theta = found
         offset, lag = unpack(theta)
         table = _table(grid_runs, path, offset, lag)
         values = {"velocity": velocity, "sampled": sampled}
-        if offset_on:
+        if "offset" in settings:
             values["offset"] = tuple(float(v) for v in offset)
-        if lag_on:
+        if "lag" in settings:
             values["lag"] = float(lag)
         fit = Fit(tuple(settings), values, table, np.log(table) - target)
-        if best is None or fit.rms < best.rms:
+        if best is None or fit.rss < best.rss:
             best = fit
     return best
 
 
+def _theta(fit):
+    """The continuous values of ``fit`` in `_names` order."""
+    return np.array([*fit.values.get("offset", ()), *([fit.values["lag"]] if "lag" in
+                                                      fit.values else [])])  # fmt: skip
+
+
+def _intervals(fit, runs, paper, path):
+    """Profile confidence intervals at 1 - `ALPHA` of ``fit``'s continuous values: each
+    moved from its best value, the others refitted, to where the RSS first reaches
+    ``RSS (1 + F(1, n - k) / (n - k))`` (steps doubling from 1e-4 of the value's range,
+    then bisection to 1e-6 of it); a bound of `_BOUNDS` where the RSS stays below."""
+    names = _names(fit.settings)
+    if not names:
+        return {}
+    grid_runs = runs[(fit.values["velocity"], fit.values["sampled"])]
+    residual, _, low, high = _objective(fit.settings, grid_runs, np.log(paper), path)
+    best = _theta(fit)
+    df = fit.cells - fit.parameters
+    limit = fit.rss * (1 + stats.f.ppf(1 - ALPHA, 1, df) / df)
+
+    def profile(j, value):
+        others = [i for i in range(len(best)) if i != j]
+
+        def rest(free):
+            theta = best.copy()
+            theta[j], theta[others] = value, free
+            return residual(theta)
+
+        if not others:
+            return float(np.sum(rest(np.zeros(0)) ** 2))
+        free = least_squares(rest, best[others], bounds=(low[others], high[others])).x
+        return float(np.sum(rest(free) ** 2))
+
+    out = {}
+    for j, name in enumerate(names):
+        ends, span = [], high[j] - low[j]
+        for edge in (low[j], high[j]):
+            # outward in doubling steps to the first value past the limit: the interval
+            # is the connected piece around the best value (a sign of o_y that the data
+            # cannot tell, say, leaves a mirror piece apart from it)
+            inside, step, outside = best[j], 1e-4 * span, None
+            while outside is None:
+                trial = best[j] + np.sign(edge - best[j]) * step
+                if (trial - edge) * np.sign(edge - best[j]) >= 0:
+                    trial = edge
+                if profile(j, trial) > limit:
+                    outside = trial
+                elif trial == edge:
+                    break
+                else:
+                    inside, step = trial, 2 * step
+            if outside is None:
+                ends.append(float(edge))
+                continue
+            while abs(outside - inside) > 1e-6 * span:
+                middle = 0.5 * (inside + outside)
+                inside, outside = (middle, outside) if profile(j, middle) <= limit else (
+                    inside, middle)  # fmt: skip
+            ends.append(float(0.5 * (inside + outside)))
+        out[name] = tuple(ends)
+    return out
+
+
 def identify(horizon=300.0, velocities=VELOCITIES, candidates=CANDIDATES, workers=None,
-             progress=None, scheduler="local", address=None):  # fmt: skip
-    """Fit the candidate settings, alone and in pairs, to the paper's Table 3.
+             progress=None, scheduler="local", address=None, paper=None):  # fmt: skip
+    """Fit the candidate settings, alone and in pairs, to the paper's Table 3, and choose
+    the smallest model the data support.
 
     Parameters
     ----------
@@ -235,17 +455,22 @@ def identify(horizon=300.0, velocities=VELOCITIES, candidates=CANDIDATES, worker
         This process, or Dask workers (`fismc.systems.cluster`): the same numbers.
     address : str, optional
         A Dask scheduler (``tcp://HOST:PORT``); a ``LocalCluster`` is started without one.
+    paper : array_like, shape (5, 4), optional
+        The table to fit, E_x ... E_t of cases 1-5 in m; the paper's Table 3 by default
+        (another one, say one with a lag planted in it, tests the method).
 
     Returns
     -------
     Identification
-        The fits best first, the model as specified among them.
+        The fits lowest RSS first, the model as specified among them, and the chosen one.
 
     Examples
     --------
     >>> r = identify(horizon=10.0, velocities=(0.0,), candidates=("offset",))
-    >>> r.best.name, len(r.best.values["offset"]), r.paper.shape
+    >>> r.chosen.name, len(r.chosen.values["offset"]), r.paper.shape
     ('offset', 3, (5, 4))
+    >>> sorted(r.chosen.intervals)
+    ['offset[0]', 'offset[1]', 'offset[2]']
     """
     candidates = tuple(candidates)
     unknown = [c for c in candidates if c not in CANDIDATES]
@@ -256,6 +481,11 @@ def identify(horizon=300.0, velocities=VELOCITIES, candidates=CANDIDATES, worker
         raise ValueError(f"velocities must be finite values >= 0 in rad/s, got {velocities}")
     velocities = tuple(sorted({0.0, *velocities}))  # the model as specified is one of them
     check_horizon(horizon)
+    paper = (np.array([[getattr(PAPER_TABLE3[n], k) for k in KEYS] for n in CASES])
+             if paper is None else np.asarray(paper, dtype=float))  # fmt: skip
+    if paper.shape != (len(CASES), len(KEYS)) or not np.all(np.isfinite(paper) & (paper > 0)):
+        raise ValueError(f"paper must be a (5, 4) table of E_x ... E_t > 0 in m, got shape "
+                         f"{paper.shape}")  # fmt: skip
     reference = reference_block(Manipulator(paper_arm()), horizon=horizon)
     velocities = velocities if "velocity" in candidates else (0.0,)
     modes = (False, True) if "sampled" in candidates else (False,)
@@ -267,16 +497,19 @@ def identify(horizon=300.0, velocities=VELOCITIES, candidates=CANDIDATES, worker
                 runs[(v, sampled)] = cases
             if progress is not None:
                 progress(done, len(modes))
-    paper = np.array([[getattr(PAPER_TABLE3[n], k) for k in KEYS] for n in CASES])
     combos = [()] + [(c,) for c in candidates] + list(itertools.combinations(candidates, 2))
     path = circle_path()
-    fits = sorted((_fit(c, runs, paper, path) for c in combos), key=lambda f: f.rms)
+    fits = sorted((_fit(c, runs, paper, path) for c in combos), key=lambda f: f.rss)
+    chosen, steps = _select(fits)
+    chosen_with = dataclasses.replace(chosen, intervals=_intervals(chosen, runs, paper, path))
+    fits = [chosen_with if f is chosen else f for f in fits]
     lost = tuple(key for key, cases in runs.items() if cases is None)
-    return Identification(fits, paper, float(horizon), velocities, lost)
+    return Identification(fits, paper, float(horizon), velocities, lost, chosen_with, steps)
 
 
 def write_identification(result, out_dir):
-    """``identification.csv`` into ``out_dir``: every fit, its values and RMS residual.
+    """``identification.csv`` into ``out_dir``: every fit, its values, statistics and
+    tests, and which one was chosen.
 
     Parameters
     ----------
@@ -295,10 +528,15 @@ def write_identification(result, out_dir):
     'identification.csv'
     """
     path = Path(out_dir) / "identification.csv"
-    rows = [{"settings": f.name, "rms_log_residual": f"{f.rms:.4g}",
+    rows = [{"settings": f.name, "chosen": f.name == result.chosen.name,
+             "parameters": f.parameters, "rss_log": f"{f.rss:.6g}",
+             "rms_log_residual": f"{f.rms:.4g}", "aicc": f"{f.aicc:.4g}",
+             "f_tests": "; ".join(str(t) for t in result.tests(f)),
              "velocity_rad_s": f"{f.values['velocity']:g}", "sampled": f.values["sampled"],
              "offset_m": " ".join(f"{v:.4g}" for v in f.values.get("offset", ())),
              "lag_s": f"{f.values['lag']:.4g}" if "lag" in f.values else "",
+             "intervals": "; ".join(f"{k} [{lo:.4g}, {hi:.4g}]"
+                                    for k, (lo, hi) in f.intervals.items()),
              **{f"{k}_case{n}": f"{f.table[i, j]:.4g}" for i, n in enumerate(CASES)
                 for j, k in enumerate(KEYS)}} for f in result.fits]  # fmt: skip
     write_rows(path, list(rows[0]), rows)
@@ -306,29 +544,44 @@ def write_identification(result, out_dir):
 
 
 def identification_lines(result):
-    """The identification's section of a summary (Markdown lines), best fit first."""
-    best = result.best
+    """The identification's section of a summary (Markdown lines), the chosen fit first."""
+    chosen = result.chosen
     caveat = ("" if result.horizon == 300.0 else f" The runs span {result.horizon:g} s, not "
               "the paper's 300 s: the fit is an indication only.")  # fmt: skip
     lines = ["## Which settings reproduce the paper's table?", "",
              "The paper's E_x is about 0.012 m and its E_z about 0.023 m in all five cases. "
-             "Each candidate below, alone and in pairs, is fitted to the paper's 5 x 4 table "
-             "(least squares on log E, every cell alike): an initial velocity of every joint "
+             "Each candidate below, alone and in pairs, is fitted to the paper's table by "
+             "least squares on log E of its 15 independent cells (E_x, E_y, E_z of five "
+             "cases; E_t follows from them): an initial velocity of every joint "
              f"(runs at {', '.join(f'{v:g}' for v in result.velocities)} rad/s), a constant "
              "offset of the measured point, a lag of the target, the controller and observer "
-             f"sampled at the paper's {PAPER_PERIOD:g} s.{caveat}", "",
+             f"sampled at the paper's {PAPER_PERIOD:g} s.{caveat} Each added setting must "
+             "earn its place: a fit is tested against each fit it extends by one setting "
+             f"(nested-model F-test on the 15 cells, at {ALPHA:g}), and the model chosen is "
+             "the smallest the data support, found by forward selection from the model as "
+             "specified.", "",
              *(["Runs that lost the arm in some case, which no fit uses: "
                 + ", ".join(f"{v:g} rad/s{' sampled' if sampled else ''}"
                             for v, sampled in result.lost) + ".", ""] if result.lost else []),
-             "| settings | fitted values | RMS of log(ours / paper's) |",
-             "|---|---|---|"]  # fmt: skip
+             "| settings | fitted values | numbers | RMS of log(ours / paper's) | AICc | "
+             "F-tests against the fits it extends |",
+             "|---|---|---|---|---|---|"]  # fmt: skip
     for f in result.fits:
-        lines.append(f"| {f.name} | {_values(f)} | {f.rms:.3f} |")
-    lines += ["", f"Best: **{best.name}** ({_values(best)}), RMS {best.rms:.3f}. Its residual "
-              "per cell, log(ours / paper's):", "",
+        tests = "; ".join(str(t) for t in result.tests(f)) or "-"
+        name = f"**{f.name}** (chosen)" if f.name == chosen.name else f.name
+        lines.append(f"| {name} | {_values(f)} | {f.parameters} | {f.rms:.4f} | {f.aicc:.1f} | "
+                     f"{tests} |")  # fmt: skip
+    lines += ["", "Forward selection: " + "; ".join(
+        f"{t.big} {'supported' if t.supported else 'not supported'} ({t})"
+        for t in result.steps) + ".", ""]  # fmt: skip
+    intervals = ", ".join(f"{k} in [{_shown(k, lo)}, {_shown(k, hi)}]"
+                          for k, (lo, hi) in chosen.intervals.items())  # fmt: skip
+    lines += [f"Chosen: **{chosen.name}** ({_values(chosen)}), RMS {chosen.rms:.4f}"
+              + (f"; {1 - ALPHA:.0%} profile intervals: {intervals}" if intervals else "")
+              + ". Its residual per cell, log(ours / paper's):", "",
               "| case | " + " | ".join(KEYS) + " |", "|---|" + "---|" * len(KEYS)]  # fmt: skip
     for i, n in enumerate(CASES):
-        lines.append(f"| {n} | " + " | ".join(f"{v:+.3f}" for v in best.residual[i]) + " |")
+        lines.append(f"| {n} | " + " | ".join(f"{v:+.3f}" for v in chosen.residual[i]) + " |")
     lines += [
         "",
         "This is a study of the paper's numbers, not a change of the model: its "
@@ -338,12 +591,16 @@ def identification_lines(result):
     return lines
 
 
+def _shown(name, value):
+    return f"{value * 1000:.1f} mm" if name.startswith("offset") else f"{value:.3f} s"
+
+
 def _values(fit):
     parts = []
     if "velocity" in fit.settings:
         parts.append(f"v = {fit.values['velocity']:g} rad/s")
     if "offset" in fit.settings:
-        parts.append("o = (" + ", ".join(f"{v * 1000:.1f}" for v in fit.values["offset"]) + ") mm")
+        parts.append("o = (" + ", ".join(f"{v * 1000:.2f}" for v in fit.values["offset"]) + ") mm")
     if "lag" in fit.settings:
         parts.append(f"L = {fit.values['lag']:.3f} s")
     if "sampled" in fit.settings:

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..systems import COMPARED
-from .identification import identify
+from .identification import ALPHA, identify
 from .montecarlo import montecarlo, quantiles, write_study
 from .sampled_data import sampled_data, write_sampled_data
 from .sensitivity import sensitivity, write_sensitivity
@@ -75,10 +75,10 @@ def _sensitivity(folder, progress):
             "Within the scanned ranges, "
             + (f"{', '.join(reach)} bring E_z to the paper's." if reach else
                "none brings E_z to the paper's.")
-            + f" Fitted to the paper's whole Table 3, the best of the candidates is "
-            f"{fit.best.name} (RMS of log(ours / paper's) {fit.best.rms:.3f}, against "
-            f"{fit.fit(()).rms:.3f} as specified); the model's defaults stay as "
-            "specified.")  # fmt: skip
+            + f" Fitted to the paper's Table 3, the smallest model the data support (F-tests "
+            f"at {ALPHA:g}) is {fit.chosen.name} (RMS of log(ours / paper's) "
+            f"{fit.chosen.rms:.3f}, against {fit.fit(()).rms:.3f} as specified); the "
+            "model's defaults stay as specified.")  # fmt: skip
     return StudySection("Sensitivity and what reproduces the paper's table", text, paths[1],
                         paths[-1])  # fmt: skip
 
