@@ -4,12 +4,12 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from fismc.analysis.growth import growth
 from fismc.analysis.settling import (
     VELOCITY_UNIT,
     SettlingResult,
     _sliding_time,
     _surface,
-    convergence,
     reaching_time,
     settling,
     settling_bound,
@@ -141,21 +141,69 @@ def test_the_study_starts_with_velocity_errors_and_bounds_each_start_by_its_own_
 @pytest.mark.slow
 def test_the_verdict_calls_a_linear_controller_asymptotic():
     """DO-PD with neither disturbance nor uncertainty: a linear error dynamics (a double
-    pole at -2/s) reaches the band in a time that grows by a constant per decade."""
+    pole at -2/s) reaches the band in a time that grows as the log of the start; the
+    bounded law and the power are rejected."""
     spec = CaseSpec(3, CONTROLLERS["pd"], lambda t: np.zeros(6), 0.0, observer=False)
     r = settling(horizon=20.0, controllers={"linear PD": spec})
-    kind, (d0, d1) = r.kinds()["linear PD"]
-    assert kind == "asymptotic" and 0.5 < d1 / d0 < 2.0
-    assert "linear PD" in r.verdict() and "asymptotic" in r.verdict()
+    g = r.growths("linear PD")["settling"]
+    assert g.kind == "asymptotic" and not g.fit("log").rejected
+    assert g.fit("power").rejected and g.fit("saturating").rejected
+    assert "linear PD" in r.verdict() and "only the log law fits (asymptotic)" in r.verdict()
 
 
-def test_convergence_tells_the_three_laws_apart_from_their_times():
+READ = 0.1  # the times are read off samples every 0.1 s
+
+
+def _read(times):
+    return np.round(np.asarray(times) / READ) * READ
+
+
+@pytest.mark.parametrize(
+    ("law", "scales", "kind"),
+    [  # a law bounded at 13.3 s that levels off within the runs: not finite-time
+     (lambda k: 3.3 + 10 * (1 - np.exp(-k / 10)), np.logspace(-3, 1, 9), "fixed-time"),
+     (lambda k: 3.3 + 10 * (1 - np.exp(-k / 10)), np.logspace(-3, 3, 13), "fixed-time"),
+     (lambda k: 1.0 + 3.0 * k ** (1 / 3), np.logspace(-3, 1, 9), "finite-time"),  # eq. (14)
+     (lambda k: 1.0 + 3.0 * k ** (1 / 3), np.logspace(-3, 3, 13), "finite-time"),
+     (lambda k: 2.0 * np.log(k / 1e-4), np.logspace(-3, 1, 9), "asymptotic"),  # exponential
+     (lambda k: 2.0 * np.log(k / 1e-4), np.logspace(-3, 3, 13), "asymptotic"),
+     # a rise of a few steps of 0.1 s: a bounded law and a power both fit
+     (lambda k: 3.3 + 0.6 * (1 - np.exp(-k / 3)), np.logspace(-3, 1, 9),
+      "consistent with both"),
+     # three starts above the floor: too few to fit a three-number law
+     (lambda k: np.where(k < 1, 3.0, 3.0 + np.log(k + 1)), np.logspace(-3, 1, 9),
+      "undetermined")],
+)  # fmt: skip
+def test_the_classifier_names_a_kind_only_where_the_others_are_rejected(law, scales, kind):
+    g = growth(scales, _read(law(scales)), READ)
+    assert g.kind == kind, g.reason
+    if kind in ("fixed-time", "finite-time", "asymptotic"):
+        alive = {f.name for f in g.fits if not f.rejected}
+        assert alive == {{"fixed-time": "saturating", "finite-time": "power",
+                          "asymptotic": "log"}[kind]}  # fmt: skip
+
+
+def test_a_run_that_never_settles_has_no_law_and_a_fit_recovers_its_law():
     k = np.logspace(-3, 1, 9)
-    assert convergence(k, 2.0 * np.log(k / 1e-4))[0] == "asymptotic"  # exponential to a band
-    assert convergence(k, 1.0 + 3.0 * k ** (1 / 3))[0] == "finite-time"  # eq. (14)'s growth
-    assert convergence(k, 16.0 - 4.0 / (1.0 + k) ** 2)[0] == "fixed-time"  # bounded
-    assert convergence(k, np.where(k < 1, 3.0, 3.0 + np.log(k + 1)))[0] == "undetermined"
-    assert convergence(k, np.r_[np.full(8, 1.0), np.nan])[0] == "none"
+    assert growth(k, np.r_[np.full(8, 1.0), np.nan]).kind == "none"
+    # unread times of eq. (14)'s law: the power's exponent and scale come back
+    g = growth(k, 1.0 + 3.0 * k ** (1 / 3), 1e-6)
+    a, b, q = g.fit("power").values
+    assert (a, b, q) == pytest.approx((1.0, 3.0, 1 / 3), rel=0.02)
+
+
+def test_each_phase_is_timed_and_bounded_on_its_own():
+    """The sliding phase is the settling time less the reaching time, bounded by Lemma
+    1's T_s; on the FISMC's runs the reaching phase is too short to classify."""
+    r = settling(scales=[1e-3, 1e-2, 0.1, 1.0, 3.0, 10.0], horizon=15.0,
+                 controllers={"fismc": 5})  # fmt: skip
+    T_s = sliding_bound(*(TABLE2[5][n] for n in ("C1", "C2", "alpha2", "varpi2")))
+    for row in r.rows:
+        assert row["sliding_time"] == pytest.approx(row["settle_time"] - row["layer_time"])
+        assert row["slide_bound"] == pytest.approx(T_s) and row["sliding_time"] <= T_s
+    assert r.growths("fismc")["reaching"].kind == "undetermined"
+    assert "reaching phase" in r.verdict() and "sliding phase" in r.verdict()
+    assert "Lemma 1's T_s = 13.39 s" in r.verdict()
 
 
 def test_cli_writes_the_settling_study(tmp_path, capsys):

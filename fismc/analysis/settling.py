@@ -45,11 +45,12 @@ decades, and measures when ``|s_i| < eps`` for good (against the reaching bound)
 when ``||p - p_d||`` stays below 1 cm (against ``T_max``). (The paper itself starts on
 the reference, ``theta_e(0) = 0``, ``omega_e(0) = -theta_d'(0)``.)
 
-How each time grows with ``k`` tells the kind of convergence (`convergence`): by a
-constant per decade for an asymptotic (exponential) law, which reaches a band in a time
-that grows with the log of the start; by more each decade for a finite-time law that is
-not fixed-time (eq. 14's ``|s_0|^(1/3)``); by less each decade, flattening, for a
-fixed-time law.
+Each run is timed in its two phases: *reaching* (until ``|s_i| < eps`` for good), against
+its own bound ``tau_r |s_0|^(1/3)``, and *sliding* (from then until the band), against
+Lemma 1's ``T_s``. How each phase's time, and the settling time, grow with ``k`` tells
+the kind of convergence only where the runs reject the other kinds
+(`fismc.analysis.growth`: a bounded law, a power and a log fitted to the times);
+otherwise the verdict says the data are consistent with both, and why.
 """
 
 import functools
@@ -66,11 +67,12 @@ from ..systems import COMPARED, CONTROLLERS, JOINT_ERROR_UNIT, case, offset_star
 from ..systems.cluster import using
 from .colours import COLOURS
 from .csvfile import write_rows
+from .growth import growth
 from .metrics import settling_time, signal
 
 __all__ = [
     "VELOCITY_UNIT",
-    "convergence",
+    "PHASES",
     "reaching_time",
     "sliding_bound",
     "settling_bound",
@@ -286,69 +288,10 @@ def _surface(response, controller, gains):
 
 
 COLUMNS = ("controller", "scale", "initial_error", "s0", "success", "layer_time",
-           "reach_bound", "settle_time", "T_max", "peak_error")  # fmt: skip
-
-
-def convergence(scales, times):
-    """The kind of convergence that times measured over scales of the start suggest.
-
-    Up to some scale the time is that of the start itself (the reference, the
-    disturbance and the observer's transient), the same at every scale: the floor. Over
-    the last two decades above it, the time grows by ``d0`` then ``d1``: ``d1 < d0 / 2``
-    flattens (``"fixed-time"``: bounded as far as the data go); ``d1 > 2 d0`` grows
-    faster each decade (``"finite-time"``: a power of the start); otherwise by a
-    constant per decade (``"asymptotic"``: the log of the start, as an exponential law
-    reaches a band). Fewer than two decades above the floor cannot tell them apart
-    (``"undetermined"``).
-
-    Parameters
-    ----------
-    scales, times : array_like
-        Increasing scales, and the times, s (NaN: never).
-
-    Returns
-    -------
-    kind : str
-        ``"fixed-time"``, ``"finite-time"``, ``"asymptotic"``, ``"undetermined"``, or
-        ``"none"`` where a run never settles.
-    growth : tuple of float
-        ``(d0, d1)``, s per decade (NaN where undetermined).
-
-    Examples
-    --------
-    An exponential law ``e(t) = k e^(-t)`` reaches 1e-3 at ``t = ln(k / 1e-3)``:
-
-    >>> k = np.logspace(-2, 2, 9)
-    >>> convergence(k, np.log(k / 1e-3))[0], convergence(k, 5 - 1 / (1 + k))[0]
-    ('asymptotic', 'fixed-time')
-    >>> convergence(k, np.maximum(9.0, np.log(k / 1e-3)))[0]  # a floor up to k = 8
-    'undetermined'
-    """
-    scales, times = np.asarray(scales, float), np.asarray(times, float)
-    nan = (math.nan, math.nan)
-    if np.isnan(times).any():
-        return "none", nan
-    rising = np.flatnonzero(times > times[0] + FLOOR)
-    floor = scales[max(int(rising[0]) - 1, 0)] if rising.size else scales[-1]
-    if floor <= 0 or scales[-1] < 100 * floor * (1 - 1e-9):
-        return "undetermined", nan
-    decade = np.log10(scales)
-
-    def at(log_k):
-        return float(np.interp(log_k, decade, times))
-
-    top = decade[-1]
-    d0, d1 = at(top - 1) - at(top - 2), at(top) - at(top - 1)
-    if d1 < 0.5 * d0 or (d1 < FLOOR and d0 < FLOOR):
-        return "fixed-time", (d0, d1)
-    if d1 > 2.0 * max(d0, FLOOR):
-        return "finite-time", (d0, d1)
-    return "asymptotic", (d0, d1)
-
-
-#: The time by which a start must settle later than the smallest one to be above the
-#: floor, s (the runs' output period, 0.1 s, halved).
-FLOOR = 0.05
+           "reach_bound", "sliding_time", "slide_bound", "settle_time", "T_max",
+           "peak_error")  # fmt: skip
+#: The phases a run is timed in, each by its column of `COLUMNS`.
+PHASES = {"reaching": "layer_time", "sliding": "sliding_time", "settling": "settle_time"}
 
 
 @dataclass(frozen=True)
@@ -360,15 +303,19 @@ class SettlingResult:
     rows : list of dict
         One per controller and scale (`COLUMNS`): ``initial_error`` in rad, ``s0`` the
         largest ``|s_i(0)| = |omega_e,i(0)|`` in rad/s, ``layer_time`` when
-        ``|s_i| < eps_i`` for good, ``settle_time`` when ``||p - p_d|| < band`` for
-        good, s (NaN: never), ``peak_error`` in m, ``reach_bound`` and ``T_max`` the
-        FISMC's reaching bound and ``T_max`` from that start (NaN for the comparators).
+        ``|s_i| < eps_i`` for good (the reaching phase), ``settle_time`` when
+        ``||p - p_d|| < band`` for good, ``sliding_time`` the one less the other (the
+        sliding phase), s (NaN: never), ``peak_error`` in m, ``reach_bound``,
+        ``slide_bound`` and ``T_max`` the FISMC's bounds from that start (NaN for the
+        comparators).
     bound : Bound
         ``T_max`` of the FISMC's largest start.
     band : float
         m.
     horizon : float
         s.
+    resolution : float
+        The runs' output period, s: the step the times are read at.
 
     Examples
     --------
@@ -381,65 +328,79 @@ class SettlingResult:
     bound: Bound
     band: float
     horizon: float
+    resolution: float = 0.1
 
     def times(self, controller, column="settle_time"):
         """``column`` of ``controller``'s runs, by scale."""
         return np.array([r[column] for r in self.rows if r["controller"] == controller])
 
-    def kinds(self):
-        """``controller -> (kind, growth)`` of its settling times (`convergence`)."""
-        out = {}
-        for name in dict.fromkeys(r["controller"] for r in self.rows):
-            scales = [r["scale"] for r in self.rows if r["controller"] == name]
-            out[name] = convergence(scales, self.times(name))
-        return out
+    def growths(self, controller):
+        """``phase -> Growth`` (`PHASES`) of ``controller``'s times over the scales
+        (`fismc.analysis.growth.growth`); the sliding time, a difference of two read
+        times, is read to ``sqrt(2)`` times the resolution."""
+        scales = [r["scale"] for r in self.rows if r["controller"] == controller]
+        return {phase: growth(scales, self.times(controller, column),
+                              self.resolution * (math.sqrt(2) if phase == "sliding" else 1))
+                for phase, column in PHASES.items()}  # fmt: skip
 
     def verdict(self):
-        """What the settling times show, with the numbers, and what they cannot show."""
+        """What the settling times show per phase, with the numbers, against the bounds,
+        and the kinds of convergence the runs can tell apart."""
         fismc = [r for r in self.rows if r["controller"] == "fismc"]
         parts = []
         if fismc:
-            times = self.times("fismc")
-            layer = self.times("fismc", "layer_time")
+            layer, sliding, times = (self.times("fismc", c) for c in PHASES.values())
             reach = np.array([r["reach_bound"] for r in fismc])
+            slide = fismc[0]["slide_bound"]
             t_max = np.array([r["T_max"] for r in fismc])
             s0 = np.array([r["s0"] for r in fismc])
             parts.append(
                 f"Over starts of {min(r['scale'] for r in fismc):g} to "
                 f"{max(r['scale'] for r in fismc):g} x ({JOINT_ERROR_UNIT:g} rad, "
-                f"{VELOCITY_UNIT:g} rad/s), |s(0)| {s0.min():.2g}-{s0.max():.2g} rad/s: the "
-                f"FISMC reaches |s| < eps in {_span(layer, self.horizon)} against its "
-                f"reaching bound {reach.min():.2f}-{reach.max():.2f} s ("
+                f"{VELOCITY_UNIT:g} rad/s), |s(0)| {s0.min():.2g}-{s0.max():.2g} rad/s, the "
+                f"FISMC's reaching phase (to |s| < eps for good) takes "
+                f"{_span(layer, self.horizon)} against its bound tau_r |s(0)|^(1/3) = "
+                f"{reach.min():.2f}-{reach.max():.2f} s ("
                 + ("within it at every start" if np.all(layer <= reach + 1e-9) else
                    f"past it at {int(np.sum(~(layer <= reach + 1e-9)))} of {layer.size} "
                    "starts: the bound holds once the observer has converged, which the "
                    "runs start without")
-                + f"), and settles (‖e‖ < {self.band * 100:g} cm for good) in "
-                f"{_span(times, self.horizon)} against T_max {t_max.min():.2f}-"
-                f"{t_max.max():.2f} s ("
+                + f"); its sliding phase (from then to ‖e‖ < {self.band * 100:g} cm for "
+                f"good) takes {_span(sliding, self.horizon)} against Lemma 1's T_s = "
+                f"{slide:.2f} s ("
+                + ("below it at every start" if np.all(sliding <= slide) else "NOT always "
+                   "below it")
+                + f"); it settles in {_span(times, self.horizon)} against T_max "
+                f"{t_max.min():.2f}-{t_max.max():.2f} s ("
                 + ("below it at every start" if np.all(times <= t_max) else "NOT always "
                    "below it")
                 + ").")  # fmt: skip
-        names = {"fixed-time": "flattens (fixed-time as far as the data go)",
-                 "finite-time": "grows more each decade (finite-time, not fixed-time)",
-                 "asymptotic": "grows by a constant per decade (asymptotic: the log of the "
-                               "start)",
-                 "undetermined": "rises from the floor the start itself sets by less than "
-                                 "two decades: the data cannot tell fixed-time, finite-time "
-                                 "and asymptotic apart",
-                 "none": "does not settle within the run at every start"}  # fmt: skip
-        for name, (kind, (d0, d1)) in self.kinds().items():
-            title = _title(name)
-            grew = "" if math.isnan(d0) else f" (+{d0:.2f} s, then +{d1:.2f} s per decade)"
-            parts.append(f"{title}: {_span(self.times(name), self.horizon)}; its time "
-                         f"{names[kind]}{grew}.")  # fmt: skip
+        for name in dict.fromkeys(r["controller"] for r in self.rows):
+            phases = "; ".join(f"{phase}: {_KINDS[g.kind]} ({g.reason})"
+                               for phase, g in self.growths(name).items())  # fmt: skip
+            parts.append(f"{_title(name)}, how the time grows with the start: {phases}.")
         parts.append(
             "What these runs cannot show: a bound over every start (four decades are not "
-            "all of them), nor a fixed-time law whose growth hides below the spread of the "
-            "runs; and the band is reached, not zero: inside sat's boundary layer (eq. 15) "
-            "the last approach is asymptotic for every controller here."
+            "all of them), nor a law that none of the candidates has the form of; and the "
+            "band is reached, not zero: inside sat's boundary layer (eq. 15) the last "
+            "approach is asymptotic for every controller here."
         )
         return " ".join(parts)
+
+
+_KINDS = {
+    "fixed-time": "bounded, only a bounded law fits (fixed-time as far as the data go)",
+    "finite-time": "a power of the start with no sign of levelling off, only the power "
+                   "law fits (finite-time as far as the data go: a bound beyond the largest "
+                   "start is not excluded)",
+    "asymptotic": "the log of the start, only the log law fits (asymptotic)",
+    "unbounded": "unbounded, the power and the log law fit and no bounded one",
+    "consistent with both": "consistent with both a bounded and an unbounded law: the "
+                            "runs do not tell fixed-time from finite-time",
+    "undetermined": "undetermined, too few starts rise above the floor the start itself "
+                    "sets",
+    "none": "none, some run does not settle (or never enters the layer) within the run",
+}  # fmt: skip
 
 
 def _title(name):
@@ -544,17 +505,23 @@ def settling(scales=None, horizon=60.0, band=0.01, progress=None, controllers=No
                 if own is not None and (bound is None or own.total > bound.total):
                     bound = own
                 nan = float("nan")
+                layer, settle = settling_time(time, s.max(axis=0), 1.0), settling_time(
+                    time, e, band)  # fmt: skip
                 rows.append({"controller": name, "scale": float(k),
                              "initial_error": float(k * JOINT_ERROR_UNIT),
                              "s0": float(np.abs(start).max()), "success": bool(r.success),
-                             "layer_time": settling_time(time, s.max(axis=0), 1.0),
+                             "layer_time": layer,
                              "reach_bound": own.reaching if own else nan,
-                             "settle_time": settling_time(time, e, band),
+                             "sliding_time": nan if math.isnan(layer + settle)
+                             else max(settle - layer, 0.0),
+                             "slide_bound": own.sliding if own else nan,
+                             "settle_time": settle,
                              "T_max": own.total if own else nan,
                              "peak_error": float(e.max())})  # fmt: skip
+                resolution = float(time[1] - time[0])
             if progress is not None:
                 progress(done, len(controllers))
-    return SettlingResult(rows, bound, float(band), float(horizon))
+    return SettlingResult(rows, bound, float(band), float(horizon), resolution)
 
 
 def write_settling(result, out_dir):
@@ -613,14 +580,15 @@ def write_settling(result, out_dir):
                   f"start; sliding (eq. 5, sup over all initial states) {b.sliding:.3f} s; "
                   f"T_max = {b.total:.3f} s there, once the observer has converged.",
                   ""]  # fmt: skip
-    lines += ["| controller | scale | theta_e(0), rad | \\|s(0)\\|, rad/s | \\|s\\| < eps "
-              "after, s | reaching bound, s | "
+    lines += ["| controller | scale | theta_e(0), rad | \\|s(0)\\|, rad/s | reaching: "
+              "\\|s\\| < eps after, s | reaching bound, s | sliding, s | sliding bound, s | "
               f"‖e‖ < {result.band * 100:g} cm after, s | T_max, s | peak ‖e‖, m |",
-              "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+              "|---|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
     for r in result.rows:
         lines.append(f"| {_title(r['controller'])} | {r['scale']:.3g} | "
                      f"{r['initial_error']:.3g} | {r['s0']:.3g} | {_time(r['layer_time'])} | "
-                     f"{_bound(r['reach_bound'])} | {_time(r['settle_time'])} | "
+                     f"{_bound(r['reach_bound'])} | {_time(r['sliding_time'])} | "
+                     f"{_bound(r['slide_bound'])} | {_time(r['settle_time'])} | "
                      f"{_bound(r['T_max'])} | {r['peak_error']:.3g} |")  # fmt: skip
     lines += ["", "DO-PD has no sliding surface: its column is eq. (18)'s s evaluated on its run, "
               "which nothing drives to 0 (never: not for good within the run). The bounds are "
