@@ -31,6 +31,7 @@ from fmpy.fmi2 import (
 )
 from fmpy.fmi3 import FMU3Model, FMU3Slave
 
+from ..systems.hybrid import FmuEvent
 from .cosim import Stop, checked_inputs, checked_step, checked_time
 from .signals import REAL, NameMap, Signals, block_name, flat_labels, refuse_unsupported, size
 
@@ -382,30 +383,6 @@ def fmu_block(path, kind="auto", name=None, start_values=None, outputs=None, inp
 #: The most event iterations (``fmi2NewDiscreteStates`` / ``fmi3UpdateDiscreteStates``
 #: calls) at one event instant before the FMU is said not to settle.
 MAX_EVENT_ITERATIONS = 1000
-
-
-class FmuEvent(collections.namedtuple("FmuEvent", "time block kind indicator")):
-    """One event of a Model-Exchange FMU block in a run (``response.events``).
-
-    ``kind`` is "state" (an event indicator changed sign; ``indicator`` is its index),
-    "time" (the FMU's next event time), "step" (``completedIntegratorStep`` asked for
-    it), "input" (a discrete input changed) or "stop" (the FMU asked to stop there).
-
-    Attributes
-    ----------
-    time : float
-        s.
-    block : str
-        The FMU block's name.
-    kind : str
-    indicator : int or None
-
-    Examples
-    --------
-    >>> event = FmuEvent(0.4515, 'ball', 'state', 0)
-    >>> event.kind, event.indicator
-    ('state', 0)
-    """
 
 
 class FmuEvents:

@@ -35,6 +35,7 @@ because they need no further dependency, give a dense output to locate events on
 public API; CVode is reached only through fmpy's internals.
 """
 
+import collections
 import math
 
 import numpy as np
@@ -42,7 +43,35 @@ import numpy as np
 from .stepping import euler_step, rk4_step
 
 __all__ = ["EVENT_TOLERANCE", "MAX_EVENTS_AT_ONE_TIME", "MAX_CLOSE_EVENTS", "MIN_EVENT_ADVANCE",
-           "IVP_SOLVERS", "event_blocks", "EventRun", "VariableStepRun"]  # fmt: skip
+           "IVP_SOLVERS", "FmuEvent", "event_blocks", "EventRun", "VariableStepRun"]  # fmt: skip
+
+
+class FmuEvent(collections.namedtuple("FmuEvent", "time block kind indicator")):
+    """One event of a Model-Exchange FMU block in a run (``response.events``).
+
+    The simulator records it; the FMU importer (`fismc.fmu.FmuEvents`) offers the events
+    it is driven by, and `fismc.fmu` exports this record under the same name.
+
+    ``kind`` is "state" (an event indicator changed sign; ``indicator`` is its index),
+    "time" (the FMU's next event time), "step" (``completedIntegratorStep`` asked for
+    it), "input" (a discrete input changed) or "stop" (the FMU asked to stop there).
+
+    Attributes
+    ----------
+    time : float
+        s.
+    block : str
+        The FMU block's name.
+    kind : str
+    indicator : int or None
+
+    Examples
+    --------
+    >>> event = FmuEvent(0.4515, 'ball', 'state', 0)
+    >>> event.kind, event.indicator
+    ('state', 0)
+    """
+
 
 #: The width, s, to which a state event is located within a step.
 EVENT_TOLERANCE = 1e-10
@@ -154,8 +183,6 @@ class EventRun:
         return next_time
 
     def _record(self, t, name, kind, indicator=None):
-        from ..fmu.block import FmuEvent  # the FMU package builds on this one
-
         self.events.append(FmuEvent(float(t), name, kind, indicator))
 
     def _handle(self, t, x, due):
