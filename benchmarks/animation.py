@@ -14,8 +14,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from fismc.analysis.animation import HTML_DPI, animate, save_animation
 from fismc.manipulator import Manipulator, paper_arm
+from fismc.reproduction.animation import HTML_DPI, animate, save_animation
 from fismc.systems import case, simulate
 
 

@@ -9,7 +9,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from fismc.analysis.montecarlo import montecarlo
+from fismc.studies.montecarlo import montecarlo
 
 
 def main():

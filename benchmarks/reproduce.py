@@ -88,7 +88,7 @@ README_RUN = 0.079
 
 def each_study():
     """``study -> wall s`` of each study of ``--studies`` alone, in this process."""
-    from fismc.analysis.studies import STUDIES, run_studies
+    from fismc.studies.runner import STUDIES, run_studies
 
     out = {}
     with tempfile.TemporaryDirectory() as tmp:

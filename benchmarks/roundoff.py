@@ -2,7 +2,7 @@
 
 For each case, runs the 300-s loop (rk4, dt = 0.05 s) from its own start and from
 ``--draws`` starts moved by ``--size`` (1e-14 by default) times a standard normal
-draw in every state (seeded; `fismc.analysis.reproduction.roundoff_runs`, the envelope
+draw in every state (seeded; `fismc.reproduction.runs.roundoff_runs`, the envelope
 the claims' ties are judged by), and prints the largest relative change of
 E_x, E_y, E_z, E_t over the draws. A change of the arithmetic (another association of
 a sum, another compiler) moves the loop by as much as such a start does.
@@ -17,7 +17,7 @@ start. Run: ``python benchmarks/roundoff.py [--draws N] [--size S]``.
 import argparse
 
 from fismc.analysis import table3_metrics
-from fismc.analysis.reproduction import roundoff_runs
+from fismc.reproduction.runs import roundoff_runs
 from fismc.systems import case, simulate
 
 KEYS = ("E_x", "E_y", "E_z", "E_t")

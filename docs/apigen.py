@@ -15,10 +15,16 @@ import fismc
 ROOT = Path(__file__).resolve().parents[1]
 
 
+def private(name):
+    """Whether a module is fismc's inside (a part of its name starts with ``_``): not in
+    the API reference."""
+    return any(part.startswith("_") for part in name.split("."))
+
+
 def public_modules():
-    """Every module of fismc with an ``__all__``, by name."""
+    """Every public module of fismc with an ``__all__``, by name."""
     names = ["fismc"] + [m.name for m in pkgutil.walk_packages(fismc.__path__, "fismc.")]
-    modules = {name: importlib.import_module(name) for name in sorted(names)}
+    modules = {name: importlib.import_module(name) for name in sorted(names) if not private(name)}
     return {name: m for name, m in modules.items() if hasattr(m, "__all__")}
 
 

@@ -11,11 +11,11 @@ import sys
 import tempfile
 from pathlib import Path
 
-from fismc.analysis.report import markdown_table3
-from fismc.analysis.reproduction import case_run
 from fismc.blocks.controller_io import ERRORS_AND_ESTIMATE, compiled_controller, gains
 from fismc.fmu import export_fmu
 from fismc.model.controllers import controller_model
+from fismc.reproduction.report import markdown_table3
+from fismc.reproduction.runs import case_run
 from fismc.systems import CaseSpec, ControllerSpec, case, simulate
 
 

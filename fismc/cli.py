@@ -87,10 +87,10 @@ def _add_solver_arguments(p):
 
 
 def _reproduce(args):
-    from .analysis.figures import FigureWriter
-    from .analysis.folder import OutputFolder
-    from .analysis.report import markdown_table3, write_report, write_tables
-    from .analysis.reproduction import run_cases
+    from ._files import OutputFolder
+    from .reproduction.figures import FigureWriter
+    from .reproduction.report import markdown_table3, write_report, write_tables
+    from .reproduction.runs import run_cases
 
     options = _solver_options(args)
     out = Path(args.out)
@@ -116,7 +116,7 @@ def _reproduce(args):
         figures = drawer.finish()
         studies = []
         if args.studies:
-            from .analysis.studies import run_studies
+            from .studies.runner import run_studies
 
             bars = {}
 
@@ -192,7 +192,7 @@ def _case(args, number, **options):
 
 
 def _simulate(args):
-    from .analysis.folder import check_output_file, write_file
+    from ._files import check_output_file, write_file
     from .systems import simulate
 
     out = check_output_file(args.out or f"case{args.case}.csv", (".csv", ".npz"), args.force)
@@ -222,9 +222,9 @@ def _simulate(args):
 
 
 def _animate(args):
-    from .analysis.animation import WRITERS, animate, check_writer, save_animation
-    from .analysis.folder import check_output_file, write_file
+    from ._files import check_output_file, write_file
     from .manipulator import Manipulator, paper_arm
+    from .reproduction.animation import WRITERS, animate, check_writer, save_animation
     from .systems import arm_case, simulate
 
     out = check_output_file(args.out, tuple(WRITERS), args.force)
@@ -240,7 +240,7 @@ def _animate(args):
 
 
 def _web(args):
-    from .analysis.folder import OutputFolder
+    from ._files import OutputFolder
     from .web import INSTALL_HINT, build_site, zig
 
     if zig() is None:
@@ -339,7 +339,7 @@ def _loop(text):
 
 def _exported(args, suffix):
     """``(what to export, x0, the output path)`` of an export command, checked first."""
-    from .analysis.folder import check_output_file
+    from ._files import check_output_file
 
     if (args.block is None) == (args.loop is None):
         raise ValueError("give either a name or --loop module:function")
@@ -426,7 +426,7 @@ def _wrote(out, paths):
 def _study_folder(args):
     """The `OutputFolder` of a study: ``--out``, checked before any work, its settings the
     command's arguments."""
-    from .analysis.folder import OutputFolder
+    from ._files import OutputFolder
     from .systems.cluster import check_scheduler
 
     check_scheduler(args.scheduler, args.address)  # before any work: --address needs dask
@@ -435,7 +435,7 @@ def _study_folder(args):
 
 
 def _study(args):
-    from .analysis.montecarlo import montecarlo, write_study
+    from .studies.montecarlo import montecarlo, write_study
 
     folder = _study_folder(args)
     progress = _Progress()
@@ -458,8 +458,8 @@ def _study(args):
 
 
 def _sensitivity(args):
-    from .analysis.identification import identify
-    from .analysis.sensitivity import sensitivity, write_sensitivity
+    from .studies.identification import identify
+    from .studies.sensitivity import sensitivity, write_sensitivity
 
     folder = _study_folder(args)
     print(f"sensitivity of case {args.case} over {args.horizon:g} s, then the fit of the "
@@ -500,7 +500,7 @@ def _numbers(text, count=None, low=0.0, strict=True):
 
 
 def _settling(args):
-    from .analysis.settling import settling, write_settling
+    from .studies.settling import settling, write_settling
 
     folder = _study_folder(args)
     lo, hi = args.scales
@@ -517,7 +517,7 @@ def _settling(args):
 
 
 def _sampled(args):
-    from .analysis.sampled_data import PERIODS, sampled_data, write_sampled_data
+    from .studies.sampled_data import PERIODS, sampled_data, write_sampled_data
     from .systems import COMPARED
 
     periods = args.periods or list(PERIODS)
@@ -852,8 +852,8 @@ def _add_export_arguments(parser, file):
 def _terminated(signum, frame):
     """SIGTERM: remove the outputs being written and end at once. Raising here instead
     would unwind through whatever C code (CasADi's) the signal interrupted; the worker
-    processes end with this one (`fismc.analysis.workers`)."""
-    from .analysis.folder import remove_unfinished
+    processes end with this one (`fismc.systems.workers`)."""
+    from ._files import remove_unfinished
 
     remove_unfinished()
     os._exit(128 + signum)

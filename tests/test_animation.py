@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from matplotlib import animation as mpl_animation
 
-from fismc.analysis.animation import animate, arm_segments, save_animation
 from fismc.cli import main
+from fismc.reproduction.animation import animate, arm_segments, save_animation
 from fismc.systems import case, simulate
 
 
@@ -60,7 +60,7 @@ def test_a_frame_over_the_baked_background_is_the_full_drawing(paper, short_run)
     """What no frame moves is drawn once into an image behind the figure. A frame over it
     differs from a full drawing only where a moving artist meets a still one (which of
     the two is in front may differ); everywhere else, pixel for pixel."""
-    from fismc.analysis.animation import _bake_background
+    from fismc.reproduction.animation import _bake_background
 
     anim = animate(short_run, paper, frames=4)
     fig, k = anim.fig, anim.frame_indices[2]

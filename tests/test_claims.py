@@ -8,10 +8,10 @@ import control as ct
 import numpy as np
 import pytest
 
-from fismc.analysis import claims as cl
 from fismc.analysis import measures as ms
 from fismc.analysis.metrics import table3_metrics
-from fismc.analysis.reproduction import CaseRun
+from fismc.reproduction import claims as cl
+from fismc.reproduction.runs import CaseRun
 
 T = np.arange(3001) * 0.1
 HOLDS, FAILS, UNSTATED = "holds", "does not hold", "not stated"
@@ -401,7 +401,7 @@ def test_every_quote_stands_in_the_paper():
 def test_the_claims_table_of_the_docs_follows_the_claims_of_our_runs():
     from pathlib import Path
 
-    from fismc.analysis.reproduction import run_cases
+    from fismc.reproduction.runs import run_cases
 
     # as `fismc reproduce` judges them: with four runs of each case from moved starts
     found = cl.claims(run_cases(range(1, 6), show_progress=False, roundoff=4))
@@ -423,7 +423,7 @@ def test_about_measures_the_distance_against_the_papers_value_at_the_bands_edges
     """ "About x" is |ours - x| <= 50 % of |x| (the paper's value, not ours): 1.9 against
     1.0 is outside (measured against ours, 0.9 <= 0.95, it would pass), 0.5 and 1.5 are at
     the edges, and a negative x keeps its band."""
-    from fismc.analysis.claims import ABOUT, _about
+    from fismc.reproduction.claims import ABOUT, _about
 
     th = {"ABOUT": ABOUT}
     assert _about(1.5, 1.0, th) and _about(0.5, 1.0, th)

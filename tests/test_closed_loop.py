@@ -6,8 +6,8 @@ import pytest
 
 from fismc import blocks
 from fismc.analysis import signal
-from fismc.analysis.claims import BAND, SMALL
 from fismc.analysis.measures import jump_windows, steady_mask
+from fismc.reproduction.claims import BAND, SMALL
 from fismc.systems import Evaluator, case, closed_loop, initial_state, rename, simulate
 
 CASES = [1, 2, 3, 4, 5]

@@ -5,11 +5,11 @@ byte, with the blocks pickled and their libraries found in the cache by the work
 import numpy as np
 import pytest
 
-from fismc.analysis.identification import identify, write_identification
-from fismc.analysis.sampled_data import sampled_data, write_sampled_data
-from fismc.analysis.sensitivity import sensitivity, write_sensitivity
-from fismc.analysis.settling import settling, write_settling
 from fismc.cli import main
+from fismc.studies.identification import identify, write_identification
+from fismc.studies.sampled_data import sampled_data, write_sampled_data
+from fismc.studies.sensitivity import sensitivity, write_sensitivity
+from fismc.studies.settling import settling, write_settling
 from fismc.systems import case, initial_state, simulate, simulate_batch
 from fismc.systems.cluster import check_scheduler
 from fismc.systems.traced import clip as traced_clip

@@ -55,12 +55,22 @@ def test_every_public_callable_is_in_the_api_reference(site):
     documented = _documented(site)
     missing = []
     for module in ["fismc", *(m.name for m in pkgutil.walk_packages(fismc.__path__, "fismc."))]:
+        if any(part.startswith("_") for part in module.split(".")):
+            continue  # the inside: not in the reference (below)
         mod = importlib.import_module(module)
         for name in getattr(mod, "__all__", []):
             obj = getattr(mod, name)
             if (callable(obj) or inspect.isclass(obj)) and id(obj) not in documented:
                 missing.append(f"{module}.{name}")
     assert missing == []
+    # no module of the inside is in it
+    from sphinx.util.inventory import InventoryFile
+
+    inventory = InventoryFile.loads((site / "objects.inv").read_bytes(), uri="").data
+    inside = sorted(n for entries in inventory.values() for n in entries
+                    if n.startswith("fismc.") and any(p.startswith("_") and p != "__init__"
+                                                      for p in n.split(".")[1:-1]))  # fmt: skip
+    assert inside == []
     # and each is on a page that renders its docstring
     page = (site / "api" / "fismc.systems.cases.html").read_text()
     assert "The paper’s case" in page or "The paper's case" in page

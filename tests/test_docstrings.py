@@ -18,11 +18,11 @@ PACKAGES = [
     "fismc.blocks",
     "fismc.systems",
     "fismc.analysis",
-    "fismc.analysis.claims",
-    "fismc.analysis.animation",
-    "fismc.analysis.folder",
-    "fismc.analysis.report",
-    "fismc.analysis.reproduction",
+    "fismc.reproduction.claims",
+    "fismc.reproduction.animation",
+    "fismc._files",
+    "fismc.reproduction.report",
+    "fismc.reproduction.runs",
     "fismc.manipulator",
     "fismc.fmu",
 ]
@@ -90,7 +90,8 @@ def test_importing_the_package_or_writing_a_study_leaves_the_matplotlib_backend_
     import sys
 
     code = ("import matplotlib, tempfile; matplotlib.use('svg'); import fismc, fismc.analysis, "
-            "fismc.systems, fismc.fmu; from fismc.analysis import montecarlo, write_study; "
+            "fismc.systems, fismc.fmu, fismc.reproduction; from fismc.studies import montecarlo, "
+            "write_study; "
             "write_study(montecarlo(2, horizon=1.0), tempfile.mkdtemp(), ['fismc']); "
             "print(matplotlib.get_backend())")  # fmt: skip
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

@@ -15,13 +15,13 @@ import control as ct
 import numpy as np
 import pytest
 
+from fismc._files import OutputFolder, is_complete
 from fismc.analysis import control_metrics
-from fismc.analysis.folder import OutputFolder, is_complete
-from fismc.analysis.reproduction import run_cases
-from fismc.analysis.sampled_data import sampled_data
 from fismc.blocks import reference_block
 from fismc.cli import main
 from fismc.fmu import FmuError, fmu_block
+from fismc.reproduction.runs import run_cases
+from fismc.studies.sampled_data import sampled_data
 from fismc.systems import BatchError, SimulationError, case, simulate, simulate_batch
 
 SIMULATE = sys.modules["fismc.systems.simulate"]
@@ -43,7 +43,7 @@ def test_a_sub_sample_simulate_from_the_command_line_writes_both_samples(tmp_pat
 
 
 def test_a_reproduction_shorter_than_one_metric_sample_is_refused_before_any_run(monkeypatch):
-    monkeypatch.setattr("fismc.analysis.reproduction.case", lambda *a, **k: pytest.fail("ran"))
+    monkeypatch.setattr("fismc.reproduction.runs.case", lambda *a, **k: pytest.fail("ran"))
     with pytest.raises(
         ValueError,
         match=r"T must be at least one sample period of Table 3's "
@@ -164,7 +164,7 @@ def test_a_sample_period_longer_than_the_run_is_refused_before_any_run():
 
 POOL_SCRIPT = """
 import multiprocessing, sys, time
-from fismc.analysis.workers import worker_pool
+from fismc.systems.workers import worker_pool
 pool = worker_pool(2)
 futures = [pool.submit(time.sleep, 60) for _ in range(2)]
 time.sleep(1.0)

@@ -243,7 +243,7 @@ def test_a_full_disk_names_the_path_and_leaves_nothing(full_disk, capsys, argv, 
 def test_every_disk_error_of_a_file_write_names_the_path(tmp_path, code):
     import errno
 
-    from fismc.analysis.folder import write_file
+    from fismc._files import write_file
 
     def failing(path):
         path.write_bytes(b"partial")
@@ -259,7 +259,7 @@ def test_every_disk_error_of_a_file_write_names_the_path(tmp_path, code):
 def test_ctrl_c_in_a_study_of_a_report_stops_the_rest_and_writes_no_report(tmp_path, monkeypatch):
     """A study that stopped early (its result says interrupted) raises Ctrl-C again: the
     studies after it never start, and the report is not written as complete."""
-    from fismc.analysis import studies
+    from fismc.studies import runner as studies
 
     started = []
 

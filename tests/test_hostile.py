@@ -14,8 +14,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from fismc import blocks
+from fismc._files import MANIFEST, OutputFolder, is_complete
 from fismc.analysis import table3_metrics
-from fismc.analysis.folder import MANIFEST, OutputFolder, is_complete
 from fismc.blocks import PathPoint, circle_path, reference_block
 from fismc.cli import main
 from fismc.manipulator.inverse_kinematics import IKError
@@ -205,14 +205,14 @@ def case_for_properties():
 
 @pytest.fixture
 def no_simulation(monkeypatch):
-    import fismc.analysis.reproduction  # bound to the real simulate before the patch
+    import fismc.reproduction.runs  # bound to the real simulate before the patch
     import fismc.systems
 
     def refuse(*args, **kwargs):
         raise AssertionError("simulate was called before the arguments were checked")
 
     monkeypatch.setattr(fismc.systems, "simulate", refuse)
-    monkeypatch.setattr("fismc.analysis.reproduction.run_cases", refuse)
+    monkeypatch.setattr("fismc.reproduction.runs.run_cases", refuse)
 
 
 def run_cli(argv, capsys):
@@ -288,7 +288,7 @@ def test_folders_and_files_are_made_with_the_umasks_mode(umask, tmp_path):
     import os
     import stat
 
-    from fismc.analysis.folder import write_file
+    from fismc._files import write_file
 
     old = os.umask(umask)
     try:
@@ -303,7 +303,7 @@ def test_folders_and_files_are_made_with_the_umasks_mode(umask, tmp_path):
 
 KILLED_RUN = """
 import sys, time
-from fismc.analysis.folder import OutputFolder
+from fismc._files import OutputFolder
 with OutputFolder(sys.argv[1], "killed", {}) as folder:
     for k in range(200):
         (folder / f"part{k}.txt").write_text("x" * 10000)

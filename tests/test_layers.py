@@ -10,11 +10,13 @@ import fismc
 
 PACKAGE = Path(fismc.__file__).parent
 #: Lowest first: a package may import its own modules and those of the packages before it.
-LAYERS = ("model", "native", "manipulator", "blocks", "systems", "analysis", "fmu", "web", "cli")
+LAYERS = ("model", "native", "_files", "manipulator", "blocks", "systems", "analysis",
+          "reproduction", "studies", "fmu", "web", "cli")  # fmt: skip
 
 
 def _package(path):
-    """The layer a module of fismc belongs to (``fismc/systems/x.py`` -> "systems")."""
+    """The layer a module of fismc belongs to (``fismc/systems/x.py`` -> "systems",
+    ``fismc/_files.py`` -> "_files")."""
     parts = path.relative_to(PACKAGE).with_suffix("").parts
     return parts[0]
 

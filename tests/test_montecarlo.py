@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fismc.analysis.montecarlo import COLUMNS, draw, montecarlo, write_study
+from fismc.studies.montecarlo import COLUMNS, draw, montecarlo, write_study
 from fismc.systems import case, simulate
 
 

@@ -3,8 +3,6 @@
 import numpy as np
 import pytest
 
-from fismc.analysis.report import markdown_table3, table3_rows
-from fismc.analysis.reproduction import case_run
 from fismc.blocks.controller_io import (
     ERRORS_AND_ESTIMATE,
     compiled_controller,
@@ -14,6 +12,8 @@ from fismc.blocks.controller_io import (
     split_inputs,
 )
 from fismc.model.controllers import controller_model
+from fismc.reproduction.report import markdown_table3, table3_rows
+from fismc.reproduction.runs import case_run
 from fismc.systems import CASES, CONTROLLERS, CaseSpec, ControllerSpec, case, simulate
 
 

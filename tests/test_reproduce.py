@@ -7,10 +7,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fismc.analysis.claims import claims
 from fismc.analysis.lyapunov import lyapunov_summary, lyapunov_trace, v1_fismc
-from fismc.analysis.reproduction import case_run
 from fismc.cli import main
+from fismc.reproduction.claims import claims
+from fismc.reproduction.runs import case_run
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -105,7 +105,7 @@ def test_cli_reports_bad_values_without_a_traceback(capsys):
 
 
 def test_claims_on_a_run_before_any_disturbance_say_not_checked():
-    from fismc.analysis.reproduction import run_case
+    from fismc.reproduction.runs import run_case
 
     runs = {1: run_case(1, T=30.0)}  # set A starts at 50 s: d = 0 throughout
     found = {c.key: c for c in claims(runs)}
@@ -121,7 +121,7 @@ def test_reproduce_studies_give_the_report_a_section_each(tmp_path, monkeypatch)
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from fismc.analysis import studies
+    from fismc.studies import runner as studies
 
     seen = {}
 
@@ -156,8 +156,8 @@ def test_reproduce_studies_give_the_report_a_section_each(tmp_path, monkeypatch)
 def test_figures_are_drawn_as_their_cases_come_in(tmp_path):
     """A figure is drawn once all of its requested cases are in, the Lyapunov figure once
     every case is, in the order of FIGURES whatever the order they came in."""
-    from fismc.analysis.figures import LYAPUNOV, FigureWriter, paper_figures
-    from fismc.analysis.reproduction import run_cases
+    from fismc.reproduction.figures import LYAPUNOV, FigureWriter, paper_figures
+    from fismc.reproduction.runs import run_cases
 
     seen = []
     with FigureWriter(tmp_path / "live", [1, 3]) as writer:

@@ -5,11 +5,11 @@ import pytest
 
 from fismc.analysis import table3_metrics
 from fismc.analysis.metrics import signal
-from fismc.analysis.sampled_data import SampledDataResult, sampled_data, write_sampled_data
 from fismc.blocks import fismc_block, sensor_block
 from fismc.blocks.declaration import feedthrough
 from fismc.cli import main
 from fismc.manipulator import Manipulator, paper_arm
+from fismc.studies.sampled_data import SampledDataResult, sampled_data, write_sampled_data
 from fismc.systems import case, digital_case, discretize, simulate
 
 

@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 
 from fismc.analysis import table3_metrics
-from fismc.analysis.identification import CASES, KEYS, _fit, _runs, identify
-from fismc.analysis.sensitivity import SETTINGS, _metrics, sensitivity, write_sensitivity
 from fismc.blocks import circle_path, reference_block
 from fismc.cli import main
 from fismc.manipulator import Manipulator, paper_arm
+from fismc.studies.identification import CASES, KEYS, _fit, _runs, identify
+from fismc.studies.sensitivity import SETTINGS, _metrics, sensitivity, write_sensitivity
 from fismc.systems import SolverOptions, case, simulate
 
 
@@ -78,7 +78,7 @@ def test_the_model_as_specified_gives_table_3_of_its_own_runs(short_runs):
 def test_the_fit_recovers_an_offset_and_a_velocity_put_into_the_target(short_runs):
     path = circle_path()
     offset = np.array([0.012, -0.004, 0.02])
-    from fismc.analysis.identification import _table
+    from fismc.studies.identification import _table
 
     target = _table(short_runs[(0.5, False)], path, offset, 0.0)
     fit = _fit(("velocity", "offset"), short_runs, target, path)
@@ -110,7 +110,7 @@ def test_identify_ranks_every_candidate_and_refuses_bad_input(tmp_path):
 def test_cli_study_sensitivity_lists_what_it_wrote(tmp_path, capsys, monkeypatch):
     import sys
 
-    module, found = sys.modules["fismc.analysis.sensitivity"], sys.modules[identify.__module__]
+    module, found = sys.modules["fismc.studies.sensitivity"], sys.modules[identify.__module__]
     monkeypatch.setattr(module, "SETTINGS", {"lag": SETTINGS["lag"], "dt": SETTINGS["dt"]})
     monkeypatch.setattr(found, "identify", lambda horizon, progress, **where: identify(
         horizon, velocities=(0.0,), candidates=("offset",), progress=progress,
@@ -178,7 +178,7 @@ def test_a_lag_that_is_not_there_is_not_reported():
 def test_the_f_test_is_the_nested_models_and_its_p_value_is_fishers():
     from scipy import stats
 
-    from fismc.analysis.identification import Fit, f_test
+    from fismc.studies.identification import Fit, f_test
 
     def fit(settings, rss):
         residual = np.zeros((5, 4))

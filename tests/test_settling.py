@@ -5,7 +5,9 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from fismc.analysis.growth import growth
-from fismc.analysis.settling import (
+from fismc.blocks import TABLE2
+from fismc.cli import main
+from fismc.studies.settling import (
     VELOCITY_UNIT,
     SettlingResult,
     _sliding_time,
@@ -15,8 +17,6 @@ from fismc.analysis.settling import (
     settling_bound,
     sliding_bound,
 )
-from fismc.blocks import TABLE2
-from fismc.cli import main
 from fismc.systems import CONTROLLERS, CaseSpec
 
 

@@ -12,12 +12,12 @@ from fmpy.validation import validate_fmu
 
 from fismc import blocks
 from fismc.analysis import signal, table3_metrics
-from fismc.analysis.animation import arm_segments
 from fismc.blocks.parameters import DESCRIPTIONS
 from fismc.cli import main
 from fismc.fmu import cosimulate, export_fmu, read_ssp
 from fismc.fmu.ssp import unprefixed
 from fismc.manipulator import Manipulator, from_urdf
+from fismc.reproduction.animation import arm_segments
 from fismc.systems import (
     arm_case,
     arm_gains,

@@ -18,12 +18,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fismc.analysis.animation import arm_segments
 from fismc.analysis.metrics import table3_metrics
-from fismc.analysis.paper import PAPER_TABLE3
 from fismc.blocks.parameters import BOUNDS
 from fismc.cli import main
 from fismc.manipulator import Manipulator, from_urdf, paper_arm
+from fismc.reproduction.animation import arm_segments
+from fismc.reproduction.paper import PAPER_TABLE3
 from fismc.systems import arm_case, case, simulate
 from fismc.web import INSTALL_HINT, SCENARIOS, SLIDERS, build_site, zig
 from fismc.web.browser import NO_CHROMIUM, chromium, launch

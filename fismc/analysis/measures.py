@@ -3,7 +3,7 @@
 Phases of a run ("finally", "at the beginning", after a jump of the disturbance), the
 position error's peak, convergence time and chattering, the torques' rate of change, and
 the disturbance estimation error over a part of a run. Each is one function of a
-``TimeResponseData``; `fismc.analysis.claims` holds the verdicts.
+``TimeResponseData``; `fismc.reproduction.claims` holds the verdicts.
 """
 
 import numpy as np

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..analysis.folder import write_file
+from .._files import write_file
 from ..native.build import compile_folder, compiler
 from .blocks import EXPORTABLE, build_block
 from .description import build_description, model_description, source_files

@@ -23,7 +23,7 @@ from pathlib import Path
 import control as ct
 import numpy as np
 
-from ..analysis.folder import write_file
+from .._files import write_file
 from .block import CoSimFmu, FmuError, names_of, read_fmu
 from .cosim import block_states
 from .description import _version

@@ -25,11 +25,11 @@ import numpy as np
 
 from .. import __version__
 from ..analysis.metrics import TABLE3_PERIOD
-from ..analysis.paper import PAPER_TABLE3
 from ..blocks.parameters import range_text
 from ..fmu.sources import fmu_model, write_sources
 from ..manipulator import Manipulator, paper_arm
 from ..native.build import building_folder
+from ..reproduction.paper import PAPER_TABLE3
 from ..systems.cases import CASES, CONTROLLERS, CaseSpec, arm_case
 from ..systems.simulate import SolverOptions
 from .compiler import INSTALL_HINT, WEB_SOURCES, compile_wasm, zig

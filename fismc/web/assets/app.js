@@ -279,7 +279,7 @@
     return { Rs, os };
   }
 
-  // The tubes' end points at theta, as fismc.analysis.animation.arm_segments gives them.
+  // The tubes' end points at theta, as fismc.reproduction.animation.arm_segments gives them.
   function tubes(theta) {
     const { Rs, os } = frames(theta);
     const out = [[[0, 0, 0], os[0]]];

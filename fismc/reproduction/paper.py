@@ -1,6 +1,6 @@
 """The paper's published numbers that our runs are compared with (conventions §6)."""
 
-from .metrics import Table3Row
+from ..analysis.metrics import Table3Row
 
 __all__ = ["PAPER_TABLE3"]
 

@@ -17,14 +17,14 @@ from pathlib import Path
 
 import numpy as np
 
+from .._files import write_rows
+from ..analysis.metrics import signal, table3_metrics
 from ..blocks import check_params, reference_block
 from ..manipulator import Manipulator, paper_arm
+from ..reproduction.colours import COLOURS
 from ..systems import COMPARED, CONTROLLERS, SimulationError, case, digital_case, simulate
 from ..systems.cluster import check_scheduler, dask_map
-from .colours import COLOURS
-from .csvfile import write_rows
-from .metrics import signal, table3_metrics
-from .workers import worker_pool
+from ..systems.workers import worker_pool
 
 __all__ = ["PERIODS", "SampledDataResult", "sampled_data", "write_sampled_data"]
 

@@ -38,13 +38,13 @@ import numpy as np
 from scipy import stats
 from scipy.optimize import least_squares
 
+from .._files import write_rows
+from ..analysis.metrics import TABLE3_PERIOD, sample_indices, signal
 from ..blocks import circle_path, reference_block
 from ..manipulator import Manipulator, paper_arm
+from ..reproduction.paper import PAPER_TABLE3
 from ..systems import case, digital_case, simulate_batch
 from ..systems.cluster import using
-from .csvfile import write_rows
-from .metrics import TABLE3_PERIOD, sample_indices, signal
-from .paper import PAPER_TABLE3
 
 __all__ = ["CANDIDATES", "VELOCITIES", "PARAMETERS", "ALPHA", "Fit", "FTest",
            "Identification", "f_test", "identify", "write_identification",

@@ -18,7 +18,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib import animation  # noqa: E402
 
-from .metrics import signal  # noqa: E402
+from ..analysis.metrics import signal  # noqa: E402
 
 __all__ = ["animate", "arm_segments", "save_animation", "check_writer", "offline_player",
            "WRITERS"]  # fmt: skip

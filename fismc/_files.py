@@ -1,4 +1,5 @@
-"""Output folders and files written whole or not at all, never over a user's own.
+"""Output folders and files written whole or not at all, never over a user's own (private:
+the commands and the exports write through it).
 
 `OutputFolder` writes a run's files into a temporary sibling folder and
 renames it into place only when everything, a ``manifest.json`` last, is
@@ -11,11 +12,13 @@ are in (or one holding it) always. A run killed between the two renames that
 publish it leaves the old results as ``.D.replaced-PID``: the next run on ``D``
 puts them back where ``D`` is missing and removes them where it is not, and removes
 the ``.D.partial-PID-*`` folders of runs that were killed.
-`check_output_file` and `write_file` do the same for a single file. A full disk, a
+`check_output_file` and `write_file` do the same for a single file; `write_rows` writes
+the studies' ``results.csv`` (a header, then a row per run, floats to 6 digits). A full disk, a
 quota or a read-only file system (`DISK_ERRORS`) is reported with the path and the
 room left, and leaves no temporary file or folder behind.
 """
 
+import csv
 import errno
 import json
 import os
@@ -25,10 +28,10 @@ import time
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
-from ..native.build import abandon_builds
+from .native.build import abandon_builds
 
-__all__ = ["OutputFolder", "is_complete", "check_output_file", "write_file", "MANIFEST",
-           "remove_unfinished", "DISK_ERRORS", "named_disk_error"]  # fmt: skip
+__all__ = ["OutputFolder", "is_complete", "check_output_file", "write_file", "write_rows",
+           "MANIFEST", "remove_unfinished", "DISK_ERRORS", "named_disk_error"]  # fmt: skip
 
 #: The ``errno`` of a write that failed for the disk, not for the data.
 DISK_ERRORS = (errno.ENOSPC, errno.EDQUOT, errno.EROFS)
@@ -372,3 +375,30 @@ def _umask():
     umask = os.umask(0)
     os.umask(umask)
     return umask
+
+
+def write_rows(path, columns, rows):
+    """Write ``rows`` (dicts with every name of ``columns``) as CSV to ``path``.
+
+    Parameters
+    ----------
+    path : str or Path
+    columns : sequence of str
+        The header, and the order of each row's values.
+    rows : iterable of dict
+        Floats are written to 6 significant digits.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "r.csv"
+    >>> write_rows(path, ["run", "E_t"], [{"run": 0, "E_t": 0.0123456789}])
+    >>> path.read_text()
+    'run,E_t\\n0,0.0123457\\n'
+    """
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f, lineterminator="\n")
+        w.writerow(columns)
+        for row in rows:
+            w.writerow([f"{v:.6g}" if isinstance(v, float) else v for v in
+                        (row[c] for c in columns)])  # fmt: skip

@@ -61,14 +61,14 @@ from pathlib import Path
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from .._files import write_rows
+from ..analysis.growth import growth
+from ..analysis.metrics import settling_time, signal
 from ..blocks import reference_block
 from ..manipulator import Manipulator, paper_arm
+from ..reproduction.colours import COLOURS
 from ..systems import COMPARED, CONTROLLERS, JOINT_ERROR_UNIT, case, offset_start, simulate_batch
 from ..systems.cluster import using
-from .colours import COLOURS
-from .csvfile import write_rows
-from .growth import growth
-from .metrics import settling_time, signal
 
 __all__ = [
     "VELOCITY_UNIT",

@@ -18,7 +18,7 @@ from ..systems import CASES
 from .claims import claims
 from .document import Document
 from .paper import PAPER_TABLE3
-from .reproduction import gap_hypotheses
+from .runs import gap_hypotheses
 
 __all__ = ["table3_rows", "write_tables", "write_report", "markdown_table3"]
 
@@ -36,7 +36,7 @@ def table3_rows(runs):
     Parameters
     ----------
     runs : dict
-        case number -> `fismc.analysis.reproduction.CaseRun`.
+        case number -> `fismc.reproduction.runs.CaseRun`.
 
     Returns
     -------
@@ -46,7 +46,7 @@ def table3_rows(runs):
 
     Examples
     --------
-    >>> from fismc.analysis.reproduction import run_case
+    >>> from fismc.reproduction.runs import run_case
     >>> row = table3_rows({5: run_case(5, T=1.0)})[0]
     >>> row['case'], row['paper_E_t']
     (5, 0.027)
@@ -67,7 +67,7 @@ def markdown_table3(runs):
     Parameters
     ----------
     runs : dict
-        case number -> `fismc.analysis.reproduction.CaseRun`.
+        case number -> `fismc.reproduction.runs.CaseRun`.
 
     Returns
     -------
@@ -75,7 +75,7 @@ def markdown_table3(runs):
 
     Examples
     --------
-    >>> from fismc.analysis.reproduction import run_case
+    >>> from fismc.reproduction.runs import run_case
     >>> markdown_table3({5: run_case(5, T=1.0)}).splitlines()[0].split(' | ')[:3]
     ['| case', 'E_x ours', 'E_y ours']
     """
@@ -94,7 +94,7 @@ def write_tables(runs, out_dir):
     Parameters
     ----------
     runs : dict
-        case number -> `fismc.analysis.reproduction.CaseRun`.
+        case number -> `fismc.reproduction.runs.CaseRun`.
     out_dir : str or Path
 
     Returns
@@ -104,7 +104,7 @@ def write_tables(runs, out_dir):
     Examples
     --------
     >>> import tempfile
-    >>> from fismc.analysis.reproduction import run_case
+    >>> from fismc.reproduction.runs import run_case
     >>> sorted(p.name for p in write_tables({5: run_case(5, T=1.0)}, tempfile.mkdtemp()))
     ['table3.csv', 'table3.json', 'table3.md']
     """
@@ -170,7 +170,7 @@ def _claims_section(doc, runs):
     doc.heading("The paper's claims, checked on our runs")
     doc.paragraph(
         "Each claim of Sec. 4 is quoted, measured as defined in the code "
-        "(`fismc.analysis.claims`, thresholds fixed there before any run) and judged twice: "
+        "(`fismc.reproduction.claims`, thresholds fixed there before any run) and judged twice: "
         "its direction (which case is lower, rougher, inside the band) and its size (the "
         "amount the paper states in numbers or in words; 'not stated' where it gives none). "
         "A verdict that differs between the runs and the same cases from starts moved by "
@@ -280,7 +280,7 @@ def write_report(runs, out_dir, options, figures, wall_total=None, studies=()):
     Parameters
     ----------
     runs : dict
-        case number -> `fismc.analysis.reproduction.CaseRun`.
+        case number -> `fismc.reproduction.runs.CaseRun`.
     out_dir : str or Path
     options : SolverOptions
         The settings the runs used (the report lists them).
@@ -288,7 +288,7 @@ def write_report(runs, out_dir, options, figures, wall_total=None, studies=()):
         The figures to embed (PNG ones are shown).
     wall_total : float, optional
         Wall time of the whole reproduction, s.
-    studies : sequence of fismc.analysis.studies.StudySection
+    studies : sequence of fismc.studies.runner.StudySection
         Sections of the robustness studies (``fismc reproduce --studies``).
 
     Returns
@@ -298,7 +298,7 @@ def write_report(runs, out_dir, options, figures, wall_total=None, studies=()):
     Examples
     --------
     >>> import tempfile
-    >>> from fismc.analysis.reproduction import run_case
+    >>> from fismc.reproduction.runs import run_case
     >>> from fismc.systems import SolverOptions
     >>> paths = write_report({5: run_case(5, T=1.0)}, tempfile.mkdtemp(), SolverOptions(), [])
     >>> sorted(p.name for p in paths)

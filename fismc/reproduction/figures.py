@@ -12,9 +12,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ..analysis.measures import steady_mask  # noqa: E402
+from ..analysis.metrics import signal  # noqa: E402
 from .colours import COLOURS  # noqa: E402
-from .measures import steady_mask  # noqa: E402
-from .metrics import signal  # noqa: E402
 
 __all__ = [
     "trajectory_figure",
@@ -242,7 +242,7 @@ class FigureWriter:
     Examples
     --------
     >>> import tempfile
-    >>> from fismc.analysis.reproduction import run_case
+    >>> from fismc.reproduction.runs import run_case
     >>> run = run_case(3, T=2.0)
     >>> with tempfile.TemporaryDirectory() as tmp, FigureWriter(tmp, [3]) as writer:
     ...     writer.add(3, run.response)
@@ -258,7 +258,7 @@ class FigureWriter:
         self.responses, self.traces, self.summaries = {}, {}, {}
         self._pool = None
         if jobs > 1 and len(self.stems) > 1:
-            from .workers import worker_pool
+            from ..systems.workers import worker_pool
 
             self._pool = worker_pool(jobs)
         self._drawn = {}  # stem -> paths, or a future of them

@@ -23,8 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..blocks.disturbance import WINDOWS
-from .measures import (
+from ..analysis.measures import (
     AFTER_JUMP,
     BAND,
     FINAL_PHASE,
@@ -40,7 +39,8 @@ from .measures import (
     torque_rate,
     window,
 )
-from .metrics import sample_indices, signal
+from ..analysis.metrics import sample_indices, signal
+from ..blocks.disturbance import WINDOWS
 from .paper import PAPER_TABLE3
 
 __all__ = [
@@ -617,7 +617,7 @@ def _derived(spec, done):
 
 def _worlds(runs, cases):
     """The runs of ``cases`` from starts moved by round-off, one dict per draw (as many as
-    every case has; `fismc.analysis.reproduction.CaseRun.roundoff`)."""
+    every case has; `fismc.reproduction.runs.CaseRun.roundoff`)."""
     draws = min(len(getattr(runs[n], "roundoff", ())) for n in cases)
     return [{**runs, **{n: runs[n].roundoff[k] for n in cases}} for k in range(draws)]
 
@@ -650,7 +650,7 @@ def claims(runs, thresholds=None):
     runs : dict
         case number -> an object with ``response`` (outputs ``p``, ``p_d``, ``tau``
         and, with an observer, ``d_hat``, ``d``) and ``table3`` (`Table3Row`), such as
-        `fismc.analysis.reproduction.CaseRun`. Where the runs carry ``roundoff`` runs
+        `fismc.reproduction.runs.CaseRun`. Where the runs carry ``roundoff`` runs
         (the same case from starts moved by round-off), a verdict that differs between
         them is `TIE`: round-off, not the model, decides it.
     thresholds : dict, optional

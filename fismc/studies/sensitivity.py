@@ -9,7 +9,7 @@ trajectory: the model's exact Jacobians do not carry through the observer's ``si
 A scan over a physically plausible range of each then tests, rather than guesses, which
 could raise our E_z to the paper's: against the paper's 300-s number, which a run of
 another horizon is compared with only as an indication (`SensitivityResult.comparable`).
-`fismc.analysis.identification` asks the question the whole table raises.
+`fismc.studies.identification` asks the question the whole table raises.
 """
 
 import csv
@@ -20,14 +20,14 @@ from pathlib import Path
 
 import numpy as np
 
+from ..analysis.metrics import sample_indices, signal
 from ..blocks import reference_block
 from ..manipulator import Manipulator, paper_arm
+from ..reproduction.paper import PAPER_TABLE3
 from ..systems import SolverOptions, simulate
 from ..systems import case as make_case
 from ..systems.cluster import check_scheduler, dask_map
 from .identification import check_horizon
-from .metrics import sample_indices, signal
-from .paper import PAPER_TABLE3
 
 __all__ = ["Setting", "SETTINGS", "PAPER_HORIZON", "SensitivityResult", "sensitivity",
            "write_sensitivity"]  # fmt: skip
@@ -295,7 +295,7 @@ def write_sensitivity(result, out_dir, identification=None):
     ----------
     result : SensitivityResult
     out_dir : str or Path
-    identification : fismc.analysis.identification.Identification, optional
+    identification : fismc.studies.identification.Identification, optional
 
     Returns
     -------

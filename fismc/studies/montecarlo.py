@@ -14,10 +14,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..analysis.metrics import control_metrics, table3_metrics
 from ..systems import JOINT_ERROR_UNIT, BatchInterrupted, offset_start, simulate_batch
 from ..systems import case as make_case
 from ..systems.cluster import check_scheduler, dask_map
-from .metrics import control_metrics, table3_metrics
 
 __all__ = [
     "MonteCarloResult",

@@ -4,7 +4,7 @@
 more than one core and more than one case) and returns a `CaseRun` per case:
 the response, Table 3 metrics (eq. 19), engineering metrics and the Lyapunov
 trace; `gap_hypotheses` tests explanations of the gap to the paper's Table 3.
-The paper's claims are checked in `fismc.analysis.claims`.
+The paper's claims are checked in `fismc.reproduction.claims`.
 """
 
 import sys
@@ -13,12 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..blocks import reference_block
-from ..manipulator import Manipulator, paper_arm
-from ..systems import CASES, CaseSpec, SolverOptions, case, simulate
-from .lyapunov import lyapunov_summary, lyapunov_trace
-from .measures import SETTLED
-from .metrics import (
+from ..analysis.lyapunov import lyapunov_summary, lyapunov_trace
+from ..analysis.measures import SETTLED
+from ..analysis.metrics import (
     TABLE3_PERIOD,
     Table3Row,
     control_metrics,
@@ -26,7 +23,10 @@ from .metrics import (
     signal,
     table3_metrics,
 )
-from .workers import worker_pool
+from ..blocks import reference_block
+from ..manipulator import Manipulator, paper_arm
+from ..systems import CASES, CaseSpec, SolverOptions, case, simulate
+from ..systems.workers import worker_pool
 
 __all__ = [
     "CaseRun",
@@ -56,7 +56,7 @@ class CaseRun:
         The controller's Lyapunov function along the run, where its proof has one.
     roundoff : tuple of CaseRun
         The same case from starts moved by round-off (`roundoff_runs`): the envelope
-        within which a comparison of two cases is a tie (`fismc.analysis.claims`).
+        within which a comparison of two cases is a tie (`fismc.reproduction.claims`).
 
     Examples
     --------
