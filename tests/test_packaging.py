@@ -5,6 +5,8 @@ import re
 import tomllib
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -55,3 +57,16 @@ def test_the_lowest_constraints_pin_every_dependency_at_its_lower_bound():
         theirs = [int(v) for v in pinned.get(name, "-1").split(".")]
         assert theirs + [0] * (3 - len(theirs)) == ours + [0] * (3 - len(ours)), name
     assert sorted(pinned) == sorted(declared)
+
+
+def test_the_study_names_of_fismc_analysis_still_import_with_a_warning():
+    """0.2.0 moved the studies to fismc.studies; their old names work until 0.3.0."""
+    import fismc.analysis
+    import fismc.studies
+
+    with pytest.warns(DeprecationWarning, match=r"fismc.analysis.montecarlo moved to "
+                      r"fismc.studies.montecarlo in fismc 0.2.0"):  # fmt: skip
+        moved = fismc.analysis.montecarlo
+    assert moved is fismc.studies.montecarlo
+    with pytest.raises(AttributeError, match="has no attribute 'claims'"):
+        fismc.analysis.claims  # noqa: B018 (a module that moved is not forwarded)
