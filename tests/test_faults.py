@@ -24,7 +24,7 @@ from fismc.reproduction.runs import run_cases
 from fismc.studies.sampled_data import sampled_data
 from fismc.systems import BatchError, SimulationError, case, simulate, simulate_batch
 
-SIMULATE = sys.modules["fismc.systems.simulate"]
+IVP = sys.modules["fismc.systems.paths.ivp"]
 
 
 # --- horizons ------------------------------------------------------------------------------
@@ -74,7 +74,7 @@ def test_ivp_stops_a_diverging_state_at_the_bound_like_rk4():
 
 
 def test_ivp_on_a_chattering_stiff_loop_stops_with_a_message_instead_of_grinding(monkeypatch):
-    monkeypatch.setattr(SIMULATE, "IVP_MAX_STEPS", 2 * 10**4)
+    monkeypatch.setattr(IVP, "IVP_MAX_STEPS", 2 * 10**4)
     with pytest.raises(
         SimulationError,
         match=r"stalled at t = .* solve_ivp's steps fell to "

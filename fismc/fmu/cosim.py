@@ -19,7 +19,7 @@ import control as ct
 import numpy as np
 
 from ..systems.evaluation import Evaluator
-from ..systems.simulate import MAX_STEPS, SimulationError
+from ..systems.response import MAX_STEPS, SimulationError
 from ..systems.stepping import advance
 
 __all__ = [

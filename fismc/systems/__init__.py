@@ -23,8 +23,9 @@ from .evaluation import PRIVATE_API, Evaluator
 from .fused import fused_loop
 from .gains import arm_gains, scaled_gains
 from .linearize import linearize
+from .response import SimulationError
 from .sampled import SampledDataSystem, interconnect
-from .simulate import METHODS, SimulationError, SolverOptions, simulate
+from .simulate import METHODS, SolverOptions, simulate
 
 __all__ = [
     "simulate_batch",

@@ -7,16 +7,10 @@ import numpy as np
 
 from .cluster import check_scheduler, dask_map
 from .fused import FusedLoop, block_paths, fused_loop
+from .paths.fused import _fused_table, _simulate_fused
+from .response import SimulationError
 from .run_params import check_run_params
-from .simulate import (
-    SimulationError,
-    _fused_table,
-    _initial,
-    _on_steps,
-    _setup,
-    _simulate_fused,
-    simulate,  # fmt: skip
-)
+from .simulate import _initial, _on_steps, _setup, simulate
 
 __all__ = ["simulate_batch", "BatchError", "BatchInterrupted"]
 
@@ -116,7 +110,7 @@ def simulate_batch(sys, T=None, params=None, x0=None, options=None, workers=None
         On Ctrl-C (a `KeyboardInterrupt`); it holds the finished runs.
     ValueError
         Before any run, if the responses of all runs would not fit in
-        `fismc.systems.simulate.MAX_RESPONSE_BYTES`.
+        `fismc.systems.response.MAX_RESPONSE_BYTES`.
 
     Examples
     --------
