@@ -24,7 +24,7 @@ from ..blocks.signals import SIGNALS
 from ..model.disturbances import WINDOWS
 from ..native.reference import REFERENCE_SOURCE, reference_functions
 from ..systems.fused import loop_model
-from ..systems.simulate import SolverOptions
+from ..systems.options import SolverOptions
 
 __all__ = ["FmuVariable", "FmuModel", "fmu_model", "model_source", "write_sources", "C_SOURCES",
            "KINDS"]  # fmt: skip

@@ -23,9 +23,10 @@ from .evaluation import PRIVATE_API, Evaluator
 from .fused import fused_loop
 from .gains import arm_gains, scaled_gains
 from .linearize import linearize
+from .options import METHODS, SolverOptions
 from .response import SimulationError
 from .sampled import SampledDataSystem, interconnect
-from .simulate import METHODS, SolverOptions, simulate
+from .simulate import simulate
 
 __all__ = [
     "simulate_batch",

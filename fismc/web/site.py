@@ -31,7 +31,7 @@ from ..manipulator import Manipulator, paper_arm
 from ..native.build import building_folder
 from ..reproduction.paper import PAPER_TABLE3
 from ..systems.cases import CASES, CONTROLLERS, CaseSpec, arm_case
-from ..systems.simulate import SolverOptions
+from ..systems.options import SolverOptions
 from .compiler import INSTALL_HINT, WEB_SOURCES, compile_wasm, zig
 
 __all__ = ["Scenario", "Slider", "SCENARIOS", "SLIDERS", "ASSETS", "build_site"]
