@@ -57,8 +57,65 @@ def _directive(obj):
     return "autofunction" if callable(obj) else "autodata"
 
 
+#: The reference by task, as python-control's is: ``(title, package, names)``, the names
+#: of the package's ``__all__`` under that title (None: all of them). Every name of these
+#: packages' ``__all__`` is under exactly one title (`grouped` refuses the build otherwise).
+TASKS = (
+    ("Building an arm", "fismc.manipulator", None),
+    ("Blocks of Fig. 2", "fismc.blocks", None),
+    ("Loops and cases", "fismc.systems", (
+        "closed_loop", "no_observer_block", "PAPER_BLOCKS", "rename", "interconnect",
+        "SampledDataSystem", "discretize", "digital_case", "case", "arm_case", "Case", "CASES",
+        "CaseSpec", "ControllerSpec", "CONTROLLERS", "COMPARED", "case_title",
+        "controller_gains", "initial_state", "offset_start", "JOINT_ERROR_UNIT", "arm_gains",
+        "scaled_gains")),
+    ("Simulation", "fismc.systems", (
+        "simulate", "SolverOptions", "SimulationError", "METHODS", "simulate_batch",
+        "BatchError", "BatchInterrupted", "fused_loop", "Evaluator", "PRIVATE_API")),
+    ("Linearisation", "fismc.systems", ("linearize",)),
+    ("FMI and SSP", "fismc.fmu", None),
+    ("Metrics", "fismc.analysis", None),
+    ("Reproducing the paper: runs, claims, report", "fismc.reproduction", None),
+    ("Studies", "fismc.studies", None),
+    ("The classroom", "fismc.web", None),
+)  # fmt: skip
+
+
+def grouped():
+    """``[(title, [(name, object, package)])]`` of `TASKS`; a `ValueError` names a public
+    name of those packages under no title or under two, or a title's name that is not
+    public."""
+    seen, out = {}, []
+    for title, package, names in TASKS:
+        mod = importlib.import_module(package)
+        names = mod.__all__ if names is None else names
+        for name in names:
+            if name not in mod.__all__:
+                raise ValueError(f"{package}.{name} (under {title!r}) is not in its __all__")
+            seen.setdefault((package, name), []).append(title)
+        out.append((title, [(name, getattr(mod, name), package) for name in names]))
+    for package in dict.fromkeys(p for _, p, _ in TASKS):
+        for name in importlib.import_module(package).__all__:
+            titles = seen.get((package, name), [])
+            if len(titles) != 1:
+                raise ValueError(f"{package}.{name} is under {len(titles)} titles of "
+                                 f"docs/apigen.py's TASKS {titles}: give it one")  # fmt: skip
+    return out
+
+
+def _summary(obj, home, name):
+    """The first paragraph of an object's docstring, or of a constant's ``#:`` comment in
+    the module that defines it."""
+    if callable(obj):
+        doc = inspect.getdoc(obj) or ""
+    else:
+        doc = "\n".join(ModuleAnalyzer.for_module(home).find_attr_docs().get(("", name), []))
+    return " ".join(doc.split("\n\n")[0].split())
+
+
 def write_api(folder):
-    """The API reference: one page per public module, and an index of them."""
+    """The API reference: an index by task (`TASKS`), each name with its one-line summary,
+    and one page per public module."""
     shutil.rmtree(folder, ignore_errors=True)
     folder.mkdir()
     modules = public_modules()
@@ -89,11 +146,21 @@ def write_api(folder):
             lines += ["Also here, documented where they are defined: " + ", ".join(elsewhere),
                       ""]  # fmt: skip
         (folder / f"{mod_name}.rst").write_text("\n".join(lines))
+    index = ["API reference", "=============", "",
+             "The names a user calls, by task, each with its one-line summary; every public "
+             "module has its page below, from its docstring.", ""]  # fmt: skip
+    for title, entries in grouped():
+        index += [title, "-" * len(title), ""]
+        for name, obj, package in entries:
+            home = where[(name, id(obj))]
+            summary = _summary(obj, home, name)
+            index.append(f"- :py:obj:`{package}.{name} <{home}.{name}>`"
+                         + (f" -- {summary}" if summary else ""))  # fmt: skip
+        index.append("")
     toc = "\n".join(f"   {name}" for name in modules)
-    (folder / "index.rst").write_text(
-        "API reference\n=============\n\nEvery public module, class and function of fismc, "
-        "from its docstring.\n\n.. toctree::\n   :maxdepth: 1\n\n" + toc + "\n"
-    )
+    index += ["Every public module", "-------------------", "", ".. toctree::",
+              "   :maxdepth: 1", "", toc, ""]  # fmt: skip
+    (folder / "index.rst").write_text("\n".join(index))
 
 
 def _signals(labels):

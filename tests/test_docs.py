@@ -83,3 +83,44 @@ def test_the_blocks_page_tables_every_block_from_the_code(site):
                     "pd_block", "pid_smc_block", "sensor_block"):  # fmt: skip
         assert f"{factory}(" in page
     assert "d_hat[6]" in page and "current_velocity" in page
+
+
+def test_the_reference_reads_by_task_with_every_public_name_once(site):
+    """The API index groups the packages' public names by task (docs/apigen.py's TASKS),
+    each once with its summary; `grouped` refuses a name under no title or two."""
+    import html
+    import re
+
+    sys.path.insert(0, str(DOCS))
+    try:
+        import apigen
+    finally:
+        sys.path.remove(str(DOCS))
+    groups = apigen.grouped()
+    text = html.unescape(re.sub(r"<[^>]+>", "", (site / "api" / "index.html").read_text()))
+    titles = [title for title, _ in groups]
+    assert [t for t in titles if t in text] == titles
+    text = text[text.index(titles[0]) : text.index("Every public module#")]  # the index itself
+    for title, entries in groups:
+        for name, _, package in entries:
+            assert text.count(f"{package}.{name} –") + text.count(f"{package}.{name}\n") == 1, (
+                title, name)  # fmt: skip
+    named = [(p, n) for _, entries in groups for n, _, p in entries]
+    assert len(named) == len(set(named))
+    assert "fismc.systems.simulate – Simulate a system" in text
+
+
+def test_a_public_name_under_no_task_or_two_stops_the_build(monkeypatch):
+    sys.path.insert(0, str(DOCS))
+    try:
+        import apigen
+    finally:
+        sys.path.remove(str(DOCS))
+    without = tuple(t for t in apigen.TASKS if t[0] != "Linearisation")
+    monkeypatch.setattr(apigen, "TASKS", without)
+    with pytest.raises(ValueError, match=r"fismc.systems.linearize is under 0 titles"):
+        apigen.grouped()
+    twice = (*apigen.TASKS, ("Again", "fismc.systems", ("simulate",)))
+    monkeypatch.setattr(apigen, "TASKS", twice)
+    with pytest.raises(ValueError, match=r"fismc.systems.simulate is under 2 titles"):
+        apigen.grouped()
