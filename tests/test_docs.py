@@ -116,11 +116,12 @@ def test_a_public_name_under_no_task_or_two_stops_the_build(monkeypatch):
         import apigen
     finally:
         sys.path.remove(str(DOCS))
-    without = tuple(t for t in apigen.TASKS if t[0] != "Linearisation")
+    tasks = apigen.TASKS
+    without = tuple(t for t in tasks if t[0] != "Linearisation")
     monkeypatch.setattr(apigen, "TASKS", without)
     with pytest.raises(ValueError, match=r"fismc.systems.linearize is under 0 titles"):
         apigen.grouped()
-    twice = (*apigen.TASKS, ("Again", "fismc.systems", ("simulate",)))
+    twice = (*tasks, ("Again", "fismc.systems", ("simulate",)))
     monkeypatch.setattr(apigen, "TASKS", twice)
     with pytest.raises(ValueError, match=r"fismc.systems.simulate is under 2 titles"):
         apigen.grouped()
