@@ -298,9 +298,9 @@ def test_an_fmu_with_a_bad_crc_is_an_fmu_error(tmp_path, oscillator_me_fmu):
 
 def test_a_huge_model_description_is_refused_before_it_is_parsed(tmp_path, oscillator_me_fmu,
                                                                  monkeypatch):  # fmt: skip
-    from fismc.fmu import block
+    from fismc.fmu import loading
 
-    monkeypatch.setattr(block, "MAX_DESCRIPTION_BYTES", 1000)
+    monkeypatch.setattr(loading, "MAX_DESCRIPTION_BYTES", 1000)
     with pytest.raises(FmuError, match=r"modelDescription.xml is .* MiB; the limit is"):
         fmu_block(oscillator_me_fmu)
 

@@ -16,7 +16,7 @@ import pytest
 from scipy.linalg import expm
 
 from fismc.fmu import CoSimFmu, FmuError, TableComponent, cosimulate, fmu_block
-from fismc.fmu.block import MAX_EVENT_ITERATIONS
+from fismc.fmu.model_exchange import MAX_EVENT_ITERATIONS
 from fismc.systems import interconnect, simulate
 from fismc.systems.hybrid import EVENT_TOLERANCE
 

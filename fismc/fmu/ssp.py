@@ -24,16 +24,17 @@ import control as ct
 import numpy as np
 
 from .._files import write_file
-from .block import CoSimFmu, FmuError, names_of, read_fmu
+from .co_simulation import CoSimFmu
 from .cosim import block_states
 from .description import _version
 from .export import export_fmu
+from .loading import FmuError, names_of, read_fmu
 
 __all__ = ["export_ssp", "read_ssp", "SspError", "unprefixed", "fmpy_master", "SSP_NS",
            "MAX_SSP_XML_BYTES"]  # fmt: skip
 
 #: The largest ``.ssd`` or ``.ssv`` `read_ssp` reads, bytes (parsing takes tens of times
-#: its size in memory); an FMU inside is bounded as any FMU (`fismc.fmu.block`).
+#: its size in memory); an FMU inside is bounded as any FMU (`fismc.fmu.loading`).
 MAX_SSP_XML_BYTES = 32 * 2**20
 
 #: The SSP 1.0 namespaces.
