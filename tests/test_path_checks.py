@@ -3,7 +3,7 @@
 The seed grid (0.25 s) is checked by central differences; a path wrong only between two
 grid times used to run silently (issue 41: a velocity doubled in 12.03-12.23 s peaked at
 3.5 cm of error against 0.18 mm). Each run now checks the path between the times it
-evaluates (the trapezoid rule, `fismc.blocks.reference._check_along`).
+evaluates (the trapezoid rule, `fismc.blocks.paths._check_along`).
 """
 
 import re
@@ -13,7 +13,7 @@ import pytest
 
 from fismc.blocks import PathPoint, circle_path, reference_block
 from fismc.blocks.declaration import time_table
-from fismc.blocks.reference import FD_TOLERANCE
+from fismc.blocks.paths import FD_TOLERANCE
 from fismc.systems import SimulationError, case, simulate
 
 CIRCLE = circle_path()

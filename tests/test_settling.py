@@ -7,16 +7,8 @@ from scipy.integrate import solve_ivp
 from fismc.analysis.growth import growth
 from fismc.blocks import TABLE2
 from fismc.cli import main
-from fismc.studies.settling import (
-    VELOCITY_UNIT,
-    SettlingResult,
-    _sliding_time,
-    _surface,
-    reaching_time,
-    settling,
-    settling_bound,
-    sliding_bound,
-)
+from fismc.studies.fixed_time import _sliding_time, reaching_time, settling_bound, sliding_bound
+from fismc.studies.settling import VELOCITY_UNIT, SettlingResult, _surface, settling
 from fismc.systems import CONTROLLERS, CaseSpec
 
 

@@ -6,10 +6,11 @@ from .end_effector import end_effector_block
 from .fismc_controller import TABLE2, fismc_block
 from .observer import observer_block, observer_initial_state
 from .parameters import RULES, check_params
+from .paths import PathPoint, circle_path, start_path
 from .pd_controller import pd_block
 from .pid_smc_controller import pid_smc_block
 from .plant import plant_block
-from .reference import PathPoint, circle_path, reference_block, start_path
+from .reference import reference_block
 from .sensor import sensor_block
 from .signals import SIGNALS, labels
 from .switching import sat, sat_power, sig
