@@ -11,6 +11,7 @@ import pytest
 from fismc.analysis import measures as ms
 from fismc.analysis.metrics import table3_metrics
 from fismc.reproduction import claims as cl
+from fismc.reproduction import judges
 from fismc.reproduction.runs import CaseRun
 
 T = np.arange(3001) * 0.1
@@ -370,7 +371,8 @@ def test_no_judge_reads_a_threshold_from_the_module(extreme, monkeypatch):
             for n in range(1, 6)}  # fmt: skip
     before = [(c.direction, c.size) for c in cl.claims(runs)]
     for name in cl.THRESHOLDS:
-        monkeypatch.setattr(cl, name, extreme)
+        monkeypatch.setattr(judges, name, extreme)  # the judges' module, and the claims'
+        monkeypatch.setattr(cl, name, extreme, raising=False)
     assert [(c.direction, c.size) for c in cl.claims(runs)] == before
     assert all(set(spec.uses) <= set(cl.THRESHOLDS) for spec in cl.CLAIMS)
 
@@ -423,7 +425,7 @@ def test_about_measures_the_distance_against_the_papers_value_at_the_bands_edges
     """ "About x" is |ours - x| <= 50 % of |x| (the paper's value, not ours): 1.9 against
     1.0 is outside (measured against ours, 0.9 <= 0.95, it would pass), 0.5 and 1.5 are at
     the edges, and a negative x keeps its band."""
-    from fismc.reproduction.claims import ABOUT, _about
+    from fismc.reproduction.judges import ABOUT, _about
 
     th = {"ABOUT": ABOUT}
     assert _about(1.5, 1.0, th) and _about(0.5, 1.0, th)
