@@ -178,7 +178,7 @@ def test_a_lag_that_is_not_there_is_not_reported():
 def test_the_f_test_is_the_nested_models_and_its_p_value_is_fishers():
     from scipy import stats
 
-    from fismc.studies.identification import Fit, f_test
+    from fismc.studies.selection import Fit, f_test
 
     def fit(settings, rss):
         residual = np.zeros((5, 4))

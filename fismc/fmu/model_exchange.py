@@ -230,7 +230,7 @@ class FmuSystem(ct.NonlinearIOSystem):
     Examples
     --------
     >>> import tempfile
-    >>> from fismc.fmu import export_fmu
+    >>> from fismc.fmu import export_fmu, fmu_block
     >>> from fismc.systems import simulate
     >>> case1 = fmu_block(export_fmu('case1', tempfile.mkdtemp() + '/case1.fmu'), kind='me')
     >>> case1.fmu_events.next_time  # disturbance set A switches on at 50 s

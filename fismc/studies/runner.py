@@ -10,9 +10,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..systems import COMPARED
-from .identification import ALPHA, identify
+from .identification import identify
 from .montecarlo import montecarlo, quantiles, write_study
 from .sampled_data import sampled_data, write_sampled_data
+from .selection import ALPHA
 from .sensitivity import sensitivity, write_sensitivity
 from .settling import settling, write_settling
 
