@@ -73,3 +73,18 @@ def test_the_check_sees_an_upward_import_inside_a_function(tmp_path, monkeypatch
     source = "def f():\n    from ..fmu.block import FmuEvents\n    return FmuEvents\n"
     monkeypatch.setattr(Path, "read_text", lambda self, *a, **k: source)
     assert _imported(module) == [("fmu", 2)]
+
+
+#: A module past this many lines says in its docstring why it is not split.
+LONG = 420
+
+
+@pytest.mark.parametrize("path", MODULES, ids=lambda p: str(p.relative_to(PACKAGE)))
+def test_a_long_module_says_why_it_stays_whole(path):
+    text = path.read_text()
+    if text.count("\n") <= LONG:
+        return
+    doc = ast.get_docstring(ast.parse(text)) or ""
+    assert "lines" in doc and ("stays whole" in doc or "entry point" in doc), (
+        f"{path.relative_to(PACKAGE)} has {text.count(chr(10))} lines: split it or say why not "
+        "in its docstring")  # fmt: skip

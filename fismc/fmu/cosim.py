@@ -11,6 +11,9 @@ Delay: every signal that crosses from one component to another is sampled at
 ``t_k`` and held constant over the step (a zero-order hold), so it reaches the
 other side up to one communication step ``h`` late (``h / 2`` on average). Signals
 inside one component (e.g. a `group` of python-control blocks) are not delayed.
+
+At over 400 lines it stays whole: the master's step, its two kinds of component and
+the checks of what they return are one protocol.
 """
 
 import collections

@@ -11,6 +11,9 @@ or ours, `read_ssp` with `fismc.fmu.cosimulate`.
 Delay: every connection of an SSP crosses from one FMU to another, so every signal of
 Fig. 2 is held over a communication step (`fismc.fmu.cosim`); the loop is the fused
 loop only as the step goes to zero, at first order in the step.
+
+At over 400 lines it stays whole: writing an SSP and reading one share the format's
+namespaces and the layout of its system description.
 """
 
 import shutil

@@ -15,6 +15,9 @@ bodies are expressed in that frame. The end effector is the tip link's frame.
 
 Fluid (``fluid=None``: the arm in air): each link's bodies in the water come from its
 collision geometry or from a `HydroBody` (`fismc.manipulator.hydro`).
+
+At over 400 lines it stays whole: one file format, its elements, their checks and the
+chain built from them.
 """
 
 import math

@@ -16,6 +16,9 @@ Every threshold is a constant of `fismc.reproduction.judges` (with the judges), 
 before any run and never chosen after seeing one, and a judge reads only the thresholds
 its record names (`Only` refuses any other). A claim whose cases or horizon are missing
 from the runs is "not checked", with the reason.
+
+At over 400 lines it stays whole: most of it is `CLAIMS`, each claim's quote, place,
+measure and judge as data; the judges are `fismc.reproduction.judges`'.
 """
 
 from collections.abc import Callable, Mapping

@@ -27,6 +27,9 @@ each value moved, the others refitted, until ``RSS`` exceeds ``RSS_min (1 + F(1,
 
 It is a study: whatever fits best, the model's defaults stay as the conventions specify
 them, and `fismc reproduce` runs those.
+
+At over 400 lines it stays whole: the runs, the fit of each candidate and their report;
+the statistics of model selection are `fismc.studies.selection`'s.
 """
 
 import dataclasses

@@ -19,6 +19,9 @@ Discrete-time blocks inside a continuous loop (a sampled-data loop, see
 It uses python-control's private evaluation API (``_rhs``, ``_out``,
 ``_update_params``, ``connect_map``); `PRIVATE_API` lists it and a test checks
 it on the installed version.
+
+At over 400 lines it stays whole: the schedule of a loop's blocks, the plans that
+evaluate it and the python-control internals it stands in for are one mechanism.
 """
 
 import contextlib

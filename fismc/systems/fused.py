@@ -17,6 +17,9 @@ compiled with the rest. Any other loop (a block whose functions cannot be
 traced, an imported FMU, a discrete block of Python functions) has no fused
 form; `fused_loop` says why, and `block_paths` says how each block of a run
 was evaluated.
+
+At over 400 lines it stays whole: the loop's model built from its blocks and the
+`FusedLoop` that runs it share that model's layout of states, inputs and parameters.
 """
 
 import functools

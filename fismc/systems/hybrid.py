@@ -33,6 +33,9 @@ implicit solvers instead, the events found on each accepted step as above
 (`VariableStepRun`). SciPy's solvers are chosen over SUNDIALS' CVode, which fmpy ships,
 because they need no further dependency, give a dense output to locate events on and are
 public API; CVode is reached only through fmpy's internals.
+
+At over 400 lines it stays whole: locating an event, handling it and the chattering
+and Zeno guards share one run's state, for the fixed and the variable step alike.
 """
 
 import collections
