@@ -164,7 +164,7 @@ def test_a_sample_period_longer_than_the_run_is_refused_before_any_run():
 
 POOL_SCRIPT = """
 import multiprocessing, sys, time
-from fismc.systems.workers import worker_pool
+from fismc.systems._workers import worker_pool
 pool = worker_pool(2)
 futures = [pool.submit(time.sleep, 60) for _ in range(2)]
 time.sleep(1.0)

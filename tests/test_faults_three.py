@@ -61,7 +61,7 @@ def test_settling_scales_the_wrong_way_round_are_refused(tmp_path, capsys):
 def test_a_loop_module_in_the_current_folder_is_found_and_a_missing_one_says_where(
     tmp_path, capsys, monkeypatch
 ):
-    from fismc.cli.options import _loop
+    from fismc.cli._options import _loop
 
     (tmp_path / "mymod.py").write_text("def f():\n    return 'the loop'\n")
     monkeypatch.chdir(tmp_path)
@@ -112,7 +112,7 @@ def test_a_model_description_with_another_root_element_is_named(tmp_path, oscill
 # --- the cache ------------------------------------------------------------------------------
 SMALL = """
 import casadi as cs, json, sys
-from fismc.native.binding import NativeFunction
+from fismc.native._binding import NativeFunction
 from fismc.native.build import library
 x = cs.SX.sym("x", 3)
 fn = cs.Function("probe_twice", [x], [2 * x + 1])

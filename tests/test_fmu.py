@@ -23,7 +23,7 @@ from fismc.fmu import (
     split,
 )
 from fismc.systems import Evaluator, SimulationError, case, simulate
-from fismc.systems.stepping import advance
+from fismc.systems._stepping import advance
 
 EXPORTED = ["plant", "observer", "fismc", "pd", "pid_smc", "case5"]
 

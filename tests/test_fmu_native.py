@@ -19,7 +19,7 @@ from fismc.analysis import table3_metrics
 from fismc.fmu import CoSimFmu, FmuError, build_block, export_fmu
 from fismc.native.build import compiler
 from fismc.systems import Evaluator, case, simulate
-from fismc.systems.stepping import advance
+from fismc.systems._stepping import advance
 
 from .bounds import ivp_tolerance
 

@@ -285,7 +285,7 @@ def test_a_fast_library_is_its_own_cache_file_and_gives_the_same_numbers(tmp_pat
     import casadi as cs
 
     from fismc.native import build
-    from fismc.native.binding import NativeFunction
+    from fismc.native._binding import NativeFunction
 
     monkeypatch.setenv("FISMC_CACHE", str(tmp_path))
     x = cs.SX.sym("x", 3)
@@ -318,7 +318,7 @@ def product():
     """``(A x + b, A^T)`` for a 2 x 3 matrix ``A``, compiled, and the same in CasADi's VM."""
     import casadi as cs
 
-    from fismc.native.binding import NativeFunction
+    from fismc.native._binding import NativeFunction
     from fismc.native.build import library
 
     A, x, b = cs.SX.sym("A", 2, 3), cs.SX.sym("x", 3), cs.SX.sym("b")
@@ -386,7 +386,7 @@ def test_a_preparation_runs_only_when_a_library_is_compiled(tmp_path, monkeypatc
     import casadi as cs
 
     from fismc.native import build
-    from fismc.native.binding import NativeFunction
+    from fismc.native._binding import NativeFunction
 
     monkeypatch.setenv("FISMC_CACHE", str(tmp_path))
     x = cs.SX.sym("x", 2)

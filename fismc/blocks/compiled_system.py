@@ -3,7 +3,7 @@
 import control as ct
 import numpy as np
 
-from ..native.binding import block_functions
+from ..native._binding import block_functions
 from .declaration import declare_model, own
 from .parameters import check_params
 

@@ -29,7 +29,7 @@ def build_parser():
 def _terminated(signum, frame):
     """SIGTERM: remove the outputs being written and end at once. Raising here instead
     would unwind through whatever C code (CasADi's) the signal interrupted; the worker
-    processes end with this one (`fismc.systems.workers`)."""
+    processes end with this one (`fismc.systems._workers`)."""
     from .._files import remove_unfinished
 
     remove_unfinished()

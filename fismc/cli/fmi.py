@@ -1,6 +1,6 @@
 """``fismc fmu export`` and ``fismc ssp export``: blocks and cases as FMUs and SSPs."""
 
-from .options import (
+from ._options import (
     _add_arm_arguments,
     _add_export_arguments,
     _arm,

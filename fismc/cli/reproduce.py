@@ -6,7 +6,7 @@ import sys
 import time
 from pathlib import Path
 
-from .options import (
+from ._options import (
     _add_cases_argument,
     _add_solver_arguments,
     _count,
@@ -75,7 +75,7 @@ def _reproduce(args):
 
 def _build(args):
     from ..native.build import cache_folder
-    from ..systems.prebuild import prebuild
+    from ..systems._prebuild import prebuild
 
     start = time.perf_counter()
     with _Progress(unit="case") as progress:

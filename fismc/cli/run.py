@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .options import (
+from ._options import (
     _add_arm_arguments,
     _add_solver_arguments,
     _arm,

@@ -6,7 +6,7 @@ import sys
 
 import numpy as np
 
-from .options import (
+from ._options import (
     _add_study_arguments,
     _count,
     _numbers,

@@ -45,7 +45,7 @@ def fmu_block(path, kind="auto", name=None, start_values=None, outputs=None, inp
     -------
     FmuSystem or CoSimFmu
         Signals of every numeric type and FMI 3.0 arrays come in as floats
-        (`fismc.fmu.signals`). A Model-Exchange block has the FMU's continuous
+        (`fismc.fmu._signals`). A Model-Exchange block has the FMU's continuous
         states as states (its initial state is ``block.x0``); its events are handled
         by `fismc.systems.simulate` (`FmuSystem`).
 

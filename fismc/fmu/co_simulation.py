@@ -3,6 +3,7 @@
 import weakref
 from pathlib import Path
 
+from ._signals import REAL, block_name, flat_labels
 from .cosim import Stop, checked_inputs, checked_step, checked_time
 from .loading import (
     FmuError,
@@ -21,7 +22,6 @@ from .loading import (
     names_of,
     read_fmu,
 )
-from .signals import REAL, block_name, flat_labels
 
 __all__ = ["CoSimFmu"]
 

@@ -21,9 +21,9 @@ import collections
 import control as ct
 import numpy as np
 
+from ..systems._stepping import advance
 from ..systems.evaluation import Evaluator
 from ..systems.response import MAX_STEPS, SimulationError
-from ..systems.stepping import advance
 
 __all__ = [
     "BlockComponent",

@@ -22,9 +22,9 @@ import numpy as np
 
 from .._files import write_file
 from ..native.build import compile_folder, compiler
+from ._description import build_description, model_description, source_files
+from ._sources import C_SOURCES, fmu_model, write_sources
 from .blocks import EXPORTABLE, build_block
-from .description import build_description, model_description, source_files
-from .sources import C_SOURCES, fmu_model, write_sources
 
 __all__ = ["export_fmu", "KINDS", "compile_sources"]
 

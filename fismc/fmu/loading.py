@@ -25,7 +25,7 @@ from fmpy.fmi2 import (
 )
 from fmpy.fmi3 import FMU3Model, FMU3Slave
 
-from .signals import NameMap, Signals, refuse_unsupported, size
+from ._signals import NameMap, Signals, refuse_unsupported, size
 
 __all__ = ["FmuError", "read_fmu", "names_of"]
 
@@ -318,7 +318,7 @@ def _interfaces(path, md):
 
 def _renamed(names, variables, md):
     """``{FMU name: signal name}`` of the block's signals and states that python-control
-    could not take as they are (`fismc.fmu.signals.NameMap`)."""
+    could not take as they are (`fismc.fmu._signals.NameMap`)."""
     used = {v.name for v in variables} | {d.variable.derivative.name for d in md.derivatives}
     return {k: v for k, v in names.renamed().items() if k in used}
 

@@ -10,6 +10,7 @@ from pathlib import Path
 import control as ct
 import numpy as np
 
+from ._signals import REAL, Signals, block_name, flat_labels
 from .loading import (
     FmuError,
     _call,
@@ -26,7 +27,6 @@ from .loading import (
     names_of,
     read_fmu,
 )
-from .signals import REAL, Signals, block_name, flat_labels
 
 __all__ = ["FmuEvents", "FmuSystem"]
 

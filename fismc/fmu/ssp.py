@@ -27,9 +27,9 @@ import control as ct
 import numpy as np
 
 from .._files import write_file
+from ._description import _version
 from .co_simulation import CoSimFmu
 from .cosim import block_states
-from .description import _version
 from .export import export_fmu
 from .loading import FmuError, names_of, read_fmu
 

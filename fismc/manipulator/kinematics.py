@@ -13,7 +13,7 @@ import functools
 import numpy as np
 
 from ..model import kinematics as model
-from ..native.binding import NativeFunction
+from ..native._binding import NativeFunction
 from ..native.build import library
 
 __all__ = ["frames", "jacobian", "jacobian_dot", "end_effector_pose", "compiled_kinematics"]

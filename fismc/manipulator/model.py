@@ -11,7 +11,7 @@ import numpy as np
 
 from ..model.dynamics import build_dynamics
 from ..model.layout import arm_layout
-from ..native.binding import NativeFunction
+from ..native._binding import NativeFunction
 from ..native.build import library
 from . import inverse_kinematics, kinematics
 from .parameters import ArmParameters

@@ -29,7 +29,7 @@ other levels holds one library per level.
 
 `kernel_module()` builds, the same way, the small CPython extension of
 ``c/kernel.c`` that calls those functions on the caller's buffers
-(`fismc.native.binding`), once per Python version.
+(`fismc.native._binding`), once per Python version.
 
 At over 400 lines it stays whole: code generation, the compiler's call, the cache and
 its repair are one path from expressions to a loaded library.

@@ -17,7 +17,7 @@ import numpy as np
 
 from ..model.kinematics import build_reference_steps
 from ..model.path import CIRCLE, build_circle_pose
-from .binding import NativeFunction
+from ._binding import NativeFunction
 from .build import library
 
 __all__ = [

@@ -14,7 +14,7 @@ import numpy as np  # noqa: E402
 
 from ..analysis.measures import steady_mask  # noqa: E402
 from ..analysis.metrics import signal  # noqa: E402
-from .colours import COLOURS  # noqa: E402
+from ._colours import COLOURS  # noqa: E402
 
 __all__ = [
     "trajectory_figure",
@@ -258,7 +258,7 @@ class FigureWriter:
         self.responses, self.traces, self.summaries = {}, {}, {}
         self._pool = None
         if jobs > 1 and len(self.stems) > 1:
-            from ..systems.workers import worker_pool
+            from ..systems._workers import worker_pool
 
             self._pool = worker_pool(jobs)
         self._drawn = {}  # stem -> paths, or a future of them

@@ -15,8 +15,8 @@ import numpy as np
 from ..blocks import observer_block
 from ..manipulator import CURRENT_ACCELERATION, CURRENT_VELOCITY, THETA0_PAPER, paper_arm
 from ..systems import CASES
+from ._document import Document
 from .claims import claims
-from .document import Document
 from .paper import PAPER_TABLE3
 from .runs import gap_hypotheses
 

@@ -26,7 +26,7 @@ from ..analysis.metrics import (
 from ..blocks import reference_block
 from ..manipulator import Manipulator, paper_arm
 from ..systems import CASES, CaseSpec, SolverOptions, case, simulate
-from ..systems.workers import worker_pool
+from ..systems._workers import worker_pool
 
 __all__ = [
     "CaseRun",

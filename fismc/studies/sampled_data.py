@@ -21,10 +21,10 @@ from .._files import write_rows
 from ..analysis.metrics import signal, table3_metrics
 from ..blocks import check_params, reference_block
 from ..manipulator import Manipulator, paper_arm
-from ..reproduction.colours import COLOURS
+from ..reproduction._colours import COLOURS
 from ..systems import COMPARED, CONTROLLERS, SimulationError, case, digital_case, simulate
+from ..systems._workers import worker_pool
 from ..systems.cluster import check_scheduler, dask_map
-from ..systems.workers import worker_pool
 
 __all__ = ["PERIODS", "SampledDataResult", "sampled_data", "write_sampled_data"]
 

@@ -31,7 +31,7 @@ from ..analysis.growth import growth
 from ..analysis.metrics import settling_time, signal
 from ..blocks import reference_block
 from ..manipulator import Manipulator, paper_arm
-from ..reproduction.colours import COLOURS
+from ..reproduction._colours import COLOURS
 from ..systems import COMPARED, CONTROLLERS, JOINT_ERROR_UNIT, case, offset_start, simulate_batch
 from ..systems.cluster import using
 from .fixed_time import Bound, settling_bound

@@ -5,11 +5,11 @@ from concurrent.futures import ThreadPoolExecutor, wait
 
 import numpy as np
 
+from ._run_params import check_run_params
 from .cluster import check_scheduler, dask_map
 from .fused import FusedLoop, block_paths, fused_loop
 from .paths.fused import _fused_table, _simulate_fused
 from .response import SimulationError
-from .run_params import check_run_params
 from .simulate import _initial, _on_steps, _setup, simulate
 
 __all__ = ["simulate_batch", "BatchError", "BatchInterrupted"]

@@ -4,8 +4,8 @@ import control as ct
 import numpy as np
 
 from ..blocks.declaration import declare_discretized, declare_feedthrough, feedthrough
+from ._stepping import advance
 from .evaluation import Evaluator
-from .stepping import advance
 
 __all__ = ["discretize"]
 

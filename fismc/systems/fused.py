@@ -35,8 +35,8 @@ from ..blocks.declaration import discretized, model_of, time_function, time_tabl
 from ..model.block import BlockModel
 from ..native.build import why_not_compiled
 from ..native.stepper import FusedStepper
+from ._stepping import euler_step, rk4_step
 from .evaluation import Evaluator, discrete
-from .stepping import euler_step, rk4_step
 from .traced import traced_model
 
 __all__ = ["LoopModel", "FusedLoop", "block_paths", "fused_loop", "loop_model"]

@@ -43,7 +43,7 @@ import math
 
 import numpy as np
 
-from .stepping import euler_step, rk4_step
+from ._stepping import euler_step, rk4_step
 
 __all__ = ["EVENT_TOLERANCE", "MAX_EVENTS_AT_ONE_TIME", "MAX_CLOSE_EVENTS", "MIN_EVENT_ADVANCE",
            "IVP_SOLVERS", "FmuEvent", "event_blocks", "EventRun", "VariableStepRun"]  # fmt: skip

@@ -23,9 +23,9 @@ import control as ct
 import numpy as np
 
 from ..blocks.declaration import time_function
+from ._run_params import check_run_params
 from .evaluation import Evaluator, discrete
 from .fused import _model, _NoFusedForm, loop_model
-from .run_params import check_run_params
 
 __all__ = ["NONSMOOTH_RTOL", "linearize"]
 

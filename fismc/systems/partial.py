@@ -27,7 +27,7 @@ import control as ct
 import numpy as np
 
 from ..blocks.declaration import time_function
-from ..native.binding import NativeFunction
+from ..native._binding import NativeFunction
 from ..native.build import library
 from ..native.stepper import CALLBACK, SegmentedStepper
 from .evaluation import Evaluator, discrete

@@ -36,6 +36,7 @@ import control as ct
 import numpy as np
 
 from ..blocks.declaration import horizon, subsystems
+from ._run_params import check_run_params
 from .evaluation import Evaluator, discrete, shared_period
 from .fused import block_paths
 from .hybrid import event_blocks
@@ -46,7 +47,6 @@ from .paths.fixed import _evaluator, _simulate_events, _simulate_fixed
 from .paths.fused import _fused, _simulate_fused
 from .paths.ivp import _simulate_ivp
 from .response import MAX_RESPONSE_BYTES, MAX_STEPS
-from .run_params import check_run_params
 
 __all__ = ["SolverOptions", "simulate", "default_step", "METHODS"]
 

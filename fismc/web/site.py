@@ -7,7 +7,7 @@ scenario: the WebAssembly module, base64 in a script so that the page also runs 
 ``file://``, where browsers refuse to fetch. Every asset is in the folder: no CDN, no
 server, no network.
 
-Each module is the FMU's own C (``model.c`` of `fismc.fmu.sources` and our core, with the
+Each module is the FMU's own C (``model.c`` of `fismc.fmu._sources` and our core, with the
 reference's loop, ``fismc_reference.h``) and the page's driver ``c/web.c``, compiled
 by `fismc.web.compiler` at the step of `simulate` (``SolverOptions().dt``), so the page's
 run of a case is `simulate`'s run of it.
@@ -26,7 +26,7 @@ import numpy as np
 from .. import __version__
 from ..analysis.metrics import TABLE3_PERIOD
 from ..blocks.parameters import range_text
-from ..fmu.sources import fmu_model, write_sources
+from ..fmu._sources import fmu_model, write_sources
 from ..manipulator import Manipulator, paper_arm
 from ..native.build import building_folder
 from ..reproduction.paper import PAPER_TABLE3

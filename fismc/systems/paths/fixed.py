@@ -6,11 +6,11 @@ import math
 
 import numpy as np
 
+from .._stepping import euler_step, rk4_step
 from ..evaluation import Evaluator
 from ..hybrid import EventRun, VariableStepRun
 from ..partial import partial_evaluator
 from ..response import SimulationError, _Recorder
-from ..stepping import euler_step, rk4_step
 from . import ivp
 
 

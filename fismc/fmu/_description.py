@@ -121,7 +121,7 @@ def model_description(model, token, kinds=("me", "cs"), stop_time=300.0, fmi="2"
 
     Parameters
     ----------
-    model : fismc.fmu.sources.FmuModel
+    model : fismc.fmu._sources.FmuModel
     token : str
         The GUID, also compiled into the binary.
     kinds : tuple of {"me", "cs"}
