@@ -119,6 +119,13 @@ def _band(numbers):
     return judge
 
 
+def _a_little_larger(ratio, th, digits):
+    """``(shown, direction, size)`` of "a little larger" for ``ratio``: larger, and by a
+    factor of at most `A_LITTLE`."""
+    shown = f" (ratio {ratio:.{digits}f}; 'a little': in (1, {th['A_LITTLE']:g}])"
+    return shown, _verdict(ratio > 1.0), _verdict(1.0 < ratio <= th["A_LITTLE"])
+
+
 def _chatter_window():
     """Set A's window without the recovery from its switching on: (50 + 10, 150) s."""
     start, stop = WINDOWS["A"]
@@ -129,13 +136,8 @@ def _chatter(runs, th):
     start, stop = _chatter_window()
     r = {n: chatter(_response(runs, n), window(_response(runs, n).time, start, stop))
          for n in (1, 2)}  # fmt: skip
-    ratio = _ratio(r[2], r[1])
-    return (
-        _cases(r, lambda v: f"{1000 * v:.3g} mm/s²")
-        + f" (ratio {ratio:.2f}; 'a little': in (1, {th['A_LITTLE']:g}])",
-        _verdict(ratio > 1.0),
-        _verdict(1.0 < ratio <= th["A_LITTLE"]),
-    )
+    shown, direction, size = _a_little_larger(_ratio(r[2], r[1]), th, 2)
+    return _cases(r, lambda v: f"{1000 * v:.3g} mm/s²") + shown, direction, size
 
 
 def _no_difference(runs, th):
@@ -226,13 +228,8 @@ def _lower(runs, th):
 
 def _ed_larger(runs, th):
     ed = {n: runs[n].table3.E_d for n in (3, 4, 5)}
-    ratio = _ratio(ed[3], max(ed[4], ed[5]))
-    return (
-        _cases(ed, lambda v: f"{v:.4f} rad/s²")
-        + f" (ratio {ratio:.4f}; 'a little': in (1, {th['A_LITTLE']:g}])",
-        _verdict(ratio > 1.0),
-        _verdict(1.0 < ratio <= th["A_LITTLE"]),
-    )
+    shown, direction, size = _a_little_larger(_ratio(ed[3], max(ed[4], ed[5])), th, 4)
+    return _cases(ed, lambda v: f"{v:.4f} rad/s²") + shown, direction, size
 
 
 def _ed_final(runs, th):
