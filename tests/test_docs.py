@@ -34,6 +34,17 @@ def site(tmp_path_factory):
     return out
 
 
+def _apigen():
+    """docs/apigen.py, which needs Sphinx (the ``[docs]`` extra)."""
+    pytest.importorskip("sphinx", reason="the documentation needs the [docs] extra")
+    sys.path.insert(0, str(DOCS))
+    try:
+        import apigen
+    finally:
+        sys.path.remove(str(DOCS))
+    return apigen
+
+
 def _documented(site):
     """The objects the site's inventory names (``py:`` domains), imported."""
     from sphinx.util.inventory import InventoryFile
@@ -91,11 +102,7 @@ def test_the_reference_reads_by_task_with_every_public_name_once(site):
     import html
     import re
 
-    sys.path.insert(0, str(DOCS))
-    try:
-        import apigen
-    finally:
-        sys.path.remove(str(DOCS))
+    apigen = _apigen()
     groups = apigen.grouped()
     text = html.unescape(re.sub(r"<[^>]+>", "", (site / "api" / "index.html").read_text()))
     titles = [title for title, _ in groups]
@@ -111,11 +118,7 @@ def test_the_reference_reads_by_task_with_every_public_name_once(site):
 
 
 def test_a_public_name_under_no_task_or_two_stops_the_build(monkeypatch):
-    sys.path.insert(0, str(DOCS))
-    try:
-        import apigen
-    finally:
-        sys.path.remove(str(DOCS))
+    apigen = _apigen()
     tasks = apigen.TASKS
     without = tuple(t for t in tasks if t[0] != "Linearisation")
     monkeypatch.setattr(apigen, "TASKS", without)
