@@ -2,7 +2,9 @@
 compiled to WebAssembly, with no install, no server and no network (``fismc web``)."""
 
 from .compiler import INSTALL_HINT, compile_wasm, zig
-from .site import SCENARIOS, SLIDERS, Scenario, Slider, build_site
+from .questions import QUESTIONS, Question, answer_key, answers
+from .scenarios import SCENARIOS, Scenario
+from .site import SLIDERS, Slider, build_site
 
-__all__ = ["build_site", "SCENARIOS", "SLIDERS", "Scenario", "Slider", "compile_wasm", "zig",
-           "INSTALL_HINT"]  # fmt: skip
+__all__ = ["build_site", "SCENARIOS", "SLIDERS", "Scenario", "Slider", "QUESTIONS", "Question",
+           "answers", "answer_key", "compile_wasm", "zig", "INSTALL_HINT"]  # fmt: skip

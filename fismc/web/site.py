@@ -29,58 +29,16 @@ from ..blocks.parameters import range_text
 from ..fmu._sources import fmu_model, write_sources
 from ..manipulator import Manipulator, paper_arm
 from ..native.build import building_folder
-from ..reproduction.paper import PAPER_TABLE3
-from ..systems.cases import CASES, CONTROLLERS, CaseSpec, arm_case
+from ..systems.cases import arm_case
 from ..systems.options import SolverOptions
 from .compiler import INSTALL_HINT, WEB_SOURCES, compile_wasm, zig
+from .questions import QUESTIONS
+from .scenarios import SCENARIOS, Scenario
 
 __all__ = ["Scenario", "Slider", "SCENARIOS", "SLIDERS", "ASSETS", "build_site"]
 
 #: The page's own files: its HTML, script and style.
 ASSETS = Path(__file__).parent / "assets"
-
-
-@dataclass(frozen=True)
-class Scenario:
-    """One choice of the page's menu: a closed loop of `fismc.systems.case`.
-
-    Attributes
-    ----------
-    key : str
-        Its name in the page and in ``models/<key>.js``.
-    label : str
-    group : str
-        The menu's group: ``"case"`` (the paper's five) or ``"controller"`` (one
-        controller on case 5's plant and disturbance).
-    spec : CaseSpec
-    """
-
-    key: str
-    label: str
-    group: str
-    spec: CaseSpec
-
-    @property
-    def paper(self):
-        """The paper's Table 3 row of this scenario, or None."""
-        same = [n for n, s in CASES.items() if s == self.spec]
-        return PAPER_TABLE3[same[0]] if same else None
-
-
-def _scenarios():
-    cases = {str(n): Scenario(str(n), spec.title, "case", spec) for n, spec in CASES.items()}
-    by_controller = [(name, CASES[number]) for name, number in (("fismc", 5), ("pd", 3),
-                                                                ("pid_smc", 4))]  # fmt: skip
-    controllers = {name: Scenario(name, f"{spec.controller.title} (= case {spec.number})",
-                                  "controller", spec) for name, spec in by_controller}  # fmt: skip
-    no_do = CaseSpec(5, CONTROLLERS["fismc"], "B", 0.1, observer=False)
-    controllers["no_do"] = Scenario("no_do", "FISMC without DO", "controller", no_do)
-    return {**cases, **controllers}
-
-
-#: The page's scenarios, by key: the paper's cases 1-5, then each controller on case 5's
-#: plant (delta = 0.1) and disturbance (set B), the FISMC without DO among them.
-SCENARIOS = _scenarios()
 
 
 @dataclass(frozen=True)
@@ -94,8 +52,6 @@ class Slider:
         The FMU variables it sets (``C1`` sets ``C1[0]`` ... ``C1[5]``).
     low, high, step : float
         Its range, inside the parameters' allowed ranges.
-    question : str
-        Its "predict, then try" question (the tutorial's, ``examples/tutorial.ipynb``).
     """
 
     name: str
@@ -105,42 +61,30 @@ class Slider:
     low: float
     high: float
     step: float
-    question: str
+
+    @property
+    def question(self):
+        """Its "predict, then try" question, the lesson's (`fismc.web.questions`)."""
+        return next(q.text for q in QUESTIONS if q.slider == self.name)
 
 
 #: The most samples a run of the page keeps, bytes (the page refuses a longer horizon
 #: before it runs: a wasm32 module has 4 GiB, and the samples are copied once).
 MAX_PAGE_BYTES = 512 * 2**20
 
-#: The sliders, shown for the scenarios that have their parameters.
+#: The sliders, shown for the scenarios that have their parameters; each one's question
+#: is the lesson's (`fismc.web.questions.QUESTIONS`).
 SLIDERS = (
-    Slider("C1", "C1, stiffness of the errors' dynamics", "1/s²", ("C1",), 0.5, 16.0, 0.5,
-           "A stiffer loop: predict how C1 = 16 changes E_t and the errors' first seconds, "
-           "then try."),
-    Slider("C2", "C2, damping of the errors' dynamics", "1/s", ("C2",), 0.5, 16.0, 0.5,
-           "C2 damps what C1 stiffens. Predict whether C2 = 1 makes the start overshoot, "
-           "then try."),
-    Slider("Kp", "Kp, FISMC gain on [s^(2/3)]", "rad^(1/3)/s^(4/3)", ("Kp",), 1.0, 20.0, 1.0,
-           "The FISMC's error settles faster and lower than DO-PD's. What does a smaller Kp "
-           "do to its start? Predict, then try Kp = 2."),
-    Slider("Kw", "Kw, FISMC gain on [s^(1/3)]", "rad^(2/3)/s^(8/3)", ("Kw",), 0.01, 0.5, 0.01,
-           "Kw drives the integral part of the sliding law. Predict whether a tenfold Kw "
-           "lowers E_t, then try 0.5."),
-    Slider("eps", "ε, boundary layer of sat", "rad/s", ("eps",), 0.05, 1.0, 0.05,
-           "Inside |s| < ε the switching is smoothed. Predict how a thin layer, ε = 0.05, "
-           "changes the torque's roughness and E_t, then try."),
-    Slider("sigma", "σ, switching gain of DO-PID-SMC", "rad/s²", ("sigma",), 0.05, 2.0, 0.05,
-           "σ must beat what the observer misses. Predict what σ = 0.05 does to E_t, then "
-           "try."),
-    Slider("delta", "δ, model uncertainty of the plant", "1", ("delta",), -0.5, 0.5, 0.05,
-           "δ is how wrong the controller's model of the arm is. Predict how E_t changes from "
-           "δ = 0.1 to 0.5 with the observer, and without it (FISMC without DO), then try."),
+    Slider("C1", "C1, stiffness of the errors' dynamics", "1/s²", ("C1",), 0.5, 16.0, 0.5),
+    Slider("C2", "C2, damping of the errors' dynamics", "1/s", ("C2",), 0.5, 16.0, 0.5),
+    Slider("Kp", "Kp, FISMC gain on [s^(2/3)]", "rad^(1/3)/s^(4/3)", ("Kp",), 1.0, 20.0, 1.0),
+    Slider("Kw", "Kw, FISMC gain on [s^(1/3)]", "rad^(2/3)/s^(8/3)", ("Kw",), 0.01, 0.5, 0.01),
+    Slider("eps", "ε, boundary layer of sat", "rad/s", ("eps",), 0.05, 1.0, 0.05),
+    Slider("sigma", "σ, switching gain of DO-PID-SMC", "rad/s²", ("sigma",), 0.05, 2.0, 0.05),
+    Slider("delta", "δ, model uncertainty of the plant", "1", ("delta",), -0.5, 0.5, 0.05),
     Slider("current", "current's speed along x", "m/s", ("current_velocity[0]",), 0.0, 0.5,
-           0.01, "The drag grows with |u| u. If the current doubles, does the observer's work "
-           "(E_d) double or grow four times? Predict, then try 0.2 m/s."),
-    Slider("L", "L, the observer's bound on |d''|", "rad/s⁴", ("L",), 0.01, 2.0, 0.01,
-           "A larger L makes the observer's gains larger. Will d_hat meet d sooner or later, "
-           "and will it be smoother or rougher? Predict, then try L = 1.0."),
+           0.01),
+    Slider("L", "L, the observer's bound on |d''|", "rad/s⁴", ("L",), 0.01, 2.0, 0.01),
 )  # fmt: skip
 
 
