@@ -43,12 +43,43 @@ def test_a_false_premise_is_caught():
 
 
 def test_one_question_per_slider_and_the_page_asks_it():
+    """Each question starts where the page opens (the scenario's own value) and tries a
+    value the slider can take."""
+    from fismc.systems import case
+
     assert [q.slider for q in QUESTIONS] == [s.name for s in SLIDERS]
     for q, s in zip(QUESTIONS, SLIDERS, strict=True):
         assert s.question == q.text
-        assert s.low <= q.tried <= s.high and s.low <= q.value <= s.high, q.slider
-        assert all(key in SCENARIOS for key in q.scenarios)
+        assert np.min(np.abs(s.positions - q.tried)) < 1e-9, q.slider
         assert all(r[-1] in RELATIONS for r in q.expect)
+        for key in q.scenarios:
+            loop = case(SCENARIOS[key].spec).system
+            params = {n: v for sub in loop.syslist for n, v in sub.params.items()}
+            assert np.ravel(params[q.param])[0] == q.value, (q.slider, key)
+
+
+@pytest.mark.parametrize("slider", SLIDERS, ids=[s.name for s in SLIDERS])
+def test_every_position_of_a_slider_changes_what_the_page_shows(slider):
+    """Table 3 at neighbouring positions, at both ends and in the middle of each slider,
+    differs, in the scenario its question runs (the page opens on case 5). The ε slider
+    once ran 15 of its 20 positions to the same bits: it now runs on a log scale to the
+    paper's 0.3. (In case 1, whose |s| stays smaller, ε from 0.044 up still gives one
+    run: a range cannot suit every scenario.)"""
+    from fismc.analysis import table3_metrics
+    from fismc.systems import case, simulate
+
+    question = next(q for q in QUESTIONS if q.slider == slider.name)
+    c = case(SCENARIOS[question.scenarios[0]].spec)
+    positions = slider.positions
+    middle = len(positions) // 2
+    name = slider.params[0].partition("[")[0]
+    for i in sorted({0, middle - 1, len(positions) - 2}):
+        rows = []
+        for value in positions[i : i + 2]:
+            v = np.array([value, 0.0, 0.0]) if name == "current_velocity" else value
+            t = table3_metrics(simulate(c, params={name: v}))
+            rows.append((t.E_t, t.E_d))
+        assert rows[0] != rows[1], (slider.name, positions[i : i + 2], rows)
 
 
 def test_the_measures_are_what_their_names_say():

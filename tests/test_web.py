@@ -152,6 +152,16 @@ def test_case_5_in_the_browser_is_simulate_s_run_offline_and_a_slider_reruns_it(
                      "models/2.js", "models/no_do.js"}  # fmt: skip
 
 
+def test_a_log_slider_runs_the_values_it_shows(page):
+    """The ε slider moves over its positions on a log scale (site.py's Slider.positions):
+    its third position is 0.03 rad/s, shown so, and the run is simulate's at ε = 0.03."""
+    eps = next(s for s in SLIDERS if s.name == "eps")
+    assert eps.scale == "log" and eps.positions[2] == pytest.approx(0.03, rel=1e-12)
+    page.set_slider("eps", 2)
+    assert page.page.inner_text("label[for=slider-eps] output") == "0.03 rad/s"
+    _close_to(page.table(), table3_metrics(simulate(case(5), params={"eps": eps.positions[2]})))
+
+
 def test_a_case_without_observer_shows_no_E_d_and_the_paper_s_row(page):
     page.choose("2")
     shown = page.table()

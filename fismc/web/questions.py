@@ -95,8 +95,8 @@ QUESTIONS = (
              "No: E_t grows a little. The integral term helps against what stays, and the "
              "observer already removes most of it."),
     Question("eps", "Inside |s| < ε the switching is smoothed (eq. 15). Predict how a "
-             "thin layer, ε = 0.05, changes E_t and the start, then try.", "eps", ("5",),
-             0.3, 0.05, (("E_t", "lower"), ("start", "lower")),
+             "thin layer, ε = 0.03, changes E_t and the start, then try.", "eps", ("5",),
+             0.3, 0.03, (("E_t", "lower"), ("start", "lower")),
              "Both fall: a thinner layer keeps the full switching gain closer to the "
              "surface."),
     Question("sigma", "σ must beat what the observer misses. Predict what σ = 0.05 does "

@@ -51,7 +51,12 @@ class Slider:
     params : tuple of str
         The FMU variables it sets (``C1`` sets ``C1[0]`` ... ``C1[5]``).
     low, high, step : float
-        Its range, inside the parameters' allowed ranges.
+        Its range, inside the parameters' allowed ranges, and its step; on a log scale,
+        ``step`` is the positions per decade, counted down from ``high``.
+    scale : {"linear", "log"}
+        A log scale for a parameter whose effect lives in its small values (ε: the
+        boundary layer acts only where |s| < ε, and |s| stays below 0.22 rad/s after
+        the start, so every ε above gives case 5's run to the bit).
     """
 
     name: str
@@ -61,6 +66,16 @@ class Slider:
     low: float
     high: float
     step: float
+    scale: str = "linear"
+
+    @property
+    def positions(self):
+        """Every value the slider offers, low to high."""
+        if self.scale == "log":
+            k = np.arange(int(np.floor(self.step * np.log10(self.high / self.low) + 1e-9)) + 1)
+            return np.sort(self.high * 10.0 ** (-k / self.step))
+        count = int(round((self.high - self.low) / self.step)) + 1
+        return np.round(self.low + self.step * np.arange(count), 12)
 
     @property
     def question(self):
@@ -79,7 +94,7 @@ SLIDERS = (
     Slider("C2", "C2, damping of the errors' dynamics", "1/s", ("C2",), 0.5, 16.0, 0.5),
     Slider("Kp", "Kp, FISMC gain on [s^(2/3)]", "rad^(1/3)/s^(4/3)", ("Kp",), 1.0, 20.0, 1.0),
     Slider("Kw", "Kw, FISMC gain on [s^(1/3)]", "rad^(2/3)/s^(8/3)", ("Kw",), 0.01, 0.5, 0.01),
-    Slider("eps", "ε, boundary layer of sat", "rad/s", ("eps",), 0.05, 1.0, 0.05),
+    Slider("eps", "ε, boundary layer of sat", "rad/s", ("eps",), 0.01, 0.3, 6, "log"),
     Slider("sigma", "σ, switching gain of DO-PID-SMC", "rad/s²", ("sigma",), 0.05, 2.0, 0.05),
     Slider("delta", "δ, model uncertainty of the plant", "1", ("delta",), -0.5, 0.5, 0.05),
     Slider("current", "current's speed along x", "m/s", ("current_velocity[0]",), 0.0, 0.5,
@@ -210,7 +225,8 @@ def build_site(out, scenarios=None, progress=None, arm=None):
             "scenarios": [_manifest(SCENARIOS[k], modules[k], models[modules[k]], paper)
                           for k in keys],
             "sliders": [{"name": s.name, "label": s.label, "unit": s.unit, "low": s.low,
-                         "high": s.high, "step": s.step, "question": s.question}
+                         "high": s.high, "step": s.step, "question": s.question,
+                         "positions": s.positions.tolist() if s.scale == "log" else None}
                         for s in SLIDERS],
             "arm": _arm(arm)}  # fmt: skip
     (out / "site.js").write_text(f"window.FISMC_SITE = {json.dumps(site, indent=1)};\n")

@@ -403,13 +403,23 @@
       div.querySelector("span").textContent = s.label;
       div.querySelector(".question").textContent = `Predict, then try: ${s.question}`;
       const input = div.querySelector("input");
-      Object.assign(input, { min: s.low, max: s.high, step: s.step, value: values[s.name] });
-      input.dataset.name = s.name;
+      const unit = s.unit === "1" ? "" : s.unit;
       const out = div.querySelector("output");
-      out.textContent = `${values[s.name]} ${s.unit === "1" ? "" : s.unit}`;
+      // a log slider moves over the indices of its positions (site.py's Slider.positions)
+      const at = s.positions ? (i) => s.positions[i] : (v) => v;
+      if (s.positions) {
+        const near = s.positions.reduce((best, p, i) =>
+          Math.abs(p - values[s.name]) < Math.abs(s.positions[best] - values[s.name]) ? i : best, 0);
+        Object.assign(input, { min: 0, max: s.positions.length - 1, step: 1, value: near });
+      } else {
+        Object.assign(input, { min: s.low, max: s.high, step: s.step, value: values[s.name] });
+      }
+      input.dataset.name = s.name;
+      const shown = (v) => `${s.positions ? +v.toPrecision(3) : v} ${unit}`;
+      out.textContent = shown(values[s.name]);
       input.addEventListener("input", () => {
-        values[s.name] = +input.value;
-        out.textContent = `${input.value} ${s.unit === "1" ? "" : s.unit}`;
+        values[s.name] = at(+input.value);
+        out.textContent = shown(values[s.name]);
         if ($("live").checked) schedule();
       });
       box.appendChild(div);
