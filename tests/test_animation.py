@@ -44,8 +44,13 @@ def test_html_is_one_self_contained_page_that_needs_no_network(paper, short_run,
     text = path.read_text()  # matplotlib's HTMLWriter: a player fragment, frames inside
     assert "<script" in text and text.count("data:image/jpeg;base64") == 3
     assert re.findall(r"https?://", text) == []  # the player's icons are not fetched
-    assert '<i class="fa' not in text and text.count('<span aria-hidden="true">') == 9
-    assert "\u25b6" in text and "\u23f8" in text  # play, pause
+    # the nine buttons' icons are SVG shapes, drawn with no font (the glyphs U+23EE,
+    # U+23F8, U+23ED are blank in stock Linux fonts), every one with a shape
+    icons = re.findall(r'<svg aria-hidden="true"[^>]*><path fill="currentColor" d="([^"]+)"/>',
+                       text)  # fmt: skip
+    assert '<i class="fa' not in text and len(icons) == 9 and all(icons)
+    assert "M3 2h4v12H3zM9 2h4v12H9z" in icons and "M4 2l10 6-10 6z" in icons  # pause, play
+    assert not re.search("[\u23e9-\u23fa]", text)
 
 
 @pytest.mark.slow

@@ -181,17 +181,27 @@ def _bake_background(anim, dpi):
     fig.figimage(background, 0, 0, zorder=-1)
 
 
-#: Font Awesome classes of matplotlib's player -> the character drawn instead.
-_ICONS = {"fa-minus": "\u2212", "fa-fast-backward": "\u23ee", "fa-step-backward": "\u25c1",
-          "fa-play fa-flip-horizontal": "\u25c0", "fa-pause": "\u23f8", "fa-play": "\u25b6",
-          "fa-step-forward": "\u25b7", "fa-fast-forward": "\u23ed", "fa-plus": "+"}  # fmt: skip
+#: Font Awesome classes of matplotlib's player -> the SVG path drawn instead, on a 16 x 16
+#: box: shapes need no font (U+23EE, U+23F8 and U+23ED are blank in stock Linux fonts).
+_ICONS = {
+    "fa-minus": "M2 7h12v2H2z",
+    "fa-fast-backward": "M15 2 9 8l6 6zM9 2 3 8l6 6zM1 2h2v12H1z",
+    "fa-step-backward": "M14 2 6 8l8 6zM2 2h3v12H2z",
+    "fa-play fa-flip-horizontal": "M12 2 2 8l10 6z",
+    "fa-pause": "M3 2h4v12H3zM9 2h4v12H9z",
+    "fa-play": "M4 2l10 6-10 6z",
+    "fa-step-forward": "M2 2l8 6-8 6zM11 2h3v12h-3z",
+    "fa-fast-forward": "M1 2l6 6-6 6zM7 2l6 6-6 6zM13 2h2v12h-2z",
+    "fa-plus": "M2 7h12v2H2zM7 2h2v12H7z",
+}
 
 
 def offline_player(html):
-    """matplotlib's HTML player with its icons drawn as characters, not fetched.
+    """matplotlib's HTML player with its icons drawn as inline SVG, not fetched.
 
     The player's buttons show Font Awesome icons from a CDN, blank where there is no
-    network; each becomes a Unicode character and the stylesheet link goes.
+    network; each becomes a small SVG shape in the button's text colour (no font needed),
+    and the stylesheet link goes.
 
     Parameters
     ----------
@@ -205,13 +215,16 @@ def offline_player(html):
     Examples
     --------
     >>> page = '<link rel="stylesheet" href="https://cdn/fa.css"><i class="fa fa-play"></i>'
-    >>> offline_player(page)
-    '<span aria-hidden="true">▶</span>'
+    >>> offline_player(page)  # doctest: +NORMALIZE_WHITESPACE
+    '<svg aria-hidden="true" width="1em" height="1em" viewBox="0 0 16 16"><path
+    fill="currentColor" d="M4 2l10 6-10 6z"/></svg>'
     """
     html = re.sub(r'<link rel="stylesheet"\s+href="https?://[^"]*"\s*/?>\s*', "", html)
 
     def icon(match):
-        return f'<span aria-hidden="true">{_ICONS.get(match.group(1).strip(), "")}</span>'
+        path = _ICONS.get(match.group(1).strip(), "")
+        return (f'<svg aria-hidden="true" width="1em" height="1em" viewBox="0 0 16 16"><path '
+                f'fill="currentColor" d="{path}"/></svg>')  # fmt: skip
 
     return re.sub(r'<i class="fa ([^"]*)"></i>', icon, html)
 
