@@ -152,6 +152,13 @@ def test_case_5_in_the_browser_is_simulate_s_run_offline_and_a_slider_reruns_it(
                      "models/2.js", "models/no_do.js"}  # fmt: skip
 
 
+def test_the_page_says_why_this_run_differs_from_the_paper(page):
+    why = page.page.locator("#why")
+    why.locator("summary").click()
+    text = why.inner_text()
+    assert "offset of the measured point" in text and "5 %" in text
+
+
 def test_a_log_slider_runs_the_values_it_shows(page):
     """The ε slider moves over its positions on a log scale (site.py's Slider.positions):
     its third position is 0.03 rad/s, shown so, and the run is simulate's at ε = 0.03."""
