@@ -128,3 +128,18 @@ def test_a_public_name_under_no_task_or_two_stops_the_build(monkeypatch):
     monkeypatch.setattr(apigen, "TASKS", twice)
     with pytest.raises(ValueError, match=r"fismc.systems.simulate is under 2 titles"):
         apigen.grouped()
+
+
+def test_the_site_reads_offline_with_no_raw_tex(site):
+    """No page loads a script or stylesheet from the network (MathJax from a CDN showed raw
+    TeX offline: the equations are written in Unicode now), and no rendered text holds TeX."""
+    import html
+    import re
+
+    for page in sorted(site.rglob("*.html")):
+        text = page.read_text()
+        remote = re.findall(r'<(?:script|link)[^>]+(?:src|href)="(https?://[^"]+)"', text)
+        assert remote == [], (page.name, remote)
+        body = html.unescape(re.sub(r"<script.*?</script>|<[^>]+>", "", text, flags=re.S))
+        tex = re.findall(r"\$\$|\\\(|\\\[|\\(?:sqrt|frac|omega|lambda|sum|int|dot|hat)\b", body)
+        assert tex == [], (page.name, tex[:5])

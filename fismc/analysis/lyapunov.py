@@ -3,7 +3,7 @@
 FISMC (Theorem 1): eq. (13) differentiates ``sum ½ w_i²``, so the trace is
 (conventions §2)
 
-.. math:: V_1 = \\sum_i \\tfrac12 w_i^2 + \\sum_i \\tfrac34 k_{wi} |s_i|^{4/3}
+``V_1 = Σ_i ½ w_i² + Σ_i ¾ k_wi |s_i|^(4/3)``
 
 DO-PID-SMC (appendix): ``V_2 = ½ s^T s``. Their time derivatives are taken
 numerically on the sample grid. Once the observer has converged (``e_1 = 0``

@@ -2,11 +2,11 @@
 
 Eq. (19) with conventions §2: over the N = 3000 samples t = 0, 0.1, ..., 299.9 s,
 
-.. math::
+::
 
-    E_h = \\sqrt{\\|e_h\\|_2^2 / N}, \\; h = x, y, z, \\qquad
-    E_t = \\sqrt{E_x^2 + E_y^2 + E_z^2}, \\qquad
-    E_d = \\sqrt{\\textstyle\\sum_k \\|\\hat z_1(k) - d(k)\\|^2 / N}
+    E_h = √(‖e_h‖² / N),  h = x, y, z
+    E_t = √(E_x² + E_y² + E_z²)
+    E_d = √(Σ_k ‖ẑ₁(k) − d(k)‖² / N)
 
 with ``e = p - p_d`` and ``d`` the lumped disturbance the plant feels (rad/s²).
 """

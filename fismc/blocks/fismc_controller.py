@@ -1,12 +1,10 @@
 """FISMC of Theorem 1: fractional integral sliding surface (eq. 4) and law (eqs. 10, 15).
 
-.. math::
+::
 
-    s &= \\omega_e + \\int_0^t C_2([\\omega_e^{\\alpha_2}] + [\\omega_e^{\\varpi_2}])
-        + C_1([\\theta_e^{\\alpha_1}] + [\\theta_e^{\\varpi_1}]) \\, dt \\\\
-    U_\\omega &= -C_2([\\omega_e^{\\alpha_2}] + [\\omega_e^{\\varpi_2}])
-        - C_1([\\theta_e^{\\alpha_1}] + [\\theta_e^{\\varpi_1}]) - \\hat d - F_\\omega
-        - K_p [s^{2/3}] + w, \\qquad \\dot w = -K_w [s^{1/3}]
+    s   = ω_e + ∫₀ᵗ C₂([ω_e^α₂] + [ω_e^ϖ₂]) + C₁([θ_e^α₁] + [θ_e^ϖ₁]) dt
+    U_ω = −C₂([ω_e^α₂] + [ω_e^ϖ₂]) − C₁([θ_e^α₁] + [θ_e^ϖ₁]) − d̂ − F_ω
+          − K_p [s^(2/3)] + w,      ẇ = −K_w [s^(1/3)]
 
 with ``alpha1 = alpha2 / (2 - alpha2)``, ``varpi1 = varpi2 / (2 - varpi2)``
 (conventions §2), ``sign`` replaced by ``sat`` of eq. (15) in ``[s^p]``, and the

@@ -2,12 +2,11 @@
 
 Per joint ``i``, with ``omega_e = dtheta - dtheta_d``:
 
-.. math::
+::
 
-    \\dot z_0 &= v_0 + F_\\omega + U_\\omega, \\quad
-        v_0 = -\\lambda_0 L^{1/3} [(z_0 - \\omega_e)^{2/3}] + z_1 \\\\
-    \\dot z_1 &= v_1, \\quad v_1 = -\\lambda_1 L^{1/2} [(z_1 - v_0)^{1/2}] + z_2 \\\\
-    \\dot z_2 &= -\\lambda_2 L \\, \\mathrm{sign}(z_2 - v_1)
+    ż₀ = v₀ + F_ω + U_ω,   v₀ = −λ₀ L^(1/3) [(z₀ − ω_e)^(2/3)] + z₁
+    ż₁ = v₁,               v₁ = −λ₁ L^(1/2) [(z₁ − v₀)^(1/2)] + z₂
+    ż₂ = −λ₂ L sign(z₂ − v₁)
 
 so that ``z0 -> omega_e``, ``d_hat = z1 -> d`` and ``z2 -> dd/dt`` in finite
 time when ``|dd d/dt²| <= L`` (eq. 9).

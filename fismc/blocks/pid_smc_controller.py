@@ -1,9 +1,9 @@
 """DO-PID-SMC controller of case 4, eqs. (17)-(18).
 
-.. math::
+::
 
-    s = \\omega_e + C_2 \\theta_e + C_1 \\int_0^t \\theta_e \\, dt, \\qquad
-    U = -C_2 \\omega_e - C_1 \\theta_e - \\hat d - F_\\omega - \\sigma \\, \\mathrm{sat}(s)
+    s = ω_e + C₂ θ_e + C₁ ∫₀ᵗ θ_e dt
+    U = −C₂ ω_e − C₁ θ_e − d̂ − F_ω − σ sat(s)
 
 with ``sat`` of eq. (15) and ``sigma = max_i(k_wi k_pi) = 0.5`` (conventions §2).
 """

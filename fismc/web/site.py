@@ -55,7 +55,7 @@ class Slider:
         ``step`` is the positions per decade, counted down from ``high``.
     scale : {"linear", "log"}
         A log scale for a parameter whose effect lives in its small values (ε: the
-        boundary layer acts only where |s| < ε, and |s| stays below 0.22 rad/s after
+        boundary layer acts only where ``|s| < ε``, and ``|s|`` stays below 0.22 rad/s after
         the start, so every ε above gives case 5's run to the bit).
     """
 
