@@ -69,8 +69,8 @@ class Page:
     """The built page in a fresh browser context whose every request outside the site's
     folder is refused and recorded."""
 
-    def __init__(self, browser, site):
-        self.context = browser.new_context(viewport={"width": 1300, "height": 1000})
+    def __init__(self, browser, site, width=1300):
+        self.context = browser.new_context(viewport={"width": width, "height": 1000})
         self.requests, self.refused, self.errors = [], [], []
         root = Path(site).resolve().as_uri() + "/"
 
@@ -150,6 +150,24 @@ def test_case_5_in_the_browser_is_simulate_s_run_offline_and_a_slider_reruns_it(
     names = {url[len(root) + 1 :] for url in page.requests}
     assert names == {"index.html", "style.css", "site.js", "app.js", "models/5.js",
                      "models/2.js", "models/no_do.js"}  # fmt: skip
+
+
+@pytest.mark.parametrize("width", [360, 390, 768, 1280, 1920])
+def test_the_page_fits_every_screen_from_a_phone_to_a_wide_monitor(browser, site, width):
+    """No horizontal overflow at any width (at 390 px the page was 525 px wide: the
+    scenario menu's long options): every element ends inside the viewport."""
+    page = Page(browser, site, width=width)
+    try:
+        wide = page.page.evaluate("""() => {
+            const w = document.documentElement.clientWidth;
+            const out = [...document.querySelectorAll("body *")]
+                .filter((e) => e.getBoundingClientRect().right > w + 0.5)
+                .map((e) => e.tagName + (e.id ? "#" + e.id : ""));
+            return [document.documentElement.scrollWidth, w, out.slice(0, 8)];
+        }""")
+        assert wide[0] <= wide[1] and wide[2] == [], (width, wide)
+    finally:
+        page.close()
 
 
 def test_the_page_says_why_this_run_differs_from_the_paper(page):
