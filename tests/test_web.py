@@ -69,7 +69,7 @@ class Page:
     """The built page in a fresh browser context whose every request outside the site's
     folder is refused and recorded."""
 
-    def __init__(self, browser, site, width=1300):
+    def __init__(self, browser, site, width=1300, link=""):
         self.context = browser.new_context(viewport={"width": width, "height": 1000})
         self.requests, self.refused, self.errors = [], [], []
         root = Path(site).resolve().as_uri() + "/"
@@ -85,7 +85,7 @@ class Page:
         self.page = self.context.new_page()
         self.page.on("request", lambda req: self.requests.append(req.url))
         self.page.on("pageerror", lambda exc: self.errors.append(str(exc)))
-        self.page.goto(root + "index.html")
+        self.page.goto(root + "index.html" + link)
         self.wait_runs(1)
 
     def runs(self):
@@ -166,6 +166,23 @@ def test_the_page_fits_every_screen_from_a_phone_to_a_wide_monitor(browser, site
             return [document.documentElement.scrollWidth, w, out.slice(0, 8)];
         }""")
         assert wide[0] <= wide[1] and wide[2] == [], (width, wide)
+    finally:
+        page.close()
+
+
+def test_a_link_opens_the_run_it_names_and_a_run_writes_its_link(browser, site):
+    """A teacher's link, scenario, horizon and slider values in the page's address,
+    opens that run (its Table 3 is simulate's at those settings); moving a slider
+    writes the new settings into the address."""
+    page = Page(browser, site, link="#scenario=2&T=60&Kp=4")
+    try:
+        assert page.page.input_value("#scenario") == "2"
+        assert page.page.input_value("#horizon") == "60"
+        assert page.page.input_value("#slider-Kp") == "4"
+        _close_to(page.table(), table3_metrics(simulate(case(2), 60.0, params={"Kp": 4.0})))
+        page.set_slider("C1", 8)
+        hash_ = page.page.evaluate("location.hash")
+        assert hash_.startswith("#scenario=2&T=60&") and "Kp=4" in hash_ and "C1=8" in hash_
     finally:
         page.close()
 

@@ -426,9 +426,28 @@
     }
   }
 
-  function chooseScenario() {
+  // The run's settings in the page's link, "#scenario=5&T=60&Kp=12": a link a teacher
+  // sends opens the same run. Only what differs from the scenario's own values is written.
+  function linkOf(key, T) {
+    const base = settingsOf(key);
+    const parts = [`scenario=${key}`, `T=${T}`];
+    for (const [name, v] of Object.entries(values)) if (v !== base[name]) parts.push(`${name}=${v}`);
+    return "#" + parts.join("&");
+  }
+
+  function linked() {
+    const link = new URLSearchParams(location.hash.slice(1));
+    const key = link.get("scenario");
+    const T = link.get("T");
+    const settings = {};
+    for (const [name, v] of link) if (name !== "scenario" && name !== "T") settings[name] = +v;
+    return { key: key in scenarios ? key : null, T, settings };
+  }
+
+  function chooseScenario(settings = {}) {
     const key = $("scenario").value;
     values = settingsOf(key);
+    for (const [name, v] of Object.entries(settings)) if (name in values) values[name] = v;
     $("title").textContent = scenarios[key].title;
     buildSliders();
     show("paper", scenarios[key].paper);
@@ -453,6 +472,7 @@
         $("status").textContent = `${T} s simulated in ${result.seconds.toFixed(2)} s, in this page.` +
           (T === SITE.horizon ? "" : " Table 3 is the paper's over 300 s.");
       }
+      history.replaceState(null, "", linkOf(key, T));
       $("time").max = Math.max(result.rows - 1, 0);
       view.k = Math.min(view.k, result.rows - 1);
       $("time").value = view.k;
@@ -482,12 +502,14 @@
       }
       if (optgroup.children.length) select.appendChild(optgroup);
     }
-    select.value = scenarios["5"] ? "5" : SITE.scenarios[0].key;
+    const link = linked();
+    select.value = link.key || (scenarios["5"] ? "5" : SITE.scenarios[0].key);
+    if ([...$("horizon").options].some((o) => o.value === link.T)) $("horizon").value = link.T;
     SITE.arm.joints.forEach((name, j) => $("joint").appendChild(new Option(`${j + 1}: ${name}`, `${j}`)));
-    select.addEventListener("change", chooseScenario);
+    select.addEventListener("change", () => chooseScenario());
     $("horizon").addEventListener("change", schedule);
     $("run").addEventListener("click", schedule);
-    $("reset").addEventListener("click", chooseScenario);
+    $("reset").addEventListener("click", () => chooseScenario());
     $("joint").addEventListener("change", drawPlots);
     $("logd").addEventListener("change", drawPlots);
     $("loge").addEventListener("change", drawPlots);
@@ -517,7 +539,7 @@
       drawArm();
     });
     window.addEventListener("resize", drawPlots);
-    chooseScenario();
+    chooseScenario(link.settings);
   }
 
   // What tests and curious readers can call from the console.
