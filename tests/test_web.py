@@ -187,6 +187,34 @@ def test_a_link_opens_the_run_it_names_and_a_run_writes_its_link(browser, site):
         page.close()
 
 
+def test_the_arm_view_turns_with_the_keyboard_and_says_what_it_shows(page):
+    """Keyboard alone: the arm's view takes the focus and turns with the arrow keys; its
+    text alternative names the time, the end effector, the target, their distance and
+    the current."""
+    arm = page.page.locator("#arm")
+    before = page.page.evaluate("fismc.view")
+    arm.focus()
+    page.page.keyboard.press("ArrowRight")
+    page.page.keyboard.press("ArrowUp")
+    after = page.page.evaluate("fismc.view")
+    assert after["yaw"] == pytest.approx(before["yaw"] + 0.1)
+    assert after["pitch"] == pytest.approx(before["pitch"] + 0.1)
+    label = arm.get_attribute("aria-label")
+    assert label.startswith("The arm at t = 0.0 s: end effector at (")
+    assert "mm apart; current 0.1 m/s along x. Arrow keys turn the view." in label
+
+
+def test_each_slider_has_its_name_its_value_and_its_question_for_a_screen_reader(page):
+    for name, label in (("Kp", "Kp, FISMC gain on [s^(2/3)]"), ("eps", "ε, boundary layer of sat")):
+        slider = page.page.locator(f"#slider-{name}")
+        assert slider.get_attribute("aria-label") == label
+        question = page.page.locator("#" + slider.get_attribute("aria-describedby"))
+        assert question.inner_text().startswith("Predict, then try: ")
+    assert page.page.locator("#slider-eps").get_attribute("aria-valuetext") == "0.3 rad/s"
+    page.set_slider("Kp", 12)
+    assert page.page.locator("#slider-Kp").get_attribute("aria-valuetext").startswith("12 ")
+
+
 def test_the_page_says_why_this_run_differs_from_the_paper(page):
     why = page.page.locator("#why")
     why.locator("summary").click()

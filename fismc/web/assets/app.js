@@ -350,7 +350,26 @@
     const [tx, ty] = screen([pd[0][k], pd[1][k], pd[2][k]]);
     ctx.fillStyle = COLOURS[3];
     ctx.beginPath(); ctx.arc(tx, ty, 4, 0, 2 * Math.PI); ctx.fill();
-    $("clock").textContent = `t = ${(k * SITE.period).toFixed(1)} s`;
+    // the current, along x: an arrow from the base, as long as 10 s of its flow
+    const u = "current" in values ? values.current : 0;
+    if (u > 0) {
+      const [x0, y0] = screen([0, 0, 0]), [x1, y1] = screen([10 * u, 0, 0]);
+      const a = Math.atan2(y1 - y0, x1 - x0);
+      ctx.strokeStyle = ctx.fillStyle = "#1f77b4";
+      ctx.lineWidth = 2;
+      ctx.beginPath(); ctx.moveTo(x0, y0); ctx.lineTo(x1, y1); ctx.stroke();
+      ctx.beginPath(); ctx.moveTo(x1, y1);
+      ctx.lineTo(x1 - 9 * Math.cos(a - 0.4), y1 - 9 * Math.sin(a - 0.4));
+      ctx.lineTo(x1 - 9 * Math.cos(a + 0.4), y1 - 9 * Math.sin(a + 0.4)); ctx.fill();
+      ctx.fillText(`current ${u} m/s`, x1 + 5, y1 + 12);
+    }
+    const t = (k * SITE.period).toFixed(1);
+    $("clock").textContent = `t = ${t} s`;
+    const at = (rows) => rows.map((r) => r[k].toFixed(3)).join(", ");
+    const miss = Math.hypot(...[0, 1, 2].map((i) => p[i][k] - pd[i][k]));
+    canvas.setAttribute("aria-label", `The arm at t = ${t} s: end effector at (${at(p)}) m, ` +
+      `target at (${at(pd)}) m, ${(1000 * miss).toFixed(1)} mm apart` +
+      (u > 0 ? `; current ${u} m/s along x` : "") + ". Arrow keys turn the view.");
   }
 
   // --- the page -----------------------------------------------------------------------
@@ -398,8 +417,9 @@
       const div = document.createElement("div");
       div.className = "slider";
       const id = `slider-${s.name}`;
-      div.innerHTML = `<label for="${id}"><span></span><output></output></label>
-        <input id="${id}" type="range"><p class="question"></p>`;
+      div.innerHTML = `<label for="${id}"><span></span><output aria-hidden="true"></output></label>
+        <input id="${id}" type="range" aria-describedby="q-${s.name}">
+        <p class="question" id="q-${s.name}"></p>`;
       div.querySelector("span").textContent = s.label;
       div.querySelector(".question").textContent = `Predict, then try: ${s.question}`;
       const input = div.querySelector("input");
@@ -417,9 +437,12 @@
       input.dataset.name = s.name;
       const shown = (v) => `${s.positions ? +v.toPrecision(3) : v} ${unit}`;
       out.textContent = shown(values[s.name]);
+      input.setAttribute("aria-label", s.label);  // its name, then its value, apart
+      input.setAttribute("aria-valuetext", shown(values[s.name]));
       input.addEventListener("input", () => {
         values[s.name] = at(+input.value);
         out.textContent = shown(values[s.name]);
+        input.setAttribute("aria-valuetext", shown(values[s.name]));
         if ($("live").checked) schedule();
       });
       box.appendChild(div);
@@ -538,11 +561,19 @@
       drag = [ev.clientX, ev.clientY];
       drawArm();
     });
+    arm.addEventListener("keydown", (ev) => {  // the view turns with the keyboard too
+      const turn = { ArrowLeft: [-0.1, 0], ArrowRight: [0.1, 0], ArrowUp: [0, 0.1], ArrowDown: [0, -0.1] }[ev.key];
+      if (!turn) return;
+      ev.preventDefault();
+      view.yaw += turn[0];
+      view.pitch = Math.max(-1.5, Math.min(1.5, view.pitch + turn[1]));
+      drawArm();
+    });
     window.addEventListener("resize", drawPlots);
     chooseScenario(link.settings);
   }
 
   // What tests and curious readers can call from the console.
-  window.fismc = { simulate, table3, tubes, get result() { return result; } };
+  window.fismc = { simulate, table3, tubes, get result() { return result; }, get view() { return { ...view }; } };
   setup();
 })();
