@@ -532,6 +532,7 @@
     select.addEventListener("change", () => chooseScenario());
     $("horizon").addEventListener("change", schedule);
     $("run").addEventListener("click", schedule);
+    $("csv").addEventListener("click", download);
     $("reset").addEventListener("click", () => chooseScenario());
     $("joint").addEventListener("change", drawPlots);
     $("logd").addEventListener("change", drawPlots);
@@ -573,7 +574,28 @@
     chooseScenario(link.settings);
   }
 
+  // The run as CSV: a header of the time and every output, a row per sample, each number
+  // written to the digits that read back to it.
+  function csv() {
+    if (!result) return "";
+    const labels = Object.keys(result.scenario.outputs);
+    const columns = labels.map((label) => series(result, label));
+    const lines = [["time", ...labels].join(",")];
+    for (let j = 0; j < result.rows; j++) {
+      lines.push([+(j * SITE.period).toFixed(10), ...columns.map((c) => c[j])].join(","));
+    }
+    return lines.join("\n") + "\n";
+  }
+
+  function download() {
+    const link = document.createElement("a");
+    link.href = URL.createObjectURL(new Blob([csv()], { type: "text/csv" }));
+    link.download = `fismc_${$("scenario").value}.csv`;
+    link.click();
+    URL.revokeObjectURL(link.href);
+  }
+
   // What tests and curious readers can call from the console.
-  window.fismc = { simulate, table3, tubes, get result() { return result; }, get view() { return { ...view }; } };
+  window.fismc = { simulate, table3, tubes, csv, get result() { return result; }, get view() { return { ...view }; } };
   setup();
 })();
