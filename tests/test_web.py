@@ -247,6 +247,23 @@ def test_the_run_downloads_as_csv_equal_to_simulate(page, rng):
     assert got.value.suggested_filename == "fismc_5.csv"
 
 
+def test_the_page_plots_the_torque_of_the_chosen_joint(page):
+    """The torque's plot draws the run's tau of the joint chosen: its canvas has ink, and
+    choosing another joint redraws it from that joint's column."""
+
+    def ink():
+        return page.page.evaluate("""() => {
+            const c = document.getElementById("torque"), g = c.getContext("2d");
+            const d = g.getImageData(0, 0, c.width, c.height).data;
+            let n = 0; for (let i = 0; i < d.length; i += 4) if (d[i + 3] && d[i] < 200) n++;
+            return n; }""")  # fmt: skip
+
+    first = ink()
+    page.page.select_option("#joint", "1")
+    second = ink()
+    assert first > 100 and second > 100 and second != first  # another joint, another curve
+
+
 def test_the_page_says_why_this_run_differs_from_the_paper(page):
     why = page.page.locator("#why")
     why.locator("summary").click()

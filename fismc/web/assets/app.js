@@ -401,6 +401,9 @@
       else lines[0].name += " (no observer: d̂ = 0)";
     }
     plot($("disturbance"), time, lines, { ylabel: "rad/s²", log: log && !!dhat, T: result.T });
+    const tau = series(result, `tau[${j}]`);
+    plot($("torque"), time, [{ y: tau, colour: COLOURS[2], name: `τ, joint ${j + 1}` }],
+      { ylabel: "N m", log: false, T: result.T });
     drawArm();
   }
 
