@@ -216,31 +216,38 @@ def test_each_slider_has_its_name_its_value_and_its_question_for_a_screen_reader
 
 
 def test_the_run_downloads_as_csv_equal_to_simulate(page, rng):
-    """The CSV the page downloads (time and every output, a row per 0.1 s) is simulate's
-    run at the same settings, each signal within the run's own precision (how far it
-    moves when the start moves by 1e-12, as `_spread` measures Table 3's: the observer's
-    sign terms turn round-off into 1e-9 of z0), and the button hands it over as a file."""
+    """The CSV the page downloads (time and every output, a row per 0.1 s) is the page's
+    run to the bit, and that run is simulate's at the same settings within the run's own
+    precision; the button hands it over as a file.
+
+    The page's arithmetic (WebAssembly, another compiler) departs from the native
+    library's at every step, not once at the start: ten times the spread of four starts
+    moved by 1e-12 bounds it (measured: at most 2.3 times, s[4] at the lowest bounds; the
+    observer's sign terms turn round-off into 1e-9 of z0)."""
     import csv
     import io
 
     rows = list(csv.reader(io.StringIO(page.page.evaluate("fismc.csv()"))))
     header, data = rows[0], np.array(rows[1:], dtype=float)
+    own = page.page.evaluate("""() => { const r = fismc.result;
+        return Object.keys(r.scenario.outputs).map((k) => Array.from(
+            { length: r.rows }, (_, j) => r.data[j * r.ny + r.scenario.outputs[k]])); }""")
     c = case(5)
     response = simulate(c)
     moved = [simulate(c, x0=c.x0 * (1 + 1e-12 * rng.choice([-1, 1], c.x0.size)))
              for _ in range(4)]  # fmt: skip
     assert header[0] == "time" and set(header[1:]) == set(response.output_labels)
     assert data.shape == (3001, len(header)) and data[-1, 0] == 300.0
+    np.testing.assert_array_equal(data[:, 1:].T, np.array(own))  # the page's run, exactly
     every = np.searchsorted(response.time, data[:, 0] - 1e-9)  # the same times
     np.testing.assert_allclose(response.time[every], data[:, 0], rtol=0, atol=1e-9)
     for j, label in enumerate(header[1:], start=1):
         row = response.output_labels.index(label)
         want = response.outputs[row, every]
         spread = max(np.abs(m.outputs[row, every] - want).max() for m in moved)
-        # twice the largest of four draws: a sample's maximum falls short of the envelope;
         # a signal zero in exact arithmetic (theta_d[3] ~ 1e-16) differs by round-off,
         # below the IK's tolerance of 1e-12
-        allowed = max(2 * spread, RTOL * np.abs(want).max(), 1e-12)
+        allowed = max(10 * spread, RTOL * np.abs(want).max(), 1e-12)
         assert np.abs(data[:, j] - want).max() <= allowed, label
     with page.page.expect_download() as got:
         page.page.click("#csv")
