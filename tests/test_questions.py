@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from fismc.web import SLIDERS
-from fismc.web.questions import QUESTIONS, RELATIONS, answer_key, answers
+from fismc.web.questions import QUESTIONS, RELATIONS, answer_key, answers, question_of
 from fismc.web.scenarios import SCENARIOS
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
@@ -36,7 +36,7 @@ def test_a_false_premise_is_caught():
     """The old current question, E_d twice or four times as large: the model says no."""
     import dataclasses
 
-    old = dataclasses.replace(QUESTIONS[7], expect=(("E_d", "higher"),), tried=0.2, value=0.1)
+    old = dataclasses.replace(QUESTIONS[7], expect=(("E_d", "higher"),))
     (a,) = answers([old], horizon=60.0)
     before, after = a.values[("5", "E_d")]
     assert not a.holds and after < 2 * before
@@ -49,13 +49,14 @@ def test_one_question_per_slider_and_the_page_asks_it():
 
     assert [q.slider for q in QUESTIONS] == [s.name for s in SLIDERS]
     for q, s in zip(QUESTIONS, SLIDERS, strict=True):
-        assert s.question == q.text
+        assert question_of(s) == q.text
         assert np.min(np.abs(s.positions - q.tried)) < 1e-9, q.slider
         assert all(r[-1] in RELATIONS for r in q.expect)
+        name, _, index = s.params[0].partition("[")
         for key in q.scenarios:
             loop = case(SCENARIOS[key].spec).system
             params = {n: v for sub in loop.syslist for n, v in sub.params.items()}
-            assert np.ravel(params[q.param])[0] == q.value, (q.slider, key)
+            assert np.ravel(params[name])[int(index.rstrip("]") or 0)] == q.value, (q.slider, key)
 
 
 @pytest.mark.parametrize("slider", SLIDERS, ids=[s.name for s in SLIDERS])
@@ -70,14 +71,13 @@ def test_every_position_of_a_slider_changes_what_the_page_shows(slider):
 
     question = next(q for q in QUESTIONS if q.slider == slider.name)
     c = case(SCENARIOS[question.scenarios[0]].spec)
+    own = {k: v for sub in c.system.syslist for k, v in sub.params.items()}
     positions = slider.positions
     middle = len(positions) // 2
-    name = slider.params[0].partition("[")[0]
     for i in sorted({0, middle - 1, len(positions) - 2}):
         rows = []
         for value in positions[i : i + 2]:
-            v = np.array([value, 0.0, 0.0]) if name == "current_velocity" else value
-            t = table3_metrics(simulate(c, params={name: v}))
+            t = table3_metrics(simulate(c, params=slider.settings(value, own)))
             rows.append((t.E_t, t.E_d))
         assert rows[0] != rows[1], (slider.name, positions[i : i + 2], rows)
 
@@ -102,3 +102,11 @@ def test_the_docs_answer_key_is_the_models(found):
     text = (DOCS / "classroom.md").read_text()
     for line in answer_key(found):
         assert line in text, line[:80]
+
+
+def test_a_slider_sets_a_whole_parameter_or_one_entry_of_a_vector():
+    current = next(s for s in SLIDERS if s.name == "current")
+    own = {"current_velocity": np.array([0.1, 0.02, 0.0])}
+    np.testing.assert_array_equal(current.settings(0.3, own)["current_velocity"], [0.3, 0.02, 0])
+    assert own["current_velocity"][0] == 0.1  # the loop's own vector is left alone
+    assert next(s for s in SLIDERS if s.name == "C1").settings(8.0, {}) == {"C1": 8.0}

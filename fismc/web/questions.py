@@ -22,9 +22,10 @@ import numpy as np
 from ..analysis.measures import final_phase
 from ..analysis.metrics import settling_time, signal, table3_metrics
 from ..systems import case, simulate
-from .scenarios import SCENARIOS
+from .scenarios import SCENARIOS, SLIDERS
 
-__all__ = ["Question", "QUESTIONS", "Answer", "answers", "answer_key", "START", "D_BAND"]
+__all__ = ["Question", "QUESTIONS", "Answer", "answers", "answer_key", "question_of", "START",
+           "D_BAND"]  # fmt: skip
 
 #: The first seconds of a run whose largest error ``start`` measures, s.
 START = 10.0
@@ -48,8 +49,6 @@ class Question:
         The page's slider it is about (`fismc.web.SLIDERS`).
     text : str
         The question, as the page and the tutorial ask it.
-    param : str
-        The run-time parameter the slider sets (``simulate(..., params=)``).
     scenarios : tuple of str
         The page's scenarios it runs (`fismc.web.scenarios.SCENARIOS`).
     value, tried : float
@@ -64,7 +63,6 @@ class Question:
 
     slider: str
     text: str
-    param: str
     scenarios: tuple
     value: float
     tried: float
@@ -75,62 +73,65 @@ class Question:
 #: The lesson's questions, one per slider, in the page's order.
 QUESTIONS = (
     Question("C1", "A stiffer loop: predict how C1 = 16 changes E_t and the largest error "
-             "of the first 10 s, then try.", "C1", ("5",), 4.0, 16.0,
+             "of the first 10 s, then try.", ("5",), 4.0, 16.0,
              (("E_t", "lower"), ("start", "lower")),
              "Both fall: the errors' dynamics (eq. 4) are faster, so the start is shorter "
              "and the error smaller all along."),
     Question("C2", "C2 damps what C1 stiffens. Predict what C2 = 1 does to the largest "
-             "error of the first 10 s and to E_t, then try.", "C2", ("5",), 4.0, 1.0,
+             "error of the first 10 s and to E_t, then try.", ("5",), 4.0, 1.0,
              (("start", "higher"), ("E_t", "higher")),
              "Both grow: with less damping the start swings wider (its largest error more "
              "than doubles) and E_t grows with it."),
     Question("Kp", "The FISMC's error settles faster and lower than DO-PD's. What does a "
-             "smaller Kp do to its start? Predict, then try Kp = 2.", "Kp", ("5",), 10.0, 2.0,
+             "smaller Kp do to its start? Predict, then try Kp = 2.", ("5",), 10.0, 2.0,
              (("start", "higher"), ("E_t", "higher")),
              "The start gets worse, and E_t with it: Kp is the gain that drives s to the "
              "surface (eq. 10)."),
     Question("Kw", "Kw drives the integral part of the sliding law. Predict whether a "
-             "tenfold Kw lowers E_t, then try 0.5.", "Kw", ("5",), 0.05, 0.5,
+             "tenfold Kw lowers E_t, then try 0.5.", ("5",), 0.05, 0.5,
              (("E_t", "higher"),),
              "No: E_t grows a little. The integral term helps against what stays, and the "
              "observer already removes most of it."),
     Question("eps", "Inside |s| < ε the switching is smoothed (eq. 15). Predict how a "
-             "thin layer, ε = 0.03, changes E_t and the start, then try.", "eps", ("5",),
+             "thin layer, ε = 0.03, changes E_t and the start, then try.", ("5",),
              0.3, 0.03, (("E_t", "lower"), ("start", "lower")),
              "Both fall: a thinner layer keeps the full switching gain closer to the "
              "surface."),
     Question("sigma", "σ must beat what the observer misses. Predict what σ = 0.05 does "
-             "to E_t in DO-PID-SMC (case 4), then try.", "sigma", ("4",), 0.5, 0.05,
+             "to E_t in DO-PID-SMC (case 4), then try.", ("4",), 0.5, 0.05,
              (("E_t", "higher"), ("start", "higher")),
              "E_t grows: a switching gain below the observer's residual error no longer "
              "holds the error on its surface."),
     Question("delta", "δ is how wrong the controller's model of the arm is. Predict how "
              "E_t changes from δ = 0.1 to 0.5 with the observer (case 5) and without it "
-             "(FISMC without DO), then try.", "delta", ("5", "no_do"), 0.1, 0.5,
+             "(FISMC without DO), then try.", ("5", "no_do"), 0.1, 0.5,
              (("5", "E_t", "higher"), ("no_do", "E_t", "within 1 %"), ("5", "E_d", "higher")),
              "With the observer E_t nearly doubles, without it E_t hardly moves: without the "
              "observer the error is the disturbance's, far larger than what δ adds; with it, "
              "δ's share is what the observer estimates late (E_d grows too)."),
     Question("current", "The drag grows with |u| u. If the current doubles, from 0.1 to "
              "0.2 m/s, does the observer's error E_d double, grow four times, or stay? "
-             "Predict, then try.", "current_velocity", ("5",), 0.1, 0.2,
+             "Predict, then try.", ("5",), 0.1, 0.2,
              (("E_d", "within 1 %"),),
              "It stays: the observer cancels the drag as part of d, and its error is set "
              "by how fast d changes, not by how large it is."),
     Question("L", "A larger L makes the observer's gains larger. Will d_hat meet d sooner "
              "or later, and will it be smoother or rougher? Predict, then try L = 1.0.",
-             "L", ("5",), 0.1, 1.0,
+             ("5",), 0.1, 1.0,
              (("d_settle", "lower"), ("d_rough", "higher"), ("E_d", "lower")),
              "Sooner and rougher: larger gains (eq. 9) converge faster and follow the "
              "switching more closely; E_d falls."),
 )  # fmt: skip
 
 
-def _value(question, value):
-    """The run-time value of ``question``'s parameter at a slider position."""
-    if question.param == "current_velocity":
-        return np.array([value, 0.0, 0.0])
-    return value
+def slider_of(question):
+    """The page's `Slider` a question is about."""
+    return next(s for s in SLIDERS if s.name == question.slider)
+
+
+def question_of(slider):
+    """The "predict, then try" question of a page's `Slider`."""
+    return next(q.text for q in QUESTIONS if q.slider == slider.name)
 
 
 def _measures(response):
@@ -182,7 +183,8 @@ def answers(questions=QUESTIONS, horizon=300.0):
         values, holds = {}, True
         for n in q.scenarios:
             c = case(SCENARIOS[n].spec, T=horizon)
-            runs = [_measures(simulate(c, params={q.param: _value(q, v)}))
+            own = {k: v for sub in c.system.syslist for k, v in sub.params.items()}
+            runs = [_measures(simulate(c, params=slider_of(q).settings(v, own)))
                     for v in (q.value, q.tried)]  # fmt: skip
             for *where, measure, relation in q.expect:
                 if where and where[0] != n:

@@ -18,7 +18,6 @@ import json
 import os
 import shutil
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -32,8 +31,8 @@ from ..native.build import building_folder
 from ..systems.cases import arm_case
 from ..systems.options import SolverOptions
 from .compiler import INSTALL_HINT, WEB_SOURCES, compile_wasm, zig
-from .questions import QUESTIONS
-from .scenarios import SCENARIOS, Scenario
+from .questions import question_of
+from .scenarios import SCENARIOS, SLIDERS, Scenario, Slider
 
 __all__ = ["Scenario", "Slider", "SCENARIOS", "SLIDERS", "ASSETS", "build_site"]
 
@@ -41,66 +40,9 @@ __all__ = ["Scenario", "Slider", "SCENARIOS", "SLIDERS", "ASSETS", "build_site"]
 ASSETS = Path(__file__).parent / "assets"
 
 
-@dataclass(frozen=True)
-class Slider:
-    """A slider of the page: it sets every entry of the parameters ``params``.
-
-    Attributes
-    ----------
-    name, label, unit : str
-    params : tuple of str
-        The FMU variables it sets (``C1`` sets ``C1[0]`` ... ``C1[5]``).
-    low, high, step : float
-        Its range, inside the parameters' allowed ranges, and its step; on a log scale,
-        ``step`` is the positions per decade, counted down from ``high``.
-    scale : {"linear", "log"}
-        A log scale for a parameter whose effect lives in its small values (ε: the
-        boundary layer acts only where ``|s| < ε``, and ``|s|`` stays below 0.22 rad/s after
-        the start, so every ε above gives case 5's run to the bit).
-    """
-
-    name: str
-    label: str
-    unit: str
-    params: tuple
-    low: float
-    high: float
-    step: float
-    scale: str = "linear"
-
-    @property
-    def positions(self):
-        """Every value the slider offers, low to high."""
-        if self.scale == "log":
-            k = np.arange(int(np.floor(self.step * np.log10(self.high / self.low) + 1e-9)) + 1)
-            return np.sort(self.high * 10.0 ** (-k / self.step))
-        count = int(round((self.high - self.low) / self.step)) + 1
-        return np.round(self.low + self.step * np.arange(count), 12)
-
-    @property
-    def question(self):
-        """Its "predict, then try" question, the lesson's (`fismc.web.questions`)."""
-        return next(q.text for q in QUESTIONS if q.slider == self.name)
-
-
 #: The most samples a run of the page keeps, bytes (the page refuses a longer horizon
 #: before it runs: a wasm32 module has 4 GiB, and the samples are copied once).
 MAX_PAGE_BYTES = 512 * 2**20
-
-#: The sliders, shown for the scenarios that have their parameters; each one's question
-#: is the lesson's (`fismc.web.questions.QUESTIONS`).
-SLIDERS = (
-    Slider("C1", "C1, stiffness of the errors' dynamics", "1/s²", ("C1",), 0.5, 16.0, 0.5),
-    Slider("C2", "C2, damping of the errors' dynamics", "1/s", ("C2",), 0.5, 16.0, 0.5),
-    Slider("Kp", "Kp, FISMC gain on [s^(2/3)]", "rad^(1/3)/s^(4/3)", ("Kp",), 1.0, 20.0, 1.0),
-    Slider("Kw", "Kw, FISMC gain on [s^(1/3)]", "rad^(2/3)/s^(8/3)", ("Kw",), 0.01, 0.5, 0.01),
-    Slider("eps", "ε, boundary layer of sat", "rad/s", ("eps",), 0.01, 0.3, 6, "log"),
-    Slider("sigma", "σ, switching gain of DO-PID-SMC", "rad/s²", ("sigma",), 0.05, 2.0, 0.05),
-    Slider("delta", "δ, model uncertainty of the plant", "1", ("delta",), -0.5, 0.5, 0.05),
-    Slider("current", "current's speed along x", "m/s", ("current_velocity[0]",), 0.0, 0.5,
-           0.01),
-    Slider("L", "L, the observer's bound on |d''|", "rad/s⁴", ("L",), 0.01, 2.0, 0.01),
-)  # fmt: skip
 
 
 def _manifest(scenario, module, model, on_paper_arm=True):
@@ -225,7 +167,7 @@ def build_site(out, scenarios=None, progress=None, arm=None):
             "scenarios": [_manifest(SCENARIOS[k], modules[k], models[modules[k]], paper)
                           for k in keys],
             "sliders": [{"name": s.name, "label": s.label, "unit": s.unit, "low": s.low,
-                         "high": s.high, "step": s.step, "question": s.question,
+                         "high": s.high, "step": s.step, "question": question_of(s),
                          "positions": s.positions.tolist() if s.scale == "log" else None}
                         for s in SLIDERS],
             "arm": _arm(arm)}  # fmt: skip
