@@ -36,9 +36,9 @@ from scipy import stats
 
 __all__ = ["LAWS", "BOUNDED", "LawFit", "Growth", "growth", "FLOOR"]
 
-#: The laws, by name, and what kind of convergence each is.
-LAWS = {"saturating": "bounded", "power": "unbounded power", "log": "unbounded log"}
-#: The laws whose times are bounded over every start.
+#: The laws, by name (the module docstring's table).
+LAWS = ("saturating", "power", "log")
+#: The laws whose times are bounded over every start; the others grow without bound.
 BOUNDED = ("saturating",)
 #: The time by which a start must settle later than the smallest one to be above the
 #: floor, s (half the runs' output period of 0.1 s).

@@ -172,8 +172,7 @@ def _check_along(times, f):
 
     def divided(g):  # the derivative of g at each time from its own divided differences
         d = np.diff(g, axis=0) / h
-        mid = np.vstack((d[:1], 0.5 * (d[:-1] + d[1:]), d[-1:]))
-        return mid
+        return np.vstack((d[:1], 0.5 * (d[:-1] + d[1:]), d[-1:]))
 
     def pair_max(g):
         a = np.abs(g).max(axis=1)
