@@ -83,19 +83,26 @@ def test_every_position_of_a_slider_changes_what_the_page_shows(slider):
 
 
 def test_the_measures_are_what_their_names_say():
-    """``start`` is the largest error of the first 10 s, ``d_settle`` the time the
-    estimation error enters its band for good, computed here from the response."""
-    from fismc.analysis import signal
-    from fismc.systems import case, simulate
-    from fismc.web.questions import D_BAND, START, _measures
+    """On a response built by hand (300 s at 0.1 s, p_d = 0): an error of 20 mm at 5 s
+    and 50 mm at 20 s gives ``start`` = 20 mm (the first 10 s only); an estimation error
+    of 0.1 rad/s² until 7.2 s, then 0.01, gives ``d_settle`` = 7.3 s."""
+    import control as ct
 
-    r = simulate(case(5, T=30.0))
-    m = _measures(r)
-    e = np.linalg.norm(signal(r, "p") - signal(r, "p_d"), axis=0)
-    assert m["start"] == e[r.time <= START].max()
-    error = np.linalg.norm(signal(r, "d_hat") - signal(r, "d"), axis=0)
-    after = r.time >= m["d_settle"]
-    assert np.all(error[after] < D_BAND) and error[~after][-1] >= D_BAND
+    from fismc.web.questions import _measures
+
+    t = np.arange(3001) * 0.1
+    e = np.where(np.isclose(t, 5.0), 0.02, np.where(np.isclose(t, 20.0), 0.05, 0.001))
+    d = np.sin(t)
+    miss = np.where(t <= 7.2 + 1e-9, 0.1, 0.01)
+    y = np.vstack([np.tile(e, (3, 1)) / np.sqrt(3), np.zeros((3, t.size)),
+                   np.tile(d + miss / np.sqrt(6), (6, 1)), np.tile(d, (6, 1)),
+                   np.zeros((6, t.size))])  # fmt: skip
+    labels = ([f"p[{i}]" for i in range(3)] + [f"p_d[{i}]" for i in range(3)]
+              + [f"d_hat[{i}]" for i in range(6)] + [f"d[{i}]" for i in range(6)]
+              + [f"z0[{i}]" for i in range(6)])  # fmt: skip
+    m = _measures(ct.TimeResponseData(t, y, output_labels=labels, issiso=False))
+    assert m["start"] == pytest.approx(0.02, rel=1e-12)
+    assert m["d_settle"] == pytest.approx(7.3)
 
 
 def test_the_docs_answer_key_is_the_models(found):
