@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fismc.analysis.metrics import table3_metrics
+from fismc.analysis.metrics import signal, table3_metrics
 from fismc.blocks.parameters import BOUNDS
 from fismc.cli import main
 from fismc.manipulator import Manipulator, from_urdf, paper_arm
@@ -477,3 +477,298 @@ def test_every_slider_stays_in_its_parameters_range_and_reaches_the_paper_s_valu
                 if base in params:
                     value = np.ravel(params[base])[int(index.rstrip("]") or 0)]
                     assert slider.low <= value <= slider.high, (key, param, value)
+
+
+# --- the lesson's page: compare, save, zoom, stay responsive, every person -----------
+SVG = "{http://www.w3.org/2000/svg}"
+FAINT = "0.4"  # the compared run's lines' opacity (app.js)
+
+
+def _svg(page, plot):
+    """The plot ``plot`` as the page saves it in SVG, parsed."""
+    import xml.etree.ElementTree as ET
+
+    return ET.fromstring(page.page.evaluate("id => fismc.svg(id)", plot))
+
+
+def _curves(root, colour, faint=False):
+    """The vertices (x, y) of each data line stroked in ``colour`` (``faint``: the
+    compared run's); a grid line or a legend's sample has two."""
+    curves = []
+    for path in root.iter(SVG + "path"):
+        if path.get("stroke") != colour or (path.get("opacity") == FAINT) != faint:
+            continue
+        vertices = re.findall(r"[ML](-?[\d.]+) (-?[\d.]+)", path.get("d"))
+        if len(vertices) > 2:
+            curves.append(np.array(vertices, dtype=float))
+    return curves
+
+
+def _time_ticks(root):
+    """The time axis' tick labels of a plot's SVG (centred, below the frame)."""
+    texts = [t for t in root.iter(SVG + "text") if t.get("text-anchor") == "middle"]
+    return sorted(float(t.text) for t in texts if re.fullmatch(r"[\d.]+", t.text))
+
+
+def _error_x(response):
+    """e_x in mm at the page's samples (0.1 s) of a `simulate` response."""
+    p, pd = signal(response, "p"), signal(response, "p_d")
+    every = np.searchsorted(response.time, np.arange(0, response.time[-1] + 1e-9, 0.1) - 1e-9)
+    return 1000 * (p[0] - pd[0])[every]
+
+
+def _affine(u, v):
+    """The least-squares map v = a + b u and its largest residual."""
+    (a, b), *_ = np.linalg.lstsq(np.c_[np.ones_like(u), u], v, rcond=None)
+    return a, b, np.abs(a + b * u - v).max()
+
+
+def test_a_plot_saved_as_svg_draws_the_run_s_samples_where_the_axes_say(page):
+    """The SVG of the errors' plot has one vertex per sample of e_x, at x affine in the
+    time and y affine in e_x (to the 0.01 px the SVG is written with); zoomed to 100-200
+    s by the typed window, the vertices are that window's (one either side) and its time
+    ticks 100, 120, ..., 200, in every time plot."""
+    e_x = _error_x(simulate(case(5)))
+    (curve,) = _curves(_svg(page, "errors"), "#1f77b4")
+    assert len(curve) == len(e_x) == 3001
+    t = 0.1 * np.arange(3001)
+    a, slope, worst = _affine(t, curve[:, 0])
+    assert slope > 0 and worst <= 0.006
+    a, slope, worst = _affine(e_x, curve[:, 1])
+    assert slope < 0 and worst <= 0.006  # up is -y on a screen
+    page.page.fill("#from", "100")
+    page.page.fill("#to", "200")
+    page.page.press("#to", "Tab")  # a typed value applies on change
+    assert page.page.evaluate("fismc.window") == [100, 200]
+    (curve,) = _curves(_svg(page, "errors"), "#1f77b4")
+    assert len(curve) == 2001 - 999 + 1  # samples 999..2001: the window and one either side
+    assert _affine(e_x[999:2002], curve[:, 1])[2] <= 0.006  # y rescaled to the window
+    for plot in ("errors", "disturbance", "torque"):
+        assert _time_ticks(_svg(page, plot)) == [100, 120, 140, 160, 180, 200], plot
+
+
+def test_each_plot_downloads_as_png_and_svg(page, tmp_path):
+    """Each plot's buttons save it: the PNG has the canvas' pixels (same size, same ink),
+    the SVG is the page's drawing of it."""
+    import matplotlib.image
+
+    for plot in ("errors", "disturbance", "torque", "arm"):
+        with page.page.expect_download() as got:
+            page.page.click(f"button[data-plot={plot}][data-format=png]")
+        assert got.value.suggested_filename == f"fismc_5_{plot}.png"
+        path = tmp_path / f"{plot}.png"
+        got.value.save_as(path)
+        assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        image = matplotlib.image.imread(path)
+        size, ink = page.page.evaluate("""id => { const c = document.getElementById(id);
+            const d = c.getContext("2d").getImageData(0, 0, c.width, c.height).data;
+            let n = 0; for (let i = 0; i < d.length; i += 4) if (d[i + 3] && d[i] < 200) n++;
+            return [[c.height, c.width], n]; }""", plot)  # fmt: skip
+        assert list(image.shape[:2]) == size
+        assert ((image[..., 3] > 0) & (image[..., 0] < 200 / 255)).sum() == ink > 100
+        with page.page.expect_download() as got:
+            page.page.click(f"button[data-plot={plot}][data-format=svg]")
+        assert got.value.suggested_filename == f"fismc_5_{plot}.svg"
+        got.value.save_as(tmp_path / f"{plot}.svg")
+        drawn = page.page.evaluate("id => fismc.svg(id)", plot)
+        assert (tmp_path / f"{plot}.svg").read_text() == drawn
+
+
+def test_the_previous_or_a_pinned_run_is_compared_on_every_plot_and_in_table_3(page):
+    """After a slider moves, Table 3 has the previous run's row (simulate's at the old
+    value) and every plot its lines, faint, on the same axes; a pinned run stays the
+    compared one while sliders move; unticked, the comparison goes."""
+    base = simulate(case(5))
+    page.set_slider("Kp", 12)
+    assert page.page.inner_text("#other th") == "previous run: Kp = 10"
+    _close_to(page.table("other"), table3_metrics(base))
+    _close_to(page.table(), table3_metrics(simulate(case(5), params={"Kp": 12.0})))
+    errors = _svg(page, "errors")
+    (now,) = _curves(errors, "#1f77b4")
+    (before,) = _curves(errors, "#1f77b4", faint=True)
+    e_12 = _error_x(simulate(case(5), params={"Kp": 12.0}))
+    a, b, _ = _affine(e_12, now[:, 1])  # the axes' map, from this run's line
+    np.testing.assert_allclose(before[:, 1], a + b * _error_x(base), rtol=0, atol=0.006)
+    page.page.focus("#time")
+    page.page.keyboard.press("End")  # the arm at the run's end, with the traces so far
+    for plot, colour in (("disturbance", "#222"), ("torque", "#2ca02c"), ("arm", "#ff7f0e")):
+        assert len(_curves(_svg(page, plot), colour, faint=True)) == 1, plot
+    page.page.click("#pin")
+    assert page.page.get_attribute("#pin", "aria-pressed") == "true"
+    page.set_slider("Kp", 14)
+    page.set_slider("C1", 8)
+    assert page.page.inner_text("#other th") in ("pinned run: Kp = 12, C1 = 4",
+                                                  "pinned run: C1 = 4, Kp = 12")  # fmt: skip
+    _close_to(page.table("other"), table3_metrics(simulate(case(5), params={"Kp": 12.0})))
+    page.page.click("#pin")  # unpinned: the previous run again
+    assert page.page.inner_text("#other th") == "previous run: C1 = 4"
+    page.page.uncheck("#overlay")
+    assert page.page.is_hidden("#other")
+    assert _curves(_svg(page, "errors"), "#1f77b4", faint=True) == []
+
+
+def test_the_time_axis_zooms_and_pans_with_keys_and_pointer(page):
+    window = lambda: page.page.evaluate("fismc.window")  # noqa: E731
+    page.page.focus("#errors")
+    page.page.keyboard.press("+")  # half the window, about its centre
+    assert window() == [75, 225]
+    page.page.keyboard.press("ArrowRight")  # a fifth of it later
+    assert window() == pytest.approx([105, 255])
+    page.page.keyboard.press("-")  # twice as long: past the run's end, so cut there
+    assert window() == pytest.approx([30, 300])
+    page.page.keyboard.press("0")
+    assert window() == [0, 300]
+    page.page.keyboard.press("+")
+    box = page.page.locator("#errors").bounding_box()
+    frame = page.page.evaluate("document.getElementById('errors').frame")
+    x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+    page.page.mouse.move(x, y)
+    page.page.mouse.down()
+    page.page.mouse.move(x - 100, y, steps=4)  # dragged left: later times come in
+    page.page.mouse.up()
+    assert window() == pytest.approx([75 + 150 * 100 / frame["w"], 225 + 150 * 100 / frame["w"]])
+    t0, t1 = window()
+    frame = page.page.evaluate("document.getElementById('errors').frame")  # its new margin
+    under = t0 + (x - box["x"] - frame["left"]) / frame["w"] * (t1 - t0)
+    page.page.mouse.move(x, y)
+    page.page.keyboard.down("Control")
+    page.page.mouse.wheel(0, -100)  # ctrl + wheel (a pinch): zoom about the pointer
+    page.page.keyboard.up("Control")
+    page.page.wait_for_function(f"fismc.window[1] - fismc.window[0] < {t1 - t0 - 1}")
+    z0, z1 = window()
+    assert z1 - z0 == pytest.approx((t1 - t0) * np.exp(-0.5))
+    assert z0 + (under - t0) / (t1 - t0) * (z1 - z0) == pytest.approx(under)  # stays put
+    page.page.dblclick("#errors")
+    assert window() == [0, 300]
+
+
+def test_the_page_answers_its_input_within_100_ms_while_a_run_goes_on(page):
+    """A 3000-s run (about 1.5 s here) steps in slices between which the page handles
+    its input: every key pressed during it is handled within 100 ms of its arrival (run
+    in one call, the page answered after the whole run). Slicing changes nothing: the
+    run is the one made with no input, to the bit; and a slider moved during a run of
+    the page replaces it (one run completes, at the new value)."""
+    page.page.evaluate("""() => {
+        window._late = []; window._done = false;
+        document.addEventListener("keydown", (ev) => {
+            if (!window._done) window._late.push(performance.now() - ev.timeStamp); }, true);
+        window._run = fismc.simulate("5", {Kp: 11}, 3000)
+            .then((r) => { window._done = true; return r; }); }""")  # fmt: skip
+    page.page.focus("#from")
+    while not page.page.evaluate("window._done"):
+        page.page.keyboard.press("Shift")
+    late = page.page.evaluate("window._late")
+    assert len(late) >= 10 and max(late) < 100, (len(late), max(late))
+    same = page.page.evaluate("""async () => {
+        const a = await window._run, b = await fismc.simulate("5", {Kp: 11}, 3000);
+        return a.rows === b.rows && a.data.every((v, i) => Object.is(v, b.data[i])); }""")
+    assert same
+    done = page.runs()
+    page.page.evaluate("""async () => {  // Kp = 5 as soon as the run at Kp = 3 has begun
+        const kp = document.getElementById("slider-Kp"), status = document.getElementById("status");
+        kp.value = 3; kp.dispatchEvent(new Event("input"));
+        while (!/^Running\\.\\.\\. \\d+ %$/.test(status.textContent))
+            await new Promise((r) => setTimeout(r, 0));
+        kp.value = 5; kp.dispatchEvent(new Event("input")); }""")
+    page.wait_runs(done + 1)
+    page.page.wait_for_timeout(300)
+    assert page.runs() == done + 1  # the run at Kp = 3 was replaced
+    _close_to(page.table(), table3_metrics(simulate(case(5), params={"Kp": 5.0})))
+
+
+def _overlap(a, b):
+    """Whether boxes [x, y, w, h] share any point."""
+    return a[0] < b[0] + b[2] and b[0] < a[0] + a[2] and a[1] < b[1] + b[3] and b[1] < a[1] + a[3]
+
+
+def test_the_arm_view_s_labels_never_overlap_as_it_turns(page):
+    """Turned all the way round at seven pitches, the labels of the axes and the current
+    never overlap; drawn where they point (right of their tips), they do at some views."""
+    arm = page.page.locator("#arm")
+    arm.focus()
+    naive, views = 0, 0
+    for _ in range(7):  # pitches
+        for _ in range(16):  # turns
+            labels = page.page.evaluate("fismc.labels")
+            assert len(labels) == 4  # x, y, z and the current
+            boxes = [label["box"] for label in labels]
+            for i in range(4):
+                for j in range(i):
+                    assert not _overlap(boxes[i], boxes[j]), (labels[i], labels[j])
+            at_tips = [[lab["x"] + 4, lab["y"] - 7, lab["box"][2], 14] for lab in labels]
+            naive += any(_overlap(at_tips[i], at_tips[j]) for i in range(4) for j in range(i))
+            views += 1
+            for _ in range(4):
+                arm.press("ArrowRight")
+        for _ in range(5):
+            arm.press("ArrowDown")
+    assert views == 112 and naive > 0, naive
+
+
+@pytest.mark.parametrize("width", [390, 1280])
+def test_the_page_passes_axe_core_s_accessibility_rules(browser, site, width):
+    """axe-core (Deque's engine, every rule of its default set: WCAG 2.x A and AA and
+    best practices) finds no violation of any impact, with the comparison row, the
+    "why" text and a log plot shown, on a phone and on a laptop."""
+    from axe_playwright_python.sync_playwright import Axe
+
+    page = Page(browser, site, width=width)
+    try:
+        page.set_slider("Kp", 12)
+        page.page.click("#why summary")
+        page.page.check("#logd")
+        results = Axe().run(page.page)
+        violations = [(v["id"], v["impact"], [n["target"] for n in v["nodes"]])
+                      for v in results.response["violations"]]  # fmt: skip
+        assert violations == []
+        assert page.errors == []
+    finally:
+        page.close()
+
+
+def test_every_control_is_reached_and_worked_with_the_keyboard_alone(page):
+    """Tab reaches every control of the page once, in the page's order; each then does
+    its work from the keyboard: a slider's arrow reruns at its next value, the scenario
+    menu's arrow chooses the next, Space pins the run and unticks the comparison, Enter
+    opens "why", downloads the CSV and plays the arm."""
+    describe = """() => { const e = document.activeElement;
+        return e.id || (e.dataset.plot ? `${e.dataset.plot}.${e.dataset.format}` : e.tagName); }"""
+    controls = page.page.evaluate("""() => [...document.querySelectorAll(
+        "select, input, button, summary, [tabindex='0']")].map((e) =>
+        e.id || (e.dataset.plot ? `${e.dataset.plot}.${e.dataset.format}` : e.tagName))""")
+    reached = []
+    for _ in range(len(controls) + 2):
+        page.page.keyboard.press("Tab")
+        reached.append(page.page.evaluate(describe))
+    first = reached.index(controls[0])
+    assert reached[first : first + len(controls)] == controls
+    assert {"scenario", "slider-Kp", "run", "pin", "overlay", "from", "errors.svg", "SUMMARY",
+            "errors", "arm", "time", "play"} <= set(controls)  # fmt: skip
+    done = page.runs()
+    page.page.focus("#slider-Kp")
+    page.page.keyboard.press("ArrowRight")  # one step: Kp 10 -> 11
+    page.wait_runs(done + 1)
+    _close_to(page.table(), table3_metrics(simulate(case(5), params={"Kp": 11.0})))
+    page.page.focus("#pin")
+    page.page.keyboard.press("Space")
+    assert page.page.get_attribute("#pin", "aria-pressed") == "true"
+    page.page.focus("#overlay")
+    page.page.keyboard.press("Space")
+    assert page.page.is_hidden("#other")
+    page.page.focus("#why summary")
+    page.page.keyboard.press("Enter")
+    assert page.page.evaluate("document.getElementById('why').open")
+    page.page.focus("#csv")
+    with page.page.expect_download() as got:
+        page.page.keyboard.press("Enter")
+    assert got.value.suggested_filename == "fismc_5.csv"
+    page.page.focus("#play")
+    page.page.keyboard.press("Enter")
+    assert page.page.inner_text("#play") == "Pause"
+    page.page.keyboard.press("Enter")
+    assert page.page.inner_text("#play") == "Play"
+    done = page.runs()
+    page.page.focus("#scenario")
+    page.page.keyboard.press("ArrowDown")  # case 5 -> the next in the menu
+    page.wait_runs(done + 1)
+    assert page.page.input_value("#scenario") != "5"

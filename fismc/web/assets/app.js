@@ -85,24 +85,64 @@
     return scenario;
   }
 
-  // One run from t = 0 to T: every output at t = 0, period, ..., T (fismc/web/c/web.c).
-  async function simulate(key, settings, T) {
+  // The page computes for at most this long before it lets the browser answer its input.
+  const SLICE_MS = 20;
+  const queues = {};  // a module runs one run at a time: a run waits for the one before
+
+  // A turn back to the browser: its input at once (scheduler.yield, where there is one),
+  // and a task's end every FRAME_MS, so that it also draws.
+  const FRAME_MS = 60;
+  let lastTask = 0;
+  function yieldToBrowser() {
+    if (window.scheduler && scheduler.yield && performance.now() - lastTask < FRAME_MS) return scheduler.yield();
+    lastTask = performance.now();
+    return new Promise((resolve) => {
+      const channel = new MessageChannel();
+      channel.port1.onmessage = () => resolve();
+      channel.port2.postMessage(null);
+    });
+  }
+
+  // One run from t = 0 to T: every output at t = 0, period, ..., T (fismc/web/c/web.c),
+  // stepped in slices of SLICE_MS between which the page answers its input. Returns null
+  // if `cancelled()` turns true between two slices (a newer run replaces this one).
+  async function simulate(key, settings, T, { cancelled = () => false, progress = () => {} } = {}) {
     const scenario = check(key, settings, T);
-    const e = await load(key);
-    if (e.fismc_web_new() !== 0) throw new Error("the model has no memory left");
-    for (const [name, value] of Object.entries(settings)) {
-      const param = scenario.params[name];
-      if (param) for (const vr of param.vrs) e.fismc_web_set(vr, value);
+    settings = { ...settings };  // as they were asked, whatever changes while it runs
+    const before = queues[scenario.module];
+    let release;
+    queues[scenario.module] = new Promise((resolve) => { release = resolve; });
+    await before;
+    try {
+      const e = await load(key);
+      if (e.fismc_web_new() !== 0) throw new Error("the model has no memory left");
+      for (const [name, value] of Object.entries(settings)) {
+        const param = scenario.params[name];
+        if (param) for (const vr of param.vrs) e.fismc_web_set(vr, value);
+      }
+      const expected = Math.floor(T / SITE.period + 1e-9) + 1;
+      const start = performance.now();
+      if (e.fismc_web_start(T, SITE.period) < 0) throw new Error("the model has no memory left");
+      let rows = 0, chunk = 8, busy = 0;
+      while (!e.fismc_web_over()) {
+        const t0 = performance.now();
+        rows = e.fismc_web_advance(chunk);
+        const spent = performance.now() - t0;
+        busy += spent;  // the next slice as long as SLICE_MS, growing at most fourfold
+        chunk = Math.max(1, Math.min(4 * chunk, Math.floor((chunk * SLICE_MS) / Math.max(spent, 0.1))));
+        if (e.fismc_web_over()) break;
+        progress(rows / expected);
+        await yieldToBrowser();
+        if (cancelled()) return null;
+      }
+      const seconds = (performance.now() - start) / 1000;
+      const ny = e.fismc_web_ny();
+      const data = new Float64Array(e.memory.buffer, e.fismc_web_samples(), rows * ny).slice();
+      const message = rows < expected ? cString(e, e.fismc_web_message()) : "";
+      return { key, scenario, T, rows, ny, data, seconds, busy: busy / 1000, message, settings };
+    } finally {
+      release();
     }
-    const start = performance.now();
-    const rows = e.fismc_web_run(T, SITE.period);
-    const seconds = (performance.now() - start) / 1000;
-    if (rows < 0) throw new Error("the model has no memory left");
-    const ny = e.fismc_web_ny();
-    const data = new Float64Array(e.memory.buffer, e.fismc_web_samples(), rows * ny).slice();
-    const expected = Math.floor(T / SITE.period + 1e-9) + 1;
-    const message = rows < expected ? cString(e, e.fismc_web_message()) : "";
-    return { key, scenario, T, rows, ny, data, seconds, message, settings: { ...settings } };
   }
 
   // The samples of output `label` (e.g. "p[0]"), one per row.
@@ -143,7 +183,7 @@
     return { E_x: E[0], E_y: E[1], E_z: E[2], E_t, E_d };
   }
 
-  // --- plots --------------------------------------------------------------------------
+  // --- drawing surfaces: a canvas, or an SVG drawn by the same code ------------------
   function sized(canvas) {
     const ratio = window.devicePixelRatio || 1;
     const width = Math.max(canvas.clientWidth, 200);
@@ -153,9 +193,80 @@
     const ctx = canvas.getContext("2d");
     ctx.setTransform(ratio, 0, 0, ratio, 0, 0);
     ctx.clearRect(0, 0, width, height);
-    return { ctx, width, height };
+    return { ctx, width, height, canvas };
   }
 
+  const measurer = document.createElement("canvas").getContext("2d");
+  const xml = (text) => String(text).replace(/[&<>"]/g, (c) => ({ "&": "&amp;", "<": "&lt;", ">": "&gt;", '"': "&quot;" })[c]);
+  const STYLE = ["strokeStyle", "fillStyle", "lineWidth", "font", "textAlign", "textBaseline", "lineCap", "globalAlpha"];
+
+  // The part of CanvasRenderingContext2D the page draws with, writing SVG: a plot saved
+  // as SVG is the plot on the screen, in vectors.
+  class SvgContext {
+    constructor(width, height) {
+      Object.assign(this, { strokeStyle: "#000", fillStyle: "#000", lineWidth: 1, font: "10px sans-serif",
+        textAlign: "start", textBaseline: "alphabetic", lineCap: "butt", globalAlpha: 1 });
+      Object.assign(this, { width, height, body: [], defs: [], stack: [], m: [1, 0, 0, 1, 0, 0], dash: [], d: [], groups: 0 });
+    }
+    save() {
+      this.stack.push({ style: STYLE.map((k) => this[k]), m: this.m.slice(), dash: this.dash, groups: this.groups });
+      this.groups = 0;
+    }
+    restore() {
+      const saved = this.stack.pop();
+      this.body.push("</g>".repeat(this.groups));
+      STYLE.forEach((k, i) => { this[k] = saved.style[i]; });
+      Object.assign(this, { m: saved.m, dash: saved.dash, groups: saved.groups });
+    }
+    setTransform(...m) { this.m = m; }
+    translate(x, y) { const m = this.m; m[4] += m[0] * x + m[2] * y; m[5] += m[1] * x + m[3] * y; }
+    rotate(a) {
+      const [p, q, r, s, e, f] = this.m, c = Math.cos(a), n = Math.sin(a);
+      this.m = [p * c + r * n, q * c + s * n, r * c - p * n, s * c - q * n, e, f];
+    }
+    point(x, y) {
+      const m = this.m;
+      return `${+(m[0] * x + m[2] * y + m[4]).toFixed(2)} ${+(m[1] * x + m[3] * y + m[5]).toFixed(2)}`;
+    }
+    clearRect() {}
+    setLineDash(dash) { this.dash = dash.slice(); }
+    beginPath() { this.d = []; }
+    moveTo(x, y) { this.d.push(`M${this.point(x, y)}`); }
+    lineTo(x, y) { this.d.push(`L${this.point(x, y)}`); }
+    rect(x, y, w, h) { this.moveTo(x, y); this.lineTo(x + w, y); this.lineTo(x + w, y + h); this.lineTo(x, y + h); this.d.push("Z"); }
+    arc(x, y, r) {  // a whole circle, the only arc the page draws, in two halves
+      this.moveTo(x + r, y);
+      this.d.push(`A${r} ${r} 0 1 1 ${this.point(x - r, y)}`, `A${r} ${r} 0 1 1 ${this.point(x + r, y)}`);
+    }
+    opacity() { return this.globalAlpha < 1 ? ` opacity="${this.globalAlpha}"` : ""; }
+    stroke() {
+      const dash = this.dash.length ? ` stroke-dasharray="${this.dash.join(" ")}"` : "";
+      this.body.push(`<path d="${this.d.join("")}" fill="none" stroke="${this.strokeStyle}" ` +
+        `stroke-width="${this.lineWidth}" stroke-linecap="${this.lineCap}"${dash}${this.opacity()}/>`);
+    }
+    fill() { this.body.push(`<path d="${this.d.join("")}" fill="${this.fillStyle}"${this.opacity()}/>`); }
+    clip() {
+      const id = `clip${this.defs.length}`;
+      this.defs.push(`<clipPath id="${id}"><path d="${this.d.join("")}"/></clipPath>`);
+      this.body.push(`<g clip-path="url(#${id})">`);
+      this.groups++;
+    }
+    measureText(text) { measurer.font = this.font; return measurer.measureText(text); }
+    fillText(text, x, y) {
+      const anchor = { left: "start", start: "start", center: "middle", right: "end", end: "end" }[this.textAlign];
+      const baseline = { top: "hanging", middle: "central", bottom: "text-after-edge" }[this.textBaseline] || "alphabetic";
+      this.body.push(`<text transform="matrix(${this.m.map((v) => +v.toFixed(4)).join(" ")})" x="${x}" y="${y}" ` +
+        `text-anchor="${anchor}" dominant-baseline="${baseline}" fill="${this.fillStyle}" ` +
+        `style="font: ${this.font}"${this.opacity()}>${xml(text)}</text>`);
+    }
+    svg() {
+      return `<svg xmlns="http://www.w3.org/2000/svg" width="${this.width}" height="${this.height}" ` +
+        `viewBox="0 0 ${this.width} ${this.height}"><defs>${this.defs.join("")}</defs>` +
+        `<rect width="100%" height="100%" fill="#fff"/>${this.body.join("")}${"</g>".repeat(this.groups)}</svg>`;
+    }
+  }
+
+  // --- plots --------------------------------------------------------------------------
   function niceTicks(lo, hi, count) {
     const raw = (hi - lo) / count;
     const base = 10 ** Math.floor(Math.log10(raw));
@@ -171,14 +282,17 @@
     return Math.abs(v) >= 1e4 || (Math.abs(v) < 1e-3 && v !== 0) ? v.toExponential(0) : `${+v.toPrecision(4)}`;
   }
 
-  // Lines against time: lines = [{y, colour, name, dash}], on a log axis if `log`.
-  function plot(canvas, time, lines, { ylabel, log = false, T }) {
-    const { ctx, width, height } = sized(canvas);
-    const left = 64, right = 12, top = 12, bottom = 36;
-    const w = width - left - right, h = height - top - bottom;
+  // Lines against time over the window [t0, t1]: lines = [{y, colour, name, dash, faint}]
+  // (y[k] at t = k period; a faint line is the compared run's, named once in the legend
+  // by `compared`), on a log axis if `log`. Keeps the plot's frame on the surface's
+  // canvas, for the pointer's zoom and pan.
+  function plot(surface, lines, { ylabel, log = false, window: [t0, t1], compared = "" }) {
+    const { ctx, width, height } = surface;
+    const first = Math.max(0, Math.floor(t0 / SITE.period)), last = Math.ceil(t1 / SITE.period);
     let lo = Infinity, hi = -Infinity;
     for (const line of lines) {
-      for (const v of line.y) {
+      for (let k = first; k <= Math.min(last, line.y.length - 1); k++) {
+        const v = line.y[k];
         if (!Number.isFinite(v) || (log && v <= 0)) continue;
         lo = Math.min(lo, v);
         hi = Math.max(hi, v);
@@ -189,23 +303,28 @@
     if (hi - lo < 1e-12) { lo -= 1; hi += 1; }
     const pad = 0.05 * (hi - lo);
     lo -= pad; hi += pad;
-    const X = (t) => left + (w * t) / T;
-    const Y = (v) => top + h * (1 - ((log ? Math.log10(Math.max(v, 1e-300)) : v) - lo) / (hi - lo));
     ctx.font = "12px system-ui, sans-serif";
+    const yticks = log ? niceTicks(Math.ceil(lo), Math.floor(hi), 6).filter(Number.isInteger) : niceTicks(lo, hi, 5);
+    const ytext = yticks.map((v) => (log ? `1e${v}` : label(v)));
+    // the tick labels' widest sets the margin, so the axis' name never runs into them
+    const left = 30 + Math.max(...ytext.map((t) => ctx.measureText(t).width), 0), right = 12, top = 12, bottom = 36;
+    const w = width - left - right, h = height - top - bottom;
+    if (surface.canvas) surface.canvas.frame = { left, w, t0, t1 };
+    const X = (t) => left + (w * (t - t0)) / (t1 - t0);
+    const Y = (v) => top + h * (1 - ((log ? Math.log10(Math.max(v, 1e-300)) : v) - lo) / (hi - lo));
     ctx.strokeStyle = "#ddd";
     ctx.fillStyle = "#444";
     ctx.lineWidth = 1;
-    const yticks = log ? niceTicks(Math.ceil(lo), Math.floor(hi), 6).filter(Number.isInteger) : niceTicks(lo, hi, 5);
     ctx.textAlign = "right";
     ctx.textBaseline = "middle";
-    for (const v of yticks) {
+    yticks.forEach((v, i) => {
       const y = log ? top + h * (1 - (v - lo) / (hi - lo)) : Y(v);
       ctx.beginPath(); ctx.moveTo(left, y); ctx.lineTo(left + w, y); ctx.stroke();
-      ctx.fillText(log ? `1e${v}` : label(v), left - 6, y);
-    }
+      ctx.fillText(ytext[i], left - 6, y);
+    });
     ctx.textAlign = "center";
     ctx.textBaseline = "top";
-    for (const t of niceTicks(0, T, 6)) {
+    for (const t of niceTicks(t0, t1, 6)) {
       ctx.beginPath(); ctx.moveTo(X(t), top); ctx.lineTo(X(t), top + h); ctx.stroke();
       ctx.fillText(label(t), X(t), top + h + 4);
     }
@@ -217,32 +336,39 @@
     ctx.restore();
     ctx.save();
     ctx.beginPath(); ctx.rect(left, top, w, h); ctx.clip();
-    for (const line of lines) {
+    for (const line of [...lines.filter((l) => l.faint), ...lines.filter((l) => !l.faint)]) {
       ctx.strokeStyle = line.colour;
-      ctx.lineWidth = 1.5;
+      ctx.lineWidth = line.faint ? 1 : 1.5;
+      ctx.globalAlpha = line.faint ? 0.4 : 1;
       ctx.setLineDash(line.dash || []);
       ctx.beginPath();
       let drawing = false;
-      for (let k = 0; k < line.y.length; k++) {
+      for (let k = Math.max(first - 1, 0); k <= Math.min(last + 1, line.y.length - 1); k++) {
         const v = line.y[k];
         if (!Number.isFinite(v) || (log && v <= 0)) { drawing = false; continue; }
-        if (drawing) ctx.lineTo(X(time[k]), Y(v)); else ctx.moveTo(X(time[k]), Y(v));
+        if (drawing) ctx.lineTo(X(k * SITE.period), Y(v)); else ctx.moveTo(X(k * SITE.period), Y(v));
         drawing = true;
       }
       ctx.stroke();
     }
     ctx.restore();
-    ctx.setLineDash([]);
     ctx.textAlign = "left";
     ctx.textBaseline = "middle";
-    let x = left + 8;
-    for (const line of lines) {
+    const legend = lines.filter((l) => !l.faint);
+    if (compared) legend.push({ colour: "#888", name: compared, faint: true });
+    let x = left + 8, y = top + 10;
+    for (const line of legend) {
+      const wide = 30 + ctx.measureText(line.name).width;
+      if (x > left + 8 && x + wide > left + w) { x = left + 8; y += 16; }  // a narrow screen
       ctx.strokeStyle = line.colour;
+      ctx.lineWidth = line.faint ? 1 : 1.5;
+      ctx.globalAlpha = line.faint ? 0.6 : 1;
       ctx.setLineDash(line.dash || []);
-      ctx.beginPath(); ctx.moveTo(x, top + 10); ctx.lineTo(x + 18, top + 10); ctx.stroke();
+      ctx.beginPath(); ctx.moveTo(x, y); ctx.lineTo(x + 18, y); ctx.stroke();
+      ctx.globalAlpha = 1;
       ctx.fillStyle = "#222";
-      ctx.fillText(line.name, x + 22, top + 10);
-      x += 30 + ctx.measureText(line.name).width;
+      ctx.fillText(line.name, x + 22, y);
+      x += wide;
     }
     ctx.setLineDash([]);
   }
@@ -292,11 +418,37 @@
     return out;
   }
 
-  const view = { yaw: -0.9, pitch: 0.45, k: 0 };
+  // Labels where they overlap no label drawn before: each tries the places around its
+  // point in turn, then the same places farther out. Returns the boxes, [x, y, w, h].
+  function placeLabels(ctx, labels) {
+    const boxes = [];
+    const clear = (b) => boxes.every((o) => b[0] + b[2] + 1 < o[0] || o[0] + o[2] + 1 < b[0] ||
+      b[1] + b[3] + 1 < o[1] || o[1] + o[3] + 1 < b[1]);
+    ctx.textAlign = "left";
+    ctx.textBaseline = "middle";
+    for (const { text, x, y, colour } of labels) {
+      const w = ctx.measureText(text).width, h = 14;
+      const around = [[4, 0], [4, -h], [4, h], [-w - 4, 0], [-w / 2, -h], [-w / 2, h], [-w - 4, -h], [-w - 4, h]];
+      let box = null;
+      for (let far = 1; far <= 6 && !box; far++) {
+        for (const [dx, dy] of around) {
+          const b = [x + far * dx, y + far * dy - h / 2, w, h];
+          if (clear(b)) { box = b; break; }
+        }
+      }
+      box = box || [x + 4, y - h / 2, w, h];
+      boxes.push(box);
+      ctx.fillStyle = colour;
+      ctx.fillText(text, box[0], box[1] + h / 2);
+    }
+    return boxes;
+  }
 
-  function drawArm() {
-    const canvas = $("arm");
-    const { ctx, width, height } = sized(canvas);
+  const view = { yaw: -0.9, pitch: 0.45, k: 0 };
+  let armLabels = [];
+
+  function drawArm(surface) {
+    const { ctx, width, height } = surface;
     if (!result || result.rows === 0) return;
     const k = Math.min(view.k, result.rows - 1);
     const theta = [0, 1, 2, 3, 4, 5].map((i) => series(result, `theta[${i}]`)[k]);
@@ -314,27 +466,34 @@
     const scale = (0.8 * Math.min(width, height)) / span;
     const mx = (Math.max(...xs) + Math.min(...xs)) / 2, my = (Math.max(...ys) + Math.min(...ys)) / 2;
     const screen = (v) => { const c = camera(v); return [width / 2 + scale * (c[0] - mx), height / 2 - scale * (c[1] - my)]; };
+    ctx.font = "12px system-ui, sans-serif";
     ctx.lineWidth = 1;
+    const labels = [];
     for (const [axis, name] of [[[0.3, 0, 0], "x"], [[0, 0.3, 0], "y"], [[0, 0, 0.3], "z"]]) {
       const [x0, y0] = screen([0, 0, 0]), [x1, y1] = screen(axis);
       ctx.strokeStyle = "#999";
       ctx.beginPath(); ctx.moveTo(x0, y0); ctx.lineTo(x1, y1); ctx.stroke();
-      ctx.fillStyle = "#777";
-      ctx.fillText(name, x1 + 3, y1);
+      labels.push({ text: name, x: x1, y: y1, colour: "#666" });
     }
-    const path = (rows, upto, colour, dash) => {
+    const path = (run, rows, upto, colour, dash) => {
       ctx.strokeStyle = colour;
       ctx.setLineDash(dash);
       ctx.beginPath();
-      for (let j = 0; j <= upto; j++) {
+      for (let j = 0; j <= Math.min(upto, run.rows - 1); j++) {
         const [x, y] = screen([rows[0][j], rows[1][j], rows[2][j]]);
         if (j) ctx.lineTo(x, y); else ctx.moveTo(x, y);
       }
       ctx.stroke();
       ctx.setLineDash([]);
     };
-    path(pd, result.rows - 1, "#aaa", [4, 4]);
-    path(p, k, COLOURS[0], []);
+    path(result, pd, result.rows - 1, "#aaa", [4, 4]);
+    const compared = other();
+    if (compared) {
+      ctx.globalAlpha = 0.4;
+      path(compared, signal(compared, "p", 3), k, COLOURS[1], []);
+      ctx.globalAlpha = 1;
+    }
+    path(result, p, k, COLOURS[0], []);
     const ends = tubes(theta).map(([a, b]) => ({ a, b, depth: (camera(a)[2] + camera(b)[2]) / 2 }));
     ends.sort((u, v) => v.depth - u.depth);
     ctx.lineCap = "round";
@@ -347,11 +506,12 @@
       ctx.lineWidth = 5;
       ctx.beginPath(); ctx.moveTo(x0, y0); ctx.lineTo(x1, y1); ctx.stroke();
     }
+    ctx.lineCap = "butt";
     const [tx, ty] = screen([pd[0][k], pd[1][k], pd[2][k]]);
     ctx.fillStyle = COLOURS[3];
     ctx.beginPath(); ctx.arc(tx, ty, 4, 0, 2 * Math.PI); ctx.fill();
     // the current, along x: an arrow from the base, as long as 10 s of its flow
-    const u = "current" in values ? values.current : 0;
+    const u = result.settings.current || 0;
     if (u > 0) {
       const [x0, y0] = screen([0, 0, 0]), [x1, y1] = screen([10 * u, 0, 0]);
       const a = Math.atan2(y1 - y0, x1 - x0);
@@ -361,13 +521,16 @@
       ctx.beginPath(); ctx.moveTo(x1, y1);
       ctx.lineTo(x1 - 9 * Math.cos(a - 0.4), y1 - 9 * Math.sin(a - 0.4));
       ctx.lineTo(x1 - 9 * Math.cos(a + 0.4), y1 - 9 * Math.sin(a + 0.4)); ctx.fill();
-      ctx.fillText(`current ${u} m/s`, x1 + 5, y1 + 12);
+      labels.push({ text: `current ${u} m/s`, x: x1, y: y1, colour: "#1f77b4" });
     }
+    const boxes = placeLabels(ctx, labels);
+    if (!surface.canvas) return;
+    armLabels = labels.map((l, i) => ({ text: l.text, x: l.x, y: l.y, box: boxes[i] }));
     const t = (k * SITE.period).toFixed(1);
     $("clock").textContent = `t = ${t} s`;
     const at = (rows) => rows.map((r) => r[k].toFixed(3)).join(", ");
     const miss = Math.hypot(...[0, 1, 2].map((i) => p[i][k] - pd[i][k]));
-    canvas.setAttribute("aria-label", `The arm at t = ${t} s: end effector at (${at(p)}) m, ` +
+    surface.canvas.setAttribute("aria-label", `The arm at t = ${t} s: end effector at (${at(p)}) m, ` +
       `target at (${at(pd)}) m, ${(1000 * miss).toFixed(1)} mm apart` +
       (u > 0 ? `; current ${u} m/s along x` : "") + ". Arrow keys turn the view.");
   }
@@ -381,30 +544,143 @@
     }
   }
 
+  // The run compared with this one: the pinned run, else the one before it (if shown).
+  let previous = null, pinned = null;
+  const sameRun = (a, b) => a.key === b.key && a.T === b.T && JSON.stringify(a.settings) === JSON.stringify(b.settings);
+
+  function other() {
+    return $("overlay").checked ? pinned || previous : null;
+  }
+
+  // What sets `run` apart from `against`: its scenario, horizon and the values that differ.
+  function describe(run, against) {
+    const parts = [];
+    if (run.key !== against.key) parts.push(run.scenario.label);
+    if (run.T !== against.T) parts.push(`T = ${run.T} s`);
+    for (const [name, v] of Object.entries(run.settings)) {
+      if (against.settings[name] !== v) parts.push(`${name} = ${+v.toPrecision(4)}`);
+    }
+    return parts.length ? parts.join(", ") : "the same settings";
+  }
+
+  function showCompared() {
+    const compared = other(), row = $("other");
+    row.hidden = !compared;
+    if (!compared) return "";
+    const name = `${pinned ? "pinned" : "previous"} run: ${describe(compared, result)}`;
+    row.querySelector("th").textContent = name;
+    show("other", table3(compared));
+    return `faint: ${name}`;
+  }
+
+  // The plots' time window [t0, t1] (the whole run unless zoomed) and its controls.
+  let span = null;
+
+  function timeWindow() {
+    if (!span) return [0, result.T];
+    return [Math.max(0, span[0]), Math.min(result.T, span[1])];
+  }
+
+  function setWindow(t0, t1) {
+    const T = result.T, least = 10 * SITE.period;
+    t1 = Math.min(T, Math.max(t1, Math.min(T, t0 + least)));
+    t0 = Math.max(0, Math.min(t0, t1 - least));
+    span = t0 <= 0 && t1 >= T ? null : [t0, t1];
+    drawPlots();
+  }
+
+  function zoom(factor, centre) {
+    const [t0, t1] = timeWindow();
+    centre = centre === undefined ? (t0 + t1) / 2 : centre;
+    setWindow(centre - (centre - t0) * factor, centre + (t1 - centre) * factor);
+  }
+
+  function pan(fraction) {
+    const [t0, t1] = timeWindow();
+    const shift = Math.max(-t0, Math.min(result.T - t1, fraction * (t1 - t0)));
+    setWindow(t0 + shift, t1 + shift);
+  }
+
+  // Each plot draws on a surface (a canvas's, or an SVG's for a download).
+  const DRAW = {
+    errors(surface, window, compared) {
+      const loge = $("loge").checked;
+      const lines = [];
+      for (const [run, faint] of [[other(), true], [result, false]]) {
+        if (!run) continue;
+        const p = signal(run, "p", 3), pd = signal(run, "p_d", 3);
+        ["x", "y", "z"].forEach((axis, i) => {
+          const e = p[i].map((v, k) => 1000 * (loge ? Math.abs(v - pd[i][k]) : v - pd[i][k]));
+          lines.push({ y: e, colour: COLOURS[i], name: loge ? `|e_${axis}|` : `e_${axis}`, faint });
+        });
+      }
+      plot(surface, lines, { ylabel: "mm", log: loge, window, compared });
+    },
+    disturbance(surface, window, compared) {
+      const j = +$("joint").value;
+      const log = $("logd").checked && !!series(result, `d_hat[${j}]`);
+      const lines = [];
+      for (const [run, faint] of [[other(), true], [result, false]]) {
+        if (!run) continue;
+        const d = series(run, `d[${j}]`), dhat = series(run, `d_hat[${j}]`);
+        if (log) {
+          if (dhat) lines.push({ y: d.map((v, k) => Math.abs(v - dhat[k])), colour: COLOURS[3], name: `|d − d̂|, joint ${j + 1}`, faint });
+          continue;
+        }
+        lines.push({ y: d, colour: "#222", name: `d, joint ${j + 1}` + (dhat ? "" : " (no observer: d̂ = 0)"), faint });
+        if (dhat) lines.push({ y: dhat, colour: COLOURS[1], name: "d̂ (observer)", dash: [6, 3], faint });
+      }
+      plot(surface, lines, { ylabel: "rad/s²", log, window, compared });
+    },
+    torque(surface, window, compared) {
+      const j = +$("joint").value;
+      const lines = [];
+      for (const [run, faint] of [[other(), true], [result, false]]) {
+        if (run) lines.push({ y: series(run, `tau[${j}]`), colour: COLOURS[2], name: `τ, joint ${j + 1}`, faint });
+      }
+      plot(surface, lines, { ylabel: "N m", window, compared });
+    },
+    arm: (surface) => drawArm(surface),
+  };
+
+  function draw(id, surface) {
+    DRAW[id](surface, timeWindow(), showCompared());
+  }
+
   function drawPlots() {
     if (!result) return;
-    const time = Float64Array.from({ length: result.rows }, (_, k) => k * SITE.period);
-    const p = signal(result, "p", 3), pd = signal(result, "p_d", 3);
-    const loge = $("loge").checked;
-    const e = [0, 1, 2].map((i) => p[i].map((v, k) => 1000 * (loge ? Math.abs(v - pd[i][k]) : v - pd[i][k])));
-    const names = ["x", "y", "z"].map((axis) => (loge ? `|e_${axis}|` : `e_${axis}`));
-    plot($("errors"), time, names.map((name, i) => ({ y: e[i], colour: COLOURS[i], name })),
-      { ylabel: "mm", log: loge, T: result.T });
-    const j = +$("joint").value;
-    const d = series(result, `d[${j}]`), dhat = series(result, `d_hat[${j}]`);
-    const log = $("logd").checked;
-    let lines;
-    if (log && dhat) lines = [{ y: d.map((v, k) => Math.abs(v - dhat[k])), colour: COLOURS[3], name: `|d − d̂|, joint ${j + 1}` }];
-    else {
-      lines = [{ y: d, colour: "#222", name: `d, joint ${j + 1}` }];
-      if (dhat) lines.push({ y: dhat, colour: COLOURS[1], name: "d̂ (observer)", dash: [6, 3] });
-      else lines[0].name += " (no observer: d̂ = 0)";
-    }
-    plot($("disturbance"), time, lines, { ylabel: "rad/s²", log: log && !!dhat, T: result.T });
-    const tau = series(result, `tau[${j}]`);
-    plot($("torque"), time, [{ y: tau, colour: COLOURS[2], name: `τ, joint ${j + 1}` }],
-      { ylabel: "N m", log: false, T: result.T });
-    drawArm();
+    const [t0, t1] = timeWindow();
+    $("from").value = +t0.toFixed(2);
+    $("to").value = +t1.toFixed(2);
+    for (const id of Object.keys(DRAW)) draw(id, sized($(id)));
+  }
+
+  function drawArmOnly() {
+    if (result) draw("arm", sized($("arm")));
+  }
+
+  // A plot as an SVG document, drawn by the code that draws it on the screen.
+  function svg(id) {
+    const canvas = $(id);
+    const surface = { ctx: null, width: Math.max(canvas.clientWidth, 200), height: Math.max(canvas.clientHeight, 120) };
+    surface.ctx = new SvgContext(surface.width, surface.height);
+    draw(id, surface);
+    return surface.ctx.svg();
+  }
+
+  function save(blob, name) {
+    const link = document.createElement("a");
+    link.href = URL.createObjectURL(blob);
+    link.download = name;
+    link.click();
+    setTimeout(() => URL.revokeObjectURL(link.href), 0);
+  }
+
+  function exportPlot(id, format) {
+    if (!result) return;
+    const name = `fismc_${result.key}_${id}.${format}`;
+    if (format === "svg") save(new Blob([svg(id)], { type: "image/svg+xml" }), name);
+    else $(id).toBlob((blob) => save(blob, name), "image/png");
   }
 
   function settingsOf(key) {
@@ -480,41 +756,83 @@
     schedule();
   }
 
+  // A run replaced by a newer request (a slider moved on) stops at its next slice.
   async function run() {
     running = true;
     const key = $("scenario").value;
     const T = +$("horizon").value;
     $("status").className = "";
     $("status").textContent = "Running...";
+    let replaced = false;
     try {
-      result = await simulate(key, values, T);
-      const row = table3(result);
-      show("ours", row);
-      const made = ((result.rows - 1) * SITE.period).toFixed(1);
-      if (result.message) {
-        $("status").className = "error";
-        $("status").textContent = `The run stopped: ${result.message}. Shown: the ${made} s it made.`;
-      } else {
-        $("status").textContent = `${T} s simulated in ${result.seconds.toFixed(2)} s, in this page.` +
-          (T === SITE.horizon ? "" : " Table 3 is the paper's over 300 s.");
+      const progress = (done) => { $("status").textContent = `Running... ${Math.floor(100 * done)} %`; };
+      const made = await simulate(key, values, T, { cancelled: () => pending, progress });
+      replaced = !made;
+      if (made) {
+        if (result && !sameRun(result, made)) previous = result;
+        if (result && made.T !== result.T) span = null;  // a zoom is of one horizon
+        result = made;
+        show("ours", table3(result));
+        const done = ((result.rows - 1) * SITE.period).toFixed(1);
+        if (result.message) {
+          $("status").className = "error";
+          $("status").textContent = `The run stopped: ${result.message}. Shown: the ${done} s it made.`;
+        } else {
+          $("status").textContent = `${T} s simulated in ${result.seconds.toFixed(2)} s, in this page.` +
+            (T === SITE.horizon ? "" : " Table 3 is the paper's over 300 s.");
+        }
+        history.replaceState(null, "", linkOf(key, T));
+        $("time").max = Math.max(result.rows - 1, 0);
+        view.k = Math.min(view.k, result.rows - 1);
+        $("time").value = view.k;
+        drawPlots();
       }
-      history.replaceState(null, "", linkOf(key, T));
-      $("time").max = Math.max(result.rows - 1, 0);
-      view.k = Math.min(view.k, result.rows - 1);
-      $("time").value = view.k;
-      drawPlots();
     } catch (error) {
       $("status").className = "error";
       $("status").textContent = `${error.message}`;
     }
     running = false;
-    document.body.dataset.runs = `${(+document.body.dataset.runs || 0) + 1}`;
+    if (!replaced) document.body.dataset.runs = `${(+document.body.dataset.runs || 0) + 1}`;
     if (pending) { pending = false; schedule(); }
   }
 
-  function schedule() {
+  let queued = false;
+  function schedule() {  // one run at a time; requests while one goes on make one more
     if (running) { pending = true; return; }
-    setTimeout(run, 0);
+    if (queued) return;
+    queued = true;
+    setTimeout(() => { queued = false; run(); }, 0);
+  }
+
+  // The time plots zoom and pan: with the keyboard (+, -, arrows, 0), the pointer (drag,
+  // ctrl + wheel or a pinch, double-click for the whole run) and the window's inputs.
+  function zoomable(canvas) {
+    const timeAt = (x) => {
+      const f = canvas.frame;
+      return f.t0 + ((x - canvas.getBoundingClientRect().left - f.left) / f.w) * (f.t1 - f.t0);
+    };
+    canvas.addEventListener("keydown", (ev) => {
+      const act = { "+": () => zoom(0.5), "=": () => zoom(0.5), "-": () => zoom(2), ArrowLeft: () => pan(-0.2),
+        ArrowRight: () => pan(0.2), 0: () => setWindow(0, result.T), Home: () => setWindow(0, result.T) }[ev.key];
+      if (!act || !result) return;
+      ev.preventDefault();
+      act();
+    });
+    canvas.addEventListener("wheel", (ev) => {
+      if (!ev.ctrlKey || !result || !canvas.frame) return;
+      ev.preventDefault();
+      zoom(Math.exp(ev.deltaY * 0.005), timeAt(ev.clientX));
+    }, { passive: false });
+    let grab = null;
+    canvas.addEventListener("pointerdown", (ev) => { grab = ev.clientX; canvas.setPointerCapture(ev.pointerId); });
+    canvas.addEventListener("pointerup", () => { grab = null; });
+    canvas.addEventListener("pointermove", (ev) => {
+      if (grab === null || !canvas.frame) return;
+      const f = canvas.frame;
+      pan(((grab - ev.clientX) / f.w));
+      grab = ev.clientX;
+    });
+    canvas.addEventListener("dblclick", () => result && setWindow(0, result.T));
   }
 
   function setup() {
@@ -535,12 +853,27 @@
     select.addEventListener("change", () => chooseScenario());
     $("horizon").addEventListener("change", schedule);
     $("run").addEventListener("click", schedule);
-    $("csv").addEventListener("click", download);
+    $("csv").addEventListener("click", () => result && save(new Blob([csv()], { type: "text/csv" }), `fismc_${result.key}.csv`));
     $("reset").addEventListener("click", () => chooseScenario());
-    $("joint").addEventListener("change", drawPlots);
-    $("logd").addEventListener("change", drawPlots);
-    $("loge").addEventListener("change", drawPlots);
-    $("time").addEventListener("input", () => { view.k = +$("time").value; drawArm(); });
+    for (const id of ["joint", "logd", "loge", "overlay"]) $(id).addEventListener("change", drawPlots);
+    $("pin").addEventListener("click", () => {
+      pinned = pinned ? null : result;
+      $("pin").setAttribute("aria-pressed", `${!!pinned}`);
+      $("pin").textContent = pinned ? "Unpin the run" : "Pin this run";
+      drawPlots();
+    });
+    for (const button of document.querySelectorAll("button[data-plot]")) {
+      button.addEventListener("click", () => exportPlot(button.dataset.plot, button.dataset.format));
+    }
+    for (const id of ["errors", "disturbance", "torque"]) zoomable($(id));
+    const typed = () => {
+      const t0 = +$("from").value, t1 = +$("to").value;
+      if (result && Number.isFinite(t0) && Number.isFinite(t1) && t1 > t0) setWindow(t0, t1);
+    };
+    $("from").addEventListener("change", typed);
+    $("to").addEventListener("change", typed);
+    $("whole").addEventListener("click", () => result && setWindow(0, result.T));
+    $("time").addEventListener("input", () => { view.k = +$("time").value; drawArmOnly(); });
     let playing = null;
     $("play").addEventListener("click", () => {
       if (playing) { cancelAnimationFrame(playing); playing = null; $("play").textContent = "Play"; return; }
@@ -549,7 +882,7 @@
         if (!result) return;
         view.k = (view.k + Math.max(1, Math.round(result.rows / 300))) % result.rows;
         $("time").value = view.k;
-        drawArm();
+        drawArmOnly();
         playing = requestAnimationFrame(step);
       };
       playing = requestAnimationFrame(step);
@@ -563,7 +896,7 @@
       view.yaw += (ev.clientX - drag[0]) * 0.01;
       view.pitch = Math.max(-1.5, Math.min(1.5, view.pitch + (ev.clientY - drag[1]) * 0.01));
       drag = [ev.clientX, ev.clientY];
-      drawArm();
+      drawArmOnly();
     });
     arm.addEventListener("keydown", (ev) => {  // the view turns with the keyboard too
       const turn = { ArrowLeft: [-0.1, 0], ArrowRight: [0.1, 0], ArrowUp: [0, 0.1], ArrowDown: [0, -0.1] }[ev.key];
@@ -571,7 +904,7 @@
       ev.preventDefault();
       view.yaw += turn[0];
       view.pitch = Math.max(-1.5, Math.min(1.5, view.pitch + turn[1]));
-      drawArm();
+      drawArmOnly();
     });
     window.addEventListener("resize", drawPlots);
     chooseScenario(link.settings);
@@ -590,15 +923,14 @@
     return lines.join("\n") + "\n";
   }
 
-  function download() {
-    const link = document.createElement("a");
-    link.href = URL.createObjectURL(new Blob([csv()], { type: "text/csv" }));
-    link.download = `fismc_${$("scenario").value}.csv`;
-    link.click();
-    URL.revokeObjectURL(link.href);
-  }
-
   // What tests and curious readers can call from the console.
-  window.fismc = { simulate, table3, tubes, csv, get result() { return result; }, get view() { return { ...view }; } };
+  window.fismc = {
+    simulate, table3, tubes, csv, svg,
+    get result() { return result; },
+    get compared() { return other(); },
+    get view() { return { ...view }; },
+    get window() { return result ? timeWindow() : null; },
+    get labels() { return armLabels.map((l) => ({ ...l })); },
+  };
   setup();
 })();
