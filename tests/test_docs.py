@@ -143,3 +143,30 @@ def test_the_site_reads_offline_with_no_raw_tex(site):
         body = html.unescape(re.sub(r"<script.*?</script>|<[^>]+>", "", text, flags=re.S))
         tex = re.findall(r"\$\$|\\\(|\\\[|\\(?:sqrt|frac|omega|lambda|sum|int|dot|hat)\b", body)
         assert tex == [], (page.name, tex[:5])
+
+
+def test_every_section_is_in_the_top_bar_on_a_laptop(site):
+    """The site's top bar names its five sections, "The classroom" among them, with no
+    "More" menu, from 1024 px up (it hid the classroom under "More" at 1280 px)."""
+    sync_api = pytest.importorskip("playwright.sync_api", reason="playwright: the [test] extra")
+    from fismc.web.browser import NO_CHROMIUM, chromium, launch
+
+    if chromium() is None:
+        if os.environ.get("FISMC_REQUIRE_BROWSER"):
+            pytest.fail(f"FISMC_REQUIRE_BROWSER is set but {NO_CHROMIUM}")
+        pytest.skip(NO_CHROMIUM)
+    with sync_api.sync_playwright() as p:
+        browser = launch(p)
+        try:
+            for width in (1024, 1280, 1920):
+                page = browser.new_page(viewport={"width": width, "height": 800})
+                page.goto((site / "index.html").resolve().as_uri())
+                shown = page.evaluate("""() => [...document.querySelectorAll(
+                    ".bd-header .navbar-header-items__center .navbar-nav > li")]
+                    .filter((li) => li.getBoundingClientRect().width > 0)
+                    .map((li) => li.innerText.trim())""")  # fmt: skip
+                assert shown == ["Getting started", "Using fismc", "The classroom",
+                                 "The paper", "Reference"], (width, shown)  # fmt: skip
+                page.close()
+        finally:
+            browser.close()
