@@ -1,6 +1,7 @@
 """The tutorial notebook and its answer key run from top to bottom, every cell as written,
 and are kept without outputs. The key's cells check the answers they state (``assert``), so
-a model whose answers changed fails here."""
+a model whose answers changed fails here. Both read the page's questions from the bank
+(`fismc.web.questions`): the tutorial shows every question, the key every answer."""
 
 from pathlib import Path
 
@@ -8,8 +9,12 @@ import nbformat
 import pytest
 from nbclient import NotebookClient
 
+from fismc.web.questions import QUESTIONS
+
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 NOTEBOOKS = [EXAMPLES / "tutorial.ipynb", EXAMPLES / "tutorial_answers.ipynb"]
+#: What each notebook shows of the bank once run: every question, every answer.
+SHOWN = {"tutorial": [q.text for q in QUESTIONS], "tutorial_answers": [q.answer for q in QUESTIONS]}
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
@@ -34,6 +39,11 @@ def test_the_notebook_runs_every_cell_as_written(path, tmp_path):
     errors = [out for cell in nb.cells if cell.cell_type == "code" for out in cell.outputs
               if out.output_type == "error"]  # fmt: skip
     assert errors == []
+    outputs = [out for cell in nb.cells if cell.cell_type == "code" for out in cell.outputs]
+    shown = "\n".join(o.get("data", {}).get("text/markdown", "") + o.get("text", "")
+                      for o in outputs)  # fmt: skip
+    for text in SHOWN[path.stem]:  # the key's table escapes a | (the ε question's |s|)
+        assert text in shown or text.replace("|", "\\|") in shown, text
 
 
 def _marked(path, mark):
@@ -42,5 +52,11 @@ def _marked(path, mark):
 
 
 def test_the_key_answers_every_question_of_the_tutorial():
+    """The tutorial's own questions (the arm in water, the PD loop) each have their
+    answer in the key; the page's come from the bank (above)."""
     asked = _marked(NOTEBOOKS[0], "**Question.**")
-    assert len(_marked(NOTEBOOKS[1], "**Answer.**")) == len(asked) == 5
+    assert len(_marked(NOTEBOOKS[1], "**Answer.**")) == len(asked) == 3
+    for path, call in ((NOTEBOOKS[0], "ask("), (NOTEBOOKS[1], "answer(")):
+        cells = nbformat.read(path, as_version=4).cells
+        asked = [c.source for c in cells if c.cell_type == "code" and c.source.startswith(call)]
+        assert asked == [f'{call}"L")', f'{call}"Kp")'], path.stem

@@ -158,6 +158,12 @@ class Answer:
     values: dict
     holds: bool
 
+    @property
+    def numbers(self):
+        """The measured values in words: ``"case 5 E_t: 3.09 mm -> 1.11 mm; ..."``."""
+        return "; ".join(f"{_scenario(n)} {m}: {_shown(m, before)} -> {_shown(m, after)}"
+                         for (n, m), (before, after) in self.values.items())  # fmt: skip
+
 
 def answers(questions=QUESTIONS, horizon=300.0):
     """Run each question's scenarios at its slider's value and at the one to try.
@@ -214,10 +220,6 @@ def answer_key(found):
     lines = ["| slider | question | answer | measured (as is -> tried) |", "|---|---|---|---|"]
     for a in found:
         q = a.question
-        numbers = "; ".join(
-            f"{_scenario(n)} {m}: {_shown(m, before)} -> {_shown(m, after)}"
-            for (n, m), (before, after) in a.values.items()
-        )
-        cells = [f"{q.slider} = {q.tried:g} (from {q.value:g})", q.text, q.answer, numbers]
+        cells = [f"{q.slider} = {q.tried:g} (from {q.value:g})", q.text, q.answer, a.numbers]
         lines.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
     return lines
