@@ -27,6 +27,7 @@ from fismc.reproduction.paper import PAPER_TABLE3
 from fismc.systems import arm_case, case, simulate
 from fismc.web import INSTALL_HINT, SCENARIOS, SLIDERS, build_site, zig
 from fismc.web.browser import NO_CHROMIUM, chromium, launch
+from fismc.web.questions import QUESTIONS
 
 pytestmark = pytest.mark.xdist_group("web")  # one worker builds the page and its browser
 
@@ -210,6 +211,11 @@ def test_each_slider_has_its_name_its_value_and_its_question_for_a_screen_reader
         assert slider.get_attribute("aria-label") == label
         question = page.page.locator("#" + slider.get_attribute("aria-describedby"))
         assert question.inner_text().startswith("Predict, then try: ")
+    asked = page.page.evaluate("""() => Object.fromEntries([...document.querySelectorAll(
+        ".slider input")].map((e) => [e.dataset.name, document.getElementById(
+        e.getAttribute("aria-describedby")).textContent]))""")  # fmt: skip
+    bank = {q.slider: q.text for q in QUESTIONS}  # every slider of case 5: all but sigma
+    assert asked == {name: f"Predict, then try: {bank[name]}" for name in bank if name != "sigma"}
     assert page.page.locator("#slider-eps").get_attribute("aria-valuetext") == "0.3 rad/s"
     page.set_slider("Kp", 12)
     assert page.page.locator("#slider-Kp").get_attribute("aria-valuetext").startswith("12 ")
