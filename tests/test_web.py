@@ -159,14 +159,16 @@ def test_the_page_fits_every_screen_from_a_phone_to_a_wide_monitor(browser, site
     scenario menu's long options): every element ends inside the viewport."""
     page = Page(browser, site, width=width)
     try:
-        wide = page.page.evaluate("""() => {
-            const w = document.documentElement.clientWidth;
-            const out = [...document.querySelectorAll("body *")]
-                .filter((e) => e.getBoundingClientRect().right > w + 0.5)
-                .map((e) => e.tagName + (e.id ? "#" + e.id : ""));
-            return [document.documentElement.scrollWidth, w, out.slice(0, 8)];
-        }""")
-        assert wide[0] <= wide[1] and wide[2] == [], (width, wide)
+        for name in ("index.html", "reproduction.html"):
+            page.page.goto(Path(site).resolve().as_uri() + "/" + name)
+            wide = page.page.evaluate("""() => {
+                const w = document.documentElement.clientWidth;
+                const out = [...document.querySelectorAll("body *")]
+                    .filter((e) => e.getBoundingClientRect().right > w + 0.5)
+                    .map((e) => e.tagName + (e.id ? "#" + e.id : ""));
+                return [document.documentElement.scrollWidth, w, out.slice(0, 8)];
+            }""")
+            assert wide[0] <= wide[1] and wide[2] == [], (width, name, wide)
     finally:
         page.close()
 
@@ -278,10 +280,27 @@ def test_the_page_plots_the_torque_of_the_chosen_joint(page):
 
 
 def test_the_page_says_why_this_run_differs_from_the_paper(page):
+    """Beside Table 3, "why" and a link to the reproduction page, in the folder: the five
+    cases' Table 3, simulate's beside the paper's, and the fit that explains them."""
     why = page.page.locator("#why")
     why.locator("summary").click()
     text = why.inner_text()
     assert "offset of the measured point" in text and "5 %" in text
+    page.page.click("#why a")
+    page.page.wait_for_url("**/reproduction.html")
+    for n in range(1, 6):
+        for row, want in (("this model", table3_metrics(simulate(case(n)))),
+                          ("the paper", PAPER_TABLE3[n])):  # fmt: skip
+            cells = page.page.query_selector_all(f"tr[data-case='{n}'][data-row='{row}'] td")
+            shown = {c.get_attribute("data-key"): c.get_attribute("data-value") for c in cells}
+            _close_to({k: float(v) if v else None for k, v in shown.items()}, want)
+    assert "F(1, 11) = 1.08" in page.page.inner_text("main")
+    from axe_playwright_python.sync_playwright import Axe
+
+    assert Axe().run(page.page).response["violations"] == []
+    page.page.click("text=Back to the classroom page")
+    page.wait_runs(1)
+    assert page.refused == []
 
 
 def test_a_log_slider_runs_the_values_it_shows(page):
@@ -393,6 +412,9 @@ def test_the_page_of_a_urdf_arm_runs_its_case_draws_it_and_names_its_joints(
         options = page.page.evaluate("[...document.querySelectorAll('#joint option')]"
                                      ".map(o => o.textContent)")  # fmt: skip
         assert options == [f"{i + 1}: {n}" for i, n in enumerate(arm7.joint_names)]
+        # the paper's Table 3 is not this arm's: no row of it, nothing to explain
+        assert page.page.query_selector("#why") is None
+        assert not (out / "reproduction.html").exists()
         for theta in rng.uniform(-np.pi, np.pi, (3, 7)):
             tubes = np.array(page.page.evaluate("t => window.fismc.tubes(t)", theta.tolist()))
             np.testing.assert_allclose(tubes, arm_segments(arm7, theta), rtol=0, atol=1e-12)

@@ -2,10 +2,11 @@
 
 `build_site` writes ``index.html``, its script and style, ``site.js`` (what the page
 knows of each scenario: its parameters' value references, its outputs, the paper's
-Table 3 row; the arm's D-H table for the 3-D view) and one ``models/<key>.js`` per
-scenario: the WebAssembly module, base64 in a script so that the page also runs from
-``file://``, where browsers refuse to fetch. Every asset is in the folder: no CDN, no
-server, no network.
+Table 3 row; the arm's D-H table for the 3-D view), on the paper's arm
+``reproduction.html`` (Table 3 of the five cases, `simulate`'s beside the paper's, and
+why they differ), and one ``models/<key>.js`` per scenario: the WebAssembly module,
+base64 in a script so that the page also runs from ``file://``, where browsers refuse
+to fetch. Every asset is in the folder: no CDN, no server, no network.
 
 Each module is the FMU's own C (``model.c`` of `fismc.fmu._sources` and our core, with the
 reference's loop, ``fismc_reference.h``) and the page's driver ``c/web.c``, compiled
@@ -23,11 +24,13 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__
-from ..analysis.metrics import TABLE3_PERIOD
+from ..analysis.metrics import TABLE3_PERIOD, table3_metrics
 from ..blocks.parameters import range_text
 from ..fmu._sources import fmu_model, write_sources
 from ..manipulator import Manipulator, paper_arm
 from ..native.build import building_folder
+from ..reproduction.paper import PAPER_TABLE3
+from ..systems import case, simulate
 from ..systems.cases import arm_case
 from ..systems.options import SolverOptions
 from .compiler import INSTALL_HINT, WEB_SOURCES, compile_wasm, zig
@@ -98,6 +101,23 @@ def _module(scenario, arm, folder):
     write_sources(model, f"fismc-web-{scenario.key}", folder)
     shutil.copyfile(WEB_SOURCES / "web.c", folder / "web.c")
     return model
+
+
+def _reproduction():
+    """The page ``reproduction.html``: Table 3 of the paper's five cases, this model's
+    (`simulate`, 300 s) beside the paper's, and why they differ."""
+    rows = []
+    for n in sorted(PAPER_TABLE3):
+        for name, row in (("this model", table3_metrics(simulate(case(n)))),
+                          ("the paper", PAPER_TABLE3[n])):  # fmt: skip
+            cells = "".join(
+                f'<td data-key="{k}" data-value="{"" if v is None else repr(v)}">'
+                f"{'—' if v is None else f'{v:.4f}'}</td>"
+                for k, v in row.as_dict().items()
+            )
+            head = f'<th rowspan="2">{n}</th>' if name == "this model" else ""
+            rows.append(f'<tr data-case="{n}" data-row="{name}">{head}<th>{name}</th>{cells}</tr>')
+    return (ASSETS / "reproduction.html").read_text().replace("<!-- rows -->", "\n".join(rows))
 
 
 def build_site(out, scenarios=None, progress=None, arm=None):
@@ -176,5 +196,10 @@ def build_site(out, scenarios=None, progress=None, arm=None):
         shutil.copyfile(ASSETS / name, out / name)
     scripts = "\n".join(f'<script src="models/{k}.js"></script>' for k in folders)
     page = (ASSETS / "index.html").read_text().replace("<!-- models -->", scripts)
+    if paper:
+        (out / "reproduction.html").write_text(_reproduction())
+    else:  # no paper's row to explain
+        head, _, rest = page.partition("<!-- why -->")
+        page = head + rest.partition("<!-- /why -->")[2]
     (out / "index.html").write_text(page)
     return out / "index.html"
