@@ -563,14 +563,18 @@
     return parts.length ? parts.join(", ") : "the same settings";
   }
 
+  // The compared run's name ("previous run: Kp = 10"), or "" without one.
+  function comparedName() {
+    const compared = other();
+    return compared ? `${pinned ? "pinned" : "previous"} run: ${describe(compared, result)}` : "";
+  }
+
   function showCompared() {
-    const compared = other(), row = $("other");
-    row.hidden = !compared;
-    if (!compared) return "";
-    const name = `${pinned ? "pinned" : "previous"} run: ${describe(compared, result)}`;
+    const name = comparedName(), row = $("other");
+    row.hidden = !name;
+    if (!name) return;
     row.querySelector("th").textContent = name;
-    show("other", table3(compared));
-    return `faint: ${name}`;
+    show("other", table3(other()));
   }
 
   // The plots' time window [t0, t1] (the whole run unless zoomed) and its controls.
@@ -644,11 +648,13 @@
   };
 
   function draw(id, surface) {
-    DRAW[id](surface, timeWindow(), showCompared());
+    const name = comparedName();
+    DRAW[id](surface, timeWindow(), name && `faint: ${name}`);
   }
 
   function drawPlots() {
     if (!result) return;
+    showCompared();
     const [t0, t1] = timeWindow();
     $("from").value = +t0.toFixed(2);
     $("to").value = +t1.toFixed(2);
