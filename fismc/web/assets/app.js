@@ -868,8 +868,16 @@
       $("pin").textContent = pinned ? "Unpin the run" : "Pin this run";
       drawPlots();
     });
-    for (const button of document.querySelectorAll("button[data-plot]")) {
-      button.addEventListener("click", () => exportPlot(button.dataset.plot, button.dataset.format));
+    for (const tools of document.querySelectorAll(".tools[data-plot]")) {  // Save: PNG, SVG
+      tools.append("Save the plot: ");
+      for (const format of ["png", "svg"]) {
+        const button = document.createElement("button");
+        Object.assign(button, { type: "button", textContent: format.toUpperCase() });
+        Object.assign(button.dataset, { plot: tools.dataset.plot, format });
+        button.setAttribute("aria-label", `Save the ${tools.dataset.name} plot as ${format.toUpperCase()}`);
+        button.addEventListener("click", () => exportPlot(tools.dataset.plot, format));
+        tools.append(button, " ");
+      }
     }
     for (const id of ["errors", "disturbance", "torque"]) zoomable($(id));
     const typed = () => {
