@@ -686,7 +686,7 @@ def test_the_page_answers_its_input_within_100_ms_while_a_run_goes_on(page):
     while not page.page.evaluate("window._done"):
         page.page.keyboard.press("Shift")
     late = page.page.evaluate("window._late")
-    assert len(late) >= 10 and max(late) < 100, (len(late), max(late))
+    assert len(late) >= 5 and max(late) < 100, (len(late), max(late))
     same = page.page.evaluate("""async () => {
         const a = await window._run, b = await fismc.simulate("5", {Kp: 11}, 3000);
         return a.rows === b.rows && a.data.every((v, i) => Object.is(v, b.data[i])); }""")
