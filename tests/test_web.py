@@ -710,27 +710,31 @@ def _overlap(a, b):
 
 
 def test_the_arm_view_s_labels_never_overlap_as_it_turns(page):
-    """Turned all the way round at seven pitches, the labels of the axes and the current
-    never overlap; drawn where they point (right of their tips), they do at some views."""
-    arm = page.page.locator("#arm")
-    arm.focus()
-    naive, views = 0, 0
-    for _ in range(7):  # pitches
-        for _ in range(16):  # turns
-            labels = page.page.evaluate("fismc.labels")
-            assert len(labels) == 4  # x, y, z and the current
-            boxes = [label["box"] for label in labels]
-            for i in range(4):
-                for j in range(i):
-                    assert not _overlap(boxes[i], boxes[j]), (labels[i], labels[j])
-            at_tips = [[lab["x"] + 4, lab["y"] - 7, lab["box"][2], 14] for lab in labels]
-            naive += any(_overlap(at_tips[i], at_tips[j]) for i in range(4) for j in range(i))
-            views += 1
-            for _ in range(4):
-                arm.press("ArrowRight")
-        for _ in range(5):
-            arm.press("ArrowDown")
-    assert views == 112 and naive > 0, naive
+    """Turned all the way round at seven pitches (its arrow keys, sent in the page), the
+    labels of the axes and the current never overlap; drawn where they point (right of
+    their tips), they do at some views."""
+    views = page.page.evaluate("""() => {
+        const arm = document.getElementById("arm"), seen = [];
+        const press = (key) => arm.dispatchEvent(new KeyboardEvent("keydown", { key }));
+        for (let pitch = 0; pitch < 7; pitch++) {
+            for (let turn = 0; turn < 16; turn++) {
+                seen.push(fismc.labels);
+                for (let i = 0; i < 4; i++) press("ArrowRight");
+            }
+            for (let i = 0; i < 5; i++) press("ArrowDown");
+        }
+        return seen; }""")  # fmt: skip
+    naive = 0
+    for labels in views:
+        assert len(labels) == 4  # x, y, z and the current
+        boxes = [label["box"] for label in labels]
+        for i in range(4):
+            for j in range(i):
+                assert not _overlap(boxes[i], boxes[j]), (labels[i], labels[j])
+        at_tips = [[lab["x"] + 4, lab["y"] - 7, lab["box"][2], 14] for lab in labels]
+        naive += any(_overlap(at_tips[i], at_tips[j]) for i in range(4) for j in range(i))
+    assert len(views) == 112 and naive > 0, naive
+    assert len({str(v[0]["box"]) for v in views}) > 50  # the view did turn
 
 
 @pytest.mark.parametrize("width", [390, 1280])
