@@ -668,6 +668,15 @@ def test_the_time_axis_zooms_and_pans_with_keys_and_pointer(page):
     assert z0 + (under - t0) / (t1 - t0) * (z1 - z0) == pytest.approx(under)  # stays put
     page.page.dblclick("#errors")
     assert window() == [0, 300]
+    page.page.fill("#to", "100")
+    page.page.press("#to", "Tab")
+    assert window() == [0, 100]
+    page.page.fill("#from", "200")  # a window that ends before it starts is refused, by name
+    page.page.press("#from", "Tab")
+    assert window() == [0, 100]
+    assert page.page.inner_text("#status") == (
+        "The time shown must run from a time to a later one within 0-300 s, got 200 to 100 s."
+    )
 
 
 def test_the_page_answers_its_input_within_100_ms_while_a_run_goes_on(page):

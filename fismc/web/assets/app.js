@@ -658,6 +658,7 @@
     const [t0, t1] = timeWindow();
     $("from").value = +t0.toFixed(2);
     $("to").value = +t1.toFixed(2);
+    $("from").max = $("to").max = result.T;
     for (const id of Object.keys(DRAW)) draw(id, sized($(id)));
   }
 
@@ -881,8 +882,15 @@
     }
     for (const id of ["errors", "disturbance", "torque"]) zoomable($(id));
     const typed = () => {
-      const t0 = +$("from").value, t1 = +$("to").value;
-      if (result && Number.isFinite(t0) && Number.isFinite(t1) && t1 > t0) setWindow(t0, t1);
+      if (!result) return;
+      const t0 = $("from").valueAsNumber, t1 = $("to").valueAsNumber;
+      if (t0 >= 0 && t1 <= result.T && t1 > t0) {
+        setWindow(t0, t1);
+        return;
+      }
+      $("status").className = "error";
+      $("status").textContent = `The time shown must run from a time to a later one within ` +
+        `0-${result.T} s, got ${$("from").value || "nothing"} to ${$("to").value || "nothing"} s.`;
     };
     $("from").addEventListener("change", typed);
     $("to").addEventListener("change", typed);
