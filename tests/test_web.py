@@ -149,7 +149,7 @@ def test_case_5_in_the_browser_is_simulate_s_run_offline_and_a_slider_reruns_it(
     assert page.refused == [] and page.requests
     assert all(url.startswith(root + "/") for url in page.requests), page.requests
     names = {url[len(root) + 1 :] for url in page.requests}
-    assert names == {"index.html", "style.css", "site.js", "app.js", "models/5.js",
+    assert names == {"index.html", "style.css", "site.js", "app.js", "draw.js", "models/5.js",
                      "models/2.js", "models/no_do.js"}  # fmt: skip
 
 
@@ -509,7 +509,7 @@ def test_every_slider_stays_in_its_parameters_range_and_reaches_the_paper_s_valu
 
 # --- the lesson's page: compare, save, zoom, stay responsive, every person -----------
 SVG = "{http://www.w3.org/2000/svg}"
-FAINT = "0.4"  # the compared run's lines' opacity (app.js)
+FAINT = "0.4"  # the compared run's lines' opacity (draw.js)
 
 
 def _svg(page, plot):

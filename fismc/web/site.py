@@ -1,8 +1,9 @@
 """`fismc web`: the classroom in a browser, a static folder with the model in WebAssembly.
 
-`build_site` writes ``index.html``, its script and style, ``site.js`` (what the page
-knows of each scenario: its parameters' value references, its outputs, the paper's
-Table 3 row; the arm's D-H table for the 3-D view), on the paper's arm
+`build_site` writes ``index.html``, its scripts (``app.js``, the page; ``draw.js``, its
+plots and SVG) and style, ``site.js`` (what the page knows of each scenario: its
+parameters' value references, its outputs, the paper's Table 3 row; the arm's D-H table
+for the 3-D view), on the paper's arm
 ``reproduction.html`` (Table 3 of the five cases, `simulate`'s beside the paper's, and
 why they differ), and one ``models/<key>.js`` per scenario: the WebAssembly module,
 base64 in a script so that the page also runs from ``file://``, where browsers refuse
@@ -192,7 +193,7 @@ def build_site(out, scenarios=None, progress=None, arm=None):
                         for s in SLIDERS],
             "arm": _arm(arm)}  # fmt: skip
     (out / "site.js").write_text(f"window.FISMC_SITE = {json.dumps(site, indent=1)};\n")
-    for name in ("app.js", "style.css"):
+    for name in ("app.js", "draw.js", "style.css"):
         shutil.copyfile(ASSETS / name, out / name)
     scripts = "\n".join(f'<script src="models/{k}.js"></script>' for k in folders)
     page = (ASSETS / "index.html").read_text().replace("<!-- models -->", scripts)
