@@ -110,9 +110,8 @@ def _check_derivatives(path, times, points):
     def rate(name):
         return (field(after, FD_STEP, name) - field(before, -FD_STEP, name)) / (2 * FD_STEP)
 
-    w = np.einsum("kij,klj->kil", rate("rotation"), field(points, 0.0, "rotation"))  # skew(w)
-    angular = 0.5 * np.stack([w[:, 2, 1] - w[:, 1, 2], w[:, 0, 2] - w[:, 2, 0],
-                              w[:, 1, 0] - w[:, 0, 1]], axis=1)  # fmt: skip
+    # dR/dt R^T = skew(w)
+    angular = _vee(np.einsum("kij,klj->kil", rate("rotation"), field(points, 0.0, "rotation")))
     checks = (
         ("velocity", rate("position")),
         ("acceleration", rate("velocity")),
@@ -133,11 +132,16 @@ def _check_derivatives(path, times, points):
             )
 
 
+def _vee(M):
+    """The vectors of the skew parts of 3 x 3 matrices, one row per matrix."""
+    return 0.5 * np.stack([M[:, 2, 1] - M[:, 1, 2], M[:, 0, 2] - M[:, 2, 0],
+                           M[:, 1, 0] - M[:, 0, 1]], axis=1)  # fmt: skip
+
+
 def _rotation_vectors(R0, R1):
     """The rotation vectors of ``R1 R0^T`` (base frame), one row per pair."""
     M = np.einsum("kij,klj->kil", R1, R0)
-    s = 0.5 * np.stack([M[:, 2, 1] - M[:, 1, 2], M[:, 0, 2] - M[:, 2, 0],
-                        M[:, 1, 0] - M[:, 0, 1]], axis=1)  # fmt: skip
+    s = _vee(M)
     sin = np.linalg.norm(s, axis=1)
     angle = np.arctan2(sin, 0.5 * (np.trace(M, axis1=1, axis2=2) - 1.0))
     ratio = np.divide(angle, sin, out=np.ones_like(sin), where=sin > 0)
@@ -191,8 +195,7 @@ def _check_along(times, f):
     failures = []
     for name, of, change, given_next, unit in checks:
         # the round-off of the values differenced, at times that differ in their last bits
-        values = np.abs(f[of]).reshape(t.size, -1).max(axis=1) if of != "rotation" else 1.0
-        roundoff = ROUNDOFF * np.maximum(values[1:], values[:-1]) if of != "rotation" else ROUNDOFF
+        roundoff = ROUNDOFF if of == "rotation" else ROUNDOFF * pair_max(f[of].reshape(t.size, -1))
         d = f[name]
         nxt = f[given_next] if given_next else divided(d)
         rule = 0.5 * h * (d[1:] + d[:-1])
