@@ -162,21 +162,14 @@ def model_description(model, token, kinds=("me", "cs"), stop_time=300.0, fmi="2"
         ET.SubElement(scalar, "Real", _values(v, index))
     structure = ET.SubElement(root, "ModelStructure")
 
-    def deps(states, inputs):
-        return _dependencies(index, states, inputs)
-
-    outputs = model.of_kind("output")
-    if outputs:
-        element = ET.SubElement(structure, "Outputs")
-        for v in outputs:
-            ET.SubElement(element, "Unknown", index=str(index[("output", v.index)]),
-                          dependencies=deps(*model.dependencies["out"][v.index]))  # fmt: skip
-    derivatives = model.of_kind("derivative")
-    if derivatives:
-        element = ET.SubElement(structure, "Derivatives")
-        for v in derivatives:
-            ET.SubElement(element, "Unknown", index=str(index[("derivative", v.index)]),
-                          dependencies=deps(*model.dependencies["rhs"][v.index]))  # fmt: skip
+    for tag, kind, function in (("Outputs", "output", "out"), ("Derivatives", "derivative", "rhs")):
+        unknowns = model.of_kind(kind)
+        if unknowns:
+            element = ET.SubElement(structure, tag)
+            for v in unknowns:
+                states, inputs = model.dependencies[function][v.index]
+                ET.SubElement(element, "Unknown", index=str(index[(kind, v.index)]),
+                              dependencies=_dependencies(index, states, inputs))  # fmt: skip
     unknowns = sorted(index[(v.kind, v.index)] for v in model.variables
                       if v.kind in ("output", "state", "derivative"))  # fmt: skip
     if unknowns:
