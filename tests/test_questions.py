@@ -85,7 +85,9 @@ def test_every_position_of_a_slider_changes_what_the_page_shows(slider):
 def test_the_measures_are_what_their_names_say():
     """On a response built by hand (300 s at 0.1 s, p_d = 0): an error of 20 mm at 5 s
     and 50 mm at 20 s gives ``start`` = 20 mm (the first 10 s only); an estimation error
-    of 0.1 rad/s² until 7.2 s, then 0.01, gives ``d_settle`` = 7.3 s."""
+    of 0.1 rad/s² until 7.2 s, then 0.01, gives ``d_settle`` = 7.3 s; d_hat = sin(t) + a
+    constant on six joints gives ``d_rough`` = sqrt(6) (2 - 2 cos dt) / dt² times the RMS
+    of sin over the final 100 s (the second difference of sin(t), exactly)."""
     import control as ct
 
     from fismc.web.questions import _measures
@@ -103,6 +105,10 @@ def test_the_measures_are_what_their_names_say():
     m = _measures(ct.TimeResponseData(t, y, output_labels=labels, issiso=False))
     assert m["start"] == pytest.approx(0.02, rel=1e-12)
     assert m["d_settle"] == pytest.approx(7.3)
+    inner = t[(t >= 200.0 + 0.1 - 1e-9) & (t <= 300.0 - 0.1 + 1e-9)]  # each triple's middle
+    gain = (2 - 2 * np.cos(0.1)) / 0.1**2
+    assert m["d_rough"] == pytest.approx(np.sqrt(6) * gain * np.sqrt(np.mean(np.sin(inner) ** 2)),
+                                         rel=1e-9)  # fmt: skip
 
 
 def test_the_docs_answer_key_is_the_models(found):

@@ -19,6 +19,7 @@ __all__ = [
     "jump_windows",
     "steady_mask",
     "peak_error",
+    "high_pass_rms",
     "convergence_times",
     "chatter",
     "torque_rate",
@@ -218,9 +219,22 @@ def chatter(response, mask):
     >>> chatter(ct.TimeResponseData(t, y, output_labels=labels, issiso=False), t >= 0) < 1e-12
     True
     """
-    e = _error(response)
-    dt = np.diff(response.time)
-    second = np.diff(e, n=2, axis=1) / (dt[1:] * dt[:-1])
+    return high_pass_rms(response.time, _error(response), mask)
+
+
+def high_pass_rms(time, values, mask):
+    """RMS over ``mask`` of the norm of ``values``' second differences per second squared
+    (rows: the components; the high-pass filter of `chatter`); a second difference needs
+    its three samples in ``mask``.
+
+    Examples
+    --------
+    >>> t = np.arange(5) * 0.5
+    >>> high_pass_rms(t, np.array([t**2]), t >= 0)  # a parabola's second derivative, 2
+    2.0
+    """
+    dt = np.diff(time)
+    second = np.diff(values, n=2, axis=1) / (dt[1:] * dt[:-1])
     triples = mask[2:] & mask[1:-1] & mask[:-2]
     return float(np.sqrt(np.mean(np.sum(second[:, triples] ** 2, axis=0))))
 

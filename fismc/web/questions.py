@@ -12,14 +12,15 @@ the answers with their numbers (docs/classroom.md shows it).
 The measures: ``E_t`` and ``E_d`` of Table 3 (eq. 19), m and rad/s²; ``start``, the
 largest end-effector error of the first `START` s, m; ``d_settle``, the time from which
 ``||d_hat - d||`` stays below `D_BAND` rad/s², s; ``d_rough``, the RMS of the second
-difference of ``d_hat`` over the final 100 s (a high-pass measure of its roughness).
+difference of ``d_hat`` per second squared over the final 100 s (a high-pass measure of
+its roughness, `fismc.analysis.measures.high_pass_rms`), rad/s⁴.
 """
 
 from dataclasses import dataclass
 
 import numpy as np
 
-from ..analysis.measures import final_phase
+from ..analysis.measures import final_phase, high_pass_rms
 from ..analysis.metrics import settling_time, signal, table3_metrics
 from ..systems import case, simulate
 from .scenarios import SCENARIOS, SLIDERS
@@ -144,8 +145,7 @@ def _measures(response):
         d_hat = signal(response, "d_hat")
         error = np.linalg.norm(d_hat - signal(response, "d"), axis=0)
         out["d_settle"] = settling_time(response.time, error, D_BAND)
-        second = np.diff(d_hat[:, final_phase(response.time)], n=2, axis=1)
-        out["d_rough"] = float(np.sqrt(np.mean(np.sum(second**2, axis=0))))
+        out["d_rough"] = high_pass_rms(response.time, d_hat, final_phase(response.time))
     return out
 
 
@@ -211,7 +211,7 @@ def _shown(measure, value):
         return f"{1000 * value:.2f} mm"
     if measure == "d_settle":
         return f"{value:.1f} s"
-    return f"{value:.4g}" + (" rad/s²" if measure == "E_d" else "")
+    return f"{value:.4g} " + {"E_d": "rad/s²", "d_rough": "rad/s⁴"}[measure]
 
 
 def answer_key(found):
