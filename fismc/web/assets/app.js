@@ -390,13 +390,17 @@
     setWindow(t0 + shift, t1 + shift);
   }
 
+  // The runs a plot draws: the compared one (faint) first, then this one.
+  function drawnRuns() {
+    return [[other(), true], [result, false]].filter(([run]) => run);
+  }
+
   // Each plot draws on a surface (a canvas's, or an SVG's for a download).
   const DRAW = {
     errors(surface, window, compared) {
       const loge = $("loge").checked;
       const lines = [];
-      for (const [run, faint] of [[other(), true], [result, false]]) {
-        if (!run) continue;
+      for (const [run, faint] of drawnRuns()) {
         const p = signal(run, "p", 3), pd = signal(run, "p_d", 3);
         ["x", "y", "z"].forEach((axis, i) => {
           const e = p[i].map((v, k) => 1000 * (loge ? Math.abs(v - pd[i][k]) : v - pd[i][k]));
@@ -409,8 +413,7 @@
       const j = +$("joint").value;
       const log = $("logd").checked && !!series(result, `d_hat[${j}]`);
       const lines = [];
-      for (const [run, faint] of [[other(), true], [result, false]]) {
-        if (!run) continue;
+      for (const [run, faint] of drawnRuns()) {
         const d = series(run, `d[${j}]`), dhat = series(run, `d_hat[${j}]`);
         if (log) {
           if (dhat) lines.push({ y: d.map((v, k) => Math.abs(v - dhat[k])), colour: COLOURS[3], name: `|d − d̂|, joint ${j + 1}`, faint });
@@ -423,10 +426,8 @@
     },
     torque(surface, window, compared) {
       const j = +$("joint").value;
-      const lines = [];
-      for (const [run, faint] of [[other(), true], [result, false]]) {
-        if (run) lines.push({ y: series(run, `tau[${j}]`), colour: COLOURS[2], name: `τ, joint ${j + 1}`, faint });
-      }
+      const lines = drawnRuns().map(([run, faint]) =>
+        ({ y: series(run, `tau[${j}]`), colour: COLOURS[2], name: `τ, joint ${j + 1}`, faint }));
       plot(surface, lines, { period: SITE.period, ylabel: "N m", window, compared });
     },
     arm: (surface) => drawArm(surface),
