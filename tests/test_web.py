@@ -159,8 +159,9 @@ def test_the_page_fits_every_screen_from_a_phone_to_a_wide_monitor(browser, site
     scenario menu's long options): every element ends inside the viewport."""
     page = Page(browser, site, width=width)
     try:
-        for name in ("index.html", "reproduction.html"):
-            page.page.goto(Path(site).resolve().as_uri() + "/" + name)
+        for name in ("index.html", "reproduction.html"):  # the first as run, Table 3 filled
+            if name != "index.html":
+                page.page.goto(Path(site).resolve().as_uri() + "/" + name)
             wide = page.page.evaluate("""() => {
                 const w = document.documentElement.clientWidth;
                 const out = [...document.querySelectorAll("body *")]
@@ -610,12 +611,12 @@ def test_the_previous_or_a_pinned_run_is_compared_on_every_plot_and_in_table_3(p
     page.set_slider("Kp", 12)
     assert page.page.inner_text("#other th") == "previous run: Kp = 10"
     _close_to(page.table("other"), table3_metrics(base))
-    _close_to(page.table(), table3_metrics(simulate(case(5), params={"Kp": 12.0})))
+    kp_12 = simulate(case(5), params={"Kp": 12.0})
+    _close_to(page.table(), table3_metrics(kp_12))
     errors = _svg(page, "errors")
     (now,) = _curves(errors, "#1f77b4")
     (before,) = _curves(errors, "#1f77b4", faint=True)
-    e_12 = _error_x(simulate(case(5), params={"Kp": 12.0}))
-    a, b, _ = _affine(e_12, now[:, 1])  # the axes' map, from this run's line
+    a, b, _ = _affine(_error_x(kp_12), now[:, 1])  # the axes' map, from this run's line
     np.testing.assert_allclose(before[:, 1], a + b * _error_x(base), rtol=0, atol=0.006)
     page.page.focus("#time")
     page.page.keyboard.press("End")  # the arm at the run's end, with the traces so far
@@ -627,7 +628,7 @@ def test_the_previous_or_a_pinned_run_is_compared_on_every_plot_and_in_table_3(p
     page.set_slider("C1", 8)
     assert page.page.inner_text("#other th") in ("pinned run: Kp = 12, C1 = 4",
                                                   "pinned run: C1 = 4, Kp = 12")  # fmt: skip
-    _close_to(page.table("other"), table3_metrics(simulate(case(5), params={"Kp": 12.0})))
+    _close_to(page.table("other"), table3_metrics(kp_12))
     page.page.click("#pin")  # unpinned: the previous run again
     assert page.page.inner_text("#other th") == "previous run: C1 = 4"
     page.page.uncheck("#overlay")
