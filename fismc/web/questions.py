@@ -166,7 +166,8 @@ class Answer:
 
 
 def answers(questions=QUESTIONS, horizon=300.0):
-    """Run each question's scenarios at its slider's value and at the one to try.
+    """Run each question's scenarios at its slider's value and at the one to try (a
+    scenario as the page opens runs once, whichever slider asks it).
 
     Parameters
     ----------
@@ -184,14 +185,23 @@ def answers(questions=QUESTIONS, horizon=300.0):
     >>> a.question.slider, sorted(a.values)
     ('Kw', [('5', 'E_t')])
     """
+    measured = {}  # (scenario, the settings that differ from its own) -> measures
+
+    def run(n, c, settings, own):
+        changed = {k: v for k, v in settings.items()
+                   if not np.array_equal(np.broadcast_to(v, np.shape(own[k])), own[k])}  # fmt: skip
+        key = (n, tuple(sorted((k, tuple(np.ravel(v))) for k, v in changed.items())))
+        if key not in measured:  # the scenario as the page opens is one run for all sliders
+            measured[key] = _measures(simulate(c, params=changed or None))
+        return measured[key]
+
     out = []
     for q in questions:
         values, holds = {}, True
         for n in q.scenarios:
             c = case(SCENARIOS[n].spec, T=horizon)
             own = {k: v for sub in c.system.syslist for k, v in sub.params.items()}
-            runs = [_measures(simulate(c, params=slider_of(q).settings(v, own)))
-                    for v in (q.value, q.tried)]  # fmt: skip
+            runs = [run(n, c, slider_of(q).settings(v, own), own) for v in (q.value, q.tried)]
             for *where, measure, relation in q.expect:
                 if where and where[0] != n:
                     continue
