@@ -23,6 +23,7 @@ __all__ = [
     "convergence_times",
     "chatter",
     "torque_rate",
+    "position_error",
     "estimation_error",
     "BAND",
     "FINAL_PHASE",
@@ -275,6 +276,36 @@ def torque_rate(response, mask):
     5.0
     """
     return _rate_rms(response.time, signal(response, "tau"), mask)
+
+
+def position_error(response, mask):
+    """E_t of eq. (19) restricted to ``mask``: RMS of ``||p - p_d||``, m.
+
+    Parameters
+    ----------
+    response : control.TimeResponseData
+        With outputs ``p`` and ``p_d``.
+    mask : ndarray of bool
+        The samples that count.
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    An error of (3, 4, 0) mm, then none:
+
+    >>> import control as ct
+    >>> t = np.arange(4) * 0.1
+    >>> y = np.zeros((6, 4))
+    >>> y[0, :2], y[1, :2] = 0.003, 0.004
+    >>> labels = [f"p[{i}]" for i in range(3)] + [f"p_d[{i}]" for i in range(3)]
+    >>> r = ct.TimeResponseData(t, y, output_labels=labels, issiso=False)
+    >>> round(position_error(r, t < 0.15), 9), round(position_error(r, t >= 0), 9)
+    (0.005, 0.003535534)
+    """
+    return float(np.sqrt(np.mean(np.sum(_error(response)[:, mask] ** 2, axis=0))))
 
 
 def estimation_error(response, mask):

@@ -17,6 +17,7 @@ from ..analysis.measures import (
     final_phase,
     jump_windows,
     peak_error,
+    position_error,
     steady_mask,
     torque_rate,
     window,
@@ -250,19 +251,15 @@ def _tracking(runs, th):
 
 
 def _rejection(runs, th):
-    steady = {n: _steady_rms(_response(runs, n)) for n in (3, 4, 5)}
+    steady = {}
+    for n in (3, 4, 5):  # what the disturbance and the uncertainty leave after the start
+        r = _response(runs, n)
+        steady[n] = position_error(r, final_phase(r.time))
     return (
         _cases(steady, _mm) + " RMS position error in the final phase",
         _verdict(steady[5] < steady[3] and steady[5] < steady[4]),
         UNSTATED,
     )
-
-
-def _steady_rms(response):
-    """RMS of ``||p - p_d||`` over the final phase, m: what the disturbance and the
-    uncertainty leave once the start's transient is gone."""
-    e = signal(response, "p") - signal(response, "p_d")
-    return _rms(e[:, final_phase(response.time)])
 
 
 def _ours_band(runs, th):
